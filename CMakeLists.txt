@@ -50,6 +50,8 @@ target_link_libraries(asio INTERFACE Threads::Threads)
 
 add_subdirectory(alignment)
 add_subdirectory(devices)
+add_subdirectory(procedures)
+add_subdirectory(reports)
 add_subdirectory(bench)
 
 enable_testing()

@@ -100,5 +100,17 @@ target_compile_definitions(can_devsim_tests PRIVATE
   BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 add_dependencies(can_devsim_tests bench)
 
+bench_test(campaign_tests
+  SOURCES procedures/campaign_test.cpp
+  LIBS bench::procedures)
+
+bench_test(store_tests
+  SOURCES procedures/store_test.cpp
+  LIBS bench::procedures)
+
+bench_test(report_tests
+  SOURCES reports/report_test.cpp
+  LIBS bench::reports nlohmann_json::nlohmann_json)
+
 add_subdirectory(bench)
 add_subdirectory(perf)

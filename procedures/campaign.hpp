@@ -1,0 +1,139 @@
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "devices/config/bench_config.hpp"
+
+/// Campaign files (configs/campaigns/*.yaml, docs/campaigns.md): what a campaign asks the bench
+/// to do, in SI units after loading, validated against the bench config before anything moves.
+namespace procedures {
+
+/// How a series' trials start (the paper's two cases).
+enum class Start {
+  cold,  ///< IMU unpowered and soaked to ambient, then powered and aligned at once
+  warm,  ///< IMU powered for a preheat time, then aligned
+};
+/// "cold" or "warm".
+const char* to_string(Start start) noexcept;
+
+/// What a trial's samples are corrected with before alignment (the columns of a report).
+enum class CompensationSet {
+  none,               ///< raw samples
+  temperature,        ///< eq. 15
+  temperature_slope,  ///< eq. 15 and eq. 16
+};
+/// "none", "temperature" or "temperature+slope" (the names campaign files use).
+const char* to_string(CompensationSet set) noexcept;
+
+/// A turntable attitude: the three axis angles [rad], outer (heading) first.
+struct Position {
+  double outer_rad = 0.0;
+  double middle_rad = 0.0;
+  double inner_rad = 0.0;
+};
+
+/// The alignment of one trial (campaign key `align`).
+struct AlignSettings {
+  double duration_s = 300.0;  ///< recorded and aligned window [s]
+  double coarse_s = 60.0;     ///< leading part used by the analytic coarse alignment [s]
+};
+
+/// `soak`: set the chamber, switch the IMU, wait.
+struct SoakStep {
+  std::string name;
+  std::optional<double> set_point_c;  ///< absent: leave the chamber as it is
+  std::optional<bool> imu_power;      ///< absent: leave the IMU as it is
+  bool wait_stable = true;            ///< first wait until the chamber is stable (bench band/time)
+  double duration_s = 0.0;            ///< then wait this long [s]
+};
+
+/// `align`: one alignment at a position (the IMU as it is: powered by an earlier step).
+struct AlignStep {
+  std::string name;
+  Position position;
+  AlignSettings align;
+  std::vector<CompensationSet> compensation{CompensationSet::none};
+};
+
+/// `series`: repeated cold or warm starts at a fixed point or over a list of positions.
+/// Trials run position by position, `repeats` times at each: trial i is at
+/// positions[i / repeats].
+struct SeriesStep {
+  std::string name;
+  std::string table;  ///< the report table it is shown in, beside the other series of that
+                      ///< table (the paper's cold and warm columns); default: its name
+  Start start = Start::warm;
+  std::vector<Position> positions;  ///< at least one
+  std::size_t repeats = 1;          ///< trials per position
+  AlignSettings align;
+  std::vector<CompensationSet> compensation{CompensationSet::none};  ///< at least one
+  double ambient_c = 20.0;    ///< chamber set point for the whole series [deg C]
+  double cold_soak_s = 14400; ///< cold: unpowered soak once the chamber is stable [s]
+  double preheat_s = 1800.0;  ///< warm: powered time before the alignment starts [s]
+  double restart_off_s = 10.0;  ///< warm: the IMU is switched off this long before each trial [s]
+};
+
+/// `calibrate-temperature`: eq. 15 from a chamber profile, IMU powered and level.
+struct TemperatureCalibrationStep {
+  std::string name;
+  Position position;                                 ///< level by default
+  double ambient_c = 20.0;                           ///< where the profile starts [deg C]
+  double preheat_s = 3600.0;                         ///< powered before recording starts [s]
+  std::vector<double> profile_c{60.0, -40.0, 60.0};  ///< set points after ambient [deg C]
+  double dwell_s = 1800.0;  ///< recorded time at each set point once stable [s]
+};
+
+/// `calibrate-slope`: eq. 16 from repeated cold starts at several chamber temperatures.
+struct SlopeCalibrationStep {
+  std::string name;
+  Position position;                                  ///< level by default
+  std::vector<double> temperatures_c{0.0, 20.0, 40.0};  ///< chamber set points [deg C]
+  std::size_t starts_per_temperature = 2;
+  double cold_soak_s = 14400.0;  ///< unpowered soak once the chamber is stable [s]
+  double record_s = 1800.0;      ///< recorded time from power-on [s]
+};
+
+/// One step of a campaign.
+using Step = std::variant<SoakStep, AlignStep, SeriesStep, TemperatureCalibrationStep,
+                          SlopeCalibrationStep>;
+
+/// The kind of a step as campaign files name it: "soak", "align", "series",
+/// "calibrate-temperature" or "calibrate-slope".
+const char* step_kind(const Step& step) noexcept;
+/// The step's name (unique in its campaign).
+const std::string& step_name(const Step& step) noexcept;
+
+/// Calibration kinds a campaign may need.
+enum class CoefficientKind { temperature, slope };
+/// "temperature" or "slope".
+const char* to_string(CoefficientKind kind) noexcept;
+
+/// A loaded campaign. `include:` steps are expanded in place (relative to the including
+/// file), so `steps` holds only the five kinds above.
+struct Campaign {
+  std::filesystem::path file;
+  std::string name;
+  std::string description;
+  std::vector<Step> steps;
+  /// `coefficients`: an exported coefficients file to import before the first step.
+  std::optional<std::filesystem::path> coefficients_file;
+  /// `calibrations.temperature` / `calibrations.slope`: campaign files whose steps run first
+  /// when the series need those coefficients and neither the store nor an earlier step nor
+  /// the coefficients file provides them.
+  std::optional<std::filesystem::path> temperature_calibration;
+  std::optional<std::filesystem::path> slope_calibration;
+};
+
+/// Loads and validates a campaign for a bench: every key known, of its type and unit, and
+/// every set point, angle and duration inside the bench's limits (chamber set point range,
+/// turntable axis ranges), step names unique. \throws devices::InputError naming the file,
+/// line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
+Campaign load_campaign(const std::filesystem::path& file,
+                       const devices::config::BenchConfig& bench);
+
+}  // namespace procedures

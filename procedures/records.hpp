@@ -1,0 +1,92 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "alignment/compensation.hpp"
+#include "procedures/campaign.hpp"
+
+/// What a campaign produces: the records the runner writes to the store and the reports read.
+/// Angles in degrees and temperatures in deg C, as they are stored and reported.
+namespace procedures {
+
+/// Outcome of a trial or one of its alignments (OpenHTF's phase outcomes).
+enum class Outcome {
+  pass,     ///< aligned, with data of acceptable quality
+  fail,     ///< aligned, but outside the accuracy the series asks for (reports decide)
+  error,    ///< the bench or the data failed (device fault, frame loss, alignment refused)
+  aborted,  ///< stopped by the operator or by the end of the process
+};
+/// "PASS", "FAIL", "ERROR" or "ABORTED".
+const char* to_string(Outcome outcome) noexcept;
+/// The Outcome named by to_string(); nullopt for anything else.
+std::optional<Outcome> outcome_from_string(const std::string& text) noexcept;
+
+/// One alignment of a trial's recorded data with one compensation set.
+struct AlignmentRecord {
+  CompensationSet compensation = CompensationSet::none;
+  Outcome outcome = Outcome::pass;
+  std::string message;  ///< why, when not PASS
+  double heading_deg = 0.0;
+  double pitch_deg = 0.0;
+  double roll_deg = 0.0;
+  double heading_sigma_deg = 0.0;  ///< 1-sigma from the filter covariance
+  double pitch_sigma_deg = 0.0;
+  double roll_sigma_deg = 0.0;
+  double heading_error_deg = 0.0;  ///< heading - truth, wrapped into (-180, 180]
+  double pitch_error_deg = 0.0;
+  double roll_error_deg = 0.0;
+  double slope_indicator_deg = 0.0;  ///< fine - analytic heading (docs/alignment.md)
+};
+
+/// One trial: a recorded alignment window and its alignments, one per compensation set.
+struct TrialRecord {
+  std::int64_t campaign_id = 0;
+  std::size_t step_index = 0;   ///< the step's index in the campaign (after includes)
+  std::size_t trial_index = 0;  ///< 0-based within the step
+  std::string step_name;
+  Start start = Start::warm;
+  Outcome outcome = Outcome::pass;  ///< ERROR when no alignment could be made
+  std::string message;
+  double position_deg[3] = {0.0, 0.0, 0.0};  ///< commanded outer, middle, inner
+  /// Truth: heading, pitch and roll of the IMU from the turntable's encoders during the window.
+  double truth_heading_deg = 0.0;
+  double truth_pitch_deg = 0.0;
+  double truth_roll_deg = 0.0;
+  double power_on_temp_c = 0.0;  ///< IMU sensor temperature at its power-on
+  double start_temp_c = 0.0;     ///< IMU sensor temperature at the window's start and end
+  double end_temp_c = 0.0;
+  double chamber_temp_c = 0.0;   ///< chamber air at the window's start
+  /// Data quality of the window (docs/can-protocol.md).
+  std::uint64_t samples = 0;
+  std::uint64_t lost_samples = 0;
+  std::uint64_t crc_errors = 0;
+  std::uint64_t malformed_frames = 0;
+  std::string recording;  ///< raw candump log, relative to the campaign's directory
+  double bench_start_s = 0.0;  ///< bench clock at the window's start [s]
+  std::vector<AlignmentRecord> alignments;
+};
+
+/// One fitted axis of a calibration.
+struct AxisCoefficients {
+  std::size_t axis = 0;  ///< 0 = x, 1 = y, 2 = z (body)
+  alignment::Cubic cubic;  ///< bias [m/s^2] against temperature or temperature rise [deg C]
+};
+
+/// A calibration's coefficients for one IMU.
+struct CoefficientSet {
+  std::string imu_serial;
+  CoefficientKind kind = CoefficientKind::temperature;
+  std::int64_t campaign_id = 0;  ///< 0 when imported
+  std::string source;            ///< "campaign 3, step temperature" or the imported file
+  std::vector<AxisCoefficients> axes;  ///< three, x first
+};
+
+/// The compensation that the latest stored sets of an IMU make (absent parts stay absent).
+alignment::AccelCompensation to_compensation(const std::optional<CoefficientSet>& temperature,
+                                             const std::optional<CoefficientSet>& slope);
+
+}  // namespace procedures

@@ -1,0 +1,145 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "procedures/records.hpp"
+
+struct sqlite3;
+
+/// The bench store: one SQLite file (WAL mode) holding campaigns, their steps and progress,
+/// trials with their results, events and calibration coefficients (docs/store.md). Raw
+/// recordings are files beside it, referenced by path. Every write is one transaction, so a
+/// crash leaves the store as it was after the last completed write.
+namespace procedures {
+
+/// State of a campaign in the store.
+enum class CampaignState { running, complete, error, aborted };
+/// "running", "complete", "error" or "aborted".
+const char* to_string(CampaignState state) noexcept;
+
+/// A campaign's row.
+struct CampaignRecord {
+  std::int64_t id = 0;
+  std::string name;
+  std::string file;          ///< the campaign file as given
+  std::string text;          ///< its YAML text (with includes expanded as loaded)
+  std::string bench_file;
+  std::string imu_serial;
+  CampaignState state = CampaignState::running;
+  std::string message;       ///< why it ended in error or aborted
+  std::string created_utc;   ///< ISO 8601
+  double bench_duration_s = 0.0;  ///< bench-clock time spent (simulated time on a simulator)
+  double wall_duration_s = 0.0;
+};
+
+/// Progress of one step.
+struct StepRecord {
+  std::size_t index = 0;
+  std::string name;
+  std::string kind;  ///< step_kind()
+  std::size_t total_trials = 0;
+  std::size_t done_trials = 0;  ///< trials (or calibration records) committed
+  bool done = false;
+};
+
+/// One event of a campaign's history (a step started, a trial repeated, a fault...).
+struct EventRecord {
+  std::int64_t id = 0;
+  std::string wall_utc;  ///< ISO 8601
+  double bench_time_s = 0.0;
+  std::string kind;  ///< "campaign", "step", "trial", "fault", "calibration", ...
+  std::string message;
+};
+
+/// A calibration record kept for the fit: the samples of one record reduced to bin means.
+/// (Calibrations commit these per record, so an interrupted calibration resumes.)
+struct CalibrationPoint {
+  std::size_t record = 0;  ///< which record of the step (a dwell, a cold start)
+  double argument_c = 0.0;  ///< bin centre: temperature or temperature rise [deg C]
+  double bias[3] = {0.0, 0.0, 0.0};  ///< mean accelerometer error in the bin [m/s^2]
+  std::uint64_t samples = 0;
+};
+
+/// The bench store. Not thread-safe: one owner (the runner).
+class Store {
+ public:
+  /// Opens or creates the store and migrates its schema to the current version.
+  /// \throws std::runtime_error naming the file for a file that is not a store, a store of
+  /// a newer schema, or any SQLite error.
+  explicit Store(const std::filesystem::path& file);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  /// The schema version of this build (PRAGMA user_version after migration).
+  static int schema_version() noexcept;
+
+  /// Inserts a campaign (state running) and its steps; returns its id.
+  std::int64_t create_campaign(const CampaignRecord& campaign,
+                               const std::vector<StepRecord>& steps);
+  /// A campaign by id.
+  std::optional<CampaignRecord> campaign(std::int64_t id) const;
+  /// All campaigns, oldest first.
+  std::vector<CampaignRecord> campaigns() const;
+  /// The latest campaign in state running with exactly this text and bench file, if any
+  /// (what `bench run` resumes).
+  std::optional<CampaignRecord> unfinished(const std::string& text,
+                                           const std::string& bench_file) const;
+  /// Ends a campaign: its state, message and durations.
+  void finish_campaign(std::int64_t id, CampaignState state, const std::string& message,
+                       double bench_duration_s, double wall_duration_s);
+
+  /// The steps of a campaign, by index.
+  std::vector<StepRecord> steps(std::int64_t campaign_id) const;
+  /// Marks a step done.
+  void finish_step(std::int64_t campaign_id, std::size_t step_index);
+
+  /// Commits a finished trial and its alignments, and counts it in its step, in one
+  /// transaction. \throws std::runtime_error if that trial (campaign, step, trial index)
+  /// is already stored: a trial is never stored twice.
+  void add_trial(const TrialRecord& trial);
+  /// The trials of a campaign in (step, trial) order; of one step when given.
+  std::vector<TrialRecord> trials(std::int64_t campaign_id,
+                                  std::optional<std::size_t> step_index = std::nullopt) const;
+
+  /// Commits one calibration record's points and counts it in its step, in one transaction.
+  void add_calibration_points(std::int64_t campaign_id, std::size_t step_index,
+                              std::size_t record, const std::vector<CalibrationPoint>& points);
+  /// The points of a calibration step, by record.
+  std::vector<CalibrationPoint> calibration_points(std::int64_t campaign_id,
+                                                   std::size_t step_index) const;
+
+  /// Stores a coefficient set (a new version; older ones stay for the record).
+  void add_coefficients(const CoefficientSet& set);
+  /// The latest set of this kind for an IMU, if any.
+  std::optional<CoefficientSet> latest_coefficients(const std::string& imu_serial,
+                                                    CoefficientKind kind) const;
+  /// The sets a campaign fitted, in the order they were stored.
+  std::vector<CoefficientSet> campaign_coefficients(std::int64_t campaign_id) const;
+
+  /// Appends an event.
+  void add_event(std::int64_t campaign_id, double bench_time_s, const std::string& kind,
+                 const std::string& message);
+  /// A campaign's events, oldest first.
+  std::vector<EventRecord> events(std::int64_t campaign_id) const;
+
+ private:
+  std::filesystem::path file_;
+  sqlite3* db_ = nullptr;
+};
+
+/// Writes coefficient sets to a file: YAML for .yaml/.yml, JSON for .json (docs/store.md).
+/// Written to a temporary file, fsync'd and renamed. \throws std::runtime_error on I/O errors
+/// or another extension.
+void export_coefficients(const std::vector<CoefficientSet>& sets,
+                         const std::filesystem::path& file);
+/// Reads a file written by export_coefficients(). \throws devices::InputError naming the
+/// file, line (YAML) or JSON pointer and key for anything missing, unknown or malformed.
+std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file);
+
+}  // namespace procedures
