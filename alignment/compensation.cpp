@@ -82,43 +82,51 @@ CubicFit fit_cubic(std::span<const double> x, std::span<const double> y) {
   return fit;
 }
 
-AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationArgument argument,
-                        const AccelCompensation& known, const CalibrationBinning& binning) {
-  struct Bin {
-    std::size_t count = 0;
-    double argument_sum = 0.0;
-    Eigen::Vector3d error_sum = Eigen::Vector3d::Zero();
-  };
+BiasBins::BiasBins(CalibrationArgument argument, const CalibrationBinning& binning)
+    : argument_(argument), binning_(binning) {}
+
+Status BiasBins::add(std::span<const ImuSample> samples, double interval_s,
+                     const Eigen::Vector3d& specific_force_b, const AccelCompensation& known,
+                     double power_on_temp_c) {
+  if (!(interval_s > 0.0) || !(binning_.width_c > 0.0)) return Status::invalid_config;
+  Status status = Status::ok;
+  for (const ImuSample& sample : samples) {
+    const double x = argument_ == CalibrationArgument::temperature
+                         ? sample.temp_c
+                         : sample.temp_c - power_on_temp_c;
+    const Eigen::Vector3d error = sample.dv / interval_s - specific_force_b -
+                                  predicted_bias(known, sample.temp_c, power_on_temp_c);
+    if (!std::isfinite(x) || !error.allFinite()) {
+      status = Status::non_finite;
+      continue;
+    }
+    Bin& bin = bins_[std::llround(x / binning_.width_c)];
+    ++bin.count;
+    bin.argument_sum += x;
+    bin.error_sum += error;
+  }
+  return status;
+}
+
+void BiasBins::add_bin(const Bin& bin) {
+  if (bin.count == 0) return;
+  const double mean = bin.argument_sum / static_cast<double>(bin.count);
+  Bin& into = bins_[std::llround(mean / binning_.width_c)];
+  into.count += bin.count;
+  into.argument_sum += bin.argument_sum;
+  into.error_sum += bin.error_sum;
+}
+
+AxisFits BiasBins::fit() const {
   AxisFits result;
-  if (!(binning.width_c > 0.0)) {
+  if (!(binning_.width_c > 0.0)) {
     result.status = Status::invalid_config;
     return result;
   }
-  std::map<long long, Bin> bins;
-  for (const CalibrationRecord& record : records) {
-    const std::span<const ImuSample> s = record.samples;
-    if (s.size() < 2) continue;
-    const double interval = (s.back().t_s - s.front().t_s) / static_cast<double>(s.size() - 1);
-    for (const ImuSample& sample : s) {
-      const double x = argument == CalibrationArgument::temperature
-                           ? sample.temp_c
-                           : sample.temp_c - record.power_on_temp_c;
-      const Eigen::Vector3d error = sample.dv / interval - record.specific_force_b -
-                                    predicted_bias(known, sample.temp_c, record.power_on_temp_c);
-      if (!std::isfinite(x) || !error.allFinite()) {
-        result.status = Status::non_finite;
-        return result;
-      }
-      Bin& bin = bins[std::llround(x / binning.width_c)];
-      ++bin.count;
-      bin.argument_sum += x;
-      bin.error_sum += error;
-    }
-  }
   std::vector<double> x;
   std::array<std::vector<double>, 3> y;
-  for (const auto& [key, bin] : bins) {
-    if (bin.count < binning.min_samples) continue;
+  for (const auto& [key, bin] : bins_) {
+    if (bin.count < binning_.min_samples) continue;
     const auto n = static_cast<double>(bin.count);
     x.push_back(bin.argument_sum / n);
     for (std::size_t axis = 0; axis < 3; ++axis) {
@@ -130,6 +138,24 @@ AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationA
     if (result.status == Status::ok) result.status = result.axes[axis].status;
   }
   return result;
+}
+
+AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationArgument argument,
+                        const AccelCompensation& known, const CalibrationBinning& binning) {
+  BiasBins bins(argument, binning);
+  for (const CalibrationRecord& record : records) {
+    const std::span<const ImuSample> s = record.samples;
+    if (s.size() < 2) continue;
+    const double interval = (s.back().t_s - s.front().t_s) / static_cast<double>(s.size() - 1);
+    if (const Status status =
+            bins.add(s, interval, record.specific_force_b, known, record.power_on_temp_c);
+        status != Status::ok) {
+      AxisFits failed;
+      failed.status = status;
+      return failed;
+    }
+  }
+  return bins.fit();
 }
 
 Eigen::Vector3d predicted_bias(const AccelCompensation& c, double temp_c, double power_on_temp_c) {

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <span>
 
@@ -78,10 +79,42 @@ struct CalibrationBinning {
   std::size_t min_samples = 200;
 };
 
-/// Fits the accelerometer error of records at rest: the output less the specific force it must
-/// sense and less the `known` compensation, averaged in bins of the argument, then a cubic per
-/// axis through the bin means. Binning gives every temperature the same weight, however long
-/// the record dwelt there (a warm-up rises fast and settles slowly).
+/// The binned accelerometer error of an IMU at rest, accumulated sample by sample: the output
+/// less the specific force it must sense and less the `known` compensation, summed in bins of
+/// the argument. A calibration that runs for hours feeds it as the samples come, and can save
+/// and restore its bins (a resumed calibration).
+class BiasBins {
+ public:
+  /// Sums of one bin.
+  struct Bin {
+    std::size_t count = 0;
+    double argument_sum = 0.0;
+    Eigen::Vector3d error_sum = Eigen::Vector3d::Zero();
+  };
+
+  explicit BiasBins(CalibrationArgument argument, const CalibrationBinning& binning = {});
+
+  /// Adds samples of a record at rest, taken `interval_s` apart. Status::non_finite for a NaN
+  /// or infinite value (nothing of that sample is added), invalid_config for a bad interval.
+  Status add(std::span<const ImuSample> samples, double interval_s,
+             const Eigen::Vector3d& specific_force_b, const AccelCompensation& known,
+             double power_on_temp_c);
+  /// Adds a bin's sums (restoring saved bins); its key is the bin of its mean argument.
+  void add_bin(const Bin& bin);
+  /// The bins by key (argument / width, rounded).
+  const std::map<long long, Bin>& bins() const noexcept { return bins_; }
+  /// A cubic per axis through the means of the bins with at least binning.min_samples.
+  AxisFits fit() const;
+
+ private:
+  CalibrationArgument argument_;
+  CalibrationBinning binning_;
+  std::map<long long, Bin> bins_;
+};
+
+/// Fits the accelerometer error of whole records at rest (BiasBins over each record, then
+/// fit()). Binning gives every temperature the same weight, however long the record dwelt
+/// there (a warm-up rises fast and settles slowly).
 AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationArgument argument,
                         const AccelCompensation& known, const CalibrationBinning& binning = {});
 

@@ -16,4 +16,7 @@ void add_align_command(CLI::App& app);
 /// `bench devsim`: runs the simulated devices of a bench config as servers.
 void add_devsim_command(CLI::App& app);
 
+/// `bench run`: runs a campaign in the foreground.
+void add_run_command(CLI::App& app);
+
 }  // namespace bench

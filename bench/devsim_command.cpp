@@ -14,10 +14,7 @@
 #include "devices/clock.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/sim/imu_server.hpp"
-#include "devices/sim/modbus_chamber_model.hpp"
-#include "devices/sim/modbus_relay_model.hpp"
-#include "devices/sim/modbus_server.hpp"
-#include "devices/sim/modbus_turntable_model.hpp"
+#include "devices/sim/simulated_bench.hpp"
 #include "devices/sim/world.hpp"
 
 namespace bench {
@@ -44,31 +41,10 @@ struct RunningEndpoint {
 /// Starts one Modbus simulator for a configured device (its endpoint; port 0: a free one).
 RunningEndpoint start_modbus(const devices::config::DeviceConfig& device,
                              devices::sim::World& world, devices::Clock& clock) {
-  const devices::modbus::RegisterMap& map = device.profile;
-  std::unique_ptr<devices::sim::DeviceModel> model;
-  if (map.kind == "turntable") {
-    model = std::make_unique<devices::sim::TurntableModel>(map, world);
-  } else if (map.kind == "chamber") {
-    model = std::make_unique<devices::sim::ChamberModel>(map, world);
-  } else {
-    model = std::make_unique<devices::sim::RelayModel>(map, world);
-  }
-  auto server = std::make_shared<devices::sim::ModbusServer>(device.name, map, std::move(model),
-                                                             device.endpoint, world, clock);
+  std::shared_ptr<devices::sim::ModbusServer> server =
+      devices::sim::start_device_server(device, world, clock);
   return {device.name, server->endpoint().protocol(), server->endpoint().address(), server};
 }
-
-/// The world as the simulated IMU senses it.
-class WorldSenses final : public devices::sim::ImuEnvironment {
- public:
-  explicit WorldSenses(const devices::sim::World& world) : world_(world) {}
-  Eigen::Matrix3d c_bn() const override { return world_.c_bn(); }
-  double air_temp_c() const override { return world_.air_temp_c(); }
-  bool imu_powered() const override { return world_.imu_powered(); }
-
- private:
-  const devices::sim::World& world_;
-};
 
 /// Starts the simulated IMU as a socketcand server (classic CAN framing, base id 0x100).
 RunningEndpoint start_imu(const DevsimOptions& o, const devices::config::BenchConfig& config,
@@ -104,16 +80,11 @@ void run_devsim(const DevsimOptions& o) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   const devices::config::BenchConfig config = devices::config::load_bench_config(o.bench);
-  devices::sim::WorldConfig world_config;
-  if (config.power) {
-    const devices::modbus::RegisterMap& relay = config.power->device.profile;
-    world_config.imu_power_output =
-        devices::sim::RelayModel::output_of(relay, relay.at(config.power->imu_output));
-  }
-  devices::sim::World world(world_config);
+  devices::sim::World world(devices::sim::world_config(config));
   devices::ScaledClock clock(o.time_scale);
 
-  const WorldSenses senses(world);  // outlives the endpoints: the IMU's thread reads it
+  const devices::sim::WorldImuEnvironment senses(
+      world);  // outlives the endpoints: the IMU's thread reads it
   std::vector<RunningEndpoint> endpoints;
   if (config.turntable) endpoints.push_back(start_modbus(*config.turntable, world, clock));
   if (config.chamber) endpoints.push_back(start_modbus(*config.chamber, world, clock));

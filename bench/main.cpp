@@ -6,6 +6,7 @@
 
 #include "bench/commands.hpp"
 #include "devices/input_error.hpp"
+#include "procedures/runner.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Turntable alignment bench: simulate, align and report SINS initial alignment"};
@@ -13,6 +14,7 @@ int main(int argc, char** argv) {
   bench::add_sim_imu_command(app);
   bench::add_align_command(app);
   bench::add_devsim_command(app);
+  bench::add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help
@@ -21,6 +23,9 @@ int main(int argc, char** argv) {
     // One line, like every other error: CLI11's own message names the option and the value.
     std::cerr << "bench: " << e.what() << " (see --help)\n";
     return 2;
+  } catch (const procedures::Interrupted& e) {
+    std::cerr << "bench: " << e.what() << '\n';
+    return 130;
   } catch (const devices::InputError& e) {
     std::cerr << "bench: " << e.what() << '\n';
     return 2;

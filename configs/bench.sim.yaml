@@ -54,3 +54,13 @@ limits:
     safe_set_point_c: 20
     stable_band_c: 0.2
     stable_time_s: 300
+
+imu:
+  serial: SIM-0001     # coefficients are stored per IMU serial number
+  rate_hz: 200
+  base_id: 0x100
+  fd: true             # one CAN FD frame per sample (docs/can-protocol.md)
+  max_loss_fraction: 0 # a trial that lost any sample is repeated
+
+simulation:            # simulators in-process: `bench run` needs no hardware
+  seed: 1

@@ -56,5 +56,6 @@ target_sources(bench_devices PRIVATE
   sim/modbus_relay_model.cpp
   sim/modbus_server.cpp
   sim/modbus_turntable_model.cpp
+  sim/simulated_bench.cpp
   sim/world.cpp)
 target_link_libraries(bench_devices PUBLIC yaml-cpp PRIVATE PkgConfig::MODBUS Threads::Threads)

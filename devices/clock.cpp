@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 namespace devices {
 
@@ -54,6 +55,38 @@ void ManualClock::advance(duration d) {
     if (d > duration::zero()) now_ += d;
   }
   changed_.notify_all();
+}
+
+VirtualClock::VirtualClock(double max_speed)
+    : max_speed_(max_speed), epoch_(std::chrono::steady_clock::now()) {
+  if (!(max_speed >= 0.0) || !std::isfinite(max_speed)) {
+    throw std::invalid_argument("VirtualClock: the time scale must be a positive number or 0");
+  }
+}
+
+Clock::time_point VirtualClock::now() const {
+  return time_point(duration(now_.load()));
+}
+
+void VirtualClock::sleep_until(time_point t) {
+  const std::lock_guard lock(sleep_mutex_);
+  time_point now = this->now();
+  while (now < t) {
+    time_point next = step_ ? step_(now, t) : t;
+    if (next <= now || next > t) next = t;  // a step that went nowhere may not stall the wait
+    if (max_speed_ > 0.0) {
+      const std::chrono::duration<double> real = next.time_since_epoch() / max_speed_;
+      std::this_thread::sleep_until(
+          epoch_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(real));
+    }
+    now_.store(next.time_since_epoch().count());
+    now = next;
+  }
+}
+
+void VirtualClock::set_step(Step step) {
+  const std::lock_guard lock(sleep_mutex_);
+  step_ = std::move(step);
 }
 
 }  // namespace devices

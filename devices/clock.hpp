@@ -1,7 +1,9 @@
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
 
 namespace devices {
@@ -74,6 +76,37 @@ class ManualClock final : public Clock {
   std::condition_variable changed_;
   time_point now_{};
   bool jump_on_sleep_;
+};
+
+/// Virtual time for a simulated bench in the bench's own process: time moves only while the
+/// bench waits, and then without real waiting, through a simulation that runs up to each new
+/// time before the wait returns. So hours of soaks cost nothing, and a powered IMU runs as fast
+/// as its consumer keeps up, never faster: the simulation's step returns only once what it
+/// produced has been delivered.
+///
+/// One thread (the bench's) waits on it; any thread may read now(). With a positive
+/// `max_speed`, the clock also never runs faster than that many seconds per real second
+/// (`bench run --time-scale`): a pace for watching, which changes no result.
+class VirtualClock final : public Clock {
+ public:
+  /// Runs the simulation from `from` towards `to` and returns the time it reached, which must
+  /// be in (from, to]: a simulation with a powered IMU steps in slices its transport can hold.
+  using Step = std::function<time_point(time_point from, time_point to)>;
+
+  /// \throws std::invalid_argument when max_speed is negative or not finite (0: unpaced).
+  explicit VirtualClock(double max_speed = 0.0);
+  time_point now() const override;
+  void sleep_until(time_point t) override;
+
+  /// The simulation the clock runs on every wait (none: time jumps at once).
+  void set_step(Step step);
+
+ private:
+  std::atomic<duration::rep> now_{0};
+  std::mutex sleep_mutex_;  // one waiter at a time, and set_step() against it
+  Step step_;
+  double max_speed_;
+  std::chrono::steady_clock::time_point epoch_;
 };
 
 }  // namespace devices

@@ -1,9 +1,14 @@
 # What a trial is: campaigns, their steps and series, the runner and the store (README.md).
 find_package(SQLite3 REQUIRED)  # CMake's FindSQLite3: target SQLite::SQLite3
 add_library(bench_procedures
+  bench.cpp
+  calibration.cpp
   campaign.cpp
+  plan.cpp
   records.cpp
-  store.cpp)
+  runner.cpp
+  store.cpp
+  trial.cpp)
 add_library(bench::procedures ALIAS bench_procedures)
 target_include_directories(bench_procedures PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_procedures PUBLIC bench::alignment bench::devices

@@ -1,6 +1,7 @@
 #include "devices/config/bench_config.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -143,11 +144,54 @@ ChamberLimits load_chamber_limits(const YamlNode& n) {
   return c;
 }
 
+ImuConfig load_imu(const YamlNode& n, bool simulated) {
+  n.allow_only({"serial", "rate_hz", "base_id", "extended", "fd", "link", "max_loss_fraction"});
+  ImuConfig imu;
+  if (const auto s = n.optional("serial")) {
+    imu.serial = s->as_string();
+    const bool printable = std::all_of(imu.serial.begin(), imu.serial.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '_' || c == '.';
+    });
+    if (imu.serial.empty() || imu.serial.size() > 64 || !printable) {
+      s->fail("a serial number is 1 to 64 letters, digits, '-', '_' or '.'");
+    }
+  }
+  if (const auto r = n.optional("rate_hz")) imu.rate_hz = number_in(*r, 10.0, 2000.0);
+  if (const auto e = n.optional("extended")) imu.framing.extended = e->as_bool();
+  if (const auto id = n.optional("base_id")) {
+    // The IMU uses base_id .. base_id + 4 (docs/can-protocol.md).
+    const std::int64_t top = imu.framing.extended ? 0x1FFFFFFB : 0x7FB;
+    imu.framing.base_id = static_cast<canid_t>(id->as_int(0, top));
+  }
+  if (const auto fd = n.optional("fd")) imu.framing.fd = fd->as_bool();
+  if (const auto l = n.optional("max_loss_fraction"))
+    imu.max_loss_fraction = number_in(*l, 0.0, 1.0);
+  if (const auto link = n.optional("link")) {
+    if (simulated) link->fail("a simulated bench has no CAN link to name (remove `link`)");
+    imu.link = link->as_string();
+    if (!imu.link.starts_with("socketcan:") && !imu.link.starts_with("socketcand:")) {
+      link->fail("'" + imu.link + "' is not socketcan:IFACE or socketcand:HOST:PORT:BUS");
+    }
+  } else if (!simulated) {
+    n.fail("a bench without `simulation` needs imu.link");
+  }
+  return imu;
+}
+
+SimulationConfig load_simulation(const YamlNode& n) {
+  n.allow_only({"seed"});
+  SimulationConfig s;
+  if (const auto seed = n.optional("seed")) {
+    s.seed = static_cast<std::uint64_t>(seed->as_int(0, std::int64_t{1} << 53));
+  }
+  return s;
+}
+
 }  // namespace
 
 BenchConfig load_bench_config(const std::filesystem::path& file) {
   const YamlNode root = load_yaml_file(file);
-  root.allow_only({"site", "devices", "limits"});
+  root.allow_only({"site", "devices", "limits", "imu", "simulation"});
   const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
   BenchConfig b;
   b.file = file.string();
@@ -202,6 +246,8 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
     }
     b.power = std::move(pc);
   }
+  if (const auto sim = root.optional("simulation")) b.simulation = load_simulation(*sim);
+  if (const auto imu = root.optional("imu")) b.imu = load_imu(*imu, b.simulation.has_value());
   return b;
 }
 

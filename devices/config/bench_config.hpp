@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "devices/can/imu_protocol.hpp"
 #include "devices/limits.hpp"
 #include "devices/modbus/device_link.hpp"
 #include "devices/modbus/endpoint.hpp"
@@ -29,6 +30,24 @@ struct PowerConfig {
   modbus::SafeState safe_state = modbus::SafeState::keep;
 };
 
+/// The IMU under test on its CAN bus (bench config `imu`).
+struct ImuConfig {
+  std::string serial = "UNKNOWN";  ///< calibration coefficients are kept per serial number
+  double rate_hz = 200.0;          ///< its sample rate
+  can::ImuFraming framing;         ///< ids and framing (docs/can-protocol.md)
+  /// The CAN link of a real bench: "socketcan:IFACE" or "socketcand:HOST:PORT:BUS"; empty on a
+  /// simulated bench (the simulator's in-host socket pair).
+  std::string link;
+  /// A trial whose window lost more than this fraction of its samples is repeated.
+  double max_loss_fraction = 0.0;
+};
+
+/// The in-process simulation (bench config `simulation`): when present, `bench run` starts the
+/// simulated devices in its own process instead of talking to hardware.
+struct SimulationConfig {
+  std::uint64_t seed = 1;  ///< of the simulated IMU: the same seed gives the same data
+};
+
 /// A bench configuration (docs/bench-config.md), in SI units after loading.
 struct BenchConfig {
   std::string file;
@@ -39,6 +58,8 @@ struct BenchConfig {
   std::optional<PowerConfig> power;
   TurntableLimits turntable_limits;  ///< required with a turntable
   ChamberLimits chamber_limits;      ///< required with a chamber
+  ImuConfig imu;
+  std::optional<SimulationConfig> simulation;
 };
 
 /// Loads and validates a bench config and every profile it names.

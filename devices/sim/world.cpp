@@ -257,7 +257,9 @@ void World::command_position(std::size_t axis, double target_rad, double rate, d
   a.v_max = rate > 0.0 ? std::min(rate, a.limits.max_rate) : a.limits.max_rate;
   a.a_max = accel > 0.0 ? std::min(accel, a.limits.max_accel) : a.limits.max_accel;
   a.mode = AxisTruth::Mode::position;
-  a.in_window_since = -1.0;
+  // Already inside the window (a move to where the axis stands): the window time runs from
+  // now, as no servo step follows to notice it.
+  settle_check(a);
 }
 
 void World::command_rate(std::size_t axis, double rate, double accel) {

@@ -56,6 +56,18 @@ TEST(World, PositionMoveFollowsItsTrapezoidAndEndsOnTheTarget) {
   EXPECT_GT(max_rate, 9.9 * deg);
 }
 
+TEST(World, MoveToWhereTheAxisStandsIsInPositionAfterTheWindowTime) {
+  World w;
+  set_up_table(w);
+  w.set_position_window(outer, 0.001 * deg, 1.0);
+  w.command_position(outer, 0.0, 10.0 * deg, 10.0 * deg);  // the axis is at 0 already
+  w.advance(0.5);
+  EXPECT_FALSE(w.axis(outer).in_position);  // not yet in the window for its time
+  w.advance(0.6);
+  EXPECT_TRUE(w.axis(outer).in_position);
+  EXPECT_FALSE(w.axis(outer).moving);
+}
+
 TEST(World, ContinuousAxisTakesTheShorterWayRound) {
   World w;
   set_up_table(w);

@@ -1,0 +1,222 @@
+// `bench run`: one campaign in the foreground, on hardware or on the in-process simulators.
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "bench/bench_devices.hpp"
+#include "bench/commands.hpp"
+#include "devices/config/bench_config.hpp"
+#include "devices/input_error.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/plan.hpp"
+#include "procedures/runner.hpp"
+#include "procedures/store.hpp"
+#include "reports/report.hpp"
+
+namespace bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunOptions {
+  std::string campaign;
+  std::string bench = "configs/bench.sim.yaml";
+  std::string out;
+  double time_scale = 0.0;
+  bool dry_run = false;
+  bool json = false;
+};
+
+// The runner a SIGINT/SIGTERM stops (at its next wait; the handler only sets an atomic).
+std::atomic<procedures::CampaignRunner*> running{nullptr};
+
+extern "C" void on_stop_signal(int /*signal*/) {
+  if (procedures::CampaignRunner* r = running.load()) r->request_stop();
+}
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string clock_text(double seconds) {
+  if (!std::isfinite(seconds)) return "--";
+  return procedures::format_duration(seconds);
+}
+
+// One progress line: a refreshed line on a terminal, one line per change in a log.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : tty_(::isatty(STDERR_FILENO) == 1), quiet_(quiet) {}
+  ~ProgressPrinter() {
+    if (tty_ && printed_) std::cerr << '\n';
+  }
+  ProgressPrinter(const ProgressPrinter&) = delete;
+  ProgressPrinter& operator=(const ProgressPrinter&) = delete;
+
+  void operator()(const procedures::Progress& p) {
+    if (quiet_) return;
+    const std::size_t step = std::min(p.step_index + 1, p.step_count);
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "step %zu/%zu %-24s | %zu/%zu trials+records | bench %s | wall %s | ETA %s", step,
+                  p.step_count, p.step_name.c_str(), p.units_done, p.units_total,
+                  clock_text(p.bench_s).c_str(), clock_text(p.wall_s).c_str(),
+                  clock_text(p.eta_wall_s).c_str());
+    if (tty_) {
+      std::cerr << '\r' << line << "\x1b[K" << std::flush;
+      printed_ = true;
+    } else if (p.units_done != last_units_ || p.step_index != last_step_) {
+      std::cerr << line << '\n';
+      last_units_ = p.units_done;
+      last_step_ = p.step_index;
+    }
+  }
+
+ private:
+  bool tty_;
+  bool quiet_;
+  bool printed_ = false;
+  std::size_t last_units_ = static_cast<std::size_t>(-1);
+  std::size_t last_step_ = static_cast<std::size_t>(-1);
+};
+
+void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
+             const procedures::Campaign& campaign, const fs::path& out) {
+  // The plan counts the calibrations a run would put first: what the store holds decides, so
+  // an existing store is read (never created by a dry run).
+  std::unique_ptr<procedures::Store> store;
+  if (fs::exists(out / "bench.sqlite"))
+    store = std::make_unique<procedures::Store>(out / "bench.sqlite");
+  const procedures::Campaign full =
+      procedures::with_calibrations(campaign, bench, [&](procedures::CoefficientKind k) {
+        return (store && store->latest_coefficients(bench.imu.serial, k).has_value()) ||
+               campaign.coefficients_file.has_value();
+      });
+  const procedures::Plan plan = procedures::make_plan(full, bench);
+  if (!o.json) {
+    std::cout << "campaign " << campaign.name << " on " << bench.file << " (IMU "
+              << bench.imu.serial << "): valid\n"
+              << procedures::format_plan(plan);
+    return;
+  }
+  nlohmann::json steps = nlohmann::json::array();
+  for (const procedures::PlannedStep& s : plan.steps) {
+    steps.push_back({{"index", s.index},
+                     {"name", s.name},
+                     {"kind", s.kind},
+                     {"units", s.units},
+                     {"estimated_s", s.estimated_s},
+                     {"details", s.details}});
+  }
+  std::cout << nlohmann::json{{"campaign", campaign.name},
+                              {"bench", bench.file},
+                              {"steps", steps},
+                              {"units", plan.units},
+                              {"estimated_s", plan.estimated_s}}
+                   .dump(2)
+            << '\n';
+}
+
+void run(const RunOptions& o) {
+  const devices::config::BenchConfig bench = devices::config::load_bench_config(o.bench);
+  const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench);
+  const fs::path out = o.out.empty() ? fs::path("out") / campaign.name : fs::path(o.out);
+  if (o.dry_run) {
+    dry_run(o, bench, campaign, out);
+    return;
+  }
+  fs::create_directories(out);
+  procedures::Store store(out / "bench.sqlite");
+  BenchDevices devices(bench, o.time_scale);
+  ProgressPrinter printer(o.json);
+  procedures::CampaignRunner runner(devices.bench(), store, campaign, read_text(o.campaign), out,
+                                    [&printer](const procedures::Progress& p) { printer(p); });
+  running = &runner;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  std::int64_t id = 0;
+  std::string failure;
+  try {
+    id = runner.run();
+  } catch (const procedures::Interrupted&) {
+    running = nullptr;
+    throw;
+  } catch (const std::exception& e) {
+    // The campaign ended in error: its report still shows what was done, then the error.
+    failure = e.what();
+    const std::optional<procedures::CampaignRecord> last =
+        store.campaigns().empty() ? std::nullopt : std::optional(store.campaigns().back());
+    if (last) id = last->id;
+  }
+  running = nullptr;
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (id == 0) throw std::runtime_error(failure);
+  const reports::CampaignReport report = reports::build_report(store, id, &runner.campaign());
+  reports::write_report(report, out);
+  const procedures::CampaignRecord& c = report.campaign;
+  if (o.json) {
+    std::cout << nlohmann::json{{"campaign_id", id},
+                                {"state", procedures::to_string(c.state)},
+                                {"store", (out / "bench.sqlite").string()},
+                                {"report", (out / "report.json").string()},
+                                {"bench_duration_s", c.bench_duration_s},
+                                {"wall_duration_s", c.wall_duration_s}}
+                     .dump()
+              << '\n';
+  } else {
+    std::cout << "campaign " << id << " " << procedures::to_string(c.state) << ": "
+              << procedures::format_duration(c.bench_duration_s) << " on the bench in "
+              << procedures::format_duration(c.wall_duration_s) << " ("
+              << (c.wall_duration_s > 0 ? std::llround(c.bench_duration_s / c.wall_duration_s) : 0)
+              << "x)\nreport: " << (out / "report.md").string() << ", report.csv, report.json\n";
+  }
+  if (!failure.empty()) throw std::runtime_error(failure);
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "run",
+      "Run a campaign in the foreground and write its store, recordings and report; an "
+      "interrupted run of the same campaign in the same --out is resumed");
+  cmd->add_option("campaign", o->campaign, "Campaign file (configs/campaigns/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--bench", o->bench,
+                  "Bench config; the default one runs the simulators in this process")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", o->out,
+                  "Directory of the store (bench.sqlite), recordings/ and report.* "
+                  "(default: out/CAMPAIGN-NAME)");
+  cmd->add_option("--time-scale", o->time_scale,
+                  "Simulated bench: at most this many simulated seconds per real second "
+                  "(0: as fast as it keeps up); results do not depend on it")
+      ->check(CLI::Range(0.0, 1e9))
+      ->capture_default_str();
+  cmd->add_flag("--dry-run", o->dry_run,
+                "Validate the campaign against the bench and print its plan and duration on "
+                "real hardware; moves nothing");
+  cmd->add_flag("--json", o->json, "Machine-readable output (the plan, or the run's summary)");
+  cmd->callback([o] { run(*o); });
+}
+
+}  // namespace bench

@@ -1,0 +1,126 @@
+#include "devices/sim/simulated_bench.hpp"
+
+#include <chrono>
+#include <utility>
+
+#include "devices/sim/modbus_chamber_model.hpp"
+#include "devices/sim/modbus_relay_model.hpp"
+#include "devices/sim/modbus_turntable_model.hpp"
+
+namespace devices::sim {
+namespace {
+
+using namespace std::chrono_literals;
+
+// A powered IMU is stepped in slices of this much time: at 200 Hz in CAN FD framing that is 100
+// frames, well inside the ~280 records the socket pair holds (seqpacket_transport.hpp), and
+// with classic framing (four frames a sample) the slice shrinks accordingly.
+constexpr double max_frames_per_slice = 100.0;
+
+// A step waits this long (real time) for the bench to receive its frames. Loopback delivery
+// takes microseconds; only a stalled consumer reaches it, and then the frames it lacks show up
+// as losses in its own counts instead of a hang.
+constexpr auto delivery_timeout = 2s;
+
+double seconds(Clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
+
+}  // namespace
+
+WorldConfig world_config(const config::BenchConfig& bench) {
+  WorldConfig c;
+  if (bench.power) {
+    const modbus::RegisterMap& relay = bench.power->device.profile;
+    c.imu_power_output = RelayModel::output_of(relay, relay.at(bench.power->imu_output));
+  }
+  return c;
+}
+
+std::unique_ptr<ModbusServer> start_device_server(const config::DeviceConfig& device, World& world,
+                                                  Clock& clock) {
+  const modbus::RegisterMap& map = device.profile;
+  std::unique_ptr<DeviceModel> model;
+  if (map.kind == "turntable") {
+    model = std::make_unique<TurntableModel>(map, world);
+  } else if (map.kind == "chamber") {
+    model = std::make_unique<ChamberModel>(map, world);
+  } else {
+    model = std::make_unique<RelayModel>(map, world);
+  }
+  return std::make_unique<ModbusServer>(device.name, map, std::move(model), device.endpoint, world,
+                                        clock);
+}
+
+SimulatedBench::SimulatedBench(const config::BenchConfig& bench, const SimulatedImuOptions& imu,
+                               double max_speed)
+    : world_(world_config(bench)),
+      clock_(max_speed),
+      senses_(world_),
+      config_(bench),
+      guard_(io_.get_executor()) {
+  const auto serve = [this](config::DeviceConfig& device) {
+    servers_.push_back(start_device_server(device, world_, clock_));
+    device.endpoint = servers_.back()->endpoint();
+  };
+  if (config_.turntable) serve(*config_.turntable);
+  if (config_.chamber) serve(*config_.chamber);
+  if (config_.power) serve(config_.power->device);
+
+  can::RecordTransport::Options link;
+  link.fd_frames = imu.framing.fd;
+  pair_ = can::SeqpacketTransport::make_pair(io_, io_, link);
+  imu_ = std::make_unique<SimulatedCanImu>(
+      imu.model, alignment::Site{bench.latitude_rad, bench.height_m}, imu.rate_hz, imu.seed,
+      senses_, [this](const can::Frame& f) { return pair_.a->send(f); }, imu.framing);
+  const double frames_per_sample = imu.framing.fd ? 1.0 : 4.0;
+  const auto slice = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(max_frames_per_slice / frames_per_sample / imu.rate_hz));
+  io_thread_ = std::thread([this] { io_.run(); });
+  clock_.set_step([this, slice](Clock::time_point from, Clock::time_point to) {
+    const Clock::time_point next = world_.imu_powered() ? std::min(to, from + slice) : to;
+    return step(from, next);
+  });
+}
+
+SimulatedBench::~SimulatedBench() {
+  clock_.set_step({});
+  pair_.a->close();
+  pair_.b->close();
+  io_.stop();
+  io_thread_.join();
+}
+
+void SimulatedBench::set_delivery_counter(std::function<std::uint64_t()> received) {
+  received_ = std::move(received);
+}
+
+ModbusServer* SimulatedBench::server(const std::string& device) noexcept {
+  for (const auto& s : servers_) {
+    if (s->name() == device) return s.get();
+  }
+  return nullptr;
+}
+
+Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_point to) {
+  world_.advance_to(seconds(to));
+  imu_->advance_to(seconds(to));
+  wait_delivered();
+  return to;
+}
+
+void SimulatedBench::wait_delivered() {
+  if (!received_) return;
+  const std::uint64_t sent = imu_->frames_sent();
+  if (received_() >= sent) return;
+  const auto deadline = std::chrono::steady_clock::now() + delivery_timeout;
+  while (received_() < sent) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ++delivery_timeouts_;
+      return;
+    }
+    std::this_thread::yield();
+  }
+}
+
+}  // namespace devices::sim

@@ -1,0 +1,105 @@
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include <asio/executor_work_guard.hpp>
+#include <asio/io_context.hpp>
+
+#include "devices/can/seqpacket_transport.hpp"
+#include "devices/clock.hpp"
+#include "devices/config/bench_config.hpp"
+#include "devices/sim/can_imu.hpp"
+#include "devices/sim/modbus_server.hpp"
+#include "devices/sim/world.hpp"
+
+namespace devices::sim {
+
+/// The world as the simulated IMU senses it: the table's attitude, the chamber's air, the relay.
+class WorldImuEnvironment final : public ImuEnvironment {
+ public:
+  explicit WorldImuEnvironment(const World& world) : world_(world) {}
+  Eigen::Matrix3d c_bn() const override { return world_.c_bn(); }
+  double air_temp_c() const override { return world_.air_temp_c(); }
+  bool imu_powered() const override { return world_.imu_powered(); }
+
+ private:
+  const World& world_;
+};
+
+/// The world's constants for a bench config: the relay output that powers the IMU.
+WorldConfig world_config(const config::BenchConfig& bench);
+
+/// Starts the Modbus simulator of one configured device (its endpoint; TCP port 0: a free one),
+/// serving its profile from the world: what `bench devsim` and the in-process bench run.
+std::unique_ptr<ModbusServer> start_device_server(const config::DeviceConfig& device, World& world,
+                                                  Clock& clock);
+
+/// The simulated IMU of an in-process bench (bench config `imu` and `simulation`).
+struct SimulatedImuOptions {
+  double rate_hz = 200.0;
+  can::ImuFraming framing;
+  std::uint64_t seed = 1;
+  ImuErrorModel model;
+};
+
+/// A whole simulated bench in the bench's own process: the world, its Modbus servers on
+/// loopback (the drivers talk to them as to real devices), and the simulated IMU on one end of
+/// an in-host CAN socket pair whose other end the bench reads, all on a VirtualClock.
+///
+/// The clock's step advances the world and the IMU, in slices of at most `slice` while the IMU
+/// is powered (so that a slice's frames fit the socket pair's buffer), and returns only when
+/// the bench has received every frame sent: a consumer that falls behind slows the simulation
+/// down, and never loses a frame for speed. Results therefore depend neither on the machine's
+/// speed nor on the clock's pace.
+class SimulatedBench {
+ public:
+  /// Starts the servers of every device in `bench` (endpoints with port 0 get free ports).
+  /// \throws std::system_error when a port cannot be opened.
+  SimulatedBench(const config::BenchConfig& bench, const SimulatedImuOptions& imu,
+                 double max_speed = 0.0);
+  ~SimulatedBench();
+  SimulatedBench(const SimulatedBench&) = delete;
+  SimulatedBench& operator=(const SimulatedBench&) = delete;
+
+  /// The bench's clock.
+  VirtualClock& clock() noexcept { return clock_; }
+  /// The bench config with the simulators' real addresses in place of port 0.
+  const config::BenchConfig& config() const noexcept { return config_; }
+  /// The bench's end of the IMU's CAN link; its frames arrive on the simulation's io thread.
+  can::Transport& imu_link() noexcept { return *pair_.b; }
+  /// How many IMU frames the bench has received so far (from its IMU source): each clock step
+  /// waits until the count reaches the frames sent.
+  void set_delivery_counter(std::function<std::uint64_t()> received);
+
+  /// The truth, and fault injection, for tests.
+  World& world() noexcept { return world_; }
+  SimulatedCanImu& imu() noexcept { return *imu_; }
+  /// The Modbus server of a device by its config name, or nullptr.
+  ModbusServer* server(const std::string& device) noexcept;
+  /// Steps that gave up waiting for their frames to be received (a stalled consumer).
+  std::uint64_t delivery_timeouts() const noexcept { return delivery_timeouts_; }
+
+ private:
+  Clock::time_point step(Clock::time_point from, Clock::time_point to);
+  void wait_delivered();
+
+  World world_;
+  VirtualClock clock_;
+  WorldImuEnvironment senses_;
+  config::BenchConfig config_;
+  std::vector<std::unique_ptr<ModbusServer>> servers_;
+  asio::io_context io_;
+  asio::executor_work_guard<asio::io_context::executor_type> guard_;
+  can::SeqpacketTransport::Pair pair_;
+  std::unique_ptr<SimulatedCanImu> imu_;
+  std::function<std::uint64_t()> received_;
+  std::uint64_t delivery_timeouts_ = 0;
+  std::thread io_thread_;
+};
+
+}  // namespace devices::sim

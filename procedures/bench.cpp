@@ -1,0 +1,206 @@
+#include "procedures/bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "alignment/units.hpp"
+#include "devices/status.hpp"
+
+namespace procedures {
+namespace {
+
+// How often a waiting bench drains the IMU and reads its devices (bench clock). Below half the
+// turntable's watchdog (2 s on the shipped benches), and 200 samples of queue at 200 Hz.
+constexpr double monitor_interval_s = 0.5;
+
+devices::Clock::duration bench_seconds(double s) {
+  return std::chrono::duration_cast<devices::Clock::duration>(std::chrono::duration<double>(s));
+}
+
+double seconds(devices::Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+}  // namespace
+
+Bench::Bench(const devices::config::BenchConfig& config, devices::Clock& clock,
+             devices::Turntable* turntable, devices::Chamber* chamber, devices::PowerSwitch* power,
+             devices::ImuSource& imu)
+    : config_(config),
+      clock_(clock),
+      turntable_(turntable),
+      chamber_(chamber),
+      power_(power),
+      imu_(imu) {}
+
+void Bench::start() {
+  if (turntable_ != nullptr && turntable_->lifecycle() != devices::Lifecycle::active) {
+    if (turntable_->lifecycle() != devices::Lifecycle::connected) turntable_->connect();
+    turntable_->activate();
+  }
+  if (chamber_ != nullptr && chamber_->lifecycle() != devices::Lifecycle::active) {
+    if (chamber_->lifecycle() != devices::Lifecycle::connected) chamber_->connect();
+    chamber_->activate();
+  }
+  if (power_ != nullptr && power_->lifecycle() != devices::Lifecycle::active) {
+    if (power_->lifecycle() != devices::Lifecycle::connected) power_->connect();
+    power_->activate();
+    imu_on_ = power_->read().feedback_on;
+  }
+}
+
+void Bench::safe_stop() noexcept {
+  if (turntable_ != nullptr) turntable_->safe_stop();
+  if (chamber_ != nullptr) chamber_->safe_stop();
+  if (power_ != nullptr) power_->safe_stop();
+}
+
+void Bench::set_sink(SampleSink sink) {
+  sink_ = std::move(sink);
+}
+
+void Bench::set_monitor(std::function<void()> monitor) {
+  monitor_ = std::move(monitor);
+}
+
+void Bench::pump() {
+  buffer_.clear();
+  imu_.take(buffer_);
+  if (!buffer_.empty()) {
+    if (awaiting_first_sample_) {
+      power_on_temp_c_ = buffer_.front().temp_c;
+      awaiting_first_sample_ = false;
+    }
+    delivered_ += buffer_.size();
+    if (sink_) sink_(buffer_);
+  }
+  if (turntable_ != nullptr && turntable_->lifecycle() == devices::Lifecycle::active) {
+    turntable_state_ = turntable_->read();
+  }
+  if (monitor_) monitor_();
+}
+
+void Bench::hold(double seconds_to_wait) {
+  const devices::Clock::time_point end = clock_.now() + bench_seconds(seconds_to_wait);
+  const devices::Clock::duration step = bench_seconds(monitor_interval_s);
+  for (devices::Clock::time_point t = clock_.now(); t < end; t = clock_.now()) {
+    clock_.sleep_until(std::min(end, t + step));
+    pump();
+  }
+}
+
+void Bench::await(devices::Status status, double timeout_s, const std::string& what) {
+  const devices::Clock::time_point deadline = clock_.now() + bench_seconds(timeout_s);
+  const devices::Clock::duration step = bench_seconds(monitor_interval_s);
+  while (!status.done()) {
+    if (clock_.now() >= deadline) {
+      throw devices::DeviceError(devices::StatusErrc::timed_out, what,
+                                 what + ": not done within " + std::to_string(timeout_s) + " s");
+    }
+    clock_.sleep_for(step);
+    pump();
+  }
+  if (status.error()) {
+    throw devices::DeviceError(status.error(), what, what + " failed");
+  }
+}
+
+void Bench::set_chamber(double set_point_c, bool wait_stable) {
+  if (chamber_ == nullptr) return;
+  const double distance = std::abs(set_point_c - chamber_->read().air_temp_c);
+  const devices::ChamberLimits& limits = config_.chamber_limits;
+  devices::Status status = chamber_->set_point(set_point_c);
+  if (!wait_stable) return;
+  // The ramp limit is the fastest the controller may go; a real chamber may be slower near its
+  // ends, so the wait allows twice the ramp time plus an hour before calling it a fault.
+  const double ramp_s = distance / (limits.max_ramp_c_per_min / 60.0);
+  await(std::move(status), 2.0 * ramp_s + seconds(limits.stable_time) + 3600.0,
+        "chamber: reaching " + std::to_string(set_point_c) + " C");
+}
+
+void Bench::move_to(const Position& position) {
+  if (turntable_ == nullptr) return;
+  if (turntable_->lifecycle() != devices::Lifecycle::active) turntable_->activate();
+  const devices::AxisValues target{position.outer_rad, position.middle_rad, position.inner_rad};
+  // Each axis' move takes at most half a turn at its rate limit, plus the acceleration
+  // phases, plus the settle time: the wait allows twice the slowest axis and a minute.
+  double slowest = 0.0;
+  for (const devices::AxisLimits& axis : config_.turntable_limits.axes) {
+    const double move = alignment::pi / axis.max_rate + 2.0 * axis.max_rate / axis.max_accel;
+    slowest = std::max(slowest, move + seconds(axis.settle_time));
+  }
+  await(turntable_->move_to(target), 2.0 * slowest + 60.0, "turntable: moving");
+  turntable_state_ = turntable_->read();
+}
+
+void Bench::rest_turntable() {
+  if (turntable_ != nullptr && turntable_->lifecycle() == devices::Lifecycle::active) {
+    turntable_->deactivate();
+  }
+}
+
+void Bench::set_imu_power(bool on) {
+  if (power_ == nullptr) return;
+  // The stream restarts before the power comes on, so that no sample of the new power-on meets
+  // the decoder's state of the last one.
+  if (on && !imu_on_) {
+    imu_.restart();
+    power_on_temp_c_ = std::numeric_limits<double>::quiet_NaN();
+    awaiting_first_sample_ = true;
+  }
+  await(power_->set(on), 10.0, on ? "power: switching the IMU on" : "power: switching the IMU off");
+  imu_on_ = on;
+}
+
+void Bench::collect(std::size_t count, double stall_s) {
+  delivered_ = 0;
+  double last_progress_s = now_s();
+  std::size_t last_count = 0;
+  while (delivered_ < count) {
+    clock_.sleep_for(bench_seconds(monitor_interval_s));
+    pump();
+    if (delivered_ != last_count) {
+      last_count = delivered_;
+      last_progress_s = now_s();
+    } else if (now_s() - last_progress_s > stall_s) {
+      throw ImuStreamError("imu: no sample for " + std::to_string(stall_s) + " s (" +
+                           std::to_string(delivered_) + " of " + std::to_string(count) +
+                           " received)");
+    }
+  }
+}
+
+devices::TurntableState Bench::turntable_state() {
+  if (!turntable_state_ && turntable_ != nullptr) turntable_state_ = turntable_->read();
+  return turntable_state_.value_or(devices::TurntableState{});
+}
+
+double Bench::chamber_air_c() {
+  return chamber_ != nullptr ? chamber_->read().air_temp_c : std::nan("");
+}
+
+Recording::Recording(Bench& bench, const std::filesystem::path& file, Bench::SampleSink sink)
+    : bench_(bench) {
+  bench_.imu().start_recording(file);
+  bench_.set_sink(std::move(sink));
+}
+
+Recording::~Recording() {
+  if (finished_) return;
+  bench_.set_sink({});
+  try {
+    bench_.imu().stop_recording();
+  } catch (const std::exception&) {
+    // Already unwinding from the error that matters; the log's own error cannot be reported.
+  }
+}
+
+void Recording::finish() {
+  finished_ = true;
+  bench_.set_sink({});
+  bench_.imu().stop_recording();
+}
+
+}  // namespace procedures

@@ -1,0 +1,130 @@
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "alignment/earth.hpp"
+#include "alignment/imu_sample.hpp"
+#include "devices/chamber.hpp"
+#include "devices/clock.hpp"
+#include "devices/config/bench_config.hpp"
+#include "devices/imu_source.hpp"
+#include "devices/power_switch.hpp"
+#include "devices/turntable.hpp"
+#include "procedures/campaign.hpp"
+
+namespace procedures {
+
+/// The devices a campaign runs on, and the operations its steps are made of.
+///
+/// Every wait keeps the bench alive: it drains the IMU into the current sample sink (so the
+/// source's queue never overflows and every sample of a window is seen), reads the turntable
+/// (whose driver writes the heartbeat the controller's watchdog needs) and the chamber, once
+/// per monitor interval of the bench clock. Device failures throw devices::DeviceError;
+/// the IMU stream stopping throws ImuStreamError.
+class Bench {
+ public:
+  /// Receives the IMU's samples while the bench waits.
+  using SampleSink = std::function<void(std::span<const alignment::ImuSample>)>;
+
+  /// The devices must outlive the Bench; any of the three Modbus devices may be absent.
+  Bench(const devices::config::BenchConfig& config, devices::Clock& clock,
+        devices::Turntable* turntable, devices::Chamber* chamber, devices::PowerSwitch* power,
+        devices::ImuSource& imu);
+
+  const devices::config::BenchConfig& config() const noexcept { return config_; }
+  alignment::Site site() const noexcept { return {config_.latitude_rad, config_.height_m}; }
+  devices::Clock& clock() noexcept { return clock_; }
+  devices::ImuSource& imu() noexcept { return imu_; }
+  /// Bench clock time [s].
+  double now_s() const { return clock_.seconds(); }
+
+  /// Connects and activates every device.
+  void start();
+  /// Makes every device safe and leaves it connected; never throws.
+  void safe_stop() noexcept;
+
+  /// Where the IMU's samples go from now on (empty: drained and dropped).
+  void set_sink(SampleSink sink);
+  /// Called at every monitor interval of every wait (progress displays, stop requests: what
+  /// it throws ends the wait).
+  void set_monitor(std::function<void()> monitor);
+
+  /// Waits `seconds` of bench time, keeping the bench alive.
+  void hold(double seconds);
+  /// Sets the chamber; with `wait_stable`, waits until the air is stable in the bench's band
+  /// for the bench's time. The wait's limit comes from the distance and the ramp limit.
+  void set_chamber(double set_point_c, bool wait_stable);
+  /// Moves the turntable to a position and waits until it has settled there (activating it
+  /// first if needed).
+  void move_to(const Position& position);
+  /// Switches the turntable's servos off (long soaks: no motor heat, nothing to watch).
+  void rest_turntable();
+  /// Switches the IMU's power and waits for the feedback. Switching on restarts the stream
+  /// (its counter starts again); the next sample is the first after power-on.
+  void set_imu_power(bool on);
+  /// Whether the IMU was last switched on.
+  bool imu_powered() const noexcept { return imu_on_; }
+  /// The sensor temperature of the first sample after the last power-on [deg C]; NaN before
+  /// it came, or when the bench did not switch the IMU on itself.
+  double power_on_temp_c() const noexcept { return power_on_temp_c_; }
+  /// Keeps the bench alive until `count` samples reached the sink since the call, or throws
+  /// ImuStreamError when no sample came for `stall_s` of bench time.
+  void collect(std::size_t count, double stall_s = 10.0);
+
+  /// The last turntable reading (read now if there is none).
+  devices::TurntableState turntable_state();
+  /// The chamber's air temperature now [deg C]; NaN on a bench without a chamber.
+  double chamber_air_c();
+
+ private:
+  void pump();
+  void await(devices::Status status, double timeout_s, const std::string& what);
+
+  devices::config::BenchConfig config_;
+  devices::Clock& clock_;
+  devices::Turntable* turntable_;
+  devices::Chamber* chamber_;
+  devices::PowerSwitch* power_;
+  devices::ImuSource& imu_;
+  SampleSink sink_;
+  std::function<void()> monitor_;
+  std::vector<alignment::ImuSample> buffer_;
+  std::size_t delivered_ = 0;  // samples given to the sink since the last collect()
+  bool imu_on_ = false;
+  double power_on_temp_c_ = std::numeric_limits<double>::quiet_NaN();
+  bool awaiting_first_sample_ = false;
+  std::optional<devices::TurntableState> turntable_state_;
+};
+
+/// A raw recording of the IMU with a sink for its samples, from construction to finish(): the
+/// candump log of a trial's window or a calibration record. Destroyed unfinished (an error),
+/// it still closes the log, fsync'd, so the interrupted record's data is kept.
+class Recording {
+ public:
+  /// Starts recording to `file` and feeds the samples to `sink`.
+  Recording(Bench& bench, const std::filesystem::path& file, Bench::SampleSink sink);
+  ~Recording();
+  Recording(const Recording&) = delete;
+  Recording& operator=(const Recording&) = delete;
+  /// Stops: the sink is removed and the log closed. \throws std::system_error on an I/O error.
+  void finish();
+
+ private:
+  Bench& bench_;
+  bool finished_ = false;
+};
+
+/// The IMU stream stopped: no sample for longer than a wait allows.
+class ImuStreamError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace procedures

@@ -1,0 +1,186 @@
+#include "procedures/calibration.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "alignment/attitude.hpp"
+#include "alignment/earth.hpp"
+#include "procedures/trial.hpp"
+
+namespace procedures {
+namespace {
+
+// Feeds one record's samples into its bins: the error against the specific force the IMU must
+// sense at rest at its attitude, less the `known` compensation (whose slope part, if any, runs
+// from the bench's last power-on).
+class RecordBins {
+ public:
+  RecordBins(const Bench& bench, alignment::CalibrationArgument argument,
+             const Eigen::Vector3d& specific_force_b, const alignment::AccelCompensation& known)
+      : bench_(bench),
+        bins_(argument),
+        specific_force_b_(specific_force_b),
+        known_(known),
+        interval_s_(1.0 / bench.config().imu.rate_hz) {}
+
+  Bench::SampleSink sink() {
+    return [this](std::span<const alignment::ImuSample> samples) {
+      if (bins_.add(samples, interval_s_, specific_force_b_, known_, bench_.power_on_temp_c()) !=
+          alignment::Status::ok) {
+        ++refused_;
+      }
+    };
+  }
+
+  /// The bins as stored points of record `record`.
+  std::vector<CalibrationPoint> points(std::size_t record) const {
+    std::vector<CalibrationPoint> out;
+    for (const auto& [key, bin] : bins_.bins()) {
+      const auto n = static_cast<double>(bin.count);
+      CalibrationPoint p;
+      p.record = record;
+      p.argument_c = bin.argument_sum / n;
+      for (Eigen::Index axis = 0; axis < 3; ++axis)
+        p.bias[axis] = bin.error_sum(axis) / n;
+      p.samples = bin.count;
+      out.push_back(p);
+    }
+    return out;
+  }
+
+  std::size_t refused() const noexcept { return refused_; }
+
+ private:
+  const Bench& bench_;
+  alignment::BiasBins bins_;
+  Eigen::Vector3d specific_force_b_;
+  alignment::AccelCompensation known_;
+  double interval_s_;
+  std::size_t refused_ = 0;
+};
+
+alignment::BiasBins restore(alignment::CalibrationArgument argument,
+                            const std::vector<CalibrationPoint>& points) {
+  alignment::BiasBins bins(argument);
+  for (const CalibrationPoint& p : points) {
+    alignment::BiasBins::Bin b;
+    b.count = p.samples;
+    const auto n = static_cast<double>(p.samples);
+    b.argument_sum = p.argument_c * n;
+    b.error_sum = Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]) * n;
+    bins.add_bin(b);
+  }
+  return bins;
+}
+
+bool done(const CalibrationRecords& records, std::size_t record) {
+  for (const CalibrationPoint& p : records.done) {
+    if (p.record == record) return true;
+  }
+  return false;
+}
+
+// What the IMU must sense at rest at the table's attitude: C_n^b g^n.
+Eigen::Vector3d specific_force_b(Bench& bench) {
+  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(attitude_of(bench.turntable_state()));
+  return c_bn.transpose() * alignment::static_specific_force_n(bench.site());
+}
+
+// Commits a record's points, keeping them for the fit.
+void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t record) {
+  std::vector<CalibrationPoint> points = bins.points(record);
+  if (bins.refused() > 0) {
+    throw std::runtime_error("calibration record " + std::to_string(record) + ": " +
+                             std::to_string(bins.refused()) +
+                             " batches of samples were not finite");
+  }
+  records.commit(record, points);
+  records.done.insert(records.done.end(), points.begin(), points.end());
+}
+
+}  // namespace
+
+std::size_t record_count(const TemperatureCalibrationStep& step) noexcept {
+  return step.profile_c.size();
+}
+
+std::size_t record_count(const SlopeCalibrationStep& step) noexcept {
+  return step.temperatures_c.size() * step.starts_per_temperature;
+}
+
+CoefficientSet coefficient_set(const alignment::AxisFits& fits, CoefficientKind kind,
+                               const std::string& imu_serial, const std::string& step_name) {
+  CoefficientSet set;
+  set.imu_serial = imu_serial;
+  set.kind = kind;
+  set.source = "step " + step_name;
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    if (fits.axes[axis].status != alignment::Status::ok) {
+      throw std::runtime_error(
+          step_name + ": the " + std::string(1, static_cast<char>('x' + axis)) +
+          " axis fit failed: " + std::string(alignment::describe(fits.axes[axis].status)));
+    }
+    set.axes.push_back({axis, fits.axes[axis].cubic});
+  }
+  return set;
+}
+
+CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationStep& step,
+                                     CalibrationRecords& records) {
+  bool prepared = false;
+  for (std::size_t record = 0; record < record_count(step); ++record) {
+    if (done(records, record)) continue;
+    if (!prepared) {
+      // Level, powered and warm, at the set point this record ramps from: the start of the
+      // profile, or where an interrupted profile stopped.
+      bench.move_to(step.position);
+      bench.set_sink({});
+      bench.set_imu_power(true);
+      bench.set_chamber(record == 0 ? step.ambient_c : step.profile_c[record - 1], true);
+      bench.hold(step.preheat_s);
+      prepared = true;
+    }
+    RecordBins bins(bench, alignment::CalibrationArgument::temperature, specific_force_b(bench),
+                    {});
+    Recording rec(bench, records.recording(record), bins.sink());
+    bench.set_chamber(step.profile_c[record], true);
+    bench.hold(step.dwell_s);
+    rec.finish();
+    commit(records, bins, record);
+  }
+  const alignment::BiasBins all =
+      restore(alignment::CalibrationArgument::temperature, records.done);
+  return coefficient_set(all.fit(), CoefficientKind::temperature, bench.config().imu.serial,
+                         step.name);
+}
+
+CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
+                               const alignment::AccelCompensation& temperature,
+                               CalibrationRecords& records) {
+  alignment::AccelCompensation known;
+  known.temperature = temperature.temperature;
+  for (std::size_t record = 0; record < record_count(step); ++record) {
+    if (done(records, record)) continue;
+    // A cold start at this record's chamber temperature: unpowered and soaked, then recorded
+    // from power-on through the warm-up.
+    bench.set_imu_power(false);
+    bench.set_chamber(step.temperatures_c[record / step.starts_per_temperature], true);
+    bench.move_to(step.position);
+    bench.rest_turntable();
+    bench.hold(step.cold_soak_s);
+    bench.move_to(step.position);
+    RecordBins bins(bench, alignment::CalibrationArgument::temperature_rise,
+                    specific_force_b(bench), known);
+    Recording rec(bench, records.recording(record), bins.sink());
+    bench.set_imu_power(true);
+    bench.collect(window_samples(step.record_s, bench.config().imu.rate_hz));
+    rec.finish();
+    commit(records, bins, record);
+  }
+  const alignment::BiasBins all =
+      restore(alignment::CalibrationArgument::temperature_rise, records.done);
+  return coefficient_set(all.fit(), CoefficientKind::slope, bench.config().imu.serial, step.name);
+}
+
+}  // namespace procedures

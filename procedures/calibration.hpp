@@ -1,0 +1,50 @@
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+#include "alignment/compensation.hpp"
+#include "procedures/bench.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/records.hpp"
+#include "procedures/store.hpp"
+
+/// The accelerometer calibrations: eq. 15 from a chamber profile, eq. 16 from cold starts. Each
+/// is a sequence of records (a segment of the profile, a cold start) whose binned errors are
+/// committed one by one, so an interrupted calibration resumes at its first missing record.
+namespace procedures {
+
+/// What a calibration step needs from its runner.
+struct CalibrationRecords {
+  /// The bin means of the records already committed (a resumed step), any order.
+  std::vector<CalibrationPoint> done;
+  /// The raw recording's file of a record.
+  std::function<std::filesystem::path(std::size_t record)> recording;
+  /// Commits one record's bin means (called once per record, in order).
+  std::function<void(std::size_t record, const std::vector<CalibrationPoint>& points)> commit;
+};
+
+/// Records in a calibration step: one per profile set point, or one per cold start.
+std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;
+std::size_t record_count(const SlopeCalibrationStep& step) noexcept;
+
+/// Runs the records of an eq. 15 calibration not yet done and fits the cubics from all of them.
+/// \throws std::runtime_error when a fit fails (too narrow a temperature range, bad data).
+CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationStep& step,
+                                     CalibrationRecords& records);
+
+/// Runs the cold starts of an eq. 16 calibration not yet done and fits the cubics of the error
+/// left after `temperature` (eq. 15) against the temperature rise since power-on.
+/// \throws std::runtime_error when a fit fails.
+CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
+                               const alignment::AccelCompensation& temperature,
+                               CalibrationRecords& records);
+
+/// The coefficient set of a fit (the IMU's serial, the kind, the three axes).
+/// \throws std::runtime_error naming the step and the axis when a fit failed.
+CoefficientSet coefficient_set(const alignment::AxisFits& fits, CoefficientKind kind,
+                               const std::string& imu_serial, const std::string& step_name);
+
+}  // namespace procedures

@@ -1,0 +1,51 @@
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <vector>
+
+#include "alignment/attitude.hpp"
+#include "alignment/compensation.hpp"
+#include "alignment/earth.hpp"
+#include "alignment/imu_sample.hpp"
+#include "procedures/bench.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/records.hpp"
+
+/// One alignment trial: bring the IMU to its start (cold or warm), record the alignment window,
+/// align it once per compensation set.
+namespace procedures {
+
+/// Aligns one recorded window once per compensation set, each from its own copy of the raw
+/// samples. A set whose coefficients are missing gives an ERROR record naming them.
+std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> samples,
+                                          const alignment::Site& site,
+                                          const AlignSettings& settings,
+                                          std::span<const CompensationSet> sets,
+                                          const alignment::AccelCompensation& coefficients,
+                                          double power_on_temp_c, const alignment::Euler& truth);
+
+/// The IMU's attitude on the table (the mounting convention of docs/device-profiles.md) from
+/// the turntable's encoder angles.
+alignment::Euler attitude_of(const devices::TurntableState& table);
+
+/// Brings the IMU to the series' start at trial `trial_index`'s position, records the window
+/// to `recording` (a candump log) and aligns it. Device faults and a stopped IMU stream throw;
+/// a window with losses beyond the bench's limit comes back as outcome ERROR (to be repeated).
+TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t trial_index,
+                             const std::filesystem::path& recording,
+                             const alignment::AccelCompensation& coefficients);
+
+/// Records one window at the bench's current state and aligns it: what a series trial does
+/// after its start, and what an `align` step is. With `power_on`, the window starts at
+/// power-on: the recording starts first, then the IMU is switched on.
+TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
+                             std::span<const CompensationSet> sets, const Position& position,
+                             const std::filesystem::path& recording,
+                             const alignment::AccelCompensation& coefficients, bool power_on);
+
+/// Samples in a window of `duration_s` at `rate_hz`, both ends included.
+std::size_t window_samples(double duration_s, double rate_hz);
+
+}  // namespace procedures
