@@ -1,0 +1,515 @@
+#include "procedures/campaign.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <initializer_list>
+#include <map>
+#include <numbers>
+#include <string_view>
+#include <system_error>
+#include <utility>
+
+#include "devices/config/yaml_node.hpp"
+#include "devices/limits.hpp"
+
+// The file format is docs/campaigns.md; every fault names the file, line and key through
+// YamlNode::fail().
+namespace procedures {
+namespace {
+
+namespace fs = std::filesystem;
+using devices::Axis;
+using devices::config::BenchConfig;
+using devices::config::YamlNode;
+
+constexpr double deg = std::numbers::pi / 180.0;
+
+// The longest single wait a step may ask for. The paper's longest is a 4 h cold soak; a week is
+// beyond any plan, so a longer value is a slip of units (minutes written as seconds...).
+constexpr double max_wait_s = 7.0 * 86400.0;
+
+// An alignment window shorter than a minute leaves the Kalman filter nothing to converge on after
+// the coarse part; one longer than an hour is no longer an initial alignment.
+constexpr double min_align_s = 60.0;
+constexpr double max_align_s = 3600.0;
+
+constexpr std::array<Start, 2> starts{Start::cold, Start::warm};
+constexpr std::array<CompensationSet, 3> compensation_sets{
+    CompensationSet::none, CompensationSet::temperature, CompensationSet::temperature_slope};
+
+/// Whether `file` is a regular file; a path that cannot be examined is none.
+bool is_file(const fs::path& file) {
+  std::error_code ec;
+  return fs::is_regular_file(file, ec);
+}
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+/// The value of `n` among `values`, matched by their to_string() names (one spelling for the
+/// files, the store and the reports).
+template <class Enum, std::size_t count>
+Enum enum_of(const YamlNode& n, const std::array<Enum, count>& values) {
+  const std::string text = n.as_string();
+  std::string known;
+  for (const Enum v : values) {
+    if (text == to_string(v)) return v;
+    known += (known.empty() ? "" : ", ") + std::string(to_string(v));
+  }
+  n.fail("'" + text + "' is not one of " + known);
+}
+
+/// A campaign or step name: it keys the stored records and is typed on command lines, so it is
+/// kept to characters that need no quoting.
+std::string name_of(const YamlNode& n) {
+  std::string name = n.as_string();
+  const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
+  });
+  if (!plain) n.fail("'" + name + "' is not a name (letters, digits, '-', '_' and '.' only)");
+  return name;
+}
+
+/// A duration [s]: finite, positive (or zero where `zero_ok`), at most max_wait_s.
+double seconds_of(const YamlNode& n, bool zero_ok) {
+  const double v = n.as_double();
+  if (v < 0.0 || (v == 0.0 && !zero_ok)) {
+    n.fail(fmt(v) + " s is not a " + (zero_ok ? "non-negative" : "positive") + " duration");
+  }
+  if (v > max_wait_s) n.fail(fmt(v) + " s is longer than " + fmt(max_wait_s) + " s (7 days)");
+  return v;
+}
+
+/// The optional duration `key` of `map`, or `fallback`.
+double seconds_or(const YamlNode& map, std::string_view key, double fallback,
+                  bool zero_ok = false) {
+  const auto n = map.optional(key);
+  return n ? seconds_of(*n, zero_ok) : fallback;
+}
+
+/// The devices a step may need from the bench config.
+enum class Device { chamber, turntable, power };
+
+/// Refuses a step (reported at `at`) that needs a device the bench config does not have: it would
+/// otherwise fail in the middle of the night instead of at submission.
+void require(const YamlNode& at, const std::string& what, std::initializer_list<Device> devices,
+             const BenchConfig& bench) {
+  for (const Device d : devices) {
+    const bool present = d == Device::chamber     ? bench.chamber.has_value()
+                         : d == Device::turntable ? bench.turntable.has_value()
+                                                  : bench.power.has_value();
+    const char* name = d == Device::chamber     ? "chamber"
+                       : d == Device::turntable ? "turntable"
+                                                : "IMU power switch (devices.power)";
+    if (!present) {
+      at.fail(what + " needs the " + name + ", and the bench config " + bench.file + " has none");
+    }
+  }
+}
+
+/// `temp_c` checked against the chamber's set point range; a fault is reported at `at` (the value,
+/// or the step whose default it is, with `context` saying so).
+double checked_set_point(const YamlNode& at, double temp_c, const BenchConfig& bench,
+                         const std::string& context) {
+  try {
+    devices::check_set_point(bench.chamber_limits, temp_c);
+  } catch (const devices::LimitError& e) {
+    at.fail(context + e.what());
+  }
+  return temp_c;
+}
+
+/// The optional set point `key` of `step` [deg C], or its checked `fallback`.
+double set_point_or(const YamlNode& step, std::string_view key, double fallback,
+                    const BenchConfig& bench) {
+  if (const auto n = step.optional(key)) return checked_set_point(*n, n->as_double(), bench, "");
+  return checked_set_point(step, fallback, bench, "default " + std::string(key) + ": ");
+}
+
+/// The optional list of set points `key` of `step` [deg C] (at least one), or `fallback`.
+std::vector<double> set_points_or(const YamlNode& step, std::string_view key,
+                                  std::vector<double> fallback, const BenchConfig& bench) {
+  const auto list = step.optional(key);
+  if (!list) {
+    for (const double t : fallback)
+      checked_set_point(step, t, bench, "default " + std::string(key) + ": ");
+    return fallback;
+  }
+  std::vector<double> out;
+  for (const YamlNode& item : list->items())
+    out.push_back(checked_set_point(item, item.as_double(), bench, ""));
+  if (out.empty()) list->fail("needs at least one set point");
+  return out;
+}
+
+/// `angle_rad` checked against the axis' range (any finite angle on a continuous axis); a fault
+/// is reported at `at`. The angle is kept as written: the driver wraps it when it sends it.
+double checked_angle(const YamlNode& at, Axis axis, double angle_rad, const BenchConfig& bench) {
+  try {
+    devices::check_angle(bench.turntable_limits, axis, angle_rad);
+  } catch (const devices::LimitError& e) {
+    at.fail(e.what());
+  }
+  return angle_rad;
+}
+
+/// A `position` map (axes absent: 0), or level when `map` is absent; faults of a default are
+/// reported at `owner`.
+Position position_of(const std::optional<YamlNode>& map, const YamlNode& owner,
+                     const BenchConfig& bench) {
+  if (map) map->allow_only({"outer_deg", "middle_deg", "inner_deg"});
+  const std::array<std::pair<const char*, double Position::*>, devices::axis_count> axes{{
+      {"outer_deg", &Position::outer_rad},
+      {"middle_deg", &Position::middle_rad},
+      {"inner_deg", &Position::inner_rad},
+  }};
+  Position p;
+  for (std::size_t i = 0; i < axes.size(); ++i) {
+    const auto value = map ? map->optional(axes[i].first) : std::nullopt;
+    const YamlNode& at = value ? *value : map ? *map : owner;
+    p.*axes[i].second =
+        checked_angle(at, static_cast<Axis>(i), value ? value->as_double() * deg : 0.0, bench);
+  }
+  return p;
+}
+
+/// A series' positions: exactly one of `position`, `positions` or `full_circle`.
+std::vector<Position> positions_of(const YamlNode& step, const BenchConfig& bench) {
+  const std::array<std::optional<YamlNode>, 3> given{
+      step.optional("position"), step.optional("positions"), step.optional("full_circle")};
+  const std::optional<YamlNode>* chosen = nullptr;
+  for (const auto& n : given) {
+    if (!n) continue;
+    if (chosen != nullptr) n->fail("give only one of position, positions or full_circle");
+    chosen = &n;
+  }
+  if (chosen == nullptr) step.fail("missing key: one of position, positions or full_circle");
+  if (given[0]) return {position_of(given[0], step, bench)};
+  std::vector<Position> out;
+  if (given[1]) {
+    for (const YamlNode& item : given[1]->items())
+      out.push_back(position_of(item, step, bench));
+    if (out.empty()) given[1]->fail("needs at least one position");
+    return out;
+  }
+  // full_circle: the outer (heading) axis at 0, step, ..., 360 - step deg, the others level.
+  const YamlNode& circle = *given[2];
+  circle.allow_only({"step_deg"});
+  const YamlNode step_deg = circle["step_deg"];
+  const double step_size = step_deg.as_double();
+  if (!(step_size > 0.0 && step_size <= 180.0)) {
+    step_deg.fail(fmt(step_size) + " deg is outside (0, 180] deg");
+  }
+  const double count_exact = 360.0 / step_size;
+  const auto n = static_cast<std::size_t>(std::lround(count_exact));
+  // Relative rounding of the division only; a step that does not divide 360 deg would leave the
+  // circle unevenly sampled.
+  if (std::fabs(count_exact - static_cast<double>(n)) > 1e-9 * count_exact) {
+    step_deg.fail(fmt(step_size) + " deg does not divide 360 deg");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    Position p;
+    p.outer_rad =
+        checked_angle(circle, Axis::outer, static_cast<double>(i) * step_size * deg, bench);
+    p.middle_rad = checked_angle(circle, Axis::middle, 0.0, bench);
+    p.inner_rad = checked_angle(circle, Axis::inner, 0.0, bench);
+    out.push_back(p);
+  }
+  return out;
+}
+
+/// The optional `align` map of `step`.
+AlignSettings align_of(const YamlNode& step) {
+  AlignSettings a;
+  const auto n = step.optional("align");
+  if (!n) return a;
+  n->allow_only({"duration_s", "coarse_s"});
+  const auto duration = n->optional("duration_s");
+  if (duration) {
+    a.duration_s = duration->as_double();
+    if (a.duration_s < min_align_s || a.duration_s > max_align_s) {
+      duration->fail(fmt(a.duration_s) + " s is outside " + fmt(min_align_s) + ".." +
+                     fmt(max_align_s) + " s");
+    }
+  }
+  const auto coarse = n->optional("coarse_s");
+  if (coarse) a.coarse_s = coarse->as_double();
+  if (!(a.coarse_s > 0.0 && a.coarse_s < a.duration_s)) {
+    (coarse     ? *coarse
+     : duration ? *duration
+                : *n)
+        .fail("coarse_s " + fmt(a.coarse_s) + " s must be positive and below duration_s " +
+              fmt(a.duration_s) + " s (the fine alignment needs the rest)");
+  }
+  return a;
+}
+
+/// The optional `compensation` list of `step`: at least one set, none twice.
+std::vector<CompensationSet> compensation_of(const YamlNode& step,
+                                             std::vector<CompensationSet> fallback) {
+  const auto n = step.optional("compensation");
+  if (!n) return fallback;
+  std::vector<CompensationSet> out;
+  for (const YamlNode& item : n->items()) {
+    const CompensationSet set = enum_of(item, compensation_sets);
+    if (std::find(out.begin(), out.end(), set) != out.end()) {
+      item.fail(std::string("'") + to_string(set) + "' is listed twice");
+    }
+    out.push_back(set);
+  }
+  if (out.empty()) n->fail("needs at least one compensation set");
+  return out;
+}
+
+/// Refuses `key` in `step`, with `why`.
+void refuse(const YamlNode& step, std::string_view key, const std::string& why) {
+  if (const auto n = step.optional(key)) n->fail(why);
+}
+
+Step soak_of(const YamlNode& n, const BenchConfig& bench) {
+  n.allow_only({"kind", "name", "set_point_c", "imu_power", "wait_stable", "duration_s"});
+  SoakStep s;
+  s.name = name_of(n["name"]);
+  const auto wait = n.optional("wait_stable");
+  if (wait) s.wait_stable = wait->as_bool();
+  if (s.wait_stable) {
+    require(wait ? *wait : n["kind"], "waiting for a stable chamber (wait_stable, default true)",
+            {Device::chamber}, bench);
+  }
+  if (const auto t = n.optional("set_point_c")) {
+    require(*t, "a set point", {Device::chamber}, bench);
+    s.set_point_c = checked_set_point(*t, t->as_double(), bench, "");
+  }
+  if (const auto p = n.optional("imu_power")) {
+    require(*p, "switching the IMU", {Device::power}, bench);
+    s.imu_power = p->as_bool();
+  }
+  // A soak of 0 s is a plain "set and wait until stable".
+  s.duration_s = seconds_or(n, "duration_s", s.duration_s, true);
+  return s;
+}
+
+Step align_step_of(const YamlNode& n, const BenchConfig& bench) {
+  n.allow_only({"kind", "name", "position", "align", "compensation"});
+  require(n["kind"], "an align step", {Device::turntable}, bench);
+  AlignStep s;
+  s.name = name_of(n["name"]);
+  s.position = position_of(n.optional("position"), n, bench);
+  s.align = align_of(n);
+  s.compensation = compensation_of(n, s.compensation);
+  return s;
+}
+
+Step series_of(const YamlNode& n, const BenchConfig& bench) {
+  n.allow_only({"kind", "name", "table", "start", "position", "positions", "full_circle", "repeats",
+                "align", "compensation", "ambient_c", "cold_soak_s", "preheat_s", "restart_off_s"});
+  require(n["kind"], "a series", {Device::chamber, Device::turntable, Device::power}, bench);
+  SeriesStep s;
+  s.name = name_of(n["name"]);
+  s.table = s.name;
+  if (const auto t = n.optional("table")) {
+    s.table = t->as_string();
+    if (s.table.empty()) t->fail("a table needs a title");
+  }
+  s.start = enum_of(n["start"], starts);
+  s.positions = positions_of(n, bench);
+  if (const auto r = n.optional("repeats"))
+    s.repeats = static_cast<std::size_t>(r->as_int(1, 1000));
+  s.align = align_of(n);
+  s.compensation = compensation_of(n, s.compensation);
+  s.ambient_c = set_point_or(n, "ambient_c", s.ambient_c, bench);
+  // A key of the other start would be silently ignored, and its writer would believe it mattered.
+  if (s.start == Start::cold) {
+    refuse(n, "preheat_s", "a cold start has no preheat (the IMU is off until it aligns)");
+    refuse(n, "restart_off_s", "a cold start has no restart (the IMU is off until it aligns)");
+    s.cold_soak_s = seconds_or(n, "cold_soak_s", s.cold_soak_s);
+  } else {
+    refuse(n, "cold_soak_s", "a warm start has no unpowered soak");
+    s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s);
+    s.restart_off_s = seconds_or(n, "restart_off_s", s.restart_off_s);
+  }
+  return s;
+}
+
+Step temperature_calibration_of(const YamlNode& n, const BenchConfig& bench) {
+  n.allow_only({"kind", "name", "position", "ambient_c", "preheat_s", "profile_c", "dwell_s"});
+  require(n["kind"], "a temperature calibration",
+          {Device::chamber, Device::turntable, Device::power}, bench);
+  TemperatureCalibrationStep s;
+  s.name = name_of(n["name"]);
+  s.position = position_of(n.optional("position"), n, bench);
+  s.ambient_c = set_point_or(n, "ambient_c", s.ambient_c, bench);
+  s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s);
+  s.profile_c = set_points_or(n, "profile_c", s.profile_c, bench);
+  s.dwell_s = seconds_or(n, "dwell_s", s.dwell_s);
+  return s;
+}
+
+Step slope_calibration_of(const YamlNode& n, const BenchConfig& bench) {
+  n.allow_only({"kind", "name", "position", "temperatures_c", "starts_per_temperature",
+                "cold_soak_s", "record_s"});
+  require(n["kind"], "a slope calibration", {Device::chamber, Device::turntable, Device::power},
+          bench);
+  SlopeCalibrationStep s;
+  s.name = name_of(n["name"]);
+  s.position = position_of(n.optional("position"), n, bench);
+  s.temperatures_c = set_points_or(n, "temperatures_c", s.temperatures_c, bench);
+  if (const auto k = n.optional("starts_per_temperature")) {
+    s.starts_per_temperature = static_cast<std::size_t>(k->as_int(1, 100));
+  }
+  s.cold_soak_s = seconds_or(n, "cold_soak_s", s.cold_soak_s);
+  s.record_s = seconds_or(n, "record_s", s.record_s);
+  return s;
+}
+
+/// One `kind:` step.
+Step step_of(const YamlNode& n, const BenchConfig& bench) {
+  using Parse = Step (*)(const YamlNode&, const BenchConfig&);
+  // The kind names are step_kind()'s, so the files and the records cannot spell them apart.
+  const std::array<std::pair<Step, Parse>, std::variant_size_v<Step>> kinds{{
+      {SoakStep{}, soak_of},
+      {AlignStep{}, align_step_of},
+      {SeriesStep{}, series_of},
+      {TemperatureCalibrationStep{}, temperature_calibration_of},
+      {SlopeCalibrationStep{}, slope_calibration_of},
+  }};
+  const YamlNode kind = n["kind"];
+  const std::string text = kind.as_string();
+  std::string known;
+  for (const auto& [prototype, parse] : kinds) {
+    if (text == step_kind(prototype)) return parse(n, bench);
+    known += std::string(step_kind(prototype)) + ", ";
+  }
+  kind.fail("unknown step kind '" + text + "' (known: " + known + "or a step `include: FILE`)");
+}
+
+/// Reads campaign files: one per campaign, plus the files it includes and its calibrations.
+class Reader {
+ public:
+  explicit Reader(const BenchConfig& bench) : bench_(bench) {}
+
+  /// `file` as a campaign of its own, includes expanded and calibration files checked.
+  Campaign campaign(const fs::path& file) {
+    const YamlNode root = devices::config::load_yaml_file(file);
+    // No pop on a throw: the first fault ends the whole load.
+    chain_.push_back(file);
+    Campaign c;
+    c.file = file;
+    header(root, dir_of(file), c);
+    Names names;
+    expand(root, dir_of(file), c.steps, names);
+    chain_.pop_back();
+    return c;
+  }
+
+ private:
+  /// Step name -> "FILE:LINE" where it was first used.
+  using Names = std::map<std::string, std::string>;
+
+  static fs::path dir_of(const fs::path& file) {
+    return file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  }
+
+  /// Everything but the steps. An included file goes through here too, so it must be a valid
+  /// campaign of its own, although only its steps are used.
+  void header(const YamlNode& root, const fs::path& dir, Campaign& c) {
+    root.allow_only({"name", "description", "coefficients", "calibrations", "steps"});
+    c.name = name_of(root["name"]);
+    if (const auto d = root.optional("description")) c.description = d->as_string();
+    if (const auto k = root.optional("coefficients")) {
+      const fs::path file = (dir / k->as_string()).lexically_normal();
+      if (!is_file(file)) k->fail("no coefficients file " + file.string());
+      c.coefficients_file = file;
+    }
+    if (const auto cal = root.optional("calibrations")) {
+      cal->allow_only({"temperature", "slope"});
+      c.temperature_calibration = calibration<TemperatureCalibrationStep>(*cal, "temperature", dir);
+      c.slope_calibration = calibration<SlopeCalibrationStep>(*cal, "slope", dir);
+    }
+  }
+
+  /// The calibration campaign `key`, loaded now so that a fault in it is found before anything
+  /// moves, and refused unless it has a step of kind `Calibration`.
+  template <class Calibration>
+  std::optional<fs::path> calibration(const YamlNode& calibrations, std::string_view key,
+                                      const fs::path& dir) {
+    const auto n = calibrations.optional(key);
+    if (!n) return std::nullopt;
+    const fs::path file = next_file(*n, dir, "calibration");
+    const Campaign c = campaign(file);
+    const bool found = std::any_of(c.steps.begin(), c.steps.end(), [](const Step& s) {
+      return std::holds_alternative<Calibration>(s);
+    });
+    if (!found) {
+      n->fail(file.string() + " has no " + step_kind(Step(Calibration{})) + " step");
+    }
+    return file;
+  }
+
+  /// The campaign file named by `n`, relative to `dir`: it must exist and must not be one of the
+  /// files being read (`what` names the kind of reference in the cycle's message).
+  fs::path next_file(const YamlNode& n, const fs::path& dir, const std::string& what) const {
+    fs::path file = (dir / n.as_string()).lexically_normal();
+    if (!is_file(file)) n.fail("no campaign file " + file.string());
+    const auto open = std::find_if(chain_.begin(), chain_.end(), [&](const fs::path& f) {
+      std::error_code ec;
+      return fs::equivalent(f, file, ec);
+    });
+    if (open != chain_.end()) {
+      std::string cycle = what + " cycle: ";
+      for (auto f = open; f != chain_.end(); ++f)
+        cycle += f->string() + " -> ";
+      n.fail(cycle + file.string());
+    }
+    return file;
+  }
+
+  /// Appends the steps of `root` to `steps`, with `include:` steps replaced by the included
+  /// file's steps; names must be unique across all of them.
+  void expand(const YamlNode& root, const fs::path& dir, std::vector<Step>& steps, Names& names) {
+    const YamlNode list = root["steps"];
+    const std::vector<YamlNode> items = list.items();
+    if (items.empty()) list.fail("needs at least one step");
+    for (const YamlNode& item : items) {
+      if (!item.is_map()) item.fail("expected a step: a map with `kind:`, or `include: FILE`");
+      if (item.has("include")) {
+        item.allow_only({"include"});
+        const fs::path file = next_file(item["include"], dir, "include");
+        const YamlNode included = devices::config::load_yaml_file(file);
+        chain_.push_back(file);
+        Campaign ignored;
+        header(included, dir_of(file), ignored);
+        expand(included, dir_of(file), steps, names);
+        chain_.pop_back();
+        continue;
+      }
+      Step step = step_of(item, bench_);
+      const YamlNode name = item["name"];
+      const auto [first, fresh] =
+          names.try_emplace(step_name(step), name.file() + ":" + std::to_string(name.line()));
+      if (!fresh) {
+        name.fail("step name '" + step_name(step) + "' is used twice (first at " + first->second +
+                  ")");
+      }
+      steps.push_back(std::move(step));
+    }
+  }
+
+  const BenchConfig& bench_;
+  std::vector<fs::path> chain_;  ///< the files being read, outermost first
+};
+
+}  // namespace
+
+Campaign load_campaign(const std::filesystem::path& file,
+                       const devices::config::BenchConfig& bench) {
+  return Reader(bench).campaign(file);
+}
+
+}  // namespace procedures

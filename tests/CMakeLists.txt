@@ -103,6 +103,7 @@ add_dependencies(can_devsim_tests bench)
 bench_test(campaign_tests
   SOURCES procedures/campaign_test.cpp
   LIBS bench::procedures)
+target_compile_definitions(campaign_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 bench_test(store_tests
   SOURCES procedures/store_test.cpp

@@ -1,0 +1,577 @@
+// Campaign files are checked before anything moves: the shipped ones load with the steps the
+// paper asks for, defaults fill what a file leaves out, and every kind of malformed file is
+// refused with its file, line and key named.
+#include "procedures/campaign.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "devices/config/bench_config.hpp"
+#include "devices/input_error.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using devices::InputError;
+using procedures::AlignStep;
+using procedures::Campaign;
+using procedures::CompensationSet;
+using procedures::load_campaign;
+using procedures::SeriesStep;
+using procedures::SlopeCalibrationStep;
+using procedures::SoakStep;
+using procedures::Start;
+using procedures::TemperatureCalibrationStep;
+using testing::ElementsAre;
+using testing::HasSubstr;
+
+constexpr double deg = std::numbers::pi / 180.0;
+// Degrees are converted by one multiplication, so the radians agree to a few ulps of 2 pi.
+constexpr double angle_tolerance_rad = 1e-12;
+
+const fs::path source_dir = BENCH_SOURCE_DIR;
+const fs::path shipped = source_dir / "configs" / "campaigns";
+
+/// The simulated bench (chamber -45..65 C, outer axis continuous, middle -90..90 deg).
+const devices::config::BenchConfig& sim_bench() {
+  static const auto bench =
+      devices::config::load_bench_config(source_dir / "configs" / "bench.sim.yaml");
+  return bench;
+}
+
+/// A scratch directory for campaign files, removed afterwards.
+class CampaignFiles : public testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ =
+        fs::temp_directory_path() / ("campaign-test-" + std::to_string(::getpid()) + "-" +
+                                     testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  fs::path write(const std::string& name, const std::string& text) {
+    fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+
+  /// The message of the InputError that loading `file` throws (fails the test otherwise).
+  static std::string error_of(const fs::path& file,
+                              const devices::config::BenchConfig& bench = sim_bench()) {
+    try {
+      load_campaign(file, bench);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "no InputError for " << file;
+    return {};
+  }
+
+  fs::path dir_;
+};
+
+template <class T>
+const T& step(const Campaign& c, std::size_t i) {
+  return std::get<T>(c.steps.at(i));
+}
+
+TEST(ShippedCampaigns, TemperatureCalibrationIsTheChamberProfileOfEq15) {
+  const Campaign c = load_campaign(shipped / "temperature-calibration.yaml", sim_bench());
+  EXPECT_EQ(c.name, "temperature-calibration");
+  ASSERT_EQ(c.steps.size(), 1u);
+  const auto& t = step<TemperatureCalibrationStep>(c, 0);
+  EXPECT_DOUBLE_EQ(t.ambient_c, 20.0);
+  EXPECT_THAT(t.profile_c, ElementsAre(60.0, -40.0, 60.0));
+  EXPECT_DOUBLE_EQ(t.dwell_s, 1800.0);
+  EXPECT_DOUBLE_EQ(t.preheat_s, 3600.0);
+  EXPECT_DOUBLE_EQ(t.position.middle_rad, 0.0);
+  EXPECT_DOUBLE_EQ(t.position.inner_rad, 0.0);
+  EXPECT_FALSE(c.temperature_calibration);
+  EXPECT_FALSE(c.slope_calibration);
+}
+
+TEST(ShippedCampaigns, SlopeCalibrationNeedsTheTemperatureCalibrationFirst) {
+  const Campaign c = load_campaign(shipped / "slope-calibration.yaml", sim_bench());
+  ASSERT_EQ(c.steps.size(), 1u);
+  const auto& s = step<SlopeCalibrationStep>(c, 0);
+  EXPECT_THAT(s.temperatures_c, ElementsAre(0.0, 20.0, 40.0));
+  EXPECT_EQ(s.starts_per_temperature, 2u);
+  EXPECT_DOUBLE_EQ(s.cold_soak_s, 14400.0);
+  EXPECT_DOUBLE_EQ(s.record_s, 1800.0);
+  EXPECT_EQ(c.temperature_calibration, shipped / "temperature-calibration.yaml");
+  EXPECT_FALSE(c.slope_calibration);
+}
+
+TEST(ShippedCampaigns, Table1IsSixColdAndSixWarmStartsAtZero) {
+  const Campaign c = load_campaign(shipped / "paper-table1.yaml", sim_bench());
+  ASSERT_EQ(c.steps.size(), 2u);
+  const auto& cold = step<SeriesStep>(c, 0);
+  const auto& warm = step<SeriesStep>(c, 1);
+  EXPECT_EQ(cold.name, "table1-cold");
+  EXPECT_EQ(cold.start, Start::cold);
+  EXPECT_EQ(warm.name, "table1-warm");
+  EXPECT_EQ(warm.start, Start::warm);
+  for (const SeriesStep* s : {&cold, &warm}) {
+    EXPECT_EQ(s->table, "Table 1");
+    EXPECT_EQ(s->repeats, 6u);
+    ASSERT_EQ(s->positions.size(), 1u);
+    EXPECT_DOUBLE_EQ(s->positions[0].outer_rad, 0.0);
+    EXPECT_THAT(s->compensation, ElementsAre(CompensationSet::none));
+    EXPECT_DOUBLE_EQ(s->align.duration_s, 300.0);
+  }
+  EXPECT_FALSE(c.temperature_calibration);
+  EXPECT_FALSE(c.slope_calibration);
+}
+
+TEST(ShippedCampaigns, Table2IsCompensatedAtNinety) {
+  const Campaign c = load_campaign(shipped / "paper-table2.yaml", sim_bench());
+  ASSERT_EQ(c.steps.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& s = step<SeriesStep>(c, i);
+    EXPECT_EQ(s.start, i == 0 ? Start::cold : Start::warm);
+    EXPECT_EQ(s.table, "Table 2");
+    EXPECT_EQ(s.repeats, 6u);
+    ASSERT_EQ(s.positions.size(), 1u);
+    EXPECT_NEAR(s.positions[0].outer_rad, std::numbers::pi / 2, angle_tolerance_rad);
+    EXPECT_THAT(s.compensation, ElementsAre(CompensationSet::none, CompensationSet::temperature,
+                                            CompensationSet::temperature_slope));
+  }
+  EXPECT_EQ(c.temperature_calibration, shipped / "temperature-calibration.yaml");
+  EXPECT_EQ(c.slope_calibration, shipped / "slope-calibration.yaml");
+}
+
+TEST(ShippedCampaigns, Table3IsAFullCircleInSixtyDegreeSteps) {
+  const Campaign c = load_campaign(shipped / "paper-table3.yaml", sim_bench());
+  ASSERT_EQ(c.steps.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& s = step<SeriesStep>(c, i);
+    EXPECT_EQ(s.table, "Table 3");
+    EXPECT_EQ(s.repeats, 1u);
+    ASSERT_EQ(s.positions.size(), 6u);
+    for (std::size_t k = 0; k < 6; ++k) {
+      EXPECT_NEAR(s.positions[k].outer_rad, static_cast<double>(k) * std::numbers::pi / 3,
+                  angle_tolerance_rad);
+      EXPECT_DOUBLE_EQ(s.positions[k].middle_rad, 0.0);
+    }
+    EXPECT_EQ(s.compensation.size(), 3u);
+  }
+  EXPECT_EQ(c.slope_calibration, shipped / "slope-calibration.yaml");
+}
+
+TEST(ShippedCampaigns, PaperAllIsBothCalibrationsThenTheThreeTables) {
+  const Campaign c = load_campaign(shipped / "paper-all.yaml", sim_bench());
+  EXPECT_EQ(c.name, "paper-all");
+  std::vector<std::string> names;
+  std::vector<std::string> kinds;
+  for (const auto& s : c.steps) {
+    names.emplace_back(procedures::step_name(s));
+    kinds.emplace_back(procedures::step_kind(s));
+  }
+  EXPECT_THAT(names, ElementsAre("temperature-calibration", "slope-calibration", "table1-cold",
+                                 "table1-warm", "table2-cold", "table2-warm", "table3-cold",
+                                 "table3-warm"));
+  EXPECT_THAT(kinds, ElementsAre("calibrate-temperature", "calibrate-slope", "series", "series",
+                                 "series", "series", "series", "series"));
+  // 6 + 6 + 6 + 6 + 6 + 6 trials: 12 per table.
+  std::size_t trials = 0;
+  for (const auto& s : c.steps) {
+    if (const auto* series = std::get_if<SeriesStep>(&s))
+      trials += series->positions.size() * series->repeats;
+  }
+  EXPECT_EQ(trials, 36u);
+  // The included files' calibrations are not the including campaign's.
+  EXPECT_FALSE(c.temperature_calibration);
+  EXPECT_FALSE(c.slope_calibration);
+}
+
+TEST_F(CampaignFiles, DefaultsFillWhatTheFileLeavesOut) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: series, name: cold, start: cold, position: {outer_deg: 45}}
+  - {kind: series, name: warm, start: warm, positions: [{middle_deg: -10}, {inner_deg: 170}]}
+  - {kind: soak, name: off, imu_power: false}
+  - {kind: align, name: here}
+  - {kind: calibrate-temperature, name: t}
+  - {kind: calibrate-slope, name: s}
+)");
+  const Campaign c = load_campaign(p, sim_bench());
+  EXPECT_EQ(c.file, p);
+  EXPECT_EQ(c.description, "");
+  EXPECT_FALSE(c.coefficients_file);
+  ASSERT_EQ(c.steps.size(), 6u);
+
+  const auto& cold = step<SeriesStep>(c, 0);
+  EXPECT_EQ(cold.table, "cold");
+  EXPECT_EQ(cold.repeats, 1u);
+  EXPECT_DOUBLE_EQ(cold.align.duration_s, 300.0);
+  EXPECT_DOUBLE_EQ(cold.align.coarse_s, 60.0);
+  EXPECT_THAT(cold.compensation, ElementsAre(CompensationSet::none));
+  EXPECT_DOUBLE_EQ(cold.ambient_c, 20.0);
+  EXPECT_DOUBLE_EQ(cold.cold_soak_s, 14400.0);
+  EXPECT_NEAR(cold.positions.at(0).outer_rad, 45 * deg, angle_tolerance_rad);
+  EXPECT_DOUBLE_EQ(cold.positions.at(0).middle_rad, 0.0);
+
+  const auto& warm = step<SeriesStep>(c, 1);
+  EXPECT_DOUBLE_EQ(warm.preheat_s, 1800.0);
+  EXPECT_DOUBLE_EQ(warm.restart_off_s, 10.0);
+  ASSERT_EQ(warm.positions.size(), 2u);
+  EXPECT_NEAR(warm.positions[0].middle_rad, -10 * deg, angle_tolerance_rad);
+  EXPECT_NEAR(warm.positions[1].inner_rad, 170 * deg, angle_tolerance_rad);
+
+  const auto& soak = step<SoakStep>(c, 2);
+  EXPECT_FALSE(soak.set_point_c);
+  EXPECT_EQ(soak.imu_power, false);
+  EXPECT_TRUE(soak.wait_stable);
+  EXPECT_DOUBLE_EQ(soak.duration_s, 0.0);
+
+  const auto& align = step<AlignStep>(c, 3);
+  EXPECT_DOUBLE_EQ(align.position.outer_rad, 0.0);
+  EXPECT_THAT(align.compensation, ElementsAre(CompensationSet::none));
+
+  EXPECT_THAT(step<TemperatureCalibrationStep>(c, 4).profile_c, ElementsAre(60.0, -40.0, 60.0));
+  EXPECT_EQ(step<SlopeCalibrationStep>(c, 5).starts_per_temperature, 2u);
+}
+
+TEST_F(CampaignFiles, ContinuousAxisTakesAnyFiniteAngleAsWritten) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: align, name: a, position: {outer_deg: -450}}
+)");
+  EXPECT_NEAR(step<AlignStep>(load_campaign(p, sim_bench()), 0).position.outer_rad, -450 * deg,
+              angle_tolerance_rad);
+}
+
+TEST_F(CampaignFiles, IncludesAreSplicedInPlaceRelativeToTheIncludingFile) {
+  fs::create_directories(dir_ / "sub");
+  write("sub/inner.yaml", R"(name: inner
+description: ignored
+calibrations:
+  temperature: t.yaml
+steps:
+  - {kind: soak, name: two, duration_s: 5}
+  - {kind: soak, name: three, duration_s: 6}
+)");
+  write("sub/t.yaml", "name: t\nsteps:\n  - {kind: calibrate-temperature, name: t}\n");
+  const fs::path p = write("outer.yaml", R"(name: outer
+steps:
+  - {kind: soak, name: one, duration_s: 4}
+  - include: sub/inner.yaml
+  - {kind: soak, name: four, duration_s: 7}
+)");
+  const Campaign c = load_campaign(p, sim_bench());
+  ASSERT_EQ(c.steps.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i)
+    EXPECT_DOUBLE_EQ(step<SoakStep>(c, i).duration_s, 4.0 + static_cast<double>(i));
+  EXPECT_EQ(c.name, "outer");
+  EXPECT_EQ(c.description, "");
+  EXPECT_FALSE(c.temperature_calibration);
+}
+
+TEST_F(CampaignFiles, UnknownKeyIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    start: cold
+    position: {outer_deg: 0}
+    repeat: 6
+)");
+  const std::string msg = error_of(p);
+  EXPECT_THAT(msg, HasSubstr(p.string() + ":7:steps[0].repeat: unknown key"));
+  EXPECT_THAT(msg, HasSubstr("repeats"));
+}
+
+TEST_F(CampaignFiles, UnknownKeyInAPositionIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: align
+    name: a
+    position: {outer_deg: 0, azimuth_deg: 3}
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":5:steps[0].position.azimuth_deg: unknown key"));
+}
+
+TEST_F(CampaignFiles, UnknownStepKindIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: soak
+    name: a
+  - kind: seriess
+    name: b
+)");
+  const std::string msg = error_of(p);
+  EXPECT_THAT(msg, HasSubstr(p.string() + ":5:steps[1].kind: unknown step kind 'seriess'"));
+  EXPECT_THAT(msg, HasSubstr("soak, align, series, calibrate-temperature, calibrate-slope"));
+}
+
+TEST_F(CampaignFiles, StringForANumberIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: calibrate-temperature
+    name: t
+    dwell_s: half an hour
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":5:steps[0].dwell_s: 'half an hour' is not a number"));
+}
+
+TEST_F(CampaignFiles, NotANumberIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: align
+    name: a
+    position: {outer_deg: .nan}
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":5:steps[0].position.outer_deg: '.nan' is not a number"));
+}
+
+TEST_F(CampaignFiles, NegativeDurationIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    start: cold
+    position: {outer_deg: 0}
+    cold_soak_s: -3600
+)");
+  EXPECT_THAT(
+      error_of(p),
+      HasSubstr(p.string() + ":7:steps[0].cold_soak_s: -3600 s is not a positive duration"));
+}
+
+TEST_F(CampaignFiles, SetPointOutsideTheChamberRangeIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: calibrate-temperature
+    name: t
+    profile_c: [60, -60, 60]
+)");
+  const std::string msg = error_of(p);
+  EXPECT_THAT(msg, HasSubstr(p.string() + ":5:steps[0].profile_c[1]: chamber: set point -60 deg C "
+                                          "is outside [-45, 65] deg C"));
+}
+
+TEST_F(CampaignFiles, SoakSetPointOutsideTheChamberRangeIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: soak
+    name: hot
+    set_point_c: 70
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":5:steps[0].set_point_c: chamber: set point 70"));
+}
+
+TEST_F(CampaignFiles, MiddleAxisAngleOutsideItsRangeIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    start: warm
+    positions:
+      - {outer_deg: 0}
+      - {outer_deg: 0, middle_deg: 95}
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":8:steps[0].positions[1].middle_deg: turntable: middle "
+                                     "angle 95 deg is outside [-90, 90] deg"));
+}
+
+TEST_F(CampaignFiles, DuplicateStepNameIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: soak, name: wait}
+  - {kind: soak, name: wait}
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() +
+                                     ":4:steps[1].name: step name 'wait' is used "
+                                     "twice (first at " +
+                                     p.string() + ":3)"));
+}
+
+TEST_F(CampaignFiles, DuplicateStepNameFromAnIncludeIsRefused) {
+  const fs::path inner = write("inner.yaml", R"(name: inner
+steps:
+  - {kind: soak, name: wait}
+)");
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: soak, name: wait}
+  - include: inner.yaml
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(inner.string() +
+                                     ":3:steps[0].name: step name 'wait' is used "
+                                     "twice (first at " +
+                                     p.string() + ":3)"));
+}
+
+TEST_F(CampaignFiles, IncludeCycleIsRefusedWithItsChain) {
+  const fs::path a = write("a.yaml", R"(name: a
+steps:
+  - include: b.yaml
+)");
+  const fs::path b = write("b.yaml", R"(name: b
+steps:
+  - {kind: soak, name: s}
+  - include: a.yaml
+)");
+  EXPECT_THAT(error_of(a), HasSubstr(b.string() + ":4:steps[1].include: include cycle: " +
+                                     a.string() + " -> " + b.string() + " -> " + a.string()));
+}
+
+TEST_F(CampaignFiles, MissingIncludeFileIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: soak, name: s}
+  - include: nowhere.yaml
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":4:steps[1].include: no campaign file " +
+                                     (dir_ / "nowhere.yaml").string()));
+}
+
+TEST_F(CampaignFiles, EmptyStepsAreRefused) {
+  const fs::path p = write("c.yaml", "name: c\nsteps: []\n");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":2:steps: needs at least one step"));
+}
+
+TEST_F(CampaignFiles, DuplicateCompensationSetIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: align
+    name: a
+    compensation: [none, temperature, temperature]
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":5:steps[0].compensation[2]: 'temperature' is listed twice"));
+}
+
+TEST_F(CampaignFiles, UnknownCompensationSetIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: align
+    name: a
+    compensation: [slope]
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":5:steps[0].compensation[0]: 'slope' is not one "
+                                                  "of none, temperature, temperature+slope"));
+}
+
+TEST_F(CampaignFiles, CoarseWindowMustBeShorterThanTheAlignment) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: align
+    name: a
+    align:
+      duration_s: 120
+      coarse_s: 120
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":7:steps[0].align.coarse_s: coarse_s 120 s must "
+                                                  "be positive and below duration_s 120 s"));
+}
+
+TEST_F(CampaignFiles, AlignmentShorterThanAMinuteIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: align, name: a, align: {duration_s: 30, coarse_s: 10}}
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":3:steps[0].align.duration_s: 30 s is outside 60..3600 s"));
+}
+
+TEST_F(CampaignFiles, SeriesNeedsExactlyOneWayOfGivingPositions) {
+  const fs::path none = write("none.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    start: warm
+)");
+  EXPECT_THAT(error_of(none),
+              HasSubstr(none.string() + ":3:steps[0]: missing key: one of position, positions"));
+  const fs::path two = write("two.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    start: warm
+    position: {outer_deg: 0}
+    full_circle: {step_deg: 60}
+)");
+  EXPECT_THAT(error_of(two), HasSubstr(two.string() + ":7:steps[0].full_circle: give only one of"));
+}
+
+TEST_F(CampaignFiles, FullCircleStepMustDivideTheCircle) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: series, name: s, start: warm, full_circle: {step_deg: 70}}
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":3:steps[0].full_circle.step_deg: 70 deg does "
+                                                  "not divide 360 deg"));
+}
+
+TEST_F(CampaignFiles, KeyOfTheOtherStartIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    start: cold
+    position: {outer_deg: 0}
+    preheat_s: 1800
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":7:steps[0].preheat_s: a cold start has no preheat"));
+}
+
+TEST_F(CampaignFiles, StepNeedingADeviceTheBenchLacksIsRefused) {
+  auto bench = sim_bench();
+  bench.chamber.reset();
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: align, name: a}
+  - {kind: series, name: s, start: warm, position: {outer_deg: 0}}
+)");
+  EXPECT_THAT(error_of(p, bench),
+              HasSubstr(p.string() +
+                        ":4:steps[1].kind: a series needs the chamber, and the bench "
+                        "config " +
+                        sim_bench().file + " has none"));
+}
+
+TEST_F(CampaignFiles, CalibrationFileMustHoldThatCalibration) {
+  write("t.yaml", "name: t\nsteps:\n  - {kind: calibrate-slope, name: s}\n");
+  const fs::path p = write("c.yaml", R"(name: c
+calibrations:
+  temperature: t.yaml
+steps:
+  - {kind: align, name: a}
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":3:calibrations.temperature: " + (dir_ / "t.yaml").string() +
+                        " has no calibrate-temperature step"));
+}
+
+TEST_F(CampaignFiles, CalibrationCycleIsRefused) {
+  const fs::path t = write("t.yaml", R"(name: t
+calibrations:
+  temperature: t.yaml
+steps:
+  - {kind: calibrate-temperature, name: t}
+)");
+  EXPECT_THAT(error_of(t), HasSubstr(t.string() +
+                                     ":3:calibrations.temperature: calibration "
+                                     "cycle: " +
+                                     t.string() + " -> " + t.string()));
+}
+
+TEST_F(CampaignFiles, MissingNameIsRefused) {
+  const fs::path p = write("c.yaml", "name: c\nsteps:\n  - kind: soak\n    duration_s: 5\n");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":3:steps[0].name: missing key"));
+}
+
+}  // namespace
