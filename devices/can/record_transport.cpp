@@ -1,5 +1,6 @@
 #include "devices/can/record_transport.hpp"
 
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -39,8 +40,8 @@ std::error_code check_frame(const Frame& frame, bool fd_frames) {
 struct RecordTransport::State : std::enable_shared_from_this<State> {
   State(asio::io_context& io, int fd, Options opts) : descriptor(io), options(opts), send_fd(fd) {}
 
-  // Outcome of one recvmsg().
-  enum class Read { frame, record_error, would_block, stopped };
+  // Outcome of one record of a batch.
+  enum class Read { frame, record_error, stopped };
 
   void arm() {
     descriptor.async_wait(asio::posix::stream_descriptor::wait_read,
@@ -53,12 +54,22 @@ struct RecordTransport::State : std::enable_shared_from_this<State> {
       stop(ec);
       return;
     }
-    for (int i = 0; i < records_per_wakeup; ++i) {
+    std::error_code read_ec;
+    const int n = read_batch(read_ec);
+    if (n < 0) {
+      stop(read_ec);
+      return;
+    }
+    // At the end of a socket pair every further read gives 0 bytes, so a batch ends in a run of
+    // empty records: where that run starts is the end, if the peer has closed.
+    int end = n;
+    while (end > 0 && msgs[end - 1].msg_len == 0)
+      --end;
+    const bool at_end = end < n && peer_closed();
+    for (int i = 0; i < n; ++i) {
       Frame frame;
       std::error_code record_ec;
-      const Read r = read_one(frame, record_ec);
-      if (r == Read::would_block) break;
-      if (r == Read::stopped) {
+      if (decode(i, at_end && i >= end, frame, record_ec) == Read::stopped) {
         stop(record_ec);
         return;
       }
@@ -68,26 +79,37 @@ struct RecordTransport::State : std::enable_shared_from_this<State> {
     arm();
   }
 
-  // One record per recvmsg(): SEQPACKET and raw CAN sockets both keep record boundaries, so a
-  // record is read whole or reported, never split or merged with the next.
-  Read read_one(Frame& frame, std::error_code& ec) {
-    iovec iov{&frame.raw, sizeof(frame.raw)};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control;
-    msg.msg_controllen = sizeof(control);
-    ssize_t n = -1;
+  // Up to records_per_wakeup records in one recvmmsg(): SEQPACKET and raw CAN sockets both keep
+  // record boundaries, so each record is read whole or reported, never split or merged.
+  // Returns the number read (0: none waiting), or -1 with `ec` when reception must stop.
+  int read_batch(std::error_code& ec) {
+    for (int i = 0; i < records_per_wakeup; ++i) {
+      iov[i] = {&frames[i].raw, sizeof(frames[i].raw)};
+      msgs[i] = {};
+      msgs[i].msg_hdr.msg_iov = &iov[i];
+      msgs[i].msg_hdr.msg_iovlen = 1;
+      msgs[i].msg_hdr.msg_control = control[i];
+      msgs[i].msg_hdr.msg_controllen = sizeof(control[i]);
+    }
+    int n = -1;
     do {
-      n = ::recvmsg(descriptor.native_handle(), &msg, MSG_DONTWAIT);
+      n = ::recvmmsg(descriptor.native_handle(), msgs.data(), records_per_wakeup, MSG_DONTWAIT,
+                     nullptr);
     } while (n < 0 && errno == EINTR);
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return Read::would_block;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
       ec = errno_code(errno);
-      return Read::stopped;
+      return -1;
     }
-    if (n == 0 && peer_closed()) {
+    return n;
+  }
+
+  // Checks record i of the last batch into `frame`; `end`: it is the end of the stream.
+  Read decode(int i, bool end, Frame& frame, std::error_code& ec) {
+    const msghdr& msg = msgs[i].msg_hdr;
+    const unsigned n = msgs[i].msg_len;
+    frame.raw = frames[i].raw;
+    if (end) {
       ec = asio::error::eof;
       return Read::stopped;
     }
@@ -110,7 +132,8 @@ struct RecordTransport::State : std::enable_shared_from_this<State> {
       ec = TransportErrc::bad_frame_length;
       return Read::record_error;
     }
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    for (const cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr;
+         c = CMSG_NXTHDR(const_cast<msghdr*>(&msg), const_cast<cmsghdr*>(c))) {
       if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
         timespec ts{};
         std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
@@ -142,6 +165,11 @@ struct RecordTransport::State : std::enable_shared_from_this<State> {
   asio::posix::stream_descriptor descriptor;
   Options options;
   std::atomic<int> send_fd;  // what send() uses from other threads; -1 after close()
+  // The receive batch (executor side).
+  std::array<Frame, records_per_wakeup> frames{};
+  std::array<iovec, records_per_wakeup> iov{};
+  std::array<mmsghdr, records_per_wakeup> msgs{};
+  alignas(cmsghdr) char control[records_per_wakeup][CMSG_SPACE(sizeof(timespec))]{};
   ReceiveHandler handler;
   bool started = false;    // executor-side state from here on
   bool stopped = false;    // the handler has had its final call
@@ -190,6 +218,53 @@ std::error_code RecordTransport::send(const Frame& frame) {
       return std::make_error_code(std::errc::no_buffer_space);
     return errno_code(errno);
   }
+}
+
+std::size_t RecordTransport::send_batch(std::span<const Frame> frames, std::error_code& ec) {
+  constexpr std::size_t chunk = 64;
+  std::array<iovec, chunk> iov{};
+  std::array<mmsghdr, chunk> msgs{};
+  std::size_t sent = 0;
+  while (sent < frames.size()) {
+    ec.clear();
+    const int fd = state_->send_fd.load(std::memory_order_acquire);
+    if (fd < 0) {
+      ec = std::make_error_code(std::errc::bad_file_descriptor);
+      return sent;
+    }
+    // The records up to the first one the descriptor cannot carry (reported once those went).
+    std::size_t ready = 0;
+    std::error_code bad;
+    for (; ready < std::min(chunk, frames.size() - sent); ++ready) {
+      const Frame& f = frames[sent + ready];
+      if ((bad = check_frame(f, state_->options.fd_frames))) break;
+      // sendmmsg only reads the records: the const_cast never leads to a write.
+      iov[ready] = {const_cast<canfd_frame*>(&f.raw), f.record_size()};
+      msgs[ready] = {};
+      msgs[ready].msg_hdr.msg_iov = &iov[ready];
+      msgs[ready].msg_hdr.msg_iovlen = 1;
+    }
+    if (ready == 0) {
+      ec = bad;
+      return sent;
+    }
+    const int r =
+        ::sendmmsg(fd, msgs.data(), static_cast<unsigned>(ready), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      ec = (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)
+               ? std::make_error_code(std::errc::no_buffer_space)
+               : errno_code(errno);
+      return sent;
+    }
+    sent += static_cast<std::size_t>(r);
+    if (static_cast<std::size_t>(r) < ready) {
+      ec = std::make_error_code(std::errc::no_buffer_space);
+      return sent;
+    }
+  }
+  ec.clear();
+  return sent;
 }
 
 void RecordTransport::start_receive(ReceiveHandler handler) {

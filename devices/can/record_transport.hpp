@@ -53,6 +53,10 @@ class RecordTransport : public Transport {
   /// gives fd_not_supported or bad_frame_length; after close(), bad_file_descriptor.
   std::error_code send(const Frame& frame) override;
 
+  /// As send(), many records per system call (sendmmsg): what a simulator producing bursts
+  /// uses, as the per-call cost dominates on a virtual machine.
+  std::size_t send_batch(std::span<const Frame> frames, std::error_code& ec) override;
+
   /// Starts the receive loop (once); see the class comment for record errors. Ends with the
   /// handler called once with the error that stopped it (end_of_file when the peer of a
   /// socket pair closed, operation_aborted after close()).

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <system_error>
 
 #include <linux/can.h>
@@ -38,6 +39,17 @@ class Transport {
 
   /// Sends one frame. Never blocks for long: a full transport is an error (no_buffer_space).
   virtual std::error_code send(const Frame& frame) = 0;
+
+  /// Sends frames in order until one fails: returns how many went, with `ec` set to the
+  /// failure (cleared when all went). A transport that can hand the kernel many records at
+  /// once overrides it; this one sends them one by one.
+  virtual std::size_t send_batch(std::span<const Frame> frames, std::error_code& ec) {
+    ec.clear();
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      if ((ec = send(frames[i]))) return i;
+    }
+    return frames.size();
+  }
 
   /// Starts receiving: the handler is called for every frame on the transport's executor until
   /// close() or an error that ends reception. A bad record (wrong size, truncated, malformed:

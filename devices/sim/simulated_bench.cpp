@@ -69,10 +69,18 @@ SimulatedBench::SimulatedBench(const config::BenchConfig& bench, const Simulated
 
   can::RecordTransport::Options link;
   link.fd_frames = imu.framing.fd;
+  // No kernel time stamps: the bench stamps the frames from its clock, so a recording of a
+  // simulated run carries simulated time.
+  link.timestamps = false;
   pair_ = can::SeqpacketTransport::make_pair(io_, io_, link);
   imu_ = std::make_unique<SimulatedCanImu>(
       imu.model, alignment::Site{bench.latitude_rad, bench.height_m}, imu.rate_hz, imu.seed,
-      senses_, [this](const can::Frame& f) { return pair_.a->send(f); }, imu.framing);
+      senses_,
+      [this](const can::Frame& f) {
+        outbox_.push_back(f);  // sent by the step, in one batch
+        return std::error_code{};
+      },
+      imu.framing);
   const double frames_per_sample = imu.framing.fd ? 1.0 : 4.0;
   const auto slice = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(max_frames_per_slice / frames_per_sample / imu.rate_hz));
@@ -105,13 +113,18 @@ ModbusServer* SimulatedBench::server(const std::string& device) noexcept {
 Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_point to) {
   world_.advance_to(seconds(to));
   imu_->advance_to(seconds(to));
+  std::error_code ec;
+  const std::size_t sent = pair_.a->send_batch(outbox_, ec);
+  frames_sent_ += sent;
+  send_errors_ += outbox_.size() - sent;
+  outbox_.clear();
   wait_delivered();
   return to;
 }
 
 void SimulatedBench::wait_delivered() {
   if (!received_) return;
-  const std::uint64_t sent = imu_->frames_sent();
+  const std::uint64_t sent = frames_sent_;
   if (received_() >= sent) return;
   const auto deadline = std::chrono::steady_clock::now() + delivery_timeout;
   while (received_() < sent) {

@@ -52,10 +52,10 @@ struct SimulatedImuOptions {
 /// an in-host CAN socket pair whose other end the bench reads, all on a VirtualClock.
 ///
 /// The clock's step advances the world and the IMU, in slices of at most `slice` while the IMU
-/// is powered (so that a slice's frames fit the socket pair's buffer), and returns only when
-/// the bench has received every frame sent: a consumer that falls behind slows the simulation
-/// down, and never loses a frame for speed. Results therefore depend neither on the machine's
-/// speed nor on the clock's pace.
+/// is powered (so that a slice's frames fit the socket pair's buffer), sends the slice's frames
+/// in one batch, and returns only when the bench has received every frame sent: a consumer that
+/// falls behind slows the simulation down, and never loses a frame for speed. Results therefore
+/// depend neither on the machine's speed nor on the clock's pace.
 class SimulatedBench {
  public:
   /// Starts the servers of every device in `bench` (endpoints with port 0 get free ports).
@@ -83,6 +83,9 @@ class SimulatedBench {
   ModbusServer* server(const std::string& device) noexcept;
   /// Steps that gave up waiting for their frames to be received (a stalled consumer).
   std::uint64_t delivery_timeouts() const noexcept { return delivery_timeouts_; }
+  /// IMU frames sent to the bench, and those the link refused (a full socket buffer).
+  std::uint64_t frames_sent() const noexcept { return frames_sent_; }
+  std::uint64_t send_errors() const noexcept { return send_errors_; }
 
  private:
   Clock::time_point step(Clock::time_point from, Clock::time_point to);
@@ -98,6 +101,9 @@ class SimulatedBench {
   can::SeqpacketTransport::Pair pair_;
   std::unique_ptr<SimulatedCanImu> imu_;
   std::function<std::uint64_t()> received_;
+  std::vector<can::Frame> outbox_;  // the IMU's frames of the current step
+  std::uint64_t frames_sent_ = 0;
+  std::uint64_t send_errors_ = 0;
   std::uint64_t delivery_timeouts_ = 0;
   std::thread io_thread_;
 };

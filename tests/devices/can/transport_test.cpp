@@ -323,6 +323,25 @@ TEST(SeqpacketPair, ReportsOversizedTruncatedAndBadLengthRecordsWithoutShiftingF
   EXPECT_EQ(got.final_error, asio::error::eof);
 }
 
+TEST(SeqpacketPair, SendBatchSendsInOrderAndStopsAtTheFirstFrameItCannotCarry) {
+  asio::io_context io;
+  auto pair = SeqpacketTransport::make_pair(io, io, {.fd_frames = false});
+  std::vector<Frame> batch;
+  for (std::uint8_t i = 0; i < 100; ++i)
+    batch.push_back(stream_frame(i, false));  // more than one sendmmsg chunk
+  batch.push_back(stream_frame(102, true));   // FD: this transport carries classic only
+  batch.push_back(stream_frame(101, false));
+  std::error_code ec;
+  EXPECT_EQ(pair.a->send_batch(batch, ec), 100U);
+  EXPECT_EQ(ec, TransportErrc::fd_not_supported);
+  Received got;
+  pair.b->start_receive(got.handler());
+  ASSERT_TRUE(run_until(
+      io, [&] { return got.count() == 100; }, 10s));
+  for (std::size_t i = 0; i < 100; ++i)
+    EXPECT_TRUE(same_record(got.frames[i], batch[i])) << i;
+}
+
 TEST(SeqpacketPair, WithoutFdCarriesOnlyClassicRecords) {
   asio::io_context io;
   auto pair = SeqpacketTransport::make_pair(io, io, {.fd_frames = false});
