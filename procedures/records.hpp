@@ -59,20 +59,20 @@ struct TrialRecord {
   double power_on_temp_c = 0.0;  ///< IMU sensor temperature at its power-on
   double start_temp_c = 0.0;     ///< IMU sensor temperature at the window's start and end
   double end_temp_c = 0.0;
-  double chamber_temp_c = 0.0;   ///< chamber air at the window's start
+  double chamber_temp_c = 0.0;  ///< chamber air at the window's start
   /// Data quality of the window (docs/can-protocol.md).
   std::uint64_t samples = 0;
   std::uint64_t lost_samples = 0;
   std::uint64_t crc_errors = 0;
   std::uint64_t malformed_frames = 0;
-  std::string recording;  ///< raw candump log, relative to the campaign's directory
+  std::string recording;       ///< raw candump log, relative to the campaign's directory
   double bench_start_s = 0.0;  ///< bench clock at the window's start [s]
   std::vector<AlignmentRecord> alignments;
 };
 
 /// One fitted axis of a calibration.
 struct AxisCoefficients {
-  std::size_t axis = 0;  ///< 0 = x, 1 = y, 2 = z (body)
+  std::size_t axis = 0;    ///< 0 = x, 1 = y, 2 = z (body)
   alignment::Cubic cubic;  ///< bias [m/s^2] against temperature or temperature rise [deg C]
 };
 
@@ -80,12 +80,13 @@ struct AxisCoefficients {
 struct CoefficientSet {
   std::string imu_serial;
   CoefficientKind kind = CoefficientKind::temperature;
-  std::int64_t campaign_id = 0;  ///< 0 when imported
-  std::string source;            ///< "campaign 3, step temperature" or the imported file
+  std::int64_t campaign_id = 0;        ///< 0 when imported
+  std::string source;                  ///< "campaign 3, step temperature" or the imported file
   std::vector<AxisCoefficients> axes;  ///< three, x first
 };
 
 /// The compensation that the latest stored sets of an IMU make (absent parts stay absent).
+/// \throws std::invalid_argument for a set of the other kind or without each axis once.
 alignment::AccelCompensation to_compensation(const std::optional<CoefficientSet>& temperature,
                                              const std::optional<CoefficientSet>& slope);
 

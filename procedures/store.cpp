@@ -1,0 +1,1297 @@
+#include "procedures/store.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <concepts>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include <fcntl.h>
+#include <nlohmann/json.hpp>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include "devices/config/yaml_node.hpp"
+#include "devices/input_error.hpp"
+
+namespace procedures {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------------------------
+// Schema (docs/store.md)
+
+// PRAGMA application_id of a bench store ("BNCH"), set by migration 1: it tells a store from
+// any other SQLite file, which must never be migrated into one.
+constexpr std::int64_t bench_application_id = 0x424E4348;
+
+// Migration i takes PRAGMA user_version from i to i + 1. A released migration is never edited:
+// a schema change is a new script appended here.
+//
+// Tables are STRICT, so a column holds only its declared type. Doubles are in ANY columns:
+// SQLite writes an integral value of a REAL column as an integer, which turns -0.0 into 0,
+// whereas ANY keeps the 8 bytes of sqlite3_bind_double as they were bound.
+constexpr std::array<const char*, 1> migrations{R"sql(
+PRAGMA application_id = 1112425288;
+
+CREATE TABLE campaigns (
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  file TEXT NOT NULL,
+  text TEXT NOT NULL,
+  bench_file TEXT NOT NULL,
+  imu_serial TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('running', 'complete', 'error', 'aborted')),
+  message TEXT NOT NULL,
+  created_utc TEXT NOT NULL,
+  bench_duration_s ANY,
+  wall_duration_s ANY
+) STRICT;
+CREATE INDEX campaigns_by_state ON campaigns (state, bench_file);
+
+CREATE TABLE steps (
+  campaign_id INTEGER NOT NULL REFERENCES campaigns (id),
+  step_index INTEGER NOT NULL CHECK (step_index >= 0),
+  name TEXT NOT NULL,
+  kind TEXT NOT NULL,
+  total_trials INTEGER NOT NULL CHECK (total_trials >= 0),
+  done_trials INTEGER NOT NULL DEFAULT 0 CHECK (done_trials >= 0),
+  done INTEGER NOT NULL DEFAULT 0 CHECK (done IN (0, 1)),
+  PRIMARY KEY (campaign_id, step_index)
+) STRICT;
+
+CREATE TABLE trials (
+  id INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL,
+  step_index INTEGER NOT NULL,
+  trial_index INTEGER NOT NULL CHECK (trial_index >= 0),
+  step_name TEXT NOT NULL,
+  start TEXT NOT NULL CHECK (start IN ('cold', 'warm')),
+  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
+  message TEXT NOT NULL,
+  outer_deg ANY,
+  middle_deg ANY,
+  inner_deg ANY,
+  truth_heading_deg ANY,
+  truth_pitch_deg ANY,
+  truth_roll_deg ANY,
+  power_on_temp_c ANY,
+  start_temp_c ANY,
+  end_temp_c ANY,
+  chamber_temp_c ANY,
+  samples INTEGER NOT NULL CHECK (samples >= 0),
+  lost_samples INTEGER NOT NULL CHECK (lost_samples >= 0),
+  crc_errors INTEGER NOT NULL CHECK (crc_errors >= 0),
+  malformed_frames INTEGER NOT NULL CHECK (malformed_frames >= 0),
+  recording TEXT NOT NULL,
+  bench_start_s ANY,
+  UNIQUE (campaign_id, step_index, trial_index),
+  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
+) STRICT;
+
+CREATE TABLE alignments (
+  trial_id INTEGER NOT NULL REFERENCES trials (id),
+  alignment_index INTEGER NOT NULL CHECK (alignment_index >= 0),
+  compensation TEXT NOT NULL
+    CHECK (compensation IN ('none', 'temperature', 'temperature+slope')),
+  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
+  message TEXT NOT NULL,
+  heading_deg ANY,
+  pitch_deg ANY,
+  roll_deg ANY,
+  heading_sigma_deg ANY,
+  pitch_sigma_deg ANY,
+  roll_sigma_deg ANY,
+  heading_error_deg ANY,
+  pitch_error_deg ANY,
+  roll_error_deg ANY,
+  slope_indicator_deg ANY,
+  PRIMARY KEY (trial_id, alignment_index)
+) STRICT;
+
+CREATE TABLE calibration_records (
+  campaign_id INTEGER NOT NULL,
+  step_index INTEGER NOT NULL,
+  record INTEGER NOT NULL CHECK (record >= 0),
+  PRIMARY KEY (campaign_id, step_index, record),
+  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
+) STRICT;
+
+CREATE TABLE calibration_points (
+  campaign_id INTEGER NOT NULL,
+  step_index INTEGER NOT NULL,
+  record INTEGER NOT NULL,
+  point_index INTEGER NOT NULL CHECK (point_index >= 0),
+  argument_c ANY,
+  bias_x_mps2 ANY,
+  bias_y_mps2 ANY,
+  bias_z_mps2 ANY,
+  samples INTEGER NOT NULL CHECK (samples >= 0),
+  PRIMARY KEY (campaign_id, step_index, record, point_index),
+  FOREIGN KEY (campaign_id, step_index, record)
+    REFERENCES calibration_records (campaign_id, step_index, record)
+) STRICT;
+
+CREATE TABLE coefficient_sets (
+  id INTEGER PRIMARY KEY,
+  imu_serial TEXT NOT NULL,
+  kind TEXT NOT NULL CHECK (kind IN ('temperature', 'slope')),
+  campaign_id INTEGER REFERENCES campaigns (id),
+  source TEXT NOT NULL,
+  created_utc TEXT NOT NULL
+) STRICT;
+CREATE INDEX coefficient_sets_by_imu ON coefficient_sets (imu_serial, kind, id);
+CREATE INDEX coefficient_sets_by_campaign ON coefficient_sets (campaign_id, id);
+
+CREATE TABLE coefficients (
+  set_id INTEGER NOT NULL REFERENCES coefficient_sets (id),
+  axis INTEGER NOT NULL CHECK (axis BETWEEN 0 AND 2),
+  k0 ANY,
+  k1 ANY,
+  k2 ANY,
+  k3 ANY,
+  x_min_c ANY,
+  x_max_c ANY,
+  rms_residual_mps2 ANY,
+  max_residual_mps2 ANY,
+  points INTEGER NOT NULL CHECK (points >= 0),
+  PRIMARY KEY (set_id, axis)
+) STRICT;
+
+CREATE TABLE events (
+  id INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL REFERENCES campaigns (id),
+  wall_utc TEXT NOT NULL,
+  bench_time_s ANY,
+  kind TEXT NOT NULL,
+  message TEXT NOT NULL
+) STRICT;
+CREATE INDEX events_by_campaign ON events (campaign_id, id);
+)sql"};
+
+// ---------------------------------------------------------------------------------------------
+// SQLite access
+
+// The statement's first line, to say which one failed without quoting a whole script.
+std::string brief(std::string_view sql) {
+  const auto first = sql.find_first_not_of(" \n");
+  if (first == std::string_view::npos) return {};
+  sql.remove_prefix(first);
+  return std::string(sql.substr(0, std::min(sql.find('\n'), std::size_t{60})));
+}
+
+[[noreturn]] void fail_sqlite(sqlite3* db, const fs::path& file, std::string_view sql) {
+  // Opening any file succeeds; one that is not SQLite shows up on the first read.
+  if (sqlite3_errcode(db) == SQLITE_NOTADB) {
+    throw std::runtime_error(file.string() + ": not an SQLite database, so not a bench store");
+  }
+  throw std::runtime_error(file.string() + ": " + sqlite3_errmsg(db) + " (" + brief(sql) + ")");
+}
+
+// For statements without parameters: transaction control, pragmas and migration scripts.
+void exec(sqlite3* db, const fs::path& file, const std::string& sql) {
+  if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
+    fail_sqlite(db, file, sql);
+  }
+}
+
+// A prepared statement. Values are only ever bound (?1, ?2, ...), never spliced into SQL.
+class Statement {
+ public:
+  Statement(sqlite3* db, const fs::path& file, const std::string& sql) : db_(db), file_(file) {
+    if (sqlite3_prepare_v2(db_, sql.c_str(), static_cast<int>(sql.size()), &stmt_, nullptr) !=
+        SQLITE_OK) {
+      fail_sqlite(db_, file_, sql);
+    }
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  // Resets the statement and binds `values` to ?1, ?2, ... in order.
+  template <typename... Values>
+  Statement& bind(const Values&... values) {
+    sqlite3_reset(stmt_);
+    [[maybe_unused]] int index = 0;
+    (bind_one(++index, values), ...);
+    return *this;
+  }
+
+  // Steps once: true with a row to read, false when done.
+  bool next() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc != SQLITE_DONE) fail();
+    return false;
+  }
+  // Runs a statement that returns no rows.
+  void run() {
+    if (next()) {
+      throw std::runtime_error(file_.string() + ": unexpected row from " + brief(sql()));
+    }
+  }
+
+  // SQLite stores a bound NaN as NULL, so NULL reads back as NaN.
+  double real(int column) const {
+    if (sqlite3_column_type(stmt_, column) == SQLITE_NULL) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    return sqlite3_column_double(stmt_, column);
+  }
+  template <std::integral T>
+  T integer(int column) const {
+    const sqlite3_int64 value = sqlite3_column_int64(stmt_, column);
+    if (!std::in_range<T>(value)) {
+      throw std::runtime_error(file_.string() + ": corrupt store: " + std::to_string(value) +
+                               " out of range in column " + sqlite3_column_name(stmt_, column));
+    }
+    return static_cast<T>(value);
+  }
+  bool is_null(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
+  std::string text(int column) const {
+    // The blob accessor gives the text's bytes as char without a reinterpret_cast; it must
+    // come before sqlite3_column_bytes.
+    const auto* data = static_cast<const char*>(sqlite3_column_blob(stmt_, column));
+    const int size = sqlite3_column_bytes(stmt_, column);
+    if (data == nullptr) return {};
+    return {data, static_cast<std::size_t>(size)};
+  }
+  const fs::path& file() const { return file_; }
+  std::string sql() const { return sqlite3_sql(stmt_); }
+
+ private:
+  void check(int rc) const {
+    if (rc != SQLITE_OK) fail();
+  }
+  [[noreturn]] void fail() const { fail_sqlite(db_, file_, sql()); }
+
+  void bind_one(int index, double value) { check(sqlite3_bind_double(stmt_, index, value)); }
+  template <std::integral T>
+  void bind_one(int index, T value) {
+    // size_t and uint64_t counts beyond SQLite's signed 64 bits are refused, not wrapped.
+    if (!std::in_range<sqlite3_int64>(value)) {
+      throw std::runtime_error(file_.string() + ": " + std::to_string(value) +
+                               " is out of SQLite's integer range");
+    }
+    check(sqlite3_bind_int64(stmt_, index, static_cast<sqlite3_int64>(value)));
+  }
+  void bind_one(int index, std::string_view value) {
+    // A null data pointer would bind NULL instead of an empty text.
+    check(sqlite3_bind_text64(stmt_, index, value.empty() ? "" : value.data(), value.size(),
+                              SQLITE_TRANSIENT, SQLITE_UTF8));
+  }
+  template <typename T>
+  void bind_one(int index, const std::optional<T>& value) {
+    if (value) {
+      bind_one(index, *value);
+    } else {
+      check(sqlite3_bind_null(stmt_, index));
+    }
+  }
+
+  sqlite3* db_;
+  const fs::path& file_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+// Reads the columns of the current row left to right.
+class Row {
+ public:
+  explicit Row(const Statement& statement) : statement_(statement) {}
+  double real() { return statement_.real(column_++); }
+  template <std::integral T>
+  T integer() {
+    return statement_.integer<T>(column_++);
+  }
+  std::string text() { return statement_.text(column_++); }
+  bool is_null() const { return statement_.is_null(column_); }
+  void skip() { ++column_; }
+
+ private:
+  const Statement& statement_;
+  int column_ = 0;
+};
+
+// One transaction. A write one is BEGIN IMMEDIATE: it takes the write lock first, so a busy
+// store fails before anything changes, never at COMMIT. A read one gives its statements one
+// snapshot. Anything not committed is rolled back when it goes out of scope.
+class Transaction {
+ public:
+  enum class Kind { read, write };
+
+  Transaction(sqlite3* db, const fs::path& file, Kind kind) : db_(db), file_(file) {
+    exec(db_, file_, kind == Kind::write ? "BEGIN IMMEDIATE" : "BEGIN");
+  }
+  ~Transaction() {
+    // SQLite may have rolled back already (I/O error, full disk): a failing ROLLBACK is fine.
+    if (open_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+
+  void commit() {
+    exec(db_, file_, "COMMIT");
+    open_ = false;
+  }
+
+ private:
+  sqlite3* db_;
+  const fs::path& file_;
+  bool open_ = true;
+};
+
+// ISO 8601 UTC with milliseconds, "2026-12-13T08:29:22.123Z": when a row was written, for
+// people. The bench's own time, which may be simulated, is in the *_s columns.
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch());
+  std::tm utc{};
+  gmtime_r(&seconds, &utc);
+  std::array<char, 32> text{};
+  const std::size_t length = std::strftime(text.data(), text.size(), "%Y-%m-%dT%H:%M:%S", &utc);
+  std::snprintf(text.data() + length, text.size() - length, ".%03dZ",
+                static_cast<int>(ms.count() % 1000));
+  return text.data();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Enumerations as the store and the coefficient files spell them
+
+constexpr std::array campaign_states{CampaignState::running, CampaignState::complete,
+                                     CampaignState::error, CampaignState::aborted};
+constexpr std::array starts{Start::cold, Start::warm};
+constexpr std::array outcomes{Outcome::pass, Outcome::fail, Outcome::error, Outcome::aborted};
+constexpr std::array compensation_sets{CompensationSet::none, CompensationSet::temperature,
+                                       CompensationSet::temperature_slope};
+constexpr std::array coefficient_kinds{CoefficientKind::temperature, CoefficientKind::slope};
+constexpr std::array<const char*, 3> axis_names{"x", "y", "z"};
+
+template <typename Enum, std::size_t n>
+std::optional<Enum> enum_from(std::string_view text, const std::array<Enum, n>& values) {
+  for (const Enum value : values) {
+    if (text == to_string(value)) return value;
+  }
+  return std::nullopt;
+}
+
+// A stored name; the schema's CHECKs allow only known ones, so another is corruption.
+template <typename Enum, std::size_t n>
+Enum stored_enum(Row& row, const std::array<Enum, n>& values, const fs::path& file) {
+  const std::string text = row.text();
+  const std::optional<Enum> value = enum_from(text, values);
+  if (!value) {
+    throw std::runtime_error(file.string() + ": corrupt store: unknown name '" + text + "'");
+  }
+  return *value;
+}
+
+// A coefficient set must give each axis once and only finite numbers: a missing axis would
+// leave an accelerometer uncompensated, and a NaN would compensate it with garbage.
+void check_coefficients(const CoefficientSet& set) {
+  const std::string what =
+      std::string(to_string(set.kind)) + " coefficients of IMU '" + set.imu_serial + "'";
+  std::array<bool, 3> seen{};
+  for (const AxisCoefficients& axis : set.axes) {
+    if (axis.axis >= seen.size() || seen[axis.axis]) {
+      throw std::invalid_argument(what + ": axis " + std::to_string(axis.axis) +
+                                  " is out of range 0..2 or repeated");
+    }
+    seen[axis.axis] = true;
+    const alignment::Cubic& c = axis.cubic;
+    for (const double value :
+         {c.k[0], c.k[1], c.k[2], c.k[3], c.x_min, c.x_max, c.rms_residual, c.max_residual}) {
+      if (!std::isfinite(value)) {
+        throw std::invalid_argument(what + ": a value of axis " + axis_names[axis.axis] +
+                                    " is not finite");
+      }
+    }
+  }
+  if (set.axes.size() != seen.size()) {
+    throw std::invalid_argument(what + ": " + std::to_string(set.axes.size()) +
+                                " axes instead of three");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Opening and migrating
+
+void configure(sqlite3* db, const fs::path& file) {
+  {
+    // WAL: readers never block the writer, and a commit is one append to the log.
+    Statement journal(db, file, "PRAGMA journal_mode = WAL");
+    const std::string mode = journal.next() ? journal.text(0) : "";
+    if (mode != "wal") {
+      throw std::runtime_error(file.string() + ": cannot use WAL mode (journal mode '" + mode +
+                               "')");
+    }
+  }
+  // FULL syncs the log at every commit: with NORMAL a power cut may lose the last commits.
+  exec(db, file, "PRAGMA synchronous = FULL");
+  exec(db, file, "PRAGMA foreign_keys = ON");
+}
+
+// The store's schema version, after refusing a file that is not a store or is newer.
+int checked_version(sqlite3* db, const fs::path& file) {
+  Statement query(db, file,
+                  "SELECT (SELECT application_id FROM pragma_application_id), "
+                  "(SELECT user_version FROM pragma_user_version), "
+                  "(SELECT count(*) FROM sqlite_master)");
+  query.next();
+  Row row(query);
+  const auto application_id = row.integer<std::int64_t>();
+  const auto version = row.integer<int>();
+  const auto objects = row.integer<std::int64_t>();
+  const bool empty = version == 0 && objects == 0;
+  if (!empty && application_id != bench_application_id) {
+    throw std::runtime_error(file.string() +
+                             ": an SQLite database, but not a bench store (application_id " +
+                             std::to_string(application_id) + ")");
+  }
+  if (version > Store::schema_version()) {
+    throw std::runtime_error(file.string() + ": store schema version " + std::to_string(version) +
+                             " is newer than this build's version " +
+                             std::to_string(Store::schema_version()));
+  }
+  return version;
+}
+
+// Runs the migrations after `version`, each in its own transaction.
+void migrate(sqlite3* db, const fs::path& file, int version) {
+  while (version < Store::schema_version()) {
+    Transaction transaction(db, file, Transaction::Kind::write);
+    // Another process may have migrated since the check: look again under the write lock.
+    version = checked_version(db, file);
+    if (version == Store::schema_version()) break;
+    exec(db, file, migrations[static_cast<std::size_t>(version)]);
+    // PRAGMA takes no bound parameters; the number is this build's own constant.
+    exec(db, file, "PRAGMA user_version = " + std::to_string(version + 1));
+    transaction.commit();
+    ++version;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rows to records
+
+const std::string select_campaign =
+    "SELECT id, name, file, text, bench_file, imu_serial, state, message, created_utc, "
+    "bench_duration_s, wall_duration_s FROM campaigns";
+
+CampaignRecord read_campaign(const Statement& statement) {
+  Row row(statement);
+  CampaignRecord c;
+  c.id = row.integer<std::int64_t>();
+  c.name = row.text();
+  c.file = row.text();
+  c.text = row.text();
+  c.bench_file = row.text();
+  c.imu_serial = row.text();
+  c.state = stored_enum(row, campaign_states, statement.file());
+  c.message = row.text();
+  c.created_utc = row.text();
+  c.bench_duration_s = row.real();
+  c.wall_duration_s = row.real();
+  return c;
+}
+
+std::vector<CampaignRecord> read_campaigns(Statement& statement) {
+  std::vector<CampaignRecord> out;
+  while (statement.next())
+    out.push_back(read_campaign(statement));
+  return out;
+}
+
+std::vector<AxisCoefficients> read_axes(sqlite3* db, const fs::path& file, std::int64_t set_id) {
+  Statement select(db, file,
+                   "SELECT axis, k0, k1, k2, k3, x_min_c, x_max_c, rms_residual_mps2, "
+                   "max_residual_mps2, points FROM coefficients WHERE set_id = ?1 ORDER BY axis");
+  select.bind(set_id);
+  std::vector<AxisCoefficients> axes;
+  while (select.next()) {
+    Row row(select);
+    AxisCoefficients a;
+    a.axis = row.integer<std::size_t>();
+    for (double& k : a.cubic.k)
+      k = row.real();
+    a.cubic.x_min = row.real();
+    a.cubic.x_max = row.real();
+    a.cubic.rms_residual = row.real();
+    a.cubic.max_residual = row.real();
+    a.cubic.points = row.integer<std::size_t>();
+    axes.push_back(a);
+  }
+  return axes;
+}
+
+const std::string select_coefficient_set =
+    "SELECT id, imu_serial, kind, campaign_id, source FROM coefficient_sets";
+
+// Reads the set of the current row and its axes (call inside a read transaction).
+CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
+  Row row(statement);
+  CoefficientSet set;
+  const auto id = row.integer<std::int64_t>();
+  set.imu_serial = row.text();
+  set.kind = stored_enum(row, coefficient_kinds, statement.file());
+  // An imported set belongs to no campaign: NULL in the store, 0 in the record.
+  if (row.is_null()) {
+    row.skip();
+  } else {
+    set.campaign_id = row.integer<std::int64_t>();
+  }
+  set.source = row.text();
+  set.axes = read_axes(db, statement.file(), id);
+  return set;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Coefficient files (docs/store.md)
+
+constexpr std::string_view coefficients_format = "bench-coefficients";
+constexpr int coefficients_version = 1;
+
+enum class FileType { yaml, json };
+
+std::optional<FileType> file_type(const fs::path& file) {
+  const std::string extension = file.extension().string();
+  if (extension == ".yaml" || extension == ".yml") return FileType::yaml;
+  if (extension == ".json") return FileType::json;
+  return std::nullopt;
+}
+
+// 17 significant digits are enough to give back every double exactly.
+std::string exact_text(double value) {
+  std::array<char, 32> buffer{};
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
+                                    std::chars_format::general, 17);
+  return std::string(buffer.data(), result.ptr);
+}
+
+std::string yaml_text(const std::vector<CoefficientSet>& sets) {
+  YAML::Emitter out;
+  out << YAML::Comment("Accelerometer coefficients of the bench (docs/store.md)");
+  out << YAML::BeginMap;
+  out << YAML::Key << "format" << YAML::Value << std::string(coefficients_format);
+  out << YAML::Key << "version" << YAML::Value << coefficients_version;
+  out << YAML::Key << "sets" << YAML::Value << YAML::BeginSeq;
+  for (const CoefficientSet& set : sets) {
+    out << YAML::BeginMap;
+    // Quoted: a serial such as 0012 or null must come back as the same text.
+    out << YAML::Key << "imu_serial" << YAML::Value << YAML::DoubleQuoted << set.imu_serial;
+    out << YAML::Key << "kind" << YAML::Value << to_string(set.kind);
+    out << YAML::Key << "source" << YAML::Value << YAML::DoubleQuoted << set.source;
+    out << YAML::Key << "axes" << YAML::Value << YAML::BeginSeq;
+    for (const AxisCoefficients& axis : set.axes) {
+      const alignment::Cubic& c = axis.cubic;
+      out << YAML::BeginMap;
+      out << YAML::Key << "axis" << YAML::Value << axis_names[axis.axis];
+      out << YAML::Key << "k" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (const double k : c.k)
+        out << exact_text(k);
+      out << YAML::EndSeq;
+      out << YAML::Key << "x_min_c" << YAML::Value << exact_text(c.x_min);
+      out << YAML::Key << "x_max_c" << YAML::Value << exact_text(c.x_max);
+      out << YAML::Key << "rms_residual_mps2" << YAML::Value << exact_text(c.rms_residual);
+      out << YAML::Key << "max_residual_mps2" << YAML::Value << exact_text(c.max_residual);
+      out << YAML::Key << "points" << YAML::Value << c.points;
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+  if (!out.good()) throw std::runtime_error("YAML emitter: " + out.GetLastError());
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string json_text(const std::vector<CoefficientSet>& sets) {
+  // ordered_json keeps the keys in the order of the YAML form.
+  nlohmann::ordered_json root;
+  root["format"] = std::string(coefficients_format);
+  root["version"] = coefficients_version;
+  root["sets"] = nlohmann::ordered_json::array();
+  for (const CoefficientSet& set : sets) {
+    nlohmann::ordered_json item;
+    item["imu_serial"] = set.imu_serial;
+    item["kind"] = to_string(set.kind);
+    item["source"] = set.source;
+    item["axes"] = nlohmann::ordered_json::array();
+    for (const AxisCoefficients& axis : set.axes) {
+      const alignment::Cubic& c = axis.cubic;
+      nlohmann::ordered_json a;
+      a["axis"] = axis_names[axis.axis];
+      a["k"] = c.k;
+      a["x_min_c"] = c.x_min;
+      a["x_max_c"] = c.x_max;
+      a["rms_residual_mps2"] = c.rms_residual;
+      a["max_residual_mps2"] = c.max_residual;
+      a["points"] = c.points;
+      item["axes"].push_back(std::move(a));
+    }
+    root["sets"].push_back(std::move(item));
+  }
+  // nlohmann writes the shortest text that reads back as the same double.
+  return root.dump(2) + "\n";
+}
+
+// Owns a POSIX file descriptor: fsync needs one, and errors must carry errno.
+class UniqueFd {
+ public:
+  explicit UniqueFd(int fd) : fd_(fd) {}
+  ~UniqueFd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  UniqueFd(const UniqueFd&) = delete;
+  UniqueFd& operator=(const UniqueFd&) = delete;
+
+  int get() const { return fd_; }
+  bool valid() const { return fd_ >= 0; }
+  int close() {
+    const int result = ::close(fd_);
+    fd_ = -1;
+    return result;
+  }
+
+ private:
+  int fd_;
+};
+
+[[noreturn]] void throw_io_error(int err, std::string_view action, const fs::path& path) {
+  throw std::system_error(
+      err, std::generic_category(),
+      "export_coefficients: cannot " + std::string(action) + " '" + path.string() + "'");
+}
+
+// Write, sync, rename: a reader sees the old file or the new one, never a torn one.
+void write_atomically(const fs::path& file, std::string_view text) {
+  fs::path temporary = file;
+  temporary += ".tmp";
+  // O_TRUNC: a stale .tmp left by an earlier crash is simply overwritten.
+  UniqueFd fd(::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  if (!fd.valid()) throw_io_error(errno, "create", temporary);
+  try {
+    while (!text.empty()) {
+      const ssize_t written = ::write(fd.get(), text.data(), text.size());
+      if (written < 0) {
+        if (errno == EINTR) continue;
+        throw_io_error(errno, "write", temporary);
+      }
+      text.remove_prefix(static_cast<std::size_t>(written));
+    }
+    // Sync before the rename: otherwise a crash can leave the new name on an empty file.
+    if (::fsync(fd.get()) != 0) throw_io_error(errno, "sync", temporary);
+    if (fd.close() != 0) throw_io_error(errno, "close", temporary);
+    if (::rename(temporary.c_str(), file.c_str()) != 0) {
+      throw_io_error(errno, "rename '" + temporary.string() + "' to", file);
+    }
+  } catch (...) {
+    ::unlink(temporary.c_str());
+    throw;
+  }
+  // Makes the rename durable. Best effort: some file systems refuse fsync on a directory, and
+  // the rename is atomic either way.
+  const fs::path dir = file.parent_path();
+  const UniqueFd dir_fd(
+      ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (dir_fd.valid()) ::fsync(dir_fd.get());
+}
+
+// A JSON value that knows its JSON pointer, with the accessors of devices::config::YamlNode,
+// so one reader serves both formats and every error names the file and the key path.
+class JsonNode {
+ public:
+  JsonNode(const nlohmann::json& value, nlohmann::json::json_pointer pointer,
+           const std::string& file)
+      : value_(&value), pointer_(std::move(pointer)), file_(&file) {}
+
+  [[noreturn]] void fail(const std::string& reason) const {
+    throw devices::InputError(*file_, pointer_.to_string(), reason);
+  }
+
+  JsonNode operator[](std::string_view key) const {
+    if (!value_->is_object()) fail("expected an object with the key '" + std::string(key) + "'");
+    const auto it = value_->find(std::string(key));
+    if (it == value_->end() || it->is_null()) {
+      JsonNode(*value_, pointer_ / std::string(key), *file_).fail("missing key");
+    }
+    return JsonNode(*it, pointer_ / std::string(key), *file_);
+  }
+
+  void allow_only(std::initializer_list<std::string_view> keys) const {
+    if (!value_->is_object()) fail("expected an object");
+    for (const auto& [key, value] : value_->items()) {
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+        std::string known;
+        for (const std::string_view k : keys)
+          known += (known.empty() ? "" : ", ") + std::string(k);
+        JsonNode(value, pointer_ / key, *file_).fail("unknown key (known: " + known + ")");
+      }
+    }
+  }
+
+  std::vector<JsonNode> items() const {
+    if (!value_->is_array()) fail("expected an array");
+    std::vector<JsonNode> out;
+    for (std::size_t i = 0; i < value_->size(); ++i) {
+      out.emplace_back((*value_)[i], pointer_ / i, *file_);
+    }
+    return out;
+  }
+
+  std::string as_string() const {
+    if (!value_->is_string()) fail("expected a string");
+    return value_->get<std::string>();
+  }
+
+  double as_double() const {
+    if (!value_->is_number()) fail(value_->dump() + " is not a number");
+    const auto value = value_->get<double>();
+    if (!std::isfinite(value)) fail(value_->dump() + " is not a finite number");
+    return value;
+  }
+
+  std::int64_t as_int(std::int64_t lo, std::int64_t hi) const {
+    if (!value_->is_number_integer()) fail(value_->dump() + " is not an integer");
+    // An unsigned beyond int64 is out of any range asked for here.
+    const bool huge =
+        value_->is_number_unsigned() && !std::in_range<std::int64_t>(value_->get<std::uint64_t>());
+    const auto value = huge ? hi : value_->get<std::int64_t>();
+    if (huge || value < lo || value > hi) {
+      fail(value_->dump() + " is out of range " + std::to_string(lo) + ".." + std::to_string(hi));
+    }
+    return value;
+  }
+
+ private:
+  const nlohmann::json* value_;
+  nlohmann::json::json_pointer pointer_;
+  const std::string* file_;
+};
+
+template <typename Node>
+AxisCoefficients read_axis(const Node& node, std::array<bool, 3>& seen) {
+  node.allow_only(
+      {"axis", "k", "x_min_c", "x_max_c", "rms_residual_mps2", "max_residual_mps2", "points"});
+  AxisCoefficients a;
+  const Node name = node["axis"];
+  const auto it = std::find(axis_names.begin(), axis_names.end(), name.as_string());
+  if (it == axis_names.end()) name.fail("expected x, y or z");
+  a.axis = static_cast<std::size_t>(it - axis_names.begin());
+  if (seen[a.axis]) name.fail("axis given twice");
+  seen[a.axis] = true;
+  const Node k = node["k"];
+  const std::vector<Node> ks = k.items();
+  if (ks.size() != a.cubic.k.size()) k.fail("expected the four coefficients k0..k3");
+  for (std::size_t i = 0; i < ks.size(); ++i)
+    a.cubic.k[i] = ks[i].as_double();
+  a.cubic.x_min = node["x_min_c"].as_double();
+  a.cubic.x_max = node["x_max_c"].as_double();
+  a.cubic.rms_residual = node["rms_residual_mps2"].as_double();
+  a.cubic.max_residual = node["max_residual_mps2"].as_double();
+  a.cubic.points =
+      static_cast<std::size_t>(node["points"].as_int(0, std::numeric_limits<std::int64_t>::max()));
+  return a;
+}
+
+template <typename Node>
+CoefficientSet read_set(const Node& node) {
+  node.allow_only({"imu_serial", "kind", "source", "axes"});
+  CoefficientSet set;
+  set.imu_serial = node["imu_serial"].as_string();
+  const Node kind = node["kind"];
+  const std::optional<CoefficientKind> parsed = enum_from(kind.as_string(), coefficient_kinds);
+  if (!parsed) kind.fail("expected temperature or slope");
+  set.kind = *parsed;
+  set.source = node["source"].as_string();
+  const Node axes = node["axes"];
+  std::array<bool, 3> seen{};
+  for (const Node& item : axes.items())
+    set.axes.push_back(read_axis(item, seen));
+  if (set.axes.size() != seen.size()) axes.fail("expected the three axes x, y and z");
+  return set;
+}
+
+template <typename Node>
+std::vector<CoefficientSet> read_sets(const Node& root) {
+  root.allow_only({"format", "version", "sets"});
+  const Node format = root["format"];
+  if (format.as_string() != coefficients_format) {
+    format.fail("expected '" + std::string(coefficients_format) + "': not a coefficients file");
+  }
+  const Node version = root["version"];
+  if (version.as_int(1, std::numeric_limits<int>::max()) != coefficients_version) {
+    version.fail("this build reads version " + std::to_string(coefficients_version) + " only");
+  }
+  std::vector<CoefficientSet> sets;
+  for (const Node& item : root["sets"].items())
+    sets.push_back(read_set(item));
+  return sets;
+}
+
+std::vector<CoefficientSet> read_json(const fs::path& file) {
+  const std::string name = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw devices::InputError(name, "", "cannot be read");
+  std::stringstream text;
+  text << in.rdbuf();
+  nlohmann::json root;
+  try {
+    root = nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    // what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
+    const std::string what = e.what();
+    const auto prefix = what.find("] ");
+    throw devices::InputError(name, "",
+                              prefix == std::string::npos ? what : what.substr(prefix + 2));
+  }
+  const JsonNode node(root, nlohmann::json::json_pointer(), name);
+  if (!root.is_object()) node.fail("expected a JSON object at the top level");
+  return read_sets(node);
+}
+
+}  // namespace
+
+const char* to_string(CampaignState state) noexcept {
+  switch (state) {
+    case CampaignState::running:
+      return "running";
+    case CampaignState::complete:
+      return "complete";
+    case CampaignState::error:
+      return "error";
+    case CampaignState::aborted:
+      return "aborted";
+  }
+  return "?";
+}
+
+Store::Store(const fs::path& file) : file_(file) {
+  const int rc =
+      sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string reason = db_ != nullptr ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+    sqlite3_close_v2(db_);
+    throw std::runtime_error(file.string() + ": cannot open: " + reason);
+  }
+  try {
+    // A writer holds the lock for one commit (milliseconds); 5 s rides out a checkpoint or a
+    // second process (a report) without failing.
+    sqlite3_busy_timeout(db_, 5000);
+    // Checked before anything is written (even the journal mode), so a refused file is left
+    // as it was.
+    const int version = checked_version(db_, file_);
+    configure(db_, file_);
+    migrate(db_, file_, version);
+  } catch (...) {
+    sqlite3_close_v2(db_);
+    throw;
+  }
+}
+
+Store::~Store() {
+  sqlite3_close_v2(db_);
+}
+
+int Store::schema_version() noexcept {
+  return static_cast<int>(migrations.size());
+}
+
+std::int64_t Store::create_campaign(const CampaignRecord& campaign,
+                                    const std::vector<StepRecord>& steps) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement insert(db_, file_,
+                   "INSERT INTO campaigns (name, file, text, bench_file, imu_serial, state, "
+                   "message, created_utc, bench_duration_s, wall_duration_s) "
+                   "VALUES (?1, ?2, ?3, ?4, ?5, ?6, '', ?7, ?8, ?8)");
+  insert
+      .bind(campaign.name, campaign.file, campaign.text, campaign.bench_file, campaign.imu_serial,
+            to_string(CampaignState::running), utc_now(), 0.0)
+      .run();
+  const std::int64_t id = sqlite3_last_insert_rowid(db_);
+  Statement insert_step(db_, file_,
+                        "INSERT INTO steps (campaign_id, step_index, name, kind, total_trials) "
+                        "VALUES (?1, ?2, ?3, ?4, ?5)");
+  for (const StepRecord& step : steps) {
+    insert_step.bind(id, step.index, step.name, step.kind, step.total_trials).run();
+  }
+  transaction.commit();
+  return id;
+}
+
+std::optional<CampaignRecord> Store::campaign(std::int64_t id) const {
+  Statement select(db_, file_, select_campaign + " WHERE id = ?1");
+  if (!select.bind(id).next()) return std::nullopt;
+  return read_campaign(select);
+}
+
+std::vector<CampaignRecord> Store::campaigns() const {
+  Statement select(db_, file_, select_campaign + " ORDER BY id");
+  return read_campaigns(select);
+}
+
+std::optional<CampaignRecord> Store::unfinished(const std::string& text,
+                                                const std::string& bench_file) const {
+  Statement select(db_, file_,
+                   select_campaign +
+                       " WHERE state = ?1 AND text = ?2 AND bench_file = ?3 "
+                       "ORDER BY id DESC LIMIT 1");
+  if (!select.bind(to_string(CampaignState::running), text, bench_file).next()) {
+    return std::nullopt;
+  }
+  return read_campaign(select);
+}
+
+void Store::finish_campaign(std::int64_t id, CampaignState state, const std::string& message,
+                            double bench_duration_s, double wall_duration_s) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement update(db_, file_,
+                   "UPDATE campaigns SET state = ?2, message = ?3, bench_duration_s = ?4, "
+                   "wall_duration_s = ?5 WHERE id = ?1");
+  update.bind(id, to_string(state), message, bench_duration_s, wall_duration_s).run();
+  if (sqlite3_changes(db_) == 0) {
+    throw std::runtime_error(file_.string() + ": no campaign " + std::to_string(id));
+  }
+  transaction.commit();
+}
+
+std::vector<StepRecord> Store::steps(std::int64_t campaign_id) const {
+  Statement select(db_, file_,
+                   "SELECT step_index, name, kind, total_trials, done_trials, done FROM steps "
+                   "WHERE campaign_id = ?1 ORDER BY step_index");
+  select.bind(campaign_id);
+  std::vector<StepRecord> out;
+  while (select.next()) {
+    Row row(select);
+    StepRecord s;
+    s.index = row.integer<std::size_t>();
+    s.name = row.text();
+    s.kind = row.text();
+    s.total_trials = row.integer<std::size_t>();
+    s.done_trials = row.integer<std::size_t>();
+    s.done = row.integer<int>() != 0;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+void Store::finish_step(std::int64_t campaign_id, std::size_t step_index) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement update(db_, file_,
+                   "UPDATE steps SET done = 1 WHERE campaign_id = ?1 AND step_index = ?2");
+  update.bind(campaign_id, step_index).run();
+  if (sqlite3_changes(db_) == 0) {
+    throw std::runtime_error(file_.string() + ": campaign " + std::to_string(campaign_id) +
+                             " has no step " + std::to_string(step_index));
+  }
+  transaction.commit();
+}
+
+namespace {
+
+// Counts one committed trial or calibration record in its step (inside the caller's
+// transaction, so the count and the record commit together).
+void count_in_step(sqlite3* db, const fs::path& file, std::int64_t campaign_id,
+                   std::size_t step_index) {
+  Statement update(db, file,
+                   "UPDATE steps SET done_trials = done_trials + 1 "
+                   "WHERE campaign_id = ?1 AND step_index = ?2");
+  update.bind(campaign_id, step_index).run();
+  if (sqlite3_changes(db) == 0) {
+    throw std::runtime_error(file.string() + ": campaign " + std::to_string(campaign_id) +
+                             " has no step " + std::to_string(step_index));
+  }
+}
+
+}  // namespace
+
+void Store::add_trial(const TrialRecord& trial) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement existing(db_, file_,
+                     "SELECT 1 FROM trials "
+                     "WHERE campaign_id = ?1 AND step_index = ?2 AND trial_index = ?3");
+  if (existing.bind(trial.campaign_id, trial.step_index, trial.trial_index).next()) {
+    throw std::runtime_error(file_.string() + ": campaign " + std::to_string(trial.campaign_id) +
+                             ", step " + std::to_string(trial.step_index) + ", trial " +
+                             std::to_string(trial.trial_index) +
+                             " is already stored (a trial is never stored twice)");
+  }
+  count_in_step(db_, file_, trial.campaign_id, trial.step_index);
+  Statement insert(db_, file_,
+                   "INSERT INTO trials (campaign_id, step_index, trial_index, step_name, start, "
+                   "outcome, message, outer_deg, middle_deg, inner_deg, truth_heading_deg, "
+                   "truth_pitch_deg, truth_roll_deg, power_on_temp_c, start_temp_c, end_temp_c, "
+                   "chamber_temp_c, samples, lost_samples, crc_errors, malformed_frames, "
+                   "recording, bench_start_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, "
+                   "?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23)");
+  insert
+      .bind(trial.campaign_id, trial.step_index, trial.trial_index, trial.step_name,
+            to_string(trial.start), to_string(trial.outcome), trial.message, trial.position_deg[0],
+            trial.position_deg[1], trial.position_deg[2], trial.truth_heading_deg,
+            trial.truth_pitch_deg, trial.truth_roll_deg, trial.power_on_temp_c, trial.start_temp_c,
+            trial.end_temp_c, trial.chamber_temp_c, trial.samples, trial.lost_samples,
+            trial.crc_errors, trial.malformed_frames, trial.recording, trial.bench_start_s)
+      .run();
+  const std::int64_t trial_id = sqlite3_last_insert_rowid(db_);
+  Statement insert_alignment(
+      db_, file_,
+      "INSERT INTO alignments (trial_id, alignment_index, compensation, outcome, message, "
+      "heading_deg, pitch_deg, roll_deg, heading_sigma_deg, pitch_sigma_deg, roll_sigma_deg, "
+      "heading_error_deg, pitch_error_deg, roll_error_deg, slope_indicator_deg) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
+  for (std::size_t i = 0; i < trial.alignments.size(); ++i) {
+    const AlignmentRecord& a = trial.alignments[i];
+    insert_alignment
+        .bind(trial_id, i, to_string(a.compensation), to_string(a.outcome), a.message,
+              a.heading_deg, a.pitch_deg, a.roll_deg, a.heading_sigma_deg, a.pitch_sigma_deg,
+              a.roll_sigma_deg, a.heading_error_deg, a.pitch_error_deg, a.roll_error_deg,
+              a.slope_indicator_deg)
+        .run();
+  }
+  transaction.commit();
+}
+
+std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
+                                       std::optional<std::size_t> step_index) const {
+  const Transaction snapshot(db_, file_, Transaction::Kind::read);
+  Statement select(db_, file_,
+                   "SELECT id, campaign_id, step_index, trial_index, step_name, start, outcome, "
+                   "message, outer_deg, middle_deg, inner_deg, truth_heading_deg, "
+                   "truth_pitch_deg, truth_roll_deg, power_on_temp_c, start_temp_c, end_temp_c, "
+                   "chamber_temp_c, samples, lost_samples, crc_errors, malformed_frames, "
+                   "recording, bench_start_s FROM trials "
+                   "WHERE campaign_id = ?1 AND (?2 IS NULL OR step_index = ?2) "
+                   "ORDER BY step_index, trial_index");
+  Statement select_alignments(
+      db_, file_,
+      "SELECT compensation, outcome, message, heading_deg, pitch_deg, roll_deg, "
+      "heading_sigma_deg, pitch_sigma_deg, roll_sigma_deg, heading_error_deg, pitch_error_deg, "
+      "roll_error_deg, slope_indicator_deg FROM alignments WHERE trial_id = ?1 "
+      "ORDER BY alignment_index");
+  select.bind(campaign_id, step_index);
+  std::vector<TrialRecord> out;
+  while (select.next()) {
+    Row row(select);
+    TrialRecord t;
+    const auto id = row.integer<std::int64_t>();
+    t.campaign_id = row.integer<std::int64_t>();
+    t.step_index = row.integer<std::size_t>();
+    t.trial_index = row.integer<std::size_t>();
+    t.step_name = row.text();
+    t.start = stored_enum(row, starts, file_);
+    t.outcome = stored_enum(row, outcomes, file_);
+    t.message = row.text();
+    for (double& angle : t.position_deg)
+      angle = row.real();
+    t.truth_heading_deg = row.real();
+    t.truth_pitch_deg = row.real();
+    t.truth_roll_deg = row.real();
+    t.power_on_temp_c = row.real();
+    t.start_temp_c = row.real();
+    t.end_temp_c = row.real();
+    t.chamber_temp_c = row.real();
+    t.samples = row.integer<std::uint64_t>();
+    t.lost_samples = row.integer<std::uint64_t>();
+    t.crc_errors = row.integer<std::uint64_t>();
+    t.malformed_frames = row.integer<std::uint64_t>();
+    t.recording = row.text();
+    t.bench_start_s = row.real();
+    select_alignments.bind(id);
+    while (select_alignments.next()) {
+      Row a_row(select_alignments);
+      AlignmentRecord a;
+      a.compensation = stored_enum(a_row, compensation_sets, file_);
+      a.outcome = stored_enum(a_row, outcomes, file_);
+      a.message = a_row.text();
+      a.heading_deg = a_row.real();
+      a.pitch_deg = a_row.real();
+      a.roll_deg = a_row.real();
+      a.heading_sigma_deg = a_row.real();
+      a.pitch_sigma_deg = a_row.real();
+      a.roll_sigma_deg = a_row.real();
+      a.heading_error_deg = a_row.real();
+      a.pitch_error_deg = a_row.real();
+      a.roll_error_deg = a_row.real();
+      a.slope_indicator_deg = a_row.real();
+      t.alignments.push_back(std::move(a));
+    }
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+void Store::add_calibration_points(std::int64_t campaign_id, std::size_t step_index,
+                                   std::size_t record,
+                                   const std::vector<CalibrationPoint>& points) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement existing(db_, file_,
+                     "SELECT 1 FROM calibration_records "
+                     "WHERE campaign_id = ?1 AND step_index = ?2 AND record = ?3");
+  if (existing.bind(campaign_id, step_index, record).next()) {
+    throw std::runtime_error(file_.string() + ": campaign " + std::to_string(campaign_id) +
+                             ", step " + std::to_string(step_index) + ", calibration record " +
+                             std::to_string(record) + " is already stored");
+  }
+  count_in_step(db_, file_, campaign_id, step_index);
+  Statement insert_record(db_, file_,
+                          "INSERT INTO calibration_records (campaign_id, step_index, record) "
+                          "VALUES (?1, ?2, ?3)");
+  insert_record.bind(campaign_id, step_index, record).run();
+  Statement insert_point(db_, file_,
+                         "INSERT INTO calibration_points (campaign_id, step_index, record, "
+                         "point_index, argument_c, bias_x_mps2, bias_y_mps2, bias_z_mps2, "
+                         "samples) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    // The record index is the call's; the point's own `record` field is not trusted over it.
+    const CalibrationPoint& p = points[i];
+    insert_point
+        .bind(campaign_id, step_index, record, i, p.argument_c, p.bias[0], p.bias[1], p.bias[2],
+              p.samples)
+        .run();
+  }
+  transaction.commit();
+}
+
+std::vector<CalibrationPoint> Store::calibration_points(std::int64_t campaign_id,
+                                                        std::size_t step_index) const {
+  Statement select(db_, file_,
+                   "SELECT record, argument_c, bias_x_mps2, bias_y_mps2, bias_z_mps2, samples "
+                   "FROM calibration_points WHERE campaign_id = ?1 AND step_index = ?2 "
+                   "ORDER BY record, point_index");
+  select.bind(campaign_id, step_index);
+  std::vector<CalibrationPoint> out;
+  while (select.next()) {
+    Row row(select);
+    CalibrationPoint p;
+    p.record = row.integer<std::size_t>();
+    p.argument_c = row.real();
+    for (double& bias : p.bias)
+      bias = row.real();
+    p.samples = row.integer<std::uint64_t>();
+    out.push_back(p);
+  }
+  return out;
+}
+
+void Store::add_coefficients(const CoefficientSet& set) {
+  check_coefficients(set);
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement insert_set(db_, file_,
+                       "INSERT INTO coefficient_sets (imu_serial, kind, campaign_id, source, "
+                       "created_utc) VALUES (?1, ?2, ?3, ?4, ?5)");
+  const std::optional<std::int64_t> campaign_id =
+      set.campaign_id == 0 ? std::nullopt : std::optional(set.campaign_id);
+  insert_set.bind(set.imu_serial, to_string(set.kind), campaign_id, set.source, utc_now()).run();
+  const std::int64_t set_id = sqlite3_last_insert_rowid(db_);
+  Statement insert_axis(db_, file_,
+                        "INSERT INTO coefficients (set_id, axis, k0, k1, k2, k3, x_min_c, "
+                        "x_max_c, rms_residual_mps2, max_residual_mps2, points) "
+                        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)");
+  for (const AxisCoefficients& axis : set.axes) {
+    const alignment::Cubic& c = axis.cubic;
+    insert_axis
+        .bind(set_id, axis.axis, c.k[0], c.k[1], c.k[2], c.k[3], c.x_min, c.x_max, c.rms_residual,
+              c.max_residual, c.points)
+        .run();
+  }
+  transaction.commit();
+}
+
+std::optional<CoefficientSet> Store::latest_coefficients(const std::string& imu_serial,
+                                                         CoefficientKind kind) const {
+  const Transaction snapshot(db_, file_, Transaction::Kind::read);
+  Statement select(
+      db_, file_,
+      select_coefficient_set + " WHERE imu_serial = ?1 AND kind = ?2 ORDER BY id DESC LIMIT 1");
+  if (!select.bind(imu_serial, to_string(kind)).next()) return std::nullopt;
+  return read_coefficient_set(db_, select);
+}
+
+std::vector<CoefficientSet> Store::campaign_coefficients(std::int64_t campaign_id) const {
+  const Transaction snapshot(db_, file_, Transaction::Kind::read);
+  Statement select(db_, file_, select_coefficient_set + " WHERE campaign_id = ?1 ORDER BY id");
+  select.bind(campaign_id);
+  std::vector<CoefficientSet> out;
+  while (select.next())
+    out.push_back(read_coefficient_set(db_, select));
+  return out;
+}
+
+void Store::add_event(std::int64_t campaign_id, double bench_time_s, const std::string& kind,
+                      const std::string& message) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement insert(db_, file_,
+                   "INSERT INTO events (campaign_id, wall_utc, bench_time_s, kind, message) "
+                   "VALUES (?1, ?2, ?3, ?4, ?5)");
+  insert.bind(campaign_id, utc_now(), bench_time_s, kind, message).run();
+  transaction.commit();
+}
+
+std::vector<EventRecord> Store::events(std::int64_t campaign_id) const {
+  Statement select(db_, file_,
+                   "SELECT id, wall_utc, bench_time_s, kind, message FROM events "
+                   "WHERE campaign_id = ?1 ORDER BY id");
+  select.bind(campaign_id);
+  std::vector<EventRecord> out;
+  while (select.next()) {
+    Row row(select);
+    EventRecord e;
+    e.id = row.integer<std::int64_t>();
+    e.wall_utc = row.text();
+    e.bench_time_s = row.real();
+    e.kind = row.text();
+    e.message = row.text();
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+void export_coefficients(const std::vector<CoefficientSet>& sets, const fs::path& file) {
+  const std::optional<FileType> type = file_type(file);
+  if (!type) {
+    throw std::runtime_error(file.string() + ": unknown extension (expected .yaml, .yml or .json)");
+  }
+  for (const CoefficientSet& set : sets)
+    check_coefficients(set);
+  std::string text;
+  try {
+    text = *type == FileType::yaml ? yaml_text(sets) : json_text(sets);
+  } catch (const nlohmann::json::exception& e) {
+    // Text that is not UTF-8 (a serial, a source) cannot be written as JSON.
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  write_atomically(file, text);
+}
+
+std::vector<CoefficientSet> import_coefficients(const fs::path& file) {
+  const std::optional<FileType> type = file_type(file);
+  if (!type) {
+    throw devices::InputError(file.string(), "",
+                              "unknown extension (expected .yaml, .yml or .json)");
+  }
+  std::vector<CoefficientSet> sets =
+      *type == FileType::yaml ? read_sets(devices::config::load_yaml_file(file)) : read_json(file);
+  for (CoefficientSet& set : sets) {
+    // The fit's own provenance stays beside the file it came in.
+    set.source = set.source.empty() ? file.string() : file.string() + " (" + set.source + ")";
+    set.campaign_id = 0;
+  }
+  return sets;
+}
+
+}  // namespace procedures

@@ -26,13 +26,13 @@ const char* to_string(CampaignState state) noexcept;
 struct CampaignRecord {
   std::int64_t id = 0;
   std::string name;
-  std::string file;          ///< the campaign file as given
-  std::string text;          ///< its YAML text (with includes expanded as loaded)
+  std::string file;  ///< the campaign file as given
+  std::string text;  ///< its YAML text (with includes expanded as loaded)
   std::string bench_file;
   std::string imu_serial;
   CampaignState state = CampaignState::running;
-  std::string message;       ///< why it ended in error or aborted
-  std::string created_utc;   ///< ISO 8601
+  std::string message;            ///< why it ended in error or aborted
+  std::string created_utc;        ///< ISO 8601
   double bench_duration_s = 0.0;  ///< bench-clock time spent (simulated time on a simulator)
   double wall_duration_s = 0.0;
 };
@@ -59,8 +59,8 @@ struct EventRecord {
 /// A calibration record kept for the fit: the samples of one record reduced to bin means.
 /// (Calibrations commit these per record, so an interrupted calibration resumes.)
 struct CalibrationPoint {
-  std::size_t record = 0;  ///< which record of the step (a dwell, a cold start)
-  double argument_c = 0.0;  ///< bin centre: temperature or temperature rise [deg C]
+  std::size_t record = 0;            ///< which record of the step (a dwell, a cold start)
+  double argument_c = 0.0;           ///< bin centre: temperature or temperature rise [deg C]
   double bias[3] = {0.0, 0.0, 0.0};  ///< mean accelerometer error in the bin [m/s^2]
   std::uint64_t samples = 0;
 };
@@ -108,13 +108,14 @@ class Store {
                                   std::optional<std::size_t> step_index = std::nullopt) const;
 
   /// Commits one calibration record's points and counts it in its step, in one transaction.
-  void add_calibration_points(std::int64_t campaign_id, std::size_t step_index,
-                              std::size_t record, const std::vector<CalibrationPoint>& points);
+  void add_calibration_points(std::int64_t campaign_id, std::size_t step_index, std::size_t record,
+                              const std::vector<CalibrationPoint>& points);
   /// The points of a calibration step, by record.
   std::vector<CalibrationPoint> calibration_points(std::int64_t campaign_id,
                                                    std::size_t step_index) const;
 
   /// Stores a coefficient set (a new version; older ones stay for the record).
+  /// \throws std::invalid_argument for a set without each axis once or with a non-finite value.
   void add_coefficients(const CoefficientSet& set);
   /// The latest set of this kind for an IMU, if any.
   std::optional<CoefficientSet> latest_coefficients(const std::string& imu_serial,
@@ -135,7 +136,7 @@ class Store {
 
 /// Writes coefficient sets to a file: YAML for .yaml/.yml, JSON for .json (docs/store.md).
 /// Written to a temporary file, fsync'd and renamed. \throws std::runtime_error on I/O errors
-/// or another extension.
+/// or another extension, std::invalid_argument for a set that add_coefficients() refuses.
 void export_coefficients(const std::vector<CoefficientSet>& sets,
                          const std::filesystem::path& file);
 /// Reads a file written by export_coefficients(). \throws devices::InputError naming the

@@ -105,9 +105,11 @@ bench_test(campaign_tests
   LIBS bench::procedures)
 target_compile_definitions(campaign_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The store tests look at the SQLite file directly too (schema version, journal mode).
+find_package(SQLite3 REQUIRED)
 bench_test(store_tests
   SOURCES procedures/store_test.cpp
-  LIBS bench::procedures)
+  LIBS bench::procedures SQLite::SQLite3)
 
 bench_test(report_tests
   SOURCES reports/report_test.cpp

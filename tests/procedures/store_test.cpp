@@ -1,0 +1,870 @@
+#include "procedures/store.hpp"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "devices/input_error.hpp"
+#include "procedures/records.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using procedures::AlignmentRecord;
+using procedures::AxisCoefficients;
+using procedures::CalibrationPoint;
+using procedures::CampaignRecord;
+using procedures::CampaignState;
+using procedures::CoefficientKind;
+using procedures::CoefficientSet;
+using procedures::CompensationSet;
+using procedures::Outcome;
+using procedures::Start;
+using procedures::StepRecord;
+using procedures::Store;
+using procedures::TrialRecord;
+using testing::HasSubstr;
+
+// Values that any conversion on the way (text, float, REAL's integer storage) would change.
+constexpr double third = 1.0 / 3.0;
+constexpr double subnormal = std::numeric_limits<double>::denorm_min();
+constexpr double lowest = std::numeric_limits<double>::lowest();
+constexpr double negative_zero = -0.0;
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+
+void expect_same_bits(const std::vector<double>& expected, const std::vector<double>& actual) {
+  ASSERT_EQ(expected.size(), actual.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_TRUE(same_bits(expected[i], actual[i]))
+        << "value " << i << ": expected " << expected[i] << ", got " << actual[i];
+  }
+}
+
+CampaignRecord campaign_record(const std::string& name, const std::string& text = "steps: []\n",
+                               const std::string& bench_file = "configs/bench.sim.yaml") {
+  CampaignRecord c;
+  c.name = name;
+  c.file = "configs/campaigns/" + name + ".yaml";
+  c.text = text;
+  c.bench_file = bench_file;
+  c.imu_serial = "IMU-0042";
+  return c;
+}
+
+StepRecord step_record(std::size_t index, const std::string& kind, std::size_t total_trials) {
+  StepRecord s;
+  s.index = index;
+  s.name = kind + "-" + std::to_string(index);
+  s.kind = kind;
+  s.total_trials = total_trials;
+  return s;
+}
+
+// A trial whose every field depends on its key, with awkward doubles throughout.
+TrialRecord make_trial(std::int64_t campaign_id, std::size_t step_index, std::size_t trial_index) {
+  const double x = static_cast<double>(trial_index) + 10.0 * static_cast<double>(step_index);
+  TrialRecord t;
+  t.campaign_id = campaign_id;
+  t.step_index = step_index;
+  t.trial_index = trial_index;
+  t.step_name = "series-" + std::to_string(step_index);
+  t.start = trial_index % 2 == 0 ? Start::cold : Start::warm;
+  t.outcome = trial_index % 3 == 2 ? Outcome::fail : Outcome::pass;
+  t.message = t.outcome == Outcome::fail ? "heading error beyond the series' limit" : "";
+  t.position_deg[0] = 0.1 * x;
+  t.position_deg[1] = negative_zero;
+  t.position_deg[2] = third + x;
+  t.truth_heading_deg = std::nextafter(0.1 * x, 1e9);
+  t.truth_pitch_deg = subnormal;
+  t.truth_roll_deg = lowest;
+  t.power_on_temp_c = -40.0 + x / 7.0;
+  t.start_temp_c = 3.0;
+  t.end_temp_c = 1e300;
+  t.chamber_temp_c = -x;
+  t.samples = 60000 + trial_index;
+  t.lost_samples = trial_index;
+  t.crc_errors = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  t.malformed_frames = 0;
+  t.recording = "recordings/step" + std::to_string(step_index) + "-trial" +
+                std::to_string(trial_index) + ".log";
+  t.bench_start_s = 86400.0 * x + 0.125;
+  const std::array<CompensationSet, 3> sets{CompensationSet::none, CompensationSet::temperature,
+                                            CompensationSet::temperature_slope};
+  for (std::size_t i = 0; i < sets.size(); ++i) {
+    const double y = x + static_cast<double>(i) / 11.0;
+    AlignmentRecord a;
+    a.compensation = sets[i];
+    a.outcome = i == 2 ? Outcome::error : Outcome::pass;
+    a.message = i == 2 ? "no slope coefficients" : "";
+    a.heading_deg = 90.0 + y / 1000.0;
+    a.pitch_deg = negative_zero;
+    a.roll_deg = -y * 1e-7;
+    a.heading_sigma_deg = 0.0475 + y;
+    a.pitch_sigma_deg = subnormal;
+    a.roll_sigma_deg = third * y;
+    a.heading_error_deg = -y / 3.0;
+    a.pitch_error_deg = std::nextafter(0.0, -1.0);
+    a.roll_error_deg = 1e-300 * y;
+    a.slope_indicator_deg = -0.4123 - y;
+    t.alignments.push_back(a);
+  }
+  return t;
+}
+
+// Every double of a trial, in a fixed order.
+std::vector<double> doubles_of(const TrialRecord& t) {
+  std::vector<double> v{t.position_deg[0],   t.position_deg[1], t.position_deg[2],
+                        t.truth_heading_deg, t.truth_pitch_deg, t.truth_roll_deg,
+                        t.power_on_temp_c,   t.start_temp_c,    t.end_temp_c,
+                        t.chamber_temp_c,    t.bench_start_s};
+  for (const AlignmentRecord& a : t.alignments) {
+    v.insert(v.end(), {a.heading_deg, a.pitch_deg, a.roll_deg, a.heading_sigma_deg,
+                       a.pitch_sigma_deg, a.roll_sigma_deg, a.heading_error_deg, a.pitch_error_deg,
+                       a.roll_error_deg, a.slope_indicator_deg});
+  }
+  return v;
+}
+
+void expect_same(const TrialRecord& expected, const TrialRecord& actual) {
+  SCOPED_TRACE("step " + std::to_string(expected.step_index) + ", trial " +
+               std::to_string(expected.trial_index));
+  EXPECT_EQ(expected.campaign_id, actual.campaign_id);
+  EXPECT_EQ(expected.step_index, actual.step_index);
+  EXPECT_EQ(expected.trial_index, actual.trial_index);
+  EXPECT_EQ(expected.step_name, actual.step_name);
+  EXPECT_EQ(expected.start, actual.start);
+  EXPECT_EQ(expected.outcome, actual.outcome);
+  EXPECT_EQ(expected.message, actual.message);
+  EXPECT_EQ(expected.samples, actual.samples);
+  EXPECT_EQ(expected.lost_samples, actual.lost_samples);
+  EXPECT_EQ(expected.crc_errors, actual.crc_errors);
+  EXPECT_EQ(expected.malformed_frames, actual.malformed_frames);
+  EXPECT_EQ(expected.recording, actual.recording);
+  ASSERT_EQ(expected.alignments.size(), actual.alignments.size());
+  for (std::size_t i = 0; i < expected.alignments.size(); ++i) {
+    EXPECT_EQ(expected.alignments[i].compensation, actual.alignments[i].compensation);
+    EXPECT_EQ(expected.alignments[i].outcome, actual.alignments[i].outcome);
+    EXPECT_EQ(expected.alignments[i].message, actual.alignments[i].message);
+  }
+  expect_same_bits(doubles_of(expected), doubles_of(actual));
+}
+
+// A coefficient set with distinct awkward values per axis; axes listed z, x, y when `shuffled`.
+CoefficientSet make_set(const std::string& serial, CoefficientKind kind, std::int64_t campaign_id,
+                        double seed, bool shuffled = false) {
+  CoefficientSet set;
+  set.imu_serial = serial;
+  set.kind = kind;
+  set.campaign_id = campaign_id;
+  set.source = "campaign " + std::to_string(campaign_id) + ", step " + to_string(kind);
+  for (const std::size_t axis :
+       shuffled ? std::array<std::size_t, 3>{2, 0, 1} : std::array<std::size_t, 3>{0, 1, 2}) {
+    const double a = seed + static_cast<double>(axis);
+    AxisCoefficients c;
+    c.axis = axis;
+    c.cubic.k = {1.5e-3 * a, -third * 1e-5 * a, negative_zero, std::nextafter(4e-9 * a, 1.0)};
+    c.cubic.x_min = -40.0 + third;
+    c.cubic.x_max = 60.0 + a;
+    c.cubic.rms_residual = subnormal * a;
+    c.cubic.max_residual = 3e-5 / a;
+    c.cubic.points = 100 + axis;
+    set.axes.push_back(c);
+  }
+  return set;
+}
+
+std::vector<double> doubles_of(const CoefficientSet& set) {
+  std::vector<double> v;
+  for (const AxisCoefficients& a : set.axes) {
+    v.insert(v.end(), a.cubic.k.begin(), a.cubic.k.end());
+    v.insert(v.end(), {a.cubic.x_min, a.cubic.x_max, a.cubic.rms_residual, a.cubic.max_residual});
+  }
+  return v;
+}
+
+// Everything but the source, which an import rewrites.
+void expect_same_values(const CoefficientSet& expected, const CoefficientSet& actual) {
+  EXPECT_EQ(expected.imu_serial, actual.imu_serial);
+  EXPECT_EQ(expected.kind, actual.kind);
+  ASSERT_EQ(expected.axes.size(), actual.axes.size());
+  for (std::size_t i = 0; i < expected.axes.size(); ++i) {
+    EXPECT_EQ(expected.axes[i].axis, actual.axes[i].axis);
+    EXPECT_EQ(expected.axes[i].cubic.points, actual.axes[i].cubic.points);
+  }
+  expect_same_bits(doubles_of(expected), doubles_of(actual));
+}
+
+// The same set with its axes in x, y, z order, as the store gives them back.
+CoefficientSet by_axis(CoefficientSet set) {
+  std::sort(set.axes.begin(), set.axes.end(),
+            [](const AxisCoefficients& a, const AxisCoefficients& b) { return a.axis < b.axis; });
+  return set;
+}
+
+// Direct SQLite access, to look at the file behind the store's back.
+class Sqlite {
+ public:
+  explicit Sqlite(const fs::path& file) {
+    if (sqlite3_open(file.c_str(), &db_) != SQLITE_OK) {
+      throw std::runtime_error("cannot open " + file.string());
+    }
+  }
+  ~Sqlite() { sqlite3_close(db_); }
+  Sqlite(const Sqlite&) = delete;
+  Sqlite& operator=(const Sqlite&) = delete;
+
+  void exec(const std::string& sql) {
+    if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(sqlite3_errmsg(db_));
+    }
+  }
+  // The first column of the first row, as text.
+  std::string text(const std::string& sql) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(sqlite3_errmsg(db_));
+    }
+    std::string out;
+    if (sqlite3_step(stmt) == SQLITE_ROW) {
+      const auto* data = static_cast<const char*>(sqlite3_column_blob(stmt, 0));
+      if (data != nullptr)
+        out.assign(data, static_cast<std::size_t>(sqlite3_column_bytes(stmt, 0)));
+    }
+    sqlite3_finalize(stmt);
+    return out;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
+// Owns a fresh directory per test under testing::TempDir(), removed afterwards.
+class StoreTest : public testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(testing::TempDir()) /
+           (std::string("store_") + info->test_suite_name() + "_" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    file_ = dir_ / "bench.sqlite";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  fs::path write_text(const std::string& name, const std::string& text) const {
+    fs::path file = dir_ / name;
+    std::ofstream(file, std::ios::binary) << text;
+    return file;
+  }
+
+  // A campaign with a 10-trial series (step 0) and a 4-record calibration (step 1).
+  std::int64_t create_campaign(Store& store, const std::string& name = "trials") const {
+    return store.create_campaign(
+        campaign_record(name),
+        {step_record(0, "series", 10), step_record(1, "calibrate-temperature", 4)});
+  }
+
+  fs::path dir_;
+  fs::path file_;
+};
+
+TEST_F(StoreTest, CreatesTheCurrentSchemaAndKeepsItOnReopen) {
+  ASSERT_GE(Store::schema_version(), 1);
+  { const Store store(file_); }
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
+  { const Store store(file_); }
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
+}
+
+TEST_F(StoreTest, UsesWriteAheadLog) {
+  const Store store(file_);
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA journal_mode"), "wal");
+}
+
+TEST_F(StoreTest, RefusesANewerSchemaAndLeavesItAlone) {
+  { const Store store(file_); }
+  const int newer = Store::schema_version() + 1;
+  Sqlite(file_).exec("PRAGMA user_version = " + std::to_string(newer));
+  try {
+    const Store store(file_);
+    ADD_FAILURE() << "opened a store of a newer schema";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string()));
+    EXPECT_THAT(e.what(), HasSubstr("version " + std::to_string(newer)));
+    EXPECT_THAT(e.what(), HasSubstr("version " + std::to_string(Store::schema_version())));
+  }
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(newer));
+}
+
+TEST_F(StoreTest, RefusesAFileThatIsNotSqliteAndLeavesItAlone) {
+  const std::string text(4096, 'x');
+  const fs::path file = write_text("notes.txt", text);
+  try {
+    const Store store(file);
+    ADD_FAILURE() << "opened a text file as a store";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file.string()));
+    EXPECT_THAT(e.what(), HasSubstr("not an SQLite database"));
+  }
+  std::ifstream in(file, std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), text);
+}
+
+TEST_F(StoreTest, RefusesTheDatabaseOfAnotherProgram) {
+  Sqlite(file_).exec("CREATE TABLE contacts (name TEXT)");
+  try {
+    const Store store(file_);
+    ADD_FAILURE() << "opened another program's database as a store";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string()));
+    EXPECT_THAT(e.what(), HasSubstr("not a bench store"));
+  }
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM sqlite_master"), "1");
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA journal_mode"), "delete");
+}
+
+TEST_F(StoreTest, CampaignsAndStepsRoundTrip) {
+  std::int64_t first = 0;
+  std::int64_t second = 0;
+  {
+    Store store(file_);
+    first = store.create_campaign(campaign_record("first", "name: first\nsteps: []\n"),
+                                  {step_record(0, "soak", 0), step_record(1, "series", 12)});
+    second = store.create_campaign(campaign_record("second"), {});
+    store.finish_campaign(first, CampaignState::aborted, "stopped by the operator", third * 1e5,
+                          std::nextafter(3600.0, 0.0));
+  }
+  const Store store(file_);
+  const std::optional<CampaignRecord> c = store.campaign(first);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->id, first);
+  EXPECT_EQ(c->name, "first");
+  EXPECT_EQ(c->file, "configs/campaigns/first.yaml");
+  EXPECT_EQ(c->text, "name: first\nsteps: []\n");
+  EXPECT_EQ(c->bench_file, "configs/bench.sim.yaml");
+  EXPECT_EQ(c->imu_serial, "IMU-0042");
+  EXPECT_EQ(c->state, CampaignState::aborted);
+  EXPECT_EQ(c->message, "stopped by the operator");
+  EXPECT_THAT(c->created_utc,
+              testing::MatchesRegex("[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}"
+                                    "\\.[0-9]{3}Z"));
+  expect_same_bits({third * 1e5, std::nextafter(3600.0, 0.0)},
+                   {c->bench_duration_s, c->wall_duration_s});
+
+  const std::vector<CampaignRecord> all = store.campaigns();
+  ASSERT_EQ(all.size(), 2U);
+  EXPECT_EQ(all[0].id, first);
+  EXPECT_EQ(all[1].id, second);
+  EXPECT_EQ(all[1].state, CampaignState::running);
+  EXPECT_EQ(all[1].message, "");
+  EXPECT_FALSE(store.campaign(second + 1).has_value());
+
+  const std::vector<StepRecord> steps = store.steps(first);
+  ASSERT_EQ(steps.size(), 2U);
+  EXPECT_EQ(steps[1].index, 1U);
+  EXPECT_EQ(steps[1].name, "series-1");
+  EXPECT_EQ(steps[1].kind, "series");
+  EXPECT_EQ(steps[1].total_trials, 12U);
+  EXPECT_EQ(steps[1].done_trials, 0U);
+  EXPECT_FALSE(steps[1].done);
+  EXPECT_TRUE(store.steps(second).empty());
+}
+
+TEST_F(StoreTest, FinishingAnUnknownCampaignOrStepThrows) {
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  EXPECT_THROW(store.finish_campaign(id + 1, CampaignState::complete, "", 0.0, 0.0),
+               std::runtime_error);
+  EXPECT_THROW(store.finish_step(id, 2), std::runtime_error);
+}
+
+TEST_F(StoreTest, TrialsRoundTripBitExactInStepAndTrialOrder) {
+  std::int64_t id = 0;
+  {
+    Store store(file_);
+    id = create_campaign(store);
+    // Stored out of order: reading gives (step, trial) order.
+    for (const std::size_t trial : {2U, 0U, 1U})
+      store.add_trial(make_trial(id, 0, trial));
+    store.add_trial(make_trial(id, 1, 0));
+  }
+  const Store store(file_);
+  const std::vector<TrialRecord> trials = store.trials(id);
+  ASSERT_EQ(trials.size(), 4U);
+  expect_same(make_trial(id, 0, 0), trials[0]);
+  expect_same(make_trial(id, 0, 1), trials[1]);
+  expect_same(make_trial(id, 0, 2), trials[2]);
+  expect_same(make_trial(id, 1, 0), trials[3]);
+
+  const std::vector<TrialRecord> step1 = store.trials(id, 1);
+  ASSERT_EQ(step1.size(), 1U);
+  expect_same(make_trial(id, 1, 0), step1[0]);
+  EXPECT_TRUE(store.trials(id + 1).empty());
+}
+
+TEST_F(StoreTest, NanReadsBackAsNan) {
+  // SQLite keeps no NaN (it stores NULL), so only "not a number" survives, not its bits.
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  TrialRecord trial = make_trial(id, 0, 0);
+  trial.alignments[2].heading_deg = std::numeric_limits<double>::quiet_NaN();
+  store.add_trial(trial);
+  EXPECT_TRUE(std::isnan(store.trials(id)[0].alignments[2].heading_deg));
+}
+
+TEST_F(StoreTest, RefusesADuplicateTrialAndLeavesTheStoreUnchanged) {
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  store.add_trial(make_trial(id, 0, 3));
+  TrialRecord again = make_trial(id, 0, 3);
+  again.message = "a second attempt";
+  again.alignments.push_back(again.alignments[0]);
+  try {
+    store.add_trial(again);
+    ADD_FAILURE() << "stored a trial twice";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string()));
+    EXPECT_THAT(e.what(),
+                HasSubstr("campaign " + std::to_string(id) + ", step 0, trial 3 is already"));
+  }
+  const std::vector<TrialRecord> trials = store.trials(id);
+  ASSERT_EQ(trials.size(), 1U);
+  expect_same(make_trial(id, 0, 3), trials[0]);
+  EXPECT_EQ(store.steps(id)[0].done_trials, 1U);
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM alignments"), "3");
+}
+
+TEST_F(StoreTest, RefusesATrialOfAnUnknownStep) {
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  EXPECT_THROW(store.add_trial(make_trial(id, 5, 0)), std::runtime_error);
+  EXPECT_THROW(store.add_trial(make_trial(id + 1, 0, 0)), std::runtime_error);
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM trials"), "0");
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM alignments"), "0");
+}
+
+TEST_F(StoreTest, CountsStepProgress) {
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  for (std::size_t i = 0; i < 3; ++i)
+    store.add_trial(make_trial(id, 0, i));
+  store.add_calibration_points(id, 1, 0, {});
+  store.finish_step(id, 0);
+  const std::vector<StepRecord> steps = store.steps(id);
+  ASSERT_EQ(steps.size(), 2U);
+  EXPECT_EQ(steps[0].done_trials, 3U);
+  EXPECT_TRUE(steps[0].done);
+  EXPECT_EQ(steps[1].done_trials, 1U);
+  EXPECT_FALSE(steps[1].done);
+}
+
+TEST_F(StoreTest, CalibrationPointsRoundTripAndARecordIsStoredOnce) {
+  std::int64_t id = 0;
+  std::vector<CalibrationPoint> record0(3);
+  for (std::size_t i = 0; i < record0.size(); ++i) {
+    const double x = static_cast<double>(i);
+    record0[i].record = 0;
+    record0[i].argument_c = -40.0 + 0.01 * x;
+    record0[i].bias[0] = 1e-3 * third * x;
+    record0[i].bias[1] = negative_zero;
+    record0[i].bias[2] = subnormal;
+    record0[i].samples = 200 + i;
+  }
+  std::vector<CalibrationPoint> record1(1, record0[1]);
+  record1[0].record = 1;
+  {
+    Store store(file_);
+    id = create_campaign(store);
+    store.add_calibration_points(id, 1, 1, record1);
+    store.add_calibration_points(id, 1, 0, record0);
+    EXPECT_THROW(store.add_calibration_points(id, 1, 0, record0), std::runtime_error);
+    EXPECT_THROW(store.add_calibration_points(id, 7, 0, record0), std::runtime_error);
+  }
+  const Store store(file_);
+  const std::vector<CalibrationPoint> points = store.calibration_points(id, 1);
+  std::vector<CalibrationPoint> expected = record0;
+  expected.push_back(record1[0]);
+  ASSERT_EQ(points.size(), expected.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_EQ(points[i].record, expected[i].record);
+    EXPECT_EQ(points[i].samples, expected[i].samples);
+    expect_same_bits(
+        {expected[i].argument_c, expected[i].bias[0], expected[i].bias[1], expected[i].bias[2]},
+        {points[i].argument_c, points[i].bias[0], points[i].bias[1], points[i].bias[2]});
+  }
+  EXPECT_EQ(store.steps(id)[1].done_trials, 2U);
+  EXPECT_TRUE(store.calibration_points(id, 0).empty());
+}
+
+TEST_F(StoreTest, UnfinishedIsTheLatestRunningCampaignOfThatTextAndBench) {
+  const std::string text = "name: overnight\nsteps: []\n";
+  const std::string bench = "configs/bench.sim.yaml";
+  Store store(file_);
+  const std::int64_t older = store.create_campaign(campaign_record("a", text, bench), {});
+  const std::int64_t newer = store.create_campaign(campaign_record("b", text, bench), {});
+  store.create_campaign(campaign_record("c", text, "configs/bench.lab.yaml"), {});
+  store.create_campaign(campaign_record("d", text + " ", bench), {});
+  const std::int64_t finished = store.create_campaign(campaign_record("e", text, bench), {});
+  store.finish_campaign(finished, CampaignState::complete, "", 1.0, 1.0);
+
+  std::optional<CampaignRecord> found = store.unfinished(text, bench);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_EQ(found->id, newer);
+
+  store.finish_campaign(newer, CampaignState::error, "turntable fault", 1.0, 1.0);
+  found = store.unfinished(text, bench);
+  ASSERT_TRUE(found.has_value());
+  EXPECT_EQ(found->id, older);
+
+  EXPECT_FALSE(store.unfinished("name: other\n", bench).has_value());
+}
+
+TEST_F(StoreTest, LatestCoefficientsAreTheNewestOfThatImuAndKind) {
+  std::int64_t id = 0;
+  {
+    Store store(file_);
+    id = create_campaign(store);
+    store.add_coefficients(make_set("IMU-1", CoefficientKind::temperature, id, 1.0));
+    store.add_coefficients(make_set("IMU-1", CoefficientKind::slope, id, 2.0));
+    store.add_coefficients(make_set("IMU-1", CoefficientKind::temperature, 0, 3.0, true));
+    store.add_coefficients(make_set("IMU-2", CoefficientKind::temperature, id, 4.0));
+  }
+  const Store store(file_);
+  const auto temperature = store.latest_coefficients("IMU-1", CoefficientKind::temperature);
+  ASSERT_TRUE(temperature.has_value());
+  const CoefficientSet expected =
+      by_axis(make_set("IMU-1", CoefficientKind::temperature, 0, 3.0, true));
+  expect_same_values(expected, *temperature);
+  EXPECT_EQ(temperature->campaign_id, 0);
+  EXPECT_EQ(temperature->source, expected.source);
+
+  const auto slope = store.latest_coefficients("IMU-1", CoefficientKind::slope);
+  ASSERT_TRUE(slope.has_value());
+  expect_same_values(make_set("IMU-1", CoefficientKind::slope, id, 2.0), *slope);
+  EXPECT_EQ(slope->campaign_id, id);
+  EXPECT_FALSE(store.latest_coefficients("IMU-3", CoefficientKind::slope).has_value());
+
+  const std::vector<CoefficientSet> fitted = store.campaign_coefficients(id);
+  ASSERT_EQ(fitted.size(), 3U);
+  expect_same_values(make_set("IMU-1", CoefficientKind::temperature, id, 1.0), fitted[0]);
+  expect_same_values(make_set("IMU-1", CoefficientKind::slope, id, 2.0), fitted[1]);
+  expect_same_values(make_set("IMU-2", CoefficientKind::temperature, id, 4.0), fitted[2]);
+}
+
+TEST_F(StoreTest, RefusesCoefficientsWithoutThreeDistinctAxes) {
+  Store store(file_);
+  CoefficientSet two_axes = make_set("IMU-1", CoefficientKind::temperature, 0, 1.0);
+  two_axes.axes.pop_back();
+  EXPECT_THROW(store.add_coefficients(two_axes), std::invalid_argument);
+  CoefficientSet repeated = make_set("IMU-1", CoefficientKind::temperature, 0, 1.0);
+  repeated.axes[2].axis = 0;
+  EXPECT_THROW(store.add_coefficients(repeated), std::invalid_argument);
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM coefficient_sets"), "0");
+}
+
+TEST_F(StoreTest, EventsRoundTripOldestFirst) {
+  std::int64_t id = 0;
+  {
+    Store store(file_);
+    id = create_campaign(store);
+    store.add_event(id, third, "step", "series-0 started");
+    store.add_event(id, negative_zero, "fault", "turntable: no answer");
+    EXPECT_THROW(store.add_event(id + 1, 0.0, "step", "no such campaign"), std::runtime_error);
+  }
+  const Store store(file_);
+  const std::vector<procedures::EventRecord> events = store.events(id);
+  ASSERT_EQ(events.size(), 2U);
+  EXPECT_LT(events[0].id, events[1].id);
+  EXPECT_EQ(events[0].kind, "step");
+  EXPECT_EQ(events[0].message, "series-0 started");
+  EXPECT_EQ(events[1].kind, "fault");
+  EXPECT_EQ(events[1].message, "turntable: no answer");
+  EXPECT_THAT(events[1].wall_utc,
+              testing::MatchesRegex("[0-9]{4}-[0-9-]{5}T[0-9:]{8}\\.[0-9]{3}Z"));
+  expect_same_bits({third, negative_zero}, {events[0].bench_time_s, events[1].bench_time_s});
+}
+
+// Commits trials of step 0 from where the store stands, writing one byte to `ack_fd` after each
+// commit, until the parent kills the process.
+[[noreturn]] void commit_until_killed(const fs::path& file, std::int64_t campaign_id, int ack_fd) {
+  try {
+    Store store(file);
+    for (std::size_t i = store.steps(campaign_id)[0].done_trials;; ++i) {
+      store.add_trial(make_trial(campaign_id, 0, i));
+      const char ack = 'c';
+      if (::write(ack_fd, &ack, 1) != 1) ::_exit(3);
+    }
+  } catch (...) {
+    ::_exit(2);
+  }
+}
+
+TEST_F(StoreTest, KillDuringCommitsLosesNothingCommittedAndLeavesNothingPartial) {
+  std::int64_t id = 0;
+  {
+    // Closed before any fork: an SQLite connection must not cross a fork.
+    Store store(file_);
+    id = store.create_campaign(campaign_record("durability"), {step_record(0, "series", 1000)});
+  }
+  std::size_t committed = 0;
+  // The child commits back to back, so SIGKILL mostly lands inside a transaction (its writes
+  // and fsyncs are most of the loop); several rounds with different counts vary the moment.
+  for (int round = 0; round < 8; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    std::array<int, 2> fds{};
+    ASSERT_EQ(::pipe(fds.data()), 0);
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      ::close(fds[0]);
+      commit_until_killed(file_, id, fds[1]);
+    }
+    ::close(fds[1]);
+    const std::size_t acknowledged = 1 + static_cast<std::size_t>(round * 5 % 7);
+    std::size_t received = 0;
+    char ack = 0;
+    while (received < acknowledged && ::read(fds[0], &ack, 1) == 1)
+      ++received;
+    ::kill(child, SIGKILL);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ::close(fds[0]);
+    ASSERT_EQ(received, acknowledged) << "the child stopped on its own, status " << status;
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+
+    const Store store(file_);
+    const std::vector<TrialRecord> trials = store.trials(id);
+    // Every acknowledged commit is there; at most the one in flight when killed is added.
+    ASSERT_GE(trials.size(), committed + acknowledged);
+    ASSERT_LE(trials.size(), committed + acknowledged + 1);
+    for (std::size_t i = 0; i < trials.size(); ++i)
+      expect_same(make_trial(id, 0, i), trials[i]);
+    EXPECT_EQ(store.steps(id)[0].done_trials, trials.size());
+    EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM alignments"),
+              std::to_string(3 * trials.size()));
+    committed = trials.size();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Coefficient files
+
+class CoefficientsFile : public StoreTest {};
+
+// Any finite double, by its bits: subnormals, huge and tiny magnitudes, both signs.
+std::vector<CoefficientSet> random_sets(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const auto any_finite = [&rng] {
+    for (;;) {
+      const double value = std::bit_cast<double>(rng());
+      if (std::isfinite(value)) return value;
+    }
+  };
+  std::vector<CoefficientSet> sets{make_set("0012", CoefficientKind::temperature, 3, 1.0),
+                                   make_set("null", CoefficientKind::slope, 4, 2.0, true)};
+  sets[1].source = "";
+  for (CoefficientSet& set : sets) {
+    for (AxisCoefficients& axis : set.axes) {
+      for (double& k : axis.cubic.k)
+        k = any_finite();
+      axis.cubic.x_max = any_finite();
+    }
+  }
+  return sets;
+}
+
+TEST_F(CoefficientsFile, RoundTripIsExactInYamlAndJson) {
+  for (const std::string name : {"coefficients.yaml", "coefficients.yml", "coefficients.json"}) {
+    SCOPED_TRACE(name);
+    const fs::path file = dir_ / name;
+    const std::vector<CoefficientSet> sets = random_sets(20261213);
+    procedures::export_coefficients(sets, file);
+    EXPECT_FALSE(fs::exists(fs::path(file) += ".tmp"));
+    const std::vector<CoefficientSet> read = procedures::import_coefficients(file);
+    ASSERT_EQ(read.size(), sets.size());
+    for (std::size_t i = 0; i < sets.size(); ++i) {
+      expect_same_values(sets[i], read[i]);
+      EXPECT_EQ(read[i].campaign_id, 0);
+    }
+    EXPECT_EQ(read[0].source, file.string() + " (" + sets[0].source + ")");
+    EXPECT_EQ(read[1].source, file.string());
+  }
+}
+
+TEST_F(CoefficientsFile, RefusesAnotherExtension) {
+  const std::vector<CoefficientSet> sets{make_set("IMU-1", CoefficientKind::slope, 0, 1.0)};
+  EXPECT_THROW(procedures::export_coefficients(sets, dir_ / "coefficients.txt"),
+               std::runtime_error);
+  EXPECT_THROW(procedures::import_coefficients(write_text("coefficients.txt", "")),
+               devices::InputError);
+}
+
+// A valid YAML file, with `extra` appended to axis y's map and `drop` (a line) left out.
+std::string yaml_text(const std::string& extra = "", const std::string& drop = "") {
+  std::ostringstream out;
+  out << "format: bench-coefficients\nversion: 1\nsets:\n  - imu_serial: \"IMU-7\"\n"
+         "    kind: temperature\n    source: \"campaign 1, step cal\"\n    axes:\n";
+  for (const std::string axis : {"x", "y", "z"}) {
+    const std::string lines = "      - axis: " + axis +
+                              "\n        k: [1.5e-3, -2.25e-5, 3.0e-7, -4.0e-9]\n"
+                              "        x_min_c: -40\n        x_max_c: 60\n"
+                              "        rms_residual_mps2: 1.0e-5\n"
+                              "        max_residual_mps2: 3.0e-5\n        points: 100\n";
+    std::istringstream in(lines);
+    for (std::string line; std::getline(in, line);) {
+      if (axis != "y" || line != drop) out << line << "\n";
+    }
+    if (axis == "y") out << extra;
+  }
+  return out.str();
+}
+
+// The 1-based line of the first line of `text` that starts with `start`.
+int line_of(const std::string& text, const std::string& start) {
+  std::istringstream in(text);
+  int number = 1;
+  for (std::string line; std::getline(in, line); ++number) {
+    if (line.starts_with(start)) return number;
+  }
+  return 0;
+}
+
+void expect_input_error(const fs::path& file, const std::string& location,
+                        const std::string& reason) {
+  try {
+    procedures::import_coefficients(file);
+    ADD_FAILURE() << "accepted a file that should be refused at " << location;
+  } catch (const devices::InputError& e) {
+    EXPECT_EQ(e.file(), file.string());
+    EXPECT_EQ(e.location(), location);
+    EXPECT_THAT(e.reason(), HasSubstr(reason));
+    EXPECT_THAT(e.what(),
+                HasSubstr(file.string() + (location.empty() ? "" : ":" + location) + ": "));
+  }
+}
+
+TEST_F(CoefficientsFile, YamlErrorsNameFileLineAndKey) {
+  const fs::path good = write_text("good.yaml", yaml_text());
+  EXPECT_EQ(procedures::import_coefficients(good).size(), 1U);
+
+  const std::string unknown = yaml_text("        offset: 1\n");
+  expect_input_error(write_text("unknown.yaml", unknown),
+                     std::to_string(line_of(unknown, "        offset")) + ":sets[0].axes[1].offset",
+                     "unknown key");
+
+  const std::string missing = yaml_text("", "        x_max_c: 60");
+  expect_input_error(
+      write_text("missing.yaml", missing),
+      std::to_string(line_of(missing, "      - axis: y")) + ":sets[0].axes[1].x_max_c",
+      "missing key");
+
+  std::string not_number = yaml_text();
+  not_number.replace(not_number.find("3.0e-7"), 6, "three");
+  expect_input_error(write_text("not_number.yaml", not_number),
+                     std::to_string(line_of(not_number, "        k:")) + ":sets[0].axes[0].k[2]",
+                     "'three' is not a number");
+}
+
+// A valid JSON file, with `extra` (a member) added to axis y and key `drop` left out of it.
+std::string json_text(const std::string& extra = "", const std::string& drop = "") {
+  std::string axes;
+  for (const std::string axis : {"x", "y", "z"}) {
+    std::string members = "\"axis\": \"" + axis + "\"";
+    for (const auto& [key, value] :
+         std::vector<std::pair<std::string, std::string>>{{"k", "[1.5e-3, -2.25e-5, 3.0e-7, 4]"},
+                                                          {"x_min_c", "-40"},
+                                                          {"x_max_c", "60"},
+                                                          {"rms_residual_mps2", "1.0e-5"},
+                                                          {"max_residual_mps2", "3.0e-5"},
+                                                          {"points", "100"}}) {
+      if (axis != "y" || key != drop)
+        members.append(", \"").append(key).append("\": ").append(value);
+    }
+    if (axis == "y") members += extra;
+    axes += (axes.empty() ? "" : ",\n") + std::string("{") + members + "}";
+  }
+  return "{\"format\": \"bench-coefficients\", \"version\": 1, \"sets\": [\n"
+         "{\"imu_serial\": \"IMU-7\", \"kind\": \"slope\", \"source\": \"\", \"axes\": [\n" +
+         axes + "]}]}\n";
+}
+
+TEST_F(CoefficientsFile, JsonErrorsNameFileAndKeyPath) {
+  const fs::path good = write_text("good.json", json_text());
+  EXPECT_EQ(procedures::import_coefficients(good).size(), 1U);
+
+  expect_input_error(write_text("unknown.json", json_text(", \"offset\": 1")),
+                     "/sets/0/axes/1/offset", "unknown key");
+  expect_input_error(write_text("missing.json", json_text("", "x_max_c")), "/sets/0/axes/1/x_max_c",
+                     "missing key");
+  std::string not_number = json_text();
+  not_number.replace(not_number.find("3.0e-7"), 6, "\"three\"");
+  expect_input_error(write_text("not_number.json", not_number), "/sets/0/axes/0/k/2",
+                     "\"three\" is not a number");
+  expect_input_error(write_text("syntax.json", "{\"format\": "), "", "syntax error");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Records
+
+TEST(Records, NamesReadBackAsTheSameValue) {
+  for (const Outcome outcome : {Outcome::pass, Outcome::fail, Outcome::error, Outcome::aborted}) {
+    EXPECT_EQ(procedures::outcome_from_string(procedures::to_string(outcome)), outcome);
+  }
+  EXPECT_STREQ(procedures::to_string(Outcome::aborted), "ABORTED");
+  EXPECT_FALSE(procedures::outcome_from_string("pass").has_value());
+  EXPECT_STREQ(procedures::to_string(Start::cold), "cold");
+  EXPECT_STREQ(procedures::to_string(CompensationSet::temperature_slope), "temperature+slope");
+  EXPECT_STREQ(procedures::to_string(CoefficientKind::slope), "slope");
+  EXPECT_STREQ(procedures::to_string(CampaignState::aborted), "aborted");
+}
+
+TEST(Records, StepKindAndNameOfEveryStep) {
+  procedures::TemperatureCalibrationStep calibration;
+  calibration.name = "cal";
+  const procedures::Step step = calibration;
+  EXPECT_STREQ(procedures::step_kind(step), "calibrate-temperature");
+  EXPECT_EQ(procedures::step_name(step), "cal");
+  EXPECT_STREQ(procedures::step_kind(procedures::SoakStep{}), "soak");
+  EXPECT_STREQ(procedures::step_kind(procedures::AlignStep{}), "align");
+  EXPECT_STREQ(procedures::step_kind(procedures::SeriesStep{}), "series");
+  EXPECT_STREQ(procedures::step_kind(procedures::SlopeCalibrationStep{}), "calibrate-slope");
+}
+
+TEST(Records, CompensationTakesEachCubicByItsAxis) {
+  const CoefficientSet slope = make_set("IMU-1", CoefficientKind::slope, 0, 1.0, true);
+  const alignment::AccelCompensation c = procedures::to_compensation(std::nullopt, slope);
+  EXPECT_FALSE(c.temperature.has_value());
+  ASSERT_TRUE(c.slope.has_value());
+  for (const AxisCoefficients& axis : slope.axes) {
+    EXPECT_TRUE(same_bits((*c.slope)[axis.axis].x_max, axis.cubic.x_max)) << axis.axis;
+  }
+  EXPECT_THROW(procedures::to_compensation(slope, std::nullopt), std::invalid_argument);
+  CoefficientSet two_axes = slope;
+  two_axes.axes.pop_back();
+  EXPECT_THROW(procedures::to_compensation(std::nullopt, two_axes), std::invalid_argument);
+}
+
+}  // namespace
