@@ -1,0 +1,666 @@
+#include "reports/report.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <system_error>
+#include <variant>
+
+#include <fcntl.h>
+#include <nlohmann/json.hpp>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "alignment/units.hpp"
+
+namespace reports {
+namespace {
+
+using procedures::CompensationSet;
+using procedures::Outcome;
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------------------------------------
+// What the loaded campaign says about a step.
+
+// A series' table name, start and compensation list, when the campaign file holds its step.
+struct StepPlan {
+  std::string table;
+  std::optional<procedures::Start> start;  // an align step's start is whatever the IMU is in
+  std::vector<CompensationSet> compensation;
+};
+
+std::optional<StepPlan> find_plan(const procedures::Campaign* campaign, const std::string& name) {
+  if (campaign == nullptr) return std::nullopt;
+  for (const auto& step : campaign->steps) {
+    if (procedures::step_name(step) != name) continue;
+    if (const auto* series = std::get_if<procedures::SeriesStep>(&step)) {
+      // The loader may leave `table` empty for its default, the step's name.
+      return StepPlan{series->table.empty() ? name : series->table, series->start,
+                      series->compensation};
+    }
+    if (const auto* align = std::get_if<procedures::AlignStep>(&step)) {
+      return StepPlan{name, std::nullopt, align->compensation};
+    }
+    return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The series of one step.
+
+const procedures::AlignmentRecord* find_alignment(const procedures::TrialRecord& trial,
+                                                  CompensationSet set) {
+  for (const auto& alignment : trial.alignments) {
+    if (alignment.compensation == set) return &alignment;
+  }
+  return nullptr;
+}
+
+TrialRow make_row(const procedures::TrialRecord& trial, CompensationSet set) {
+  TrialRow row;
+  row.trial_index = trial.trial_index;
+  row.position_deg = trial.position_deg[0];
+  row.middle_deg = trial.position_deg[1];
+  row.inner_deg = trial.position_deg[2];
+  row.truth_heading_deg = trial.truth_heading_deg;
+  const auto* alignment = find_alignment(trial, set);
+  const bool trial_void = trial.outcome == Outcome::error || trial.outcome == Outcome::aborted;
+  if (alignment == nullptr) {
+    row.heading_deg = row.error_deg = row.slope_indicator_deg = nan;
+    // An alignment the series asked for and did not get was not made: never a result.
+    row.outcome = trial_void ? trial.outcome : Outcome::error;
+    return row;
+  }
+  row.heading_deg = alignment->heading_deg;
+  row.error_deg = alignment->heading_error_deg;
+  row.slope_indicator_deg = alignment->slope_indicator_deg;
+  row.outcome = trial_void ? trial.outcome : alignment->outcome;
+  return row;
+}
+
+// Appends the series of one series or align step, one per compensation set.
+void append_step_series(std::vector<SeriesReport>& out, const procedures::StepRecord& step,
+                        const std::vector<const procedures::TrialRecord*>& trials,
+                        const std::optional<StepPlan>& plan) {
+  std::vector<CompensationSet> sets;
+  if (plan) sets = plan->compensation;
+  for (const auto* trial : trials) {
+    for (const auto& alignment : trial->alignments) {
+      if (std::find(sets.begin(), sets.end(), alignment.compensation) == sets.end()) {
+        sets.push_back(alignment.compensation);
+      }
+    }
+  }
+  // A trial that could not align at all still shows: under the series' sets, or under "none"
+  // when nothing else names one.
+  if (sets.empty() && !trials.empty()) sets.push_back(CompensationSet::none);
+
+  procedures::Start start = procedures::Start::warm;
+  if (plan && plan->start) {
+    start = *plan->start;
+  } else if (!trials.empty()) {
+    start = trials.front()->start;
+  }
+
+  for (const auto set : sets) {
+    SeriesReport series;
+    series.name = step.name;
+    series.table = plan ? plan->table : step.name;
+    series.start = start;
+    series.compensation = set;
+    std::vector<double> pass_errors;
+    for (const auto* trial : trials) {
+      series.trials.push_back(make_row(*trial, set));
+      if (series.trials.back().outcome == Outcome::pass) {
+        pass_errors.push_back(series.trials.back().error_deg);
+      }
+    }
+    series.statistics = error_statistics(pass_errors);
+    out.push_back(std::move(series));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Numbers and text.
+
+// Shortest text that reads back as the same double; empty for NaN (a cell with no value).
+std::string exact(double value) {
+  if (std::isnan(value)) return {};
+  // 32 chars hold the longest shortest-form double ("-2.2250738585072014e-308" has 24).
+  char buffer[32];
+  const auto result = std::to_chars(std::begin(buffer), std::end(buffer), value);
+  return std::string(buffer, result.ptr);
+}
+
+// Three decimals, as the paper prints its headings and precisions (rounded to nearest); empty
+// for NaN.
+std::string fixed3(double value) {
+  if (std::isnan(value)) return {};
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.3f", value);
+  return buffer;
+}
+
+// Coefficients in their stored SI units: seven significant digits in a readable width.
+std::string scientific(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.6e", value);
+  return buffer;
+}
+
+// Four significant digits: enough to read a micro-g coefficient of any order.
+std::string significant4(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.4g", value);
+  return buffer;
+}
+
+std::string duration_text(double seconds) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "%.3f s (%.2f h)", seconds, seconds / alignment::hour);
+  return buffer;
+}
+
+// A Markdown table cell: a '|' would end the cell and a line end the row.
+std::string md_cell(std::string_view text) {
+  std::string cell;
+  for (const char c : text) {
+    if (c == '|') {
+      cell += "\\|";
+    } else if (c == '\n' || c == '\r') {
+      cell += ' ';
+    } else {
+      cell += c;
+    }
+  }
+  return cell;
+}
+
+// Appends one cell to a Markdown table row: " text |", or " |" for an empty cell.
+void append_cell(std::string& row, std::string_view text) {
+  if (!text.empty()) row.append(" ").append(md_cell(text));
+  row += " |";
+}
+
+// A CSV field quoted as RFC 4180 asks when it holds a separator, a quote or a line end.
+std::string csv_field(std::string_view text) {
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
+  std::string field = "\"";
+  for (const char c : text) {
+    if (c == '"') field += '"';
+    field += c;
+  }
+  field += '"';
+  return field;
+}
+
+// "x", "y" or "z" for a body axis index.
+std::string axis_name(std::size_t axis) {
+  constexpr const char* names[3] = {"x", "y", "z"};
+  return axis < 3 ? names[axis] : "axis " + std::to_string(axis);
+}
+
+// Bias [m/s^2 per deg C^i] in micro-g per deg C^i, the unit of accelerometer specifications.
+double to_ug(double bias_mps2) {
+  return bias_mps2 / (1e-6 * alignment::g0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// report.md
+
+std::string start_title(procedures::Start start) {
+  return start == procedures::Start::cold ? "Cold" : "Warm";
+}
+
+// The series of one table shown with one compensation set: the columns of a paper-style table.
+struct TableGroup {
+  std::string table;
+  CompensationSet compensation = CompensationSet::none;
+  std::vector<const SeriesReport*> columns;
+};
+
+// Groups series by table (in order of first appearance), then by compensation set (likewise).
+std::vector<TableGroup> group_tables(const std::vector<SeriesReport>& series) {
+  std::vector<TableGroup> groups;
+  std::vector<std::string> tables;
+  for (const auto& s : series) {
+    if (std::find(tables.begin(), tables.end(), s.table) == tables.end()) tables.push_back(s.table);
+  }
+  for (const auto& table : tables) {
+    const std::size_t first_group = groups.size();
+    for (const auto& s : series) {
+      if (s.table != table) continue;
+      auto group =
+          std::find_if(groups.begin() + static_cast<std::ptrdiff_t>(first_group), groups.end(),
+                       [&](const TableGroup& g) { return g.compensation == s.compensation; });
+      if (group == groups.end()) {
+        groups.push_back(TableGroup{table, s.compensation, {}});
+        group = groups.end() - 1;
+      }
+      group->columns.push_back(&s);
+    }
+  }
+  return groups;
+}
+
+// A column's title: its start, or with the series' name when two columns share a start.
+std::string column_title(const TableGroup& group, const SeriesReport& series) {
+  const auto same_start =
+      std::count_if(group.columns.begin(), group.columns.end(),
+                    [&](const SeriesReport* other) { return other->start == series.start; });
+  if (same_start == 1) return start_title(series.start);
+  return series.name + " (" + procedures::to_string(series.start) + ")";
+}
+
+// A row's heading cell: the value, marked when the row is not PASS; the outcome alone when the
+// trial has no alignment with this set.
+std::string heading_cell(const TrialRow& row) {
+  if (std::isnan(row.heading_deg)) return procedures::to_string(row.outcome);
+  std::string cell = fixed3(row.heading_deg);
+  if (row.outcome != Outcome::pass) {
+    cell += std::string(" (") + procedures::to_string(row.outcome) + ")";
+  }
+  return cell;
+}
+
+const TrialRow* find_row(const SeriesReport& series, std::size_t trial_index) {
+  for (const auto& row : series.trials) {
+    if (row.trial_index == trial_index) return &row;
+  }
+  return nullptr;
+}
+
+void write_table_group(std::string& md, const TableGroup& group) {
+  // Rows are matched by trial index: a series without that trial leaves its cells empty.
+  std::vector<std::size_t> indices;
+  std::vector<double> positions;
+  for (const auto* series : group.columns) {
+    for (const auto& row : series->trials) {
+      if (std::find(indices.begin(), indices.end(), row.trial_index) == indices.end()) {
+        indices.push_back(row.trial_index);
+      }
+      // Commanded positions are set values, so equal ones compare equal.
+      if (std::find(positions.begin(), positions.end(), row.position_deg) == positions.end()) {
+        positions.push_back(row.position_deg);
+      }
+    }
+  }
+  std::sort(indices.begin(), indices.end());
+  const bool multi_position = positions.size() > 1;
+
+  md += std::string("#### Compensation: ") + procedures::to_string(group.compensation) + "\n\n";
+  if (positions.size() == 1) {
+    md += "Turntable position (outer axis): " + fixed3(positions.front()) + " deg.\n\n";
+  }
+  std::string line = "|";
+  std::string rule = "|";
+  append_cell(line, "Trial");
+  rule += "---:|";
+  if (multi_position) {
+    append_cell(line, "Position (deg)");
+    rule += "---:|";
+  }
+  for (const auto* series : group.columns) {
+    const std::string title = column_title(group, *series);
+    append_cell(line, title + " heading (deg)");
+    append_cell(line, title + " error (deg)");
+    rule += "---:|---:|";
+  }
+  md += line + "\n" + rule + "\n";
+
+  for (const auto index : indices) {
+    line = "|";
+    append_cell(line, std::to_string(index + 1));
+    std::string cells;
+    std::optional<double> position;
+    for (const auto* series : group.columns) {
+      const TrialRow* row = find_row(*series, index);
+      append_cell(cells, row ? heading_cell(*row) : "");
+      append_cell(cells, row ? fixed3(row->error_deg) : "");
+      if (row && !position) position = row->position_deg;
+    }
+    if (multi_position) append_cell(line, fixed3(*position));
+    md += line + cells + "\n";
+  }
+
+  // Statistics go in the error columns, the heading columns stay empty; a statistic that a
+  // series does not have (no PASS row, or a precision of fewer than two) is left empty too.
+  const auto statistics_row = [&](const std::string& name, auto value) {
+    line = "|";
+    append_cell(line, name);
+    if (multi_position) append_cell(line, "");
+    for (const auto* series : group.columns) {
+      append_cell(line, "");
+      append_cell(line, value(series->statistics));
+    }
+    md += line + "\n";
+  };
+  const auto if_any = [](const ErrorStatistics& s, double value) {
+    return s.n > 0 ? fixed3(value) : std::string();
+  };
+  statistics_row("n (PASS)", [](const ErrorStatistics& s) { return std::to_string(s.n); });
+  statistics_row("Mean error", [&](const ErrorStatistics& s) { return if_any(s, s.mean_deg); });
+  statistics_row("Precision (1σ)", [](const ErrorStatistics& s) {
+    return s.n > 1 ? fixed3(s.precision_deg) : std::string();
+  });
+  statistics_row("Max |error|", [&](const ErrorStatistics& s) { return if_any(s, s.max_abs_deg); });
+  md += "\n";
+}
+
+void write_calibration(std::string& md, const procedures::CoefficientSet& set) {
+  const bool slope = set.kind == procedures::CoefficientKind::slope;
+  md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
+        "\n\n";
+  md += "Source: " + md_cell(set.source) + ". Bias against the sensor " +
+        (slope ? "temperature rise since power-on (eq. 16)" : "temperature (eq. 15)") +
+        ": B = k0 + k1 T + k2 T^2 + k3 T^3.\n\n";
+  md +=
+      "| Axis | k0 (m/s^2) | k1 (m/s^2/°C) | k2 (m/s^2/°C^2) | k3 (m/s^2/°C^3) | k0 (µg) "
+      "| k1 (µg/°C) | k2 (µg/°C^2) | k3 (µg/°C^3) | Fitted range (°C) | RMS residual (µg) "
+      "| Max residual (µg) | Points |\n";
+  md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& axis : set.axes) {
+    const auto& cubic = axis.cubic;
+    md += "| " + axis_name(axis.axis) + " |";
+    for (const double k : cubic.k) {
+      md += " " + scientific(k) + " |";
+    }
+    for (const double k : cubic.k) {
+      md += " " + significant4(to_ug(k)) + " |";
+    }
+    char range[96];
+    std::snprintf(range, sizeof range, "%.2f to %.2f", cubic.x_min, cubic.x_max);
+    md += std::string(" ") + range + " | " + significant4(to_ug(cubic.rms_residual)) + " | " +
+          significant4(to_ug(cubic.max_residual)) + " | " + std::to_string(cubic.points) + " |\n";
+  }
+  md += "\n";
+}
+
+std::string markdown(const CampaignReport& report) {
+  const auto& campaign = report.campaign;
+  std::string md = "# Campaign report: " + campaign.name + "\n\n";
+  md += "- Campaign id: " + std::to_string(campaign.id) + "\n";
+  md += std::string("- State: ") + procedures::to_string(campaign.state);
+  if (!campaign.message.empty()) md += " (" + campaign.message + ")";
+  md += "\n- File: " + campaign.file + "\n";
+  md += "- Bench config: " + campaign.bench_file + "\n";
+  md += "- IMU serial: " + campaign.imu_serial + "\n";
+  md += "- Created (UTC): " + campaign.created_utc + "\n";
+  md += "- Bench duration (bench clock; simulated time on a simulator): " +
+        duration_text(campaign.bench_duration_s) + "\n";
+  md += "- Wall duration: " + duration_text(campaign.wall_duration_s) + "\n\n";
+
+  md += "## Heading accuracy\n\n";
+  if (report.series.empty()) {
+    md += "No series.\n\n";
+  } else {
+    md +=
+        "Headings and errors in deg. Statistics over PASS trials only: precision is the sample "
+        "standard deviation (n - 1) of the heading error, as in the paper's tables.\n\n";
+  }
+  const std::string* table = nullptr;
+  for (const auto& group : group_tables(report.series)) {
+    if (table == nullptr || group.table != *table) {
+      table = &group.table;
+      md += "### Table: " + md_cell(*table) + "\n\n";
+    }
+    write_table_group(md, group);
+  }
+
+  md += "## Calibrations\n\n";
+  if (report.calibrations.empty()) md += "None.\n\n";
+  for (const auto& set : report.calibrations) {
+    write_calibration(md, set);
+  }
+
+  md += "## Events\n\n";
+  if (report.events.empty()) {
+    md += "None.\n";
+    return md;
+  }
+  md += "| Bench time (s) | Wall time (UTC) | Kind | Message |\n|---:|---|---|---|\n";
+  for (const auto& event : report.events) {
+    md += "| " + fixed3(event.bench_time_s) + " | " + md_cell(event.wall_utc) + " | " +
+          md_cell(event.kind) + " | " + md_cell(event.message) + " |\n";
+  }
+  return md;
+}
+
+// ---------------------------------------------------------------------------------------------
+// report.csv and report.json
+
+std::string csv(const CampaignReport& report) {
+  std::string text =
+      "campaign_id,series,table,start,compensation,trial,position_deg,middle_deg,inner_deg,"
+      "truth_heading_deg,heading_deg,error_deg,slope_indicator_deg,outcome\n";
+  const std::string id = std::to_string(report.campaign.id);
+  for (const auto& series : report.series) {
+    const std::string lead = id + "," + csv_field(series.name) + "," + csv_field(series.table) +
+                             "," + procedures::to_string(series.start) + "," +
+                             procedures::to_string(series.compensation) + ",";
+    for (const auto& row : series.trials) {
+      text += lead + std::to_string(row.trial_index);
+      for (const double value :
+           {row.position_deg, row.middle_deg, row.inner_deg, row.truth_heading_deg, row.heading_deg,
+            row.error_deg, row.slope_indicator_deg}) {
+        text += "," + exact(value);
+      }
+      text += std::string(",") + procedures::to_string(row.outcome) + "\n";
+    }
+  }
+  return text;
+}
+
+// ordered_json keeps the keys in the documented order, which makes the file readable.
+using Json = nlohmann::ordered_json;
+
+// NaN (no alignment) is null: JSON has no NaN.
+Json number(double value) {
+  return std::isnan(value) ? Json(nullptr) : Json(value);
+}
+
+Json json(const CampaignReport& report) {
+  const auto& c = report.campaign;
+  Json root;
+  root["campaign"] = {{"id", c.id},
+                      {"name", c.name},
+                      {"state", procedures::to_string(c.state)},
+                      {"file", c.file},
+                      {"imu_serial", c.imu_serial},
+                      {"bench_duration_s", c.bench_duration_s},
+                      {"wall_duration_s", c.wall_duration_s}};
+  Json series_list = Json::array();
+  for (const auto& series : report.series) {
+    Json trials = Json::array();
+    for (const auto& row : series.trials) {
+      trials.push_back({{"trial", row.trial_index},
+                        {"position_deg", row.position_deg},
+                        {"middle_deg", row.middle_deg},
+                        {"inner_deg", row.inner_deg},
+                        {"truth_heading_deg", row.truth_heading_deg},
+                        {"heading_deg", number(row.heading_deg)},
+                        {"error_deg", number(row.error_deg)},
+                        {"slope_indicator_deg", number(row.slope_indicator_deg)},
+                        {"outcome", procedures::to_string(row.outcome)}});
+    }
+    series_list.push_back({{"name", series.name},
+                           {"table", series.table},
+                           {"start", procedures::to_string(series.start)},
+                           {"compensation", procedures::to_string(series.compensation)},
+                           {"trials", std::move(trials)},
+                           {"n", series.statistics.n},
+                           {"mean_error_deg", series.statistics.mean_deg},
+                           {"precision_deg", series.statistics.precision_deg},
+                           {"max_abs_error_deg", series.statistics.max_abs_deg}});
+  }
+  root["series"] = std::move(series_list);
+  Json calibrations = Json::array();
+  for (const auto& set : report.calibrations) {
+    Json axes = Json::array();
+    for (const auto& axis : set.axes) {
+      const auto& cubic = axis.cubic;
+      axes.push_back({{"axis", axis_name(axis.axis)},
+                      {"coefficients", cubic.k},
+                      {"x_min", cubic.x_min},
+                      {"x_max", cubic.x_max},
+                      {"rms_residual", cubic.rms_residual},
+                      {"max_residual", cubic.max_residual},
+                      {"points", cubic.points}});
+    }
+    calibrations.push_back({{"kind", procedures::to_string(set.kind)},
+                            {"imu_serial", set.imu_serial},
+                            {"source", set.source},
+                            {"axes", std::move(axes)}});
+  }
+  root["calibrations"] = std::move(calibrations);
+  Json events = Json::array();
+  for (const auto& event : report.events) {
+    events.push_back({{"id", event.id},
+                      {"wall_utc", event.wall_utc},
+                      {"bench_time_s", event.bench_time_s},
+                      {"kind", event.kind},
+                      {"message", event.message}});
+  }
+  root["events"] = std::move(events);
+  return root;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Atomic file writes.
+
+[[noreturn]] void throw_io_error(int err, const std::string& action,
+                                 const std::filesystem::path& path) {
+  throw std::system_error(err, std::generic_category(),
+                          "write_report: cannot " + action + " '" + path.string() + "'");
+}
+
+// Owns a POSIX file descriptor: fsync needs the fd, and errors must carry errno.
+class UniqueFd {
+ public:
+  explicit UniqueFd(int fd) : fd_(fd) {}
+  ~UniqueFd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  UniqueFd(const UniqueFd&) = delete;
+  UniqueFd& operator=(const UniqueFd&) = delete;
+
+  int get() const { return fd_; }
+  bool valid() const { return fd_ >= 0; }
+  int close() {
+    const int result = ::close(fd_);
+    fd_ = -1;
+    return result;
+  }
+
+ private:
+  int fd_;
+};
+
+// Writes `text` to `file` through a unique temporary file beside it, synced before the rename:
+// a reader (or a crash) sees the old file or the new one, never a torn one, and two writers
+// never share a temporary file.
+void write_atomically(const std::filesystem::path& file, std::string_view text) {
+  std::string temporary =
+      (file.parent_path() / ("." + file.filename().string() + ".XXXXXX")).string();
+  // O_CLOEXEC: a child the daemon starts meanwhile must not inherit the descriptor.
+  UniqueFd fd(::mkostemp(temporary.data(), O_CLOEXEC));
+  if (!fd.valid()) throw_io_error(errno, "create a temporary file for", file);
+  try {
+    // mkostemp makes the file private (0600); a report is for everyone who reads the results.
+    if (::fchmod(fd.get(), 0644) != 0) throw_io_error(errno, "set the mode of", temporary);
+    while (!text.empty()) {
+      // write() may stop short (signals, quotas), so loop until every byte is out.
+      const ssize_t written = ::write(fd.get(), text.data(), text.size());
+      if (written < 0) {
+        if (errno == EINTR) continue;
+        throw_io_error(errno, "write", temporary);
+      }
+      text.remove_prefix(static_cast<std::size_t>(written));
+    }
+    // Sync before the rename: otherwise a crash can leave the new name on an empty file.
+    if (::fsync(fd.get()) != 0) throw_io_error(errno, "sync", temporary);
+    if (fd.close() != 0) throw_io_error(errno, "close", temporary);
+    if (::rename(temporary.c_str(), file.c_str()) != 0) {
+      throw_io_error(errno, "rename '" + temporary + "' to", file);
+    }
+  } catch (...) {
+    ::unlink(temporary.c_str());
+    throw;
+  }
+}
+
+// Makes the renames durable. Best effort: each rename is already atomic, and some file systems
+// refuse fsync on a directory, so a failure here must not report a lost write.
+void sync_directory(const std::filesystem::path& dir) {
+  const UniqueFd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (fd.valid()) ::fsync(fd.get());
+}
+
+}  // namespace
+
+ErrorStatistics error_statistics(std::span<const double> errors_deg) {
+  ErrorStatistics s;
+  s.n = errors_deg.size();
+  if (s.n == 0) return s;
+  double sum = 0.0;
+  for (const double e : errors_deg) {
+    sum += e;
+    s.max_abs_deg = std::max(s.max_abs_deg, std::abs(e));
+  }
+  s.mean_deg = sum / static_cast<double>(s.n);
+  if (s.n < 2) return s;
+  // Two passes: the sum of squares about the mean, not sum(e^2) - n mean^2, which loses digits
+  // when the errors share an offset much larger than their spread.
+  double squares = 0.0;
+  for (const double e : errors_deg) {
+    squares += (e - s.mean_deg) * (e - s.mean_deg);
+  }
+  s.precision_deg = std::sqrt(squares / static_cast<double>(s.n - 1));
+  return s;
+}
+
+CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
+                            const procedures::Campaign* campaign) {
+  auto record = store.campaign(campaign_id);
+  if (!record) {
+    throw std::runtime_error("build_report: no campaign " + std::to_string(campaign_id) +
+                             " in the store");
+  }
+  CampaignReport report;
+  report.campaign = std::move(*record);
+
+  const auto trials = store.trials(campaign_id);
+  for (const auto& step : store.steps(campaign_id)) {
+    if (step.kind != "series" && step.kind != "align") continue;
+    std::vector<const procedures::TrialRecord*> step_trials;
+    for (const auto& trial : trials) {
+      if (trial.step_index == step.index) step_trials.push_back(&trial);
+    }
+    append_step_series(report.series, step, step_trials, find_plan(campaign, step.name));
+  }
+  report.calibrations = store.campaign_coefficients(campaign_id);
+  report.events = store.events(campaign_id);
+  return report;
+}
+
+void write_report(const CampaignReport& report, const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw_io_error(ec.value(), "create the directory", dir);
+  // Each file is complete before the next starts; JSON indented for people who read it.
+  write_atomically(dir / "report.md", markdown(report));
+  write_atomically(dir / "report.csv", csv(report));
+  write_atomically(dir / "report.json", json(report).dump(2) + "\n");
+  sync_directory(dir);
+}
+
+}  // namespace reports

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
 
@@ -24,23 +25,28 @@ struct ErrorStatistics {
 /// The statistics of `errors_deg`.
 ErrorStatistics error_statistics(std::span<const double> errors_deg);
 
-/// One trial's row in a series.
+/// One trial's row in a series. The alignment's values (heading, error, slope indicator) are
+/// NaN when the trial has no alignment with the series' compensation set (a trial that ended
+/// in ERROR before it could align).
 struct TrialRow {
-  std::size_t trial_index = 0;
-  double position_deg = 0.0;  ///< commanded outer axis (the table's heading)
+  std::size_t trial_index = 0;  ///< 0-based within the step, as stored
+  double position_deg = 0.0;    ///< commanded outer axis (the table's heading)
   double middle_deg = 0.0;
   double inner_deg = 0.0;
   double truth_heading_deg = 0.0;
   double heading_deg = 0.0;
-  double error_deg = 0.0;
+  double error_deg = 0.0;  ///< heading - truth, wrapped into (-180, 180]
   double slope_indicator_deg = 0.0;
+  /// The alignment's outcome; the trial's when the trial is ERROR or ABORTED (a data fault
+  /// voids every alignment of its window); ERROR for a PASS or FAIL trial with no alignment
+  /// with this set (it was not made).
   procedures::Outcome outcome = procedures::Outcome::pass;
 };
 
 /// One series with one compensation set: its trials and their statistics (PASS rows only).
 struct SeriesReport {
-  std::string name;
-  std::string table;
+  std::string name;   ///< the step's name
+  std::string table;  ///< the report table it is shown in (SeriesStep::table, else `name`)
   procedures::Start start = procedures::Start::warm;
   procedures::CompensationSet compensation = procedures::CompensationSet::none;
   std::vector<TrialRow> trials;
@@ -55,12 +61,22 @@ struct CampaignReport {
   std::vector<procedures::EventRecord> events;
 };
 
-/// Builds the report of a stored campaign. Series are the `series` steps; `table` names come
-/// from the campaign's text. \throws std::runtime_error for an unknown campaign id.
-CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id);
+/// Builds the report of a stored campaign. Each `series` and `align` step (an align step is a
+/// series of one) gives one series per compensation set, in step order and then in the order
+/// of the step's `compensation` list; sets found only in the stored alignments follow, in the
+/// order they first appear.
+/// \param campaign the loaded campaign file, if the caller has it: it gives each series' table
+/// name, start and compensation list (matched by step name). Without it (or for a step it does
+/// not hold) the table is the step's name and the rest comes from the stored trials, so a step
+/// with no stored trial yet is left out.
+/// \throws std::runtime_error for an unknown campaign id.
+CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
+                            const procedures::Campaign* campaign = nullptr);
 
-/// Writes DIR/report.md, DIR/report.csv and DIR/report.json (each to a temporary file,
-/// fsync'd, then renamed). \throws std::runtime_error naming the file on an I/O error.
+/// Writes DIR/report.md, DIR/report.csv and DIR/report.json (docs/report-format.md), creating
+/// DIR if needed; each is written to a temporary file in DIR, fsync'd, then renamed over the
+/// old one, so a reader sees an old or a new file, never a torn one.
+/// \throws std::runtime_error naming the file on an I/O error.
 void write_report(const CampaignReport& report, const std::filesystem::path& dir);
 
 }  // namespace reports
