@@ -95,22 +95,27 @@ class ProgressPrinter {
   std::size_t last_step_ = static_cast<std::size_t>(-1);
 };
 
-void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
-             const procedures::Campaign& campaign, const fs::path& out) {
-  // The plan counts the calibrations a run would put first: what the store holds decides, so
-  // an existing store is read (never created by a dry run).
+// The campaign with the calibrations it needs first, as a run into `out` would find them: an
+// existing store there is read (never created: this is checked before anything starts).
+// \throws devices::InputError when a needed calibration has no source.
+procedures::Campaign with_calibrations(const devices::config::BenchConfig& bench,
+                                       const procedures::Campaign& campaign, const fs::path& out) {
   std::unique_ptr<procedures::Store> store;
-  if (fs::exists(out / "bench.sqlite"))
+  if (fs::exists(out / "bench.sqlite")) {
     store = std::make_unique<procedures::Store>(out / "bench.sqlite");
-  const procedures::Campaign full =
-      procedures::with_calibrations(campaign, bench, [&](procedures::CoefficientKind k) {
-        return (store && store->latest_coefficients(bench.imu.serial, k).has_value()) ||
-               campaign.coefficients_file.has_value();
-      });
+  }
+  return procedures::with_calibrations(campaign, bench, [&](procedures::CoefficientKind k) {
+    return (store && store->latest_coefficients(bench.imu.serial, k).has_value()) ||
+           campaign.coefficients_file.has_value();
+  });
+}
+
+void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
+             const procedures::Campaign& full) {
   const procedures::Plan plan = procedures::make_plan(full, bench);
   if (!o.json) {
-    std::cout << "campaign " << campaign.name << " on " << bench.file << " (IMU "
-              << bench.imu.serial << "): valid\n"
+    std::cout << "campaign " << full.name << " on " << bench.file << " (IMU " << bench.imu.serial
+              << "): valid\n"
               << procedures::format_plan(plan);
     return;
   }
@@ -123,7 +128,7 @@ void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
                      {"estimated_s", s.estimated_s},
                      {"details", s.details}});
   }
-  std::cout << nlohmann::json{{"campaign", campaign.name},
+  std::cout << nlohmann::json{{"campaign", full.name},
                               {"bench", bench.file},
                               {"steps", steps},
                               {"units", plan.units},
@@ -136,8 +141,9 @@ void run(const RunOptions& o) {
   const devices::config::BenchConfig bench = devices::config::load_bench_config(o.bench);
   const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench);
   const fs::path out = o.out.empty() ? fs::path("out") / campaign.name : fs::path(o.out);
+  const procedures::Campaign full = with_calibrations(bench, campaign, out);
   if (o.dry_run) {
-    dry_run(o, bench, campaign, out);
+    dry_run(o, bench, full);
     return;
   }
   fs::create_directories(out);
@@ -155,6 +161,9 @@ void run(const RunOptions& o) {
     id = runner.run();
   } catch (const procedures::Interrupted&) {
     running = nullptr;
+    throw;
+  } catch (const devices::InputError&) {
+    running = nullptr;  // refused before its first step: nothing to report
     throw;
   } catch (const std::exception& e) {
     // The campaign ended in error: its report still shows what was done, then the error.

@@ -74,13 +74,6 @@ alignment::BiasBins restore(alignment::CalibrationArgument argument,
   return bins;
 }
 
-bool done(const CalibrationRecords& records, std::size_t record) {
-  for (const CalibrationPoint& p : records.done) {
-    if (p.record == record) return true;
-  }
-  return false;
-}
-
 // What the IMU must sense at rest at the table's attitude: C_n^b g^n.
 Eigen::Vector3d specific_force_b(Bench& bench) {
   const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(attitude_of(bench.turntable_state()));
@@ -97,6 +90,7 @@ void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t rec
   }
   records.commit(record, points);
   records.done.insert(records.done.end(), points.begin(), points.end());
+  records.committed = record + 1;
 }
 
 }  // namespace
@@ -130,7 +124,7 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
                                      CalibrationRecords& records) {
   bool prepared = false;
   for (std::size_t record = 0; record < record_count(step); ++record) {
-    if (done(records, record)) continue;
+    if (record < records.committed) continue;
     if (!prepared) {
       // Level, powered and warm, at the set point this record ramps from: the start of the
       // profile, or where an interrupted profile stopped.
@@ -161,7 +155,7 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
   alignment::AccelCompensation known;
   known.temperature = temperature.temperature;
   for (std::size_t record = 0; record < record_count(step); ++record) {
-    if (done(records, record)) continue;
+    if (record < records.committed) continue;
     // A cold start at this record's chamber temperature: unpowered and soaked, then recorded
     // from power-on through the warm-up.
     bench.set_imu_power(false);

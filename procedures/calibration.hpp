@@ -18,7 +18,9 @@ namespace procedures {
 
 /// What a calibration step needs from its runner.
 struct CalibrationRecords {
-  /// The bin means of the records already committed (a resumed step), any order.
+  /// Records are committed in order: those below this one are done (a resumed step).
+  std::size_t committed = 0;
+  /// The bin means of the committed records, any order.
   std::vector<CalibrationPoint> done;
   /// The raw recording's file of a record.
   std::function<std::filesystem::path(std::size_t record)> recording;

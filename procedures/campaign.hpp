@@ -72,9 +72,9 @@ struct SeriesStep {
   std::size_t repeats = 1;          ///< trials per position
   AlignSettings align;
   std::vector<CompensationSet> compensation{CompensationSet::none};  ///< at least one
-  double ambient_c = 20.0;    ///< chamber set point for the whole series [deg C]
-  double cold_soak_s = 14400; ///< cold: unpowered soak once the chamber is stable [s]
-  double preheat_s = 1800.0;  ///< warm: powered time before the alignment starts [s]
+  double ambient_c = 20.0;      ///< chamber set point for the whole series [deg C]
+  double cold_soak_s = 14400;   ///< cold: unpowered soak once the chamber is stable [s]
+  double preheat_s = 1800.0;    ///< warm: powered time before the alignment starts [s]
   double restart_off_s = 10.0;  ///< warm: the IMU is switched off this long before each trial [s]
 };
 
@@ -91,7 +91,7 @@ struct TemperatureCalibrationStep {
 /// `calibrate-slope`: eq. 16 from repeated cold starts at several chamber temperatures.
 struct SlopeCalibrationStep {
   std::string name;
-  Position position;                                  ///< level by default
+  Position position;                                    ///< level by default
   std::vector<double> temperatures_c{0.0, 20.0, 40.0};  ///< chamber set points [deg C]
   std::size_t starts_per_temperature = 2;
   double cold_soak_s = 14400.0;  ///< unpowered soak once the chamber is stable [s]
@@ -99,8 +99,8 @@ struct SlopeCalibrationStep {
 };
 
 /// One step of a campaign.
-using Step = std::variant<SoakStep, AlignStep, SeriesStep, TemperatureCalibrationStep,
-                          SlopeCalibrationStep>;
+using Step =
+    std::variant<SoakStep, AlignStep, SeriesStep, TemperatureCalibrationStep, SlopeCalibrationStep>;
 
 /// The kind of a step as campaign files name it: "soak", "align", "series",
 /// "calibrate-temperature" or "calibrate-slope".

@@ -182,7 +182,7 @@ void CampaignRunner::run_align(std::size_t index, const AlignStep& step) {
   if (!store_.trials(id_, index).empty()) return;
   bench_.move_to(step.position);
   TrialRecord t = record_and_align(bench_, step.align, step.compensation, step.position,
-                                   recording(index, 0, 1), coefficients(), !bench_.imu_powered());
+                                   recording(index, 0), coefficients(), !bench_.imu_powered());
   t.step_name = step.name;
   store_trial(index, std::move(t));
 }
@@ -196,7 +196,7 @@ void CampaignRunner::run_series(std::size_t index, const SeriesStep& series) {
     if (done.count(trial) != 0) continue;
     for (std::size_t attempt = 1;; ++attempt) {
       TrialRecord t =
-          run_series_trial(bench_, series, trial, recording(index, trial, attempt), coefficients());
+          run_series_trial(bench_, series, trial, recording(index, trial), coefficients());
       if (t.outcome == Outcome::error && attempt < max_attempts) {
         event("trial",
               series.name + " trial " + std::to_string(trial + 1) + " repeated: " + t.message);
@@ -210,8 +210,9 @@ void CampaignRunner::run_series(std::size_t index, const SeriesStep& series) {
 
 CalibrationRecords CampaignRunner::calibration_records(std::size_t index) {
   CalibrationRecords r;
+  r.committed = store_.steps(id_).at(index).done_trials;
   r.done = store_.calibration_points(id_, index);
-  r.recording = [this, index](std::size_t record) { return recording(index, record, 1); };
+  r.recording = [this, index](std::size_t record) { return recording(index, record); };
   r.commit = [this, index](std::size_t record, const std::vector<CalibrationPoint>& points) {
     store_.add_calibration_points(id_, index, record, points);
     ++units_done_;
@@ -240,12 +241,17 @@ alignment::AccelCompensation CampaignRunner::coefficients() const {
                          store_.latest_coefficients(serial, CoefficientKind::slope));
 }
 
-fs::path CampaignRunner::recording(std::size_t step, std::size_t unit, std::size_t attempt) const {
-  char name[64];
-  std::snprintf(name, sizeof name, "-%03zu-a%zu.log", unit + 1, attempt);
-  fs::path dir = dir_ / "recordings";
+fs::path CampaignRunner::recording(std::size_t step, std::size_t unit) const {
+  const fs::path dir = dir_ / "recordings";
   fs::create_directories(dir);
-  return dir / ("c" + std::to_string(id_) + "-" + step_name(campaign_.steps[step]) + name);
+  // A new file per attempt: the log of an interrupted or repeated attempt stays as it was.
+  for (std::size_t attempt = 1;; ++attempt) {
+    char name[64];
+    std::snprintf(name, sizeof name, "-%03zu-a%zu.log", unit + 1, attempt);
+    fs::path file =
+        dir / ("c" + std::to_string(id_) + "-" + step_name(campaign_.steps[step]) + name);
+    if (!fs::exists(file)) return file;
+  }
 }
 
 void CampaignRunner::report_progress(bool force) {

@@ -76,7 +76,7 @@ class CampaignRunner {
   void event(const std::string& kind, const std::string& message);
   void report_progress(bool force);
   alignment::AccelCompensation coefficients() const;
-  std::filesystem::path recording(std::size_t step, std::size_t unit, std::size_t attempt) const;
+  std::filesystem::path recording(std::size_t step, std::size_t unit) const;
 
   Bench& bench_;
   Store& store_;

@@ -115,5 +115,11 @@ bench_test(report_tests
   SOURCES reports/report_test.cpp
   LIBS bench::reports nlohmann_json::nlohmann_json)
 
+bench_test(campaign_run_tests
+  SOURCES procedures/campaign_run_test.cpp
+  LIBS bench::cli)
+target_compile_definitions(campaign_run_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
+
 add_subdirectory(bench)
 add_subdirectory(perf)

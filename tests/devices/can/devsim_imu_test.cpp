@@ -11,7 +11,7 @@
 
 #include "devices/can/can_imu_source.hpp"
 #include "devices/can/socketcand_client.hpp"
-#include "tests/devices/modbus/process.hpp"
+#include "tests/process.hpp"
 
 namespace {
 
@@ -23,8 +23,8 @@ std::pair<std::string, int> host_port(const std::string& address) {
 }
 
 TEST(DevsimImu, StreamsTheSimulatedImuOverSocketcandOnceTheRelayPowersIt) {
-  modbus_test::Child devsim({BENCH_EXECUTABLE, "devsim", "--bench",
-                             std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml"});
+  test_process::Child devsim({BENCH_EXECUTABLE, "devsim", "--bench",
+                              std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml"});
   std::string power_address;
   std::string imu_address;
   for (int i = 0; i < 4; ++i) {

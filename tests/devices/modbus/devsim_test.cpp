@@ -16,8 +16,8 @@
 #include "devices/config/bench_config.hpp"
 #include "devices/modbus/modbus_chamber.hpp"
 #include "devices/modbus/modbus_turntable.hpp"
-#include "tests/devices/modbus/process.hpp"
 #include "tests/devices/modbus/sim_fixture.hpp"
+#include "tests/process.hpp"
 
 namespace {
 
@@ -30,7 +30,7 @@ using testing::MatchesRegex;
 const std::string bench_config = std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml";
 
 TEST(Devsim, ServesEveryDeviceOfTheBenchConfigUntilSigterm) {
-  modbus_test::Child devsim(
+  test_process::Child devsim(
       {BENCH_EXECUTABLE, "devsim", "--bench", bench_config, "--time-scale", "20"});
   std::map<std::string, std::uint16_t> ports;
   const std::regex line(R"((turntable|chamber|power) modbus-tcp 127\.0\.0\.1:(\d+))");
@@ -64,13 +64,13 @@ TEST(Devsim, ServesEveryDeviceOfTheBenchConfigUntilSigterm) {
   chamber.connect();
   EXPECT_NEAR(chamber.read().air_temp_c, 20.0, 0.05);  // the F4 shows tenths
 
-  const modbus_test::RunResult r = devsim.finish(SIGTERM);
+  const test_process::RunResult r = devsim.finish(SIGTERM);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "");
 }
 
 TEST(Devsim, PrintsJsonLinesWithJson) {
-  modbus_test::Child devsim({BENCH_EXECUTABLE, "devsim", "--bench", bench_config, "--json"});
+  test_process::Child devsim({BENCH_EXECUTABLE, "devsim", "--bench", bench_config, "--json"});
   const std::optional<std::string> text = devsim.read_line(10s);
   ASSERT_TRUE(text);
   const auto j = nlohmann::json::parse(*text);
@@ -88,8 +88,8 @@ TEST(Devsim, RefusesABadConfigWithFileLineAndKey) {
                       << "    profile: " << BENCH_SOURCE_DIR
                       << "/configs/devices/power-relay.yaml\n"
                       << "    endpoint: tcp://127.0.0.1:port\n    imu_output: output_1\n";
-  const modbus_test::RunResult r =
-      modbus_test::run({BENCH_EXECUTABLE, "devsim", "--bench", file.string()});
+  const test_process::RunResult r =
+      test_process::run({BENCH_EXECUTABLE, "devsim", "--bench", file.string()});
   fs::remove_all(dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_EQ(r.out, "");
@@ -98,7 +98,7 @@ TEST(Devsim, RefusesABadConfigWithFileLineAndKey) {
 }
 
 TEST(Devsim, HelpExitsZero) {
-  const modbus_test::RunResult r = modbus_test::run({BENCH_EXECUTABLE, "devsim", "--help"});
+  const test_process::RunResult r = test_process::run({BENCH_EXECUTABLE, "devsim", "--help"});
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_THAT(r.out, HasSubstr("--time-scale"));
 }

@@ -18,8 +18,8 @@
 #include "devices/sim/modbus_server.hpp"
 #include "devices/sim/modbus_turntable_model.hpp"
 #include "devices/sim/world.hpp"
-#include "tests/devices/modbus/process.hpp"
 #include "tests/devices/modbus/sim_fixture.hpp"
+#include "tests/process.hpp"
 
 namespace {
 
@@ -58,7 +58,7 @@ class ThirdPartyClient : public testing::TestWithParam<Link> {
   }
 
   /// Runs mbpoll once (-1) with PDU addressing (-0) and a 1 s timeout against the simulator.
-  modbus_test::RunResult mbpoll(std::vector<std::string> args) {
+  test_process::RunResult mbpoll(std::vector<std::string> args) {
     std::vector<std::string> argv{MBPOLL, "-a", "1", "-0", "-1", "-o", "1"};
     if (GetParam() == Link::tcp) {
       argv.insert(argv.end(), {"-m", "tcp", "-p", std::to_string(server_->endpoint().port)});
@@ -74,11 +74,11 @@ class ThirdPartyClient : public testing::TestWithParam<Link> {
     argv.insert(argv.end(), args.begin(), args.end());
     argv.push_back(GetParam() == Link::tcp ? "127.0.0.1" : pty_->client_end());
     argv.insert(argv.end(), values.begin(), values.end());
-    return modbus_test::run(argv);
+    return test_process::run(argv);
   }
 
   /// The "[ADDRESS]: VALUE" lines of mbpoll's output.
-  static std::map<int, double> values_of(const modbus_test::RunResult& r) {
+  static std::map<int, double> values_of(const test_process::RunResult& r) {
     std::map<int, double> v;
     const std::regex line(R"(\[(\d+)\]:\s+(-?[0-9.eE+-]+))");
     for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), line);

@@ -1,5 +1,5 @@
-// Running other programs from the Modbus tests: a third-party client (mbpoll) to completion,
-// and `bench devsim` as a long-running child whose output lines are read while it runs.
+// Running other programs from the tests: a third-party client (mbpoll) or a `bench` command to
+// completion, and `bench devsim` or `bench run` as a child whose output is read while it runs.
 #pragma once
 
 #include <array>
@@ -16,7 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-namespace modbus_test {
+namespace test_process {
 
 /// What one finished run gave.
 struct RunResult {
@@ -51,6 +51,9 @@ class Child {
     out_[1] = err_[1] = -1;
     if (rc != 0) throw std::system_error(rc, std::generic_category(), "posix_spawn " + args[0]);
   }
+  /// The child's process id.
+  pid_t pid() const noexcept { return pid_; }
+
   ~Child() {
     if (pid_ > 0) {
       ::kill(pid_, SIGKILL);
@@ -94,8 +97,8 @@ class Child {
     std::array<pollfd, 2> fds{pollfd{out_[0], POLLIN, 0}, pollfd{err_[0], POLLIN, 0}};
     std::array<std::string*, 2> sinks{&r.out, &r.err};
     while (fds[0].fd >= 0 || fds[1].fd >= 0) {
-      // 30 s bounds a child that would hang; every child of these tests ends in well under 1 s.
-      if (::poll(fds.data(), fds.size(), 30000) <= 0) break;
+      // 10 min bounds a child that would hang (ctest's own limit is 5 min per test).
+      if (::poll(fds.data(), fds.size(), 600000) <= 0) break;
       for (std::size_t i = 0; i < fds.size(); ++i) {
         if (fds[i].fd < 0 || fds[i].revents == 0) continue;
         char chunk[4096];
@@ -126,4 +129,4 @@ inline RunResult run(std::vector<std::string> args) {
   return Child(std::move(args)).finish();
 }
 
-}  // namespace modbus_test
+}  // namespace test_process

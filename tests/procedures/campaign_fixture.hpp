@@ -1,0 +1,76 @@
+// Running campaigns in the tests: on the simulated bench in this process (the same assembly
+// as `bench run`), in a fresh directory per test.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <unistd.h>
+
+#include "bench/bench_devices.hpp"
+#include "devices/config/bench_config.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/runner.hpp"
+#include "procedures/store.hpp"
+
+namespace campaign_test {
+
+namespace fs = std::filesystem;
+
+/// A file of the source tree.
+inline fs::path source(const std::string& relative) {
+  return fs::path(BENCH_SOURCE_DIR) / relative;
+}
+
+/// The shipped simulated bench, configs/bench.sim.yaml.
+inline devices::config::BenchConfig sim_bench() {
+  return devices::config::load_bench_config(source("configs/bench.sim.yaml"));
+}
+
+/// A directory of its own for one test, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = fs::temp_directory_path() /
+            ("campaign-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const noexcept { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+inline std::string read_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// Runs (or resumes) a campaign on the simulated bench in this process, with its store and
+/// recordings in `dir`; returns the campaign id.
+inline std::int64_t run_in_process(const fs::path& campaign, const fs::path& dir,
+                                   double time_scale = 0.0) {
+  const devices::config::BenchConfig bench = sim_bench();
+  procedures::Campaign c = procedures::load_campaign(campaign, bench);
+  fs::create_directories(dir);
+  procedures::Store store(dir / "bench.sqlite");
+  bench::BenchDevices devices(bench, time_scale);
+  procedures::CampaignRunner runner(devices.bench(), store, std::move(c), read_text(campaign), dir);
+  return runner.run();
+}
+
+}  // namespace campaign_test

@@ -1,0 +1,291 @@
+// Campaigns run end to end against the simulators, through the same drivers, Modbus servers and
+// CAN link as `bench run`: every step kind, resume after SIGKILL, independence of the time
+// scale, the dry run, and refusals before anything moves.
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <signal.h>
+
+#include "devices/can/candump_log.hpp"
+#include "procedures/trial.hpp"
+#include "tests/procedures/campaign_fixture.hpp"
+#include "tests/process.hpp"
+
+namespace {
+
+using namespace campaign_test;
+using procedures::CampaignState;
+using procedures::CoefficientKind;
+using procedures::CompensationSet;
+using procedures::Outcome;
+using procedures::TrialRecord;
+using namespace std::chrono_literals;
+
+const std::string bench_config = source("configs/bench.sim.yaml").string();
+
+std::map<std::string, std::vector<TrialRecord>> trials_by_step(const procedures::Store& store,
+                                                               std::int64_t id) {
+  std::map<std::string, std::vector<TrialRecord>> by;
+  for (TrialRecord& t : store.trials(id))
+    by[t.step_name].push_back(std::move(t));
+  return by;
+}
+
+const procedures::AlignmentRecord& with_set(const TrialRecord& t, CompensationSet set) {
+  for (const procedures::AlignmentRecord& a : t.alignments) {
+    if (a.compensation == set) return a;
+  }
+  throw std::runtime_error("no alignment with that set");
+}
+
+TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
+  TempDir dir;
+  const std::int64_t id =
+      run_in_process(source("tests/procedures/campaigns/every-step.yaml"), dir.path());
+  procedures::Store store(dir.path() / "bench.sqlite");
+  ASSERT_EQ(store.campaign(id)->state, CampaignState::complete);
+  for (const procedures::StepRecord& s : store.steps(id))
+    EXPECT_TRUE(s.done) << s.name;
+
+  auto trials = trials_by_step(store, id);
+  // soak + align: the IMU powered in a 25 C chamber, aligned at a tilted attitude. Truth is the
+  // table's encoder attitude; the 2-minute window leaves tilt errors of a few arcseconds (a
+  // 20 micro-g bias tilts 4 arcsec) and heading within the warm-up's 0.3 deg.
+  ASSERT_EQ(trials["align-45"].size(), 1U);
+  const TrialRecord& aligned = trials["align-45"][0];
+  EXPECT_NEAR(aligned.truth_heading_deg, 45.0, 1e-3);
+  EXPECT_NEAR(aligned.truth_pitch_deg, 5.0, 1e-3);
+  EXPECT_NEAR(aligned.truth_roll_deg, -10.0, 1e-3);
+  EXPECT_NEAR(aligned.chamber_temp_c, 25.0, 0.2);  // the bench's stable band
+  const procedures::AlignmentRecord& a = with_set(aligned, CompensationSet::none);
+  EXPECT_EQ(a.outcome, Outcome::pass) << a.message;
+  EXPECT_LT(std::abs(a.heading_error_deg), 0.5);
+  EXPECT_LT(std::abs(a.pitch_error_deg), 0.01);
+  EXPECT_LT(std::abs(a.roll_error_deg), 0.01);
+
+  // Both calibrations stored their coefficients for the IMU, from this campaign.
+  const auto temperature = store.latest_coefficients("SIM-0001", CoefficientKind::temperature);
+  const auto slope = store.latest_coefficients("SIM-0001", CoefficientKind::slope);
+  ASSERT_TRUE(temperature && slope);
+  EXPECT_EQ(temperature->campaign_id, id);
+  EXPECT_EQ(slope->campaign_id, id);
+  // The sensor lags the air (case time constant 30 min), but the profile 20 -> 35 -> 5 C with
+  // 30 min dwells still takes it over at least 12..28 C; the slope cubic covers the rise from
+  // power-on (self-heating approaches 1 C with a 10 min time constant: 0.78 C in 15 min).
+  EXPECT_LT(temperature->axes[0].cubic.x_min, 12.0);
+  EXPECT_GT(temperature->axes[0].cubic.x_max, 28.0);
+  EXPECT_LT(slope->axes[0].cubic.x_min, 0.05);
+  EXPECT_GT(slope->axes[0].cubic.x_max, 0.6);
+
+  // Series: each trial at its position, aligned once per compensation set from one recording.
+  ASSERT_EQ(trials["cold"].size(), 2U);
+  ASSERT_EQ(trials["warm"].size(), 2U);
+  double raw_cold = 0.0;
+  double compensated_cold = 0.0;
+  for (const TrialRecord& t : trials["cold"]) {
+    EXPECT_EQ(t.alignments.size(), 3U);
+    for (const procedures::AlignmentRecord& r : t.alignments)
+      EXPECT_EQ(r.outcome, Outcome::pass) << r.message;
+    raw_cold += std::abs(with_set(t, CompensationSet::none).heading_error_deg);
+    compensated_cold += std::abs(with_set(t, CompensationSet::temperature_slope).heading_error_deg);
+  }
+  EXPECT_NEAR(trials["cold"][0].truth_heading_deg, 30.0, 1e-3);
+  EXPECT_NEAR(trials["cold"][1].truth_heading_deg, 210.0, 1e-3);
+  // A cold start's warm-up ramp costs about 0.3 deg at these headings; eq. 15 + 16 take most of
+  // it away (what is left is noise and drift, ~0.05 deg per trial).
+  EXPECT_GT(raw_cold / 2.0, 0.2);
+  EXPECT_LT(compensated_cold, 0.5 * raw_cold);
+  for (const TrialRecord& t : trials["warm"]) {
+    EXPECT_NEAR(t.truth_heading_deg, 300.0, 1e-3);
+    EXPECT_NEAR(t.truth_pitch_deg, -3.0, 1e-3);
+    for (const procedures::AlignmentRecord& r : t.alignments)
+      EXPECT_EQ(r.outcome, Outcome::pass) << r.message;
+  }
+
+  // Every trial's raw recording is kept: one CAN FD frame per sample, from the window's start
+  // to the end of the bench's last wait (at most a monitor interval and a simulation slice, 200
+  // samples, after the window).
+  for (const auto& [step, list] : trials) {
+    for (const TrialRecord& t : list) {
+      const fs::path log = dir.path() / "recordings" / t.recording;
+      ASSERT_TRUE(fs::exists(log)) << log;
+      const std::size_t frames = devices::can::read_candump(log).size();
+      EXPECT_GE(frames, t.samples) << log;
+      EXPECT_LE(frames, t.samples + 200) << log;
+      EXPECT_EQ(t.samples, procedures::window_samples(120.0, 200.0));
+      EXPECT_EQ(t.lost_samples, 0U);
+    }
+  }
+  // The events tell the story: every step started and finished, both fits stored.
+  std::size_t started = 0;
+  std::size_t calibrations = 0;
+  for (const procedures::EventRecord& e : store.events(id)) {
+    if (e.kind == "step" && e.message.starts_with("started")) ++started;
+    if (e.kind == "calibration" && e.message.find("coefficients stored") != std::string::npos) {
+      ++calibrations;
+    }
+  }
+  EXPECT_EQ(started, 6U);
+  EXPECT_EQ(calibrations, 2U);
+
+  // The coefficients, exported, serve another campaign in another store instead of calibrating.
+  const fs::path exported = dir.path() / "coefficients.yaml";
+  procedures::export_coefficients({*temperature, *slope}, exported);
+  const fs::path campaign = dir.path() / "imported.yaml";
+  std::ofstream(campaign) << "name: imported\ncoefficients: coefficients.yaml\n"
+                             "steps:\n"
+                             "  - kind: series\n    name: warm\n    start: warm\n"
+                             "    position: {outer_deg: 0}\n    preheat_s: 600\n    align: "
+                             "{duration_s: 120, coarse_s: 30}\n"
+                             "    compensation: [temperature+slope]\n";
+  const fs::path other = dir.path() / "other";
+  const std::int64_t imported = run_in_process(campaign, other);
+  procedures::Store other_store(other / "bench.sqlite");
+  ASSERT_EQ(other_store.steps(imported).size(), 1U);  // no calibration put first
+  const std::vector<TrialRecord> warm = other_store.trials(imported);
+  ASSERT_EQ(warm.size(), 1U);
+  EXPECT_EQ(warm[0].alignments.at(0).outcome, Outcome::pass) << warm[0].alignments[0].message;
+}
+
+TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
+  TempDir dir;
+  const std::string campaign = source("tests/procedures/campaigns/series.yaml").string();
+  const std::string out = (dir.path() / "out").string();
+  const fs::path store_file = dir.path() / "out" / "bench.sqlite";
+  {
+    test_process::Child first(
+        {BENCH_EXECUTABLE, "run", campaign, "--bench", bench_config, "--out", out});
+    // Bounded polling of the real store (another process writes it): killed once two trials
+    // are committed, in the middle of the campaign.
+    bool killed = false;
+    for (int i = 0; i < 3000 && !killed; ++i) {
+      std::this_thread::sleep_for(10ms);
+      if (!fs::exists(store_file)) continue;
+      procedures::Store store(store_file);
+      const auto campaigns = store.campaigns();
+      if (!campaigns.empty() && store.trials(campaigns[0].id).size() >= 2) {
+        ::kill(first.pid(), SIGKILL);
+        killed = true;
+      }
+    }
+    ASSERT_TRUE(killed);
+    EXPECT_EQ(first.finish().exit_code, 128 + SIGKILL);
+  }
+  {
+    procedures::Store store(store_file);
+    ASSERT_EQ(store.campaigns().size(), 1U);
+    EXPECT_EQ(store.campaigns()[0].state, CampaignState::running);
+    ASSERT_LT(store.trials(store.campaigns()[0].id).size(), 6U)
+        << "the campaign ended before it was killed";
+  }
+  const test_process::RunResult second =
+      test_process::run({BENCH_EXECUTABLE, "run", campaign, "--bench", bench_config, "--out", out});
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+
+  procedures::Store store(store_file);
+  ASSERT_EQ(store.campaigns().size(), 1U);  // resumed, not started again
+  const std::int64_t id = store.campaigns()[0].id;
+  EXPECT_EQ(store.campaign(id)->state, CampaignState::complete);
+  std::map<std::string, std::multiset<std::size_t>> seen;
+  for (const TrialRecord& t : store.trials(id))
+    seen[t.step_name].insert(t.trial_index);
+  const std::multiset<std::size_t> each_once{0, 1, 2};
+  EXPECT_EQ(seen["cold"], each_once);
+  EXPECT_EQ(seen["warm"], each_once);
+  bool resumed = false;
+  for (const procedures::EventRecord& e : store.events(id))
+    resumed = resumed || (e.kind == "campaign" && e.message.starts_with("resumed"));
+  EXPECT_TRUE(resumed);
+  // Every stored trial has its recording; one interrupted in its window kept its partial log
+  // under another name (attempt numbers are never reused).
+  for (const TrialRecord& t : store.trials(id))
+    EXPECT_TRUE(fs::exists(dir.path() / "out" / "recordings" / t.recording)) << t.recording;
+}
+
+TEST(CampaignRun, ResultsDoNotDependOnTheTimeScale) {
+  TempDir dir;
+  const fs::path campaign = source("tests/procedures/campaigns/series.yaml");
+  const std::int64_t fast = run_in_process(campaign, dir.path() / "fast");
+  // Paced at 20,000 simulated seconds per second: about 1 s of real time for its ~5 h.
+  const std::int64_t paced = run_in_process(campaign, dir.path() / "paced", 20000.0);
+  procedures::Store a(dir.path() / "fast" / "bench.sqlite");
+  procedures::Store b(dir.path() / "paced" / "bench.sqlite");
+  const std::vector<TrialRecord> ta = a.trials(fast);
+  const std::vector<TrialRecord> tb = b.trials(paced);
+  ASSERT_EQ(ta.size(), 6U);
+  ASSERT_EQ(tb.size(), ta.size());
+  EXPECT_GT(b.campaign(paced)->wall_duration_s, 0.5);  // the pace was kept
+  for (std::size_t i = 0; i < ta.size(); ++i) {
+    ASSERT_EQ(ta[i].alignments.size(), 1U);
+    // Bit for bit: the IMU's own counter is the time base, and the virtual clock runs the
+    // simulation through the same states whatever the pace.
+    EXPECT_EQ(ta[i].alignments[0].heading_deg, tb[i].alignments[0].heading_deg) << i;
+    EXPECT_EQ(ta[i].power_on_temp_c, tb[i].power_on_temp_c) << i;
+    EXPECT_EQ(read_text(dir.path() / "fast" / "recordings" / ta[i].recording),
+              read_text(dir.path() / "paced" / "recordings" / tb[i].recording))
+        << ta[i].recording;
+  }
+}
+
+TEST(CampaignRun, DryRunPrintsThePlanAndTouchesNothing) {
+  TempDir dir;
+  const std::string out = (dir.path() / "out").string();
+  const std::string campaign = source("configs/campaigns/paper-all.yaml").string();
+  const test_process::RunResult text = test_process::run(
+      {BENCH_EXECUTABLE, "run", "--dry-run", campaign, "--bench", bench_config, "--out", out});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("step 1 of 8: temperature"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("step 8 of 8: table3-warm"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("total: 45 trials and records"), std::string::npos) << text.out;
+  EXPECT_FALSE(fs::exists(out));
+
+  const test_process::RunResult json =
+      test_process::run({BENCH_EXECUTABLE, "run", "--dry-run", "--json", campaign, "--bench",
+                         bench_config, "--out", out});
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  const nlohmann::json plan = nlohmann::json::parse(json.out);
+  EXPECT_EQ(plan["units"], 45);
+  ASSERT_EQ(plan["steps"].size(), 8U);
+  EXPECT_EQ(plan["steps"][2]["details"].size(), 6U);  // six cold starts of Table 1
+  // On real hardware: 18 cold soaks of 4 h, 18 warm preheats of 30 min, 6 calibration cold
+  // starts of 4 h, the chamber profile: more than four days, as the plan must say.
+  EXPECT_GT(plan["estimated_s"].get<double>(), 4.0 * 86400.0);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CampaignRun, BadCampaignIsRefusedBeforeAnythingMoves) {
+  TempDir dir;
+  const fs::path bad = dir.path() / "bad.yaml";
+  std::ofstream(bad) << "name: bad\nsteps:\n  - kind: soak\n    name: hot\n"
+                        "    set_point_c: 120\n    duration_s: 60\n";
+  const std::string out = (dir.path() / "out").string();
+  const test_process::RunResult r = test_process::run(
+      {BENCH_EXECUTABLE, "run", bad.string(), "--bench", bench_config, "--out", out});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad.string() + ":5:steps[0].set_point_c"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));  // no store, no recording: nothing was started
+}
+
+TEST(CampaignRun, CampaignNeedingCoefficientsItCannotGetIsRefused) {
+  TempDir dir;
+  const fs::path campaign = dir.path() / "needs.yaml";
+  std::ofstream(campaign)
+      << "name: needs\nsteps:\n  - kind: series\n    name: warm\n"
+         "    start: warm\n    position: {outer_deg: 0}\n    compensation: [temperature]\n";
+  const std::string out = (dir.path() / "out").string();
+  const test_process::RunResult r = test_process::run(
+      {BENCH_EXECUTABLE, "run", campaign.string(), "--bench", bench_config, "--out", out});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("needs temperature coefficients for IMU SIM-0001"), std::string::npos)
+      << r.err;
+}
+
+}  // namespace
