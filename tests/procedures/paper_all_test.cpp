@@ -1,0 +1,146 @@
+// The overnight campaign, configs/campaigns/paper-all.yaml, on the simulated bench: the report
+// must show what the paper shows, for the reasons the simulation has. The checks compare the
+// bench's results with eq. 14 applied to the simulator's own truth (its north-equivalent
+// warm-up ramp, its gyro drift), with tolerances from the statistics of six runs.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "alignment/attitude.hpp"
+#include "alignment/error_theory.hpp"
+#include "alignment/units.hpp"
+#include "reports/report.hpp"
+#include "tests/procedures/campaign_fixture.hpp"
+#include "tests/procedures/simulated_truth.hpp"
+
+namespace {
+
+using namespace campaign_test;
+using procedures::CompensationSet;
+using procedures::Start;
+
+// Eq. 14's ramp term for a cold start at heading `heading_deg`: the north component of the
+// simulated bias's straight-line rate over the 300 s window [deg].
+double eq14_cold_shift_deg(double heading_deg, const alignment::Site& site) {
+  const BiasHistory h = cold_start_bias(20.0, 300.0, site);
+  const Eigen::Vector3d rate_b = fitted_rate(h.t_s, h.bias);
+  alignment::EquivalentErrors e;
+  e.accel_bias_rate_n =
+      alignment::dcm_from_euler({heading_deg * alignment::deg, 0.0, 0.0}) * rate_b;
+  return alignment::heading_error_terms(e, site).north_ramp / alignment::deg;
+}
+
+const reports::SeriesReport& series(const reports::CampaignReport& r, const std::string& name,
+                                    CompensationSet set) {
+  for (const reports::SeriesReport& s : r.series) {
+    if (s.name == name && s.compensation == set) return s;
+  }
+  throw std::runtime_error("no series " + name);
+}
+
+std::vector<double> errors(const reports::SeriesReport& s) {
+  std::vector<double> e;
+  for (const reports::TrialRow& t : s.trials) {
+    if (t.outcome == procedures::Outcome::pass) e.push_back(t.error_deg);
+  }
+  return e;
+}
+
+TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
+  TempDir dir;
+  const auto wall_start = std::chrono::steady_clock::now();
+  const std::int64_t id = run_in_process(source("configs/campaigns/paper-all.yaml"), dir.path());
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  procedures::Store store(dir.path() / "bench.sqlite");
+  const devices::config::BenchConfig bench = sim_bench();
+  const procedures::Campaign campaign =
+      procedures::load_campaign(source("configs/campaigns/paper-all.yaml"), bench);
+  const reports::CampaignReport report = reports::build_report(store, id, &campaign);
+  ASSERT_EQ(report.campaign.state, procedures::CampaignState::complete);
+  std::printf("[          ] paper-all: %.0f s simulated in %.1f s wall (%.0fx)\n",
+              report.campaign.bench_duration_s, wall_s, report.campaign.bench_duration_s / wall_s);
+  for (const reports::SeriesReport& s : report.series) {
+    std::printf("[          ] %-12s %-18s n %zu mean %+.3f precision %.3f max %.3f\n",
+                s.name.c_str(), procedures::to_string(s.compensation), s.statistics.n,
+                s.statistics.mean_deg, s.statistics.precision_deg, s.statistics.max_abs_deg);
+  }
+
+  const alignment::Site site{bench.latitude_rad, bench.height_m};
+  // Six runs: the mean of the heading errors is known to sigma / sqrt(6), with sigma = 0.045 deg
+  // for this IMU (drift and bias drawn per turn-on, docs/alignment.md): 0.018 deg. Four of those
+  // (0.073 deg) is a false alarm once in 15,000 campaigns. The Kalman filter reaches 99.8 % of
+  // eq. 14's ramp term in 300 s (docs/alignment.md), and the warm-up is an exponential, not the
+  // straight line eq. 14 assumes: another 0.02 deg.
+  constexpr double mean_tolerance = 4.0 * 0.045 / 2.449 + 0.02;
+  // Table 1: cold starts are off by eq. 14's ramp term, warm starts are not.
+  const double predicted_0 = eq14_cold_shift_deg(0.0, site);
+  const reports::SeriesReport& cold1 = series(report, "table1-cold", CompensationSet::none);
+  const reports::SeriesReport& warm1 = series(report, "table1-warm", CompensationSet::none);
+  std::printf(
+      "[          ] Table 1: cold mean %+.3f deg, eq. 14 for the simulated ramp %+.3f deg; "
+      "warm mean %+.3f deg\n",
+      cold1.statistics.mean_deg, predicted_0, warm1.statistics.mean_deg);
+  EXPECT_GT(std::abs(predicted_0), 0.25);  // the effect is there to be seen
+  EXPECT_NEAR(cold1.statistics.mean_deg, predicted_0, mean_tolerance);
+  EXPECT_NEAR(warm1.statistics.mean_deg, 0.0, mean_tolerance);
+
+  // Table 2 at 90 deg: the same, on the other accelerometer, and compensation removes it.
+  const double predicted_90 = eq14_cold_shift_deg(90.0, site);
+  const reports::SeriesReport& raw2 = series(report, "table2-cold", CompensationSet::none);
+  std::printf("[          ] Table 2: raw cold mean %+.3f deg, eq. 14 %+.3f deg\n",
+              raw2.statistics.mean_deg, predicted_90);
+  EXPECT_NEAR(raw2.statistics.mean_deg, predicted_90, mean_tolerance);
+
+  // Tables 2 and 3 compensated (eq. 15 + 16): cold and warm pooled, 12 runs each. Both must be
+  // near the gyro-drift limit of eq. 14 for this IMU, 0.045 deg: a sample std of 12 lies within
+  // 0.41..1.73 times sigma with 99.9 % probability (chi-square, 11 degrees of freedom).
+  std::map<Start, std::vector<double>> pooled;
+  for (const char* name : {"table2-cold", "table3-cold", "table2-warm", "table3-warm"}) {
+    const reports::SeriesReport& s = series(report, name, CompensationSet::temperature_slope);
+    for (const double e : errors(s))
+      pooled[s.start].push_back(e);
+  }
+  for (const auto& [start, e] : pooled) {
+    const reports::ErrorStatistics st = reports::error_statistics(e);
+    std::printf("[          ] Tables 2+3 compensated %s: n %zu mean %+.3f precision %.3f\n",
+                procedures::to_string(start), st.n, st.mean_deg, st.precision_deg);
+    ASSERT_EQ(st.n, 12U);
+    EXPECT_GT(st.precision_deg, 0.41 * 0.045);
+    EXPECT_LT(st.precision_deg, 1.73 * 0.045);
+    EXPECT_NEAR(st.mean_deg, 0.0, 4.0 * 0.045 / std::sqrt(12.0) + 0.02);
+  }
+  // Over the full circle the raw cold ramp is a sinusoid of the heading: its spread is the
+  // ramp's size, an order above the compensated one.
+  EXPECT_GT(series(report, "table3-cold", CompensationSet::none).statistics.precision_deg, 0.2);
+
+  // report.json has what the issue asks of it.
+  reports::write_report(report, dir.path());
+  const nlohmann::json j = nlohmann::json::parse(read_text(dir.path() / "report.json"));
+  EXPECT_GT(j["campaign"]["bench_duration_s"].get<double>(), 86400.0);
+  EXPECT_GT(j["campaign"]["wall_duration_s"].get<double>(), 0.0);
+  for (const nlohmann::json& s : j["series"]) {
+    for (const char* key : {"name", "start", "compensation", "trials", "mean_error_deg",
+                            "precision_deg", "max_abs_error_deg"}) {
+      EXPECT_TRUE(s.contains(key)) << key;
+    }
+    for (const nlohmann::json& t : s["trials"]) {
+      for (const char* key : {"position_deg", "heading_deg", "error_deg", "outcome"})
+        EXPECT_TRUE(t.contains(key)) << key;
+    }
+  }
+  ASSERT_EQ(j["calibrations"].size(), 2U);
+  for (const nlohmann::json& c : j["calibrations"]) {
+    ASSERT_EQ(c["axes"].size(), 3U);
+    EXPECT_EQ(c["axes"][0]["coefficients"].size(), 4U);
+    EXPECT_TRUE(c["axes"][0].contains("rms_residual"));
+  }
+}
+
+}  // namespace
