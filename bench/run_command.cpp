@@ -3,6 +3,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -114,9 +115,18 @@ void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
              const procedures::Campaign& full) {
   const procedures::Plan plan = procedures::make_plan(full, bench);
   if (!o.json) {
+    // When it would end if started now, in the bench PC's local time: what decides whether it
+    // fits the night.
+    const std::time_t end =
+        std::time(nullptr) + static_cast<std::time_t>(std::llround(plan.estimated_s));
+    std::tm local{};
+    ::localtime_r(&end, &local);
+    char when[64];
+    std::strftime(when, sizeof when, "%a %Y-%m-%d %H:%M", &local);
     std::cout << "campaign " << full.name << " on " << bench.file << " (IMU " << bench.imu.serial
               << "): valid\n"
-              << procedures::format_plan(plan);
+              << procedures::format_plan(plan) << "started now, it would end about " << when
+              << " (real hardware)\n";
     return;
   }
   nlohmann::json steps = nlohmann::json::array();
