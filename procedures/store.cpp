@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -17,15 +16,13 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <system_error>
 #include <utility>
 #include <vector>
 
-#include <fcntl.h>
 #include <nlohmann/json.hpp>
 #include <sqlite3.h>
-#include <unistd.h>
 
+#include "devices/atomic_file.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 
@@ -650,68 +647,6 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
   return root.dump(2) + "\n";
 }
 
-// Owns a POSIX file descriptor: fsync needs one, and errors must carry errno.
-class UniqueFd {
- public:
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  ~UniqueFd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-
-  int get() const { return fd_; }
-  bool valid() const { return fd_ >= 0; }
-  int close() {
-    const int result = ::close(fd_);
-    fd_ = -1;
-    return result;
-  }
-
- private:
-  int fd_;
-};
-
-[[noreturn]] void throw_io_error(int err, std::string_view action, const fs::path& path) {
-  throw std::system_error(
-      err, std::generic_category(),
-      "export_coefficients: cannot " + std::string(action) + " '" + path.string() + "'");
-}
-
-// Write, sync, rename: a reader sees the old file or the new one, never a torn one.
-void write_atomically(const fs::path& file, std::string_view text) {
-  fs::path temporary = file;
-  temporary += ".tmp";
-  // O_TRUNC: a stale .tmp left by an earlier crash is simply overwritten.
-  UniqueFd fd(::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-  if (!fd.valid()) throw_io_error(errno, "create", temporary);
-  try {
-    while (!text.empty()) {
-      const ssize_t written = ::write(fd.get(), text.data(), text.size());
-      if (written < 0) {
-        if (errno == EINTR) continue;
-        throw_io_error(errno, "write", temporary);
-      }
-      text.remove_prefix(static_cast<std::size_t>(written));
-    }
-    // Sync before the rename: otherwise a crash can leave the new name on an empty file.
-    if (::fsync(fd.get()) != 0) throw_io_error(errno, "sync", temporary);
-    if (fd.close() != 0) throw_io_error(errno, "close", temporary);
-    if (::rename(temporary.c_str(), file.c_str()) != 0) {
-      throw_io_error(errno, "rename '" + temporary.string() + "' to", file);
-    }
-  } catch (...) {
-    ::unlink(temporary.c_str());
-    throw;
-  }
-  // Makes the rename durable. Best effort: some file systems refuse fsync on a directory, and
-  // the rename is atomic either way.
-  const fs::path dir = file.parent_path();
-  const UniqueFd dir_fd(
-      ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (dir_fd.valid()) ::fsync(dir_fd.get());
-}
-
 // A JSON value that knows its JSON pointer, with the accessors of devices::config::YamlNode,
 // so one reader serves both formats and every error names the file and the key path.
 class JsonNode {
@@ -1275,7 +1210,7 @@ void export_coefficients(const std::vector<CoefficientSet>& sets, const fs::path
     // Text that is not UTF-8 (a serial, a source) cannot be written as JSON.
     throw std::runtime_error(file.string() + ": " + e.what());
   }
-  write_atomically(file, text);
+  devices::write_file_atomically(file, text, "export_coefficients");
 }
 
 std::vector<CoefficientSet> import_coefficients(const fs::path& file) {

@@ -1,7 +1,6 @@
 #include "reports/report.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -12,12 +11,10 @@
 #include <system_error>
 #include <variant>
 
-#include <fcntl.h>
 #include <nlohmann/json.hpp>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "alignment/units.hpp"
+#include "devices/atomic_file.hpp"
 
 namespace reports {
 namespace {
@@ -534,77 +531,6 @@ Json json(const CampaignReport& report) {
   return root;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Atomic file writes.
-
-[[noreturn]] void throw_io_error(int err, const std::string& action,
-                                 const std::filesystem::path& path) {
-  throw std::system_error(err, std::generic_category(),
-                          "write_report: cannot " + action + " '" + path.string() + "'");
-}
-
-// Owns a POSIX file descriptor: fsync needs the fd, and errors must carry errno.
-class UniqueFd {
- public:
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  ~UniqueFd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-
-  int get() const { return fd_; }
-  bool valid() const { return fd_ >= 0; }
-  int close() {
-    const int result = ::close(fd_);
-    fd_ = -1;
-    return result;
-  }
-
- private:
-  int fd_;
-};
-
-// Writes `text` to `file` through a unique temporary file beside it, synced before the rename:
-// a reader (or a crash) sees the old file or the new one, never a torn one, and two writers
-// never share a temporary file.
-void write_atomically(const std::filesystem::path& file, std::string_view text) {
-  std::string temporary =
-      (file.parent_path() / ("." + file.filename().string() + ".XXXXXX")).string();
-  // O_CLOEXEC: a child the daemon starts meanwhile must not inherit the descriptor.
-  UniqueFd fd(::mkostemp(temporary.data(), O_CLOEXEC));
-  if (!fd.valid()) throw_io_error(errno, "create a temporary file for", file);
-  try {
-    // mkostemp makes the file private (0600); a report is for everyone who reads the results.
-    if (::fchmod(fd.get(), 0644) != 0) throw_io_error(errno, "set the mode of", temporary);
-    while (!text.empty()) {
-      // write() may stop short (signals, quotas), so loop until every byte is out.
-      const ssize_t written = ::write(fd.get(), text.data(), text.size());
-      if (written < 0) {
-        if (errno == EINTR) continue;
-        throw_io_error(errno, "write", temporary);
-      }
-      text.remove_prefix(static_cast<std::size_t>(written));
-    }
-    // Sync before the rename: otherwise a crash can leave the new name on an empty file.
-    if (::fsync(fd.get()) != 0) throw_io_error(errno, "sync", temporary);
-    if (fd.close() != 0) throw_io_error(errno, "close", temporary);
-    if (::rename(temporary.c_str(), file.c_str()) != 0) {
-      throw_io_error(errno, "rename '" + temporary + "' to", file);
-    }
-  } catch (...) {
-    ::unlink(temporary.c_str());
-    throw;
-  }
-}
-
-// Makes the renames durable. Best effort: each rename is already atomic, and some file systems
-// refuse fsync on a directory, so a failure here must not report a lost write.
-void sync_directory(const std::filesystem::path& dir) {
-  const UniqueFd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (fd.valid()) ::fsync(fd.get());
-}
-
 }  // namespace
 
 ErrorStatistics error_statistics(std::span<const double> errors_deg) {
@@ -655,12 +581,14 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
 void write_report(const CampaignReport& report, const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (ec) throw_io_error(ec.value(), "create the directory", dir);
+  if (ec) {
+    throw std::system_error(ec.value(), std::generic_category(),
+                            "write_report: cannot create the directory '" + dir.string() + "'");
+  }
   // Each file is complete before the next starts; JSON indented for people who read it.
-  write_atomically(dir / "report.md", markdown(report));
-  write_atomically(dir / "report.csv", csv(report));
-  write_atomically(dir / "report.json", json(report).dump(2) + "\n");
-  sync_directory(dir);
+  devices::write_file_atomically(dir / "report.md", markdown(report), "write_report");
+  devices::write_file_atomically(dir / "report.csv", csv(report), "write_report");
+  devices::write_file_atomically(dir / "report.json", json(report).dump(2) + "\n", "write_report");
 }
 
 }  // namespace reports

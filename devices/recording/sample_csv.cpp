@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "devices/atomic_file.hpp"
 #include "devices/input_error.hpp"
 
 namespace devices::recording {
@@ -34,36 +35,6 @@ alignment::ImuSample from_fields(const Fields& f) {
   return s;
 }
 
-// Owns a POSIX file descriptor; POSIX rather than iostreams because fsync needs the fd and
-// errors must carry errno.
-class UniqueFd {
- public:
-  explicit UniqueFd(int fd) : fd_(fd) {}
-  ~UniqueFd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-
-  int get() const { return fd_; }
-  bool valid() const { return fd_ >= 0; }
-  int close() {
-    const int result = ::close(fd_);
-    fd_ = -1;
-    return result;
-  }
-
- private:
-  int fd_;
-};
-
-[[noreturn]] void throw_io_error(int err, std::string_view action,
-                                 const std::filesystem::path& path) {
-  throw std::system_error(
-      err, std::generic_category(),
-      "write_samples_csv: cannot " + std::string(action) + " '" + path.string() + "'");
-}
-
 void append_number(std::string& out, double value) {
   // 32 chars hold the longest shortest-form double ("-2.2250738585072014e-308" has 24).
   char buffer[32];
@@ -84,25 +55,6 @@ std::string rounded_text(double value) {
   const auto result =
       std::to_chars(std::begin(buffer), std::end(buffer), value, std::chars_format::general, 9);
   return std::string(buffer, result.ptr);
-}
-
-// write() may stop short (signals, quotas), so loop until every byte is out.
-void write_all(int fd, std::string_view text, const std::filesystem::path& path) {
-  while (!text.empty()) {
-    const ssize_t written = ::write(fd, text.data(), text.size());
-    if (written < 0) {
-      if (errno == EINTR) continue;
-      throw_io_error(errno, "write", path);
-    }
-    text.remove_prefix(static_cast<std::size_t>(written));
-  }
-}
-
-// Makes the rename itself durable. Best effort: the rename is already atomic, and some file
-// systems refuse fsync on a directory, so a failure here must not report a lost write.
-void sync_directory(const std::filesystem::path& dir) {
-  const UniqueFd fd(::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (fd.valid()) ::fsync(fd.get());
 }
 
 // Spaces and tabs around a field are hand-editing noise, not part of a name or a number:
@@ -324,27 +276,8 @@ void write_samples_csv(const std::filesystem::path& file,
     }
   }
 
-  // Write and sync a temporary file, then rename it: a reader sees the old or the new file,
-  // never a torn one.
-  std::filesystem::path temporary = file;
-  temporary += ".tmp";
-  // O_TRUNC: a stale .tmp left by an earlier crash is simply overwritten.
-  UniqueFd fd(::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
-  if (!fd.valid()) throw_io_error(errno, "create", temporary);
-  try {
-    write_all(fd.get(), text, temporary);
-    // Sync before the rename: otherwise a crash can leave the new name on an empty file.
-    if (::fsync(fd.get()) != 0) throw_io_error(errno, "sync", temporary);
-    if (fd.close() != 0) throw_io_error(errno, "close", temporary);
-    if (::rename(temporary.c_str(), file.c_str()) != 0) {
-      throw_io_error(errno, "rename '" + temporary.string() + "' to", file);
-    }
-  } catch (...) {
-    // errno is already in the exception; removing the partial file is all that is left to do.
-    ::unlink(temporary.c_str());
-    throw;
-  }
-  sync_directory(file.parent_path());
+  // A reader sees the old or the new file, never a torn one.
+  write_file_atomically(file, text, "write_samples_csv");
 }
 
 std::vector<alignment::ImuSample> read_samples_csv(const std::filesystem::path& file) {

@@ -1,0 +1,78 @@
+#include "devices/atomic_file.hpp"
+
+#include <cerrno>
+#include <cstddef>
+#include <cstdlib>
+#include <string>
+#include <system_error>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace devices {
+namespace {
+
+[[noreturn]] void throw_io_error(int err, std::string_view who, std::string_view action,
+                                 std::string_view path) {
+  throw std::system_error(
+      err, std::generic_category(),
+      std::string(who) + ": cannot " + std::string(action) + " '" + std::string(path) + "'");
+}
+
+// Makes the rename itself durable. Best effort: the rename is already atomic, and some file
+// systems refuse fsync on a directory, so a failure here must not report a lost write.
+void sync_directory(const std::filesystem::path& dir) {
+  const UniqueFd fd(::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (fd.valid()) ::fsync(fd.get());
+}
+
+}  // namespace
+
+UniqueFd::~UniqueFd() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+int UniqueFd::close() noexcept {
+  const int result = ::close(fd_);
+  fd_ = -1;
+  return result;
+}
+
+void write_file_atomically(const std::filesystem::path& file, std::string_view text,
+                           std::string_view who) {
+  // A unique name, so two writers never share a temporary file; hidden, so a directory listing
+  // does not show it meanwhile.
+  std::string temporary =
+      (file.parent_path() / ("." + file.filename().string() + ".XXXXXX")).string();
+  // O_CLOEXEC: a child started meanwhile must not inherit the descriptor.
+  UniqueFd fd(::mkostemp(temporary.data(), O_CLOEXEC));
+  if (!fd.valid()) throw_io_error(errno, who, "create a temporary file for", file.native());
+  try {
+    // mkostemp makes the file private (0600); these files are for everyone who reads results.
+    if (::fchmod(fd.get(), 0644) != 0) throw_io_error(errno, who, "set the mode of", temporary);
+    while (!text.empty()) {
+      // write() may stop short (signals, quotas), so loop until every byte is out.
+      const ssize_t written = ::write(fd.get(), text.data(), text.size());
+      if (written < 0) {
+        if (errno == EINTR) continue;
+        throw_io_error(errno, who, "write", temporary);
+      }
+      text.remove_prefix(static_cast<std::size_t>(written));
+    }
+    // Sync before the rename: otherwise a crash can leave the new name on an empty file.
+    if (::fsync(fd.get()) != 0) throw_io_error(errno, who, "sync", temporary);
+    if (fd.close() != 0) throw_io_error(errno, who, "close", temporary);
+    if (::rename(temporary.c_str(), file.c_str()) != 0) {
+      const int err = errno;  // before building the message, which allocates
+      throw_io_error(err, who, "rename '" + temporary + "' to", file.native());
+    }
+  } catch (...) {
+    // errno is already in the exception; removing the partial file is all that is left to do.
+    ::unlink(temporary.c_str());
+    throw;
+  }
+  sync_directory(file.parent_path());
+}
+
+}  // namespace devices

@@ -1,0 +1,114 @@
+#include "devices/atomic_file.hpp"
+
+#include <cerrno>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <sstream>
+#include <string>
+#include <system_error>
+
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using devices::write_file_atomically;
+using testing::HasSubstr;
+
+// Owns a fresh directory per test under testing::TempDir(), removed afterwards.
+class AtomicFile : public testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(testing::TempDir()) / (std::string("atomic_file_") + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static std::string read_text(const fs::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+  // The names in `dir`, hidden ones (the temporary files) included.
+  static std::set<std::string> entries(const fs::path& dir) {
+    std::set<std::string> names;
+    for (const auto& entry : fs::directory_iterator(dir))
+      names.insert(entry.path().filename().string());
+    return names;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(AtomicFile, WritesAndReplacesAFileLeavingNoTemporary) {
+  const fs::path file = dir_ / "out.txt";
+  write_file_atomically(file, "first\n", "test");
+  EXPECT_EQ(read_text(file), "first\n");
+  write_file_atomically(file, "second, longer\n", "test");
+  EXPECT_EQ(read_text(file), "second, longer\n");
+  write_file_atomically(file, "", "test");
+  EXPECT_EQ(read_text(file), "");
+  EXPECT_EQ(entries(dir_), std::set<std::string>{"out.txt"});
+}
+
+TEST_F(AtomicFile, ModeIs0644WhateverTheUmask) {
+  // mkostemp creates 0600 files and open() would apply the umask; the helper sets 0644 itself.
+  const mode_t old_umask = ::umask(0077);
+  const fs::path file = dir_ / "mode.txt";
+  write_file_atomically(file, "x", "test");
+  ::umask(old_umask);
+  struct stat info {};
+  ASSERT_EQ(::stat(file.c_str(), &info), 0);
+  EXPECT_EQ(info.st_mode & 07777, 0644U);
+}
+
+TEST_F(AtomicFile, MissingDirectoryThrowsNamingTheFile) {
+  const fs::path file = dir_ / "no_such_dir" / "out.txt";
+  try {
+    write_file_atomically(file, "x", "who_writes");
+    ADD_FAILURE() << "wrote into a missing directory";
+  } catch (const std::system_error& e) {
+    EXPECT_EQ(e.code(), std::errc::no_such_file_or_directory);
+    EXPECT_EQ(std::string(e.what()), "who_writes: cannot create a temporary file for '" +
+                                         file.string() +
+                                         "': " + std::generic_category().message(ENOENT));
+  }
+  EXPECT_TRUE(entries(dir_).empty());
+}
+
+TEST_F(AtomicFile, FailedRenameRemovesTheTemporary) {
+  // A non-empty directory in the way: the rename over it fails whoever runs the test
+  // (permission bits would not stop root).
+  const fs::path file = dir_ / "occupied";
+  fs::create_directories(file / "inside");
+  try {
+    write_file_atomically(file, "x", "test");
+    ADD_FAILURE() << "renamed over a directory";
+  } catch (const std::system_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("test: cannot rename '"));
+    EXPECT_THAT(e.what(), HasSubstr("' to '" + file.string() + "': "));
+  }
+  EXPECT_EQ(entries(dir_), std::set<std::string>{"occupied"});
+}
+
+TEST(UniqueFd, ClosesTheDescriptorWhenItGoesOutOfScope) {
+  int raw = -1;
+  {
+    const devices::UniqueFd fd(::open("/dev/null", O_RDONLY | O_CLOEXEC));
+    ASSERT_TRUE(fd.valid());
+    raw = fd.get();
+  }
+  EXPECT_EQ(::fcntl(raw, F_GETFD), -1);
+  EXPECT_EQ(errno, EBADF);
+}
+
+}  // namespace
