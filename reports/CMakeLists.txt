@@ -2,5 +2,5 @@
 add_library(bench_reports report.cpp)
 add_library(bench::reports ALIAS bench_reports)
 target_include_directories(bench_reports PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench_reports PUBLIC bench::procedures
+target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices
                                     PRIVATE nlohmann_json::nlohmann_json bench_options)

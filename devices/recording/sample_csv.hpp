@@ -20,7 +20,8 @@ inline constexpr std::array<std::string_view, 8> sample_csv_columns = {
 /// come from the IMU's sample counter: anything larger is a lost or repeated sample.
 inline constexpr double sample_interval_tolerance = 1e-3;
 
-/// Writes samples as CSV atomically: to `file` + ".tmp", synced, then renamed over `file`.
+/// Writes samples as CSV atomically (devices::write_file_atomically): a temporary file beside
+/// `file`, synced, then renamed over it.
 ///
 /// Numbers take the shortest form that reads back to the identical double.
 /// \throws std::system_error naming the path when the file cannot be written.

@@ -316,7 +316,7 @@ TEST_F(BenchCli, RefusesBadOptions) {
     EXPECT_NE(r.exit_code, 0);
     EXPECT_NE(r.err, "");
     EXPECT_EQ(r.out, "");
-    // Nothing written: neither the recording nor a stale FILE.tmp.
+    // Nothing written: neither the recording nor a stale temporary file.
     EXPECT_TRUE(fs::is_empty(dir_));
   }
 }
