@@ -41,11 +41,6 @@ Clock::time_point ManualClock::now() const {
 
 void ManualClock::sleep_until(time_point t) {
   std::unique_lock lock(mutex_);
-  if (jump_on_sleep_) {
-    if (t > now_) now_ = t;
-    changed_.notify_all();
-    return;
-  }
   changed_.wait(lock, [&] { return now_ >= t; });
 }
 

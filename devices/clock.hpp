@@ -9,7 +9,8 @@
 namespace devices {
 
 /// The one clock every wait of the bench goes through: real devices use SteadyClock, simulated
-/// benches a ScaledClock (a fixed speed-up) or a ManualClock (tests, virtual time).
+/// benches a ScaledClock (a fixed speed-up across processes) or a VirtualClock (in-process: time
+/// jumps over waits), tests also a ManualClock (time moved by the test).
 ///
 /// Time is a duration since the clock's own epoch (its construction), so clocks of different
 /// speeds are interchangeable. Alignment never reads a clock: samples carry the IMU's counter.
@@ -59,12 +60,10 @@ class ScaledClock final : public Clock {
   std::chrono::steady_clock::time_point epoch_;
 };
 
-/// Time that moves only when told to: advance() and set() wake the sleepers whose time has come.
-/// With `jump_on_sleep`, a sleep moves the time itself to its end (virtual time for a single
-/// thread: waits cost nothing).
+/// Time that moves only when told to: advance() wakes the sleepers whose time has come (tests
+/// that move time themselves while other threads wait on it).
 class ManualClock final : public Clock {
  public:
-  explicit ManualClock(bool jump_on_sleep = false) : jump_on_sleep_(jump_on_sleep) {}
   time_point now() const override;
   void sleep_until(time_point t) override;
 
@@ -75,7 +74,6 @@ class ManualClock final : public Clock {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   time_point now_{};
-  bool jump_on_sleep_;
 };
 
 /// Virtual time for a simulated bench in the bench's own process: time moves only while the

@@ -96,7 +96,7 @@ class ChamberDriver : public testing::TestWithParam<std::tuple<std::string, Link
   devices::sim::ModbusServer& server() { return *bench_->server; }
   bool is_f4() const { return std::get<0>(GetParam()) == "chamber-watlow-f4"; }
 
-  devices::ManualClock clock_{true};
+  devices::VirtualClock clock_;
   devices::sim::World world_;
   devices::modbus::RegisterMap map_;
   std::unique_ptr<Bench> bench_;
@@ -254,7 +254,7 @@ INSTANTIATE_TEST_SUITE_P(Profiles, ChamberDriver,
 
 // The F4's decimal point setting scales its 16-bit temperatures.
 TEST(ChamberDriverF4, DecimalsRegisterScalesTemperatures) {
-  devices::ManualClock clock(true);
+  devices::VirtualClock clock;
   devices::sim::World world;
   const auto map = modbus_test::shipped_profile("chamber-watlow-f4");
   Bench bench(Link::tcp, map, std::make_unique<devices::sim::ChamberModel>(map, world), world,
@@ -292,7 +292,7 @@ class PowerSwitchDriver : public testing::TestWithParam<Link> {
         "power", map_, bench_->client_end, options, "output_1", "feedback_1", safe, clock_);
   }
 
-  devices::ManualClock clock_{true};
+  devices::VirtualClock clock_;
   devices::sim::World world_;  // imu_power_output 0 = output_1, the first coil
   devices::modbus::RegisterMap map_;
   std::unique_ptr<Bench> bench_;

@@ -1,5 +1,5 @@
 // The turntable driver against its simulator through real sockets: Modbus TCP on loopback and
-// RTU through a socat pty pair. Virtual time: a jumping ManualClock shared by the driver (its
+// RTU through a socat pty pair. Virtual time: a VirtualClock shared by the driver (its
 // waits cost nothing) and the simulator (it advances the world to the clock per request).
 #include <cmath>
 #include <memory>
@@ -95,7 +95,7 @@ class TurntableDriver : public testing::TestWithParam<Link> {
     EXPECT_NEAR(truth.angle_rad, angle, tolerance + reading_error) << to_string(axis);
   }
 
-  devices::ManualClock clock_{true};
+  devices::VirtualClock clock_;
   devices::sim::World world_;
   devices::modbus::RegisterMap map_;
   std::unique_ptr<modbus_test::SocatPair> pty_;
@@ -288,14 +288,14 @@ TEST_P(TurntableDriver, AxisFaultFailsTheMoveAndSafeStopsTheTable) {
   activate();
   ASSERT_FALSE(driver_->run_rate(Axis::outer, 10.0 * deg).wait(60s));
   auto move = driver_->move_to(Axis::middle, 60.0 * deg);
-  clock_.advance(1s);
+  clock_.sleep_for(1s);
   world_.set_axis_fault(1, true);
   EXPECT_EQ(move.wait(60s), StatusErrc::device_fault);
   EXPECT_EQ(driver_->lifecycle(), Lifecycle::fault);
   const auto s = driver_->read();
   EXPECT_TRUE(s.axes[1].fault);
   EXPECT_EQ(s.axes[1].error_code, 0xFF01);
-  clock_.advance(5s);  // 10 deg/s stops in 1 s at the 10 deg/s^2 of the limits
+  clock_.sleep_for(5s);  // 10 deg/s stops in 1 s at the 10 deg/s^2 of the limits
   EXPECT_FALSE(driver_->read().axes[0].moving);  // a request: the simulator catches up
   // safe_stop() stopped the outer axis too ("moving" ends below 1e-6 rad/s).
   EXPECT_NEAR(world_.axis(0).rate, 0.0, 1e-6);
@@ -308,7 +308,7 @@ TEST_P(TurntableDriver, AxisFaultFailsTheMoveAndSafeStopsTheTable) {
 TEST_P(TurntableDriver, WatchdogStopsTheTableWhenTheBenchFallsSilent) {
   activate();
   ASSERT_FALSE(driver_->run_rate(Axis::outer, 10.0 * deg).wait(60s));
-  clock_.advance(3s);  // no request for 3 s > the 2 s watchdog
+  clock_.sleep_for(3s);  // no request for 3 s > the 2 s watchdog
   const auto s = driver_->read();
   EXPECT_TRUE(s.watchdog_expired);
   EXPECT_EQ(driver_->lifecycle(), Lifecycle::fault);
@@ -322,7 +322,7 @@ TEST_P(TurntableDriver, DeactivateStopsAndDisablesTheAxes) {
   ASSERT_FALSE(driver_->run_rate(Axis::outer, 10.0 * deg).wait(60s));
   driver_->deactivate();
   EXPECT_EQ(driver_->lifecycle(), Lifecycle::connected);
-  clock_.advance(5s);
+  clock_.sleep_for(5s);
   EXPECT_FALSE(driver_->read().axes[0].enabled);
   EXPECT_THROW(driver_->move_to(Axis::outer, 0.0), DeviceError);  // not active
 }
@@ -348,7 +348,7 @@ class TurntableServer : public testing::Test {
     return c;
   }
 
-  devices::ManualClock clock_{true};
+  devices::VirtualClock clock_;
   devices::sim::World world_;
   devices::modbus::RegisterMap map_;
   devices::sim::ModbusServer server_;
