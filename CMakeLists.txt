@@ -20,6 +20,7 @@ else()
 endif()
 option(BENCH_WERROR "Treat compiler warnings as errors" ${werror_default})
 option(BENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BENCH_BENCHMARKS "Build the benchmarks of tests/perf (and their smoke tests)" ON)
 
 # Every project target links this: warnings, strict aliasing, sanitizers.
 add_library(bench_options INTERFACE)

@@ -19,4 +19,7 @@ void add_devsim_command(CLI::App& app);
 /// `bench run`: runs a campaign in the foreground.
 void add_run_command(CLI::App& app);
 
+/// `bench coefficients export|import`: calibration coefficients between a store and a file.
+void add_coefficients_command(CLI::App& app);
+
 }  // namespace bench

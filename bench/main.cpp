@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   bench::add_align_command(app);
   bench::add_devsim_command(app);
   bench::add_run_command(app);
+  bench::add_coefficients_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help

@@ -4,6 +4,7 @@
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -152,6 +153,11 @@ void run(const RunOptions& o) {
   const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench);
   const fs::path out = o.out.empty() ? fs::path("out") / campaign.name : fs::path(o.out);
   const procedures::Campaign full = with_calibrations(bench, campaign, out);
+  if (!bench.simulation && o.time_scale != 0.0) {
+    throw devices::InputError(o.bench, "",
+                              "--time-scale applies to a simulated bench (one with `simulation`)");
+  }
+
   if (o.dry_run) {
     dry_run(o, bench, full);
     return;
@@ -165,27 +171,19 @@ void run(const RunOptions& o) {
   running = &runner;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
-  std::int64_t id = 0;
-  std::string failure;
+  // A run that ends in error or is interrupted still writes its report (what was done, and
+  // the events that say why it stopped); the error then ends the command.
+  std::exception_ptr failure;
   try {
-    id = runner.run();
-  } catch (const procedures::Interrupted&) {
-    running = nullptr;
-    throw;
-  } catch (const devices::InputError&) {
-    running = nullptr;  // refused before its first step: nothing to report
-    throw;
-  } catch (const std::exception& e) {
-    // The campaign ended in error: its report still shows what was done, then the error.
-    failure = e.what();
-    const std::optional<procedures::CampaignRecord> last =
-        store.campaigns().empty() ? std::nullopt : std::optional(store.campaigns().back());
-    if (last) id = last->id;
+    runner.run();
+  } catch (...) {
+    failure = std::current_exception();
   }
   running = nullptr;
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  if (id == 0) throw std::runtime_error(failure);
+  const std::int64_t id = runner.campaign_id();
+  if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
   const reports::CampaignReport report = reports::build_report(store, id, &runner.campaign());
   reports::write_report(report, out);
   const procedures::CampaignRecord& c = report.campaign;
@@ -205,7 +203,7 @@ void run(const RunOptions& o) {
               << (c.wall_duration_s > 0 ? std::llround(c.bench_duration_s / c.wall_duration_s) : 0)
               << "x)\nreport: " << (out / "report.md").string() << ", report.csv, report.json\n";
   }
-  if (!failure.empty()) throw std::runtime_error(failure);
+  if (failure) std::rethrow_exception(failure);
 }
 
 }  // namespace

@@ -11,9 +11,13 @@
 namespace procedures {
 namespace {
 
-// How often a waiting bench drains the IMU and reads its devices (bench clock). Below half the
-// turntable's watchdog (2 s on the shipped benches), and 200 samples of queue at 200 Hz.
+// How often a waiting bench drains the IMU and reads the turntable (bench clock): below half the
+// turntable's watchdog (2 s on the shipped benches), and 100 samples of queue at 200 Hz.
 constexpr double monitor_interval_s = 0.5;
+
+// How often it reads the chamber: its air changes over minutes, and a 4 h soak then costs 1440
+// requests instead of 28,800.
+constexpr double chamber_watch_s = 10.0;
 
 devices::Clock::duration bench_seconds(double s) {
   return std::chrono::duration_cast<devices::Clock::duration>(std::chrono::duration<double>(s));
@@ -78,6 +82,10 @@ void Bench::pump() {
   }
   if (turntable_ != nullptr && turntable_->lifecycle() == devices::Lifecycle::active) {
     turntable_state_ = turntable_->read();
+  }
+  if (chamber_ != nullptr && (!chamber_state_ || now_s() - chamber_read_s_ >= chamber_watch_s)) {
+    chamber_state_ = chamber_->read();
+    chamber_read_s_ = now_s();
   }
   if (monitor_) monitor_();
 }
@@ -178,7 +186,10 @@ devices::TurntableState Bench::turntable_state() {
 }
 
 double Bench::chamber_air_c() {
-  return chamber_ != nullptr ? chamber_->read().air_temp_c : std::nan("");
+  if (chamber_ == nullptr) return std::nan("");
+  chamber_state_ = chamber_->read();
+  chamber_read_s_ = now_s();
+  return chamber_state_->air_temp_c;
 }
 
 Recording::Recording(Bench& bench, const std::filesystem::path& file, Bench::SampleSink sink)

@@ -23,10 +23,10 @@ namespace procedures {
 
 /// The devices a campaign runs on, and the operations its steps are made of.
 ///
-/// Every wait keeps the bench alive: it drains the IMU into the current sample sink (so the
-/// source's queue never overflows and every sample of a window is seen), reads the turntable
-/// (whose driver writes the heartbeat the controller's watchdog needs) and the chamber, once
-/// per monitor interval of the bench clock. Device failures throw devices::DeviceError;
+/// Every wait keeps the bench alive: every 0.5 s of bench time it drains the IMU into the current
+/// sample sink (so the source's queue never overflows and every sample of a window is seen) and
+/// reads the turntable (whose driver writes the heartbeat the controller's watchdog needs); every
+/// 10 s it reads the chamber. Device failures throw devices::DeviceError;
 /// the IMU stream stopping throws ImuStreamError.
 class Bench {
  public:
@@ -101,6 +101,8 @@ class Bench {
   double power_on_temp_c_ = std::numeric_limits<double>::quiet_NaN();
   bool awaiting_first_sample_ = false;
   std::optional<devices::TurntableState> turntable_state_;
+  std::optional<devices::ChamberState> chamber_state_;
+  double chamber_read_s_ = 0.0;
 };
 
 /// A raw recording of the IMU with a sink for its samples, from construction to finish(): the

@@ -75,7 +75,6 @@ std::int64_t CampaignRunner::open_campaign() {
     for (CoefficientSet set : import_coefficients(*campaign_.coefficients_file)) {
       if (set.imu_serial != serial) continue;
       set.campaign_id = 0;
-      set.source = campaign_.coefficients_file->string();
       store_.add_coefficients(set);
       ++imported;
     }

@@ -65,6 +65,8 @@ class CampaignRunner {
 
   /// The campaign as it runs: with the calibrations it needs put first.
   const Campaign& campaign() const noexcept { return campaign_; }
+  /// Its id in the store once run() has opened it (0 before, or when it was refused).
+  std::int64_t campaign_id() const noexcept { return id_; }
 
  private:
   std::int64_t open_campaign();

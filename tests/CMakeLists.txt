@@ -122,14 +122,7 @@ bench_test(campaign_run_tests
 target_compile_definitions(campaign_run_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 
-# The shipped calibrations and the overnight campaign on the simulated bench (a minute each).
-bench_test(calibration_accuracy_tests
-  SOURCES procedures/calibration_accuracy_test.cpp
-  LIBS bench::cli
-  LABELS slow)
-target_compile_definitions(calibration_accuracy_tests PRIVATE
-  BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
+# The overnight campaign on the simulated bench, its calibrations included (a minute and a half).
 bench_test(paper_all_tests
   SOURCES procedures/paper_all_test.cpp
   LIBS bench::cli
@@ -137,4 +130,6 @@ bench_test(paper_all_tests
 target_compile_definitions(paper_all_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(bench)
-add_subdirectory(perf)
+if(BENCH_BENCHMARKS)
+  add_subdirectory(perf)
+endif()

@@ -61,10 +61,12 @@ inline std::string read_text(const fs::path& file) {
 }
 
 /// Runs (or resumes) a campaign on the simulated bench in this process, with its store and
-/// recordings in `dir`; returns the campaign id.
+/// recordings in `dir`; returns the campaign id. `imu_rate_hz` replaces the shipped config's
+/// 200 Hz where a test needs every step but not the paper's data rate.
 inline std::int64_t run_in_process(const fs::path& campaign, const fs::path& dir,
-                                   double time_scale = 0.0) {
-  const devices::config::BenchConfig bench = sim_bench();
+                                   double time_scale = 0.0, double imu_rate_hz = 200.0) {
+  devices::config::BenchConfig bench = sim_bench();
+  bench.imu.rate_hz = imu_rate_hz;
   procedures::Campaign c = procedures::load_campaign(campaign, bench);
   fs::create_directories(dir);
   procedures::Store store(dir / "bench.sqlite");

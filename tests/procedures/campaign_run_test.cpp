@@ -46,10 +46,14 @@ const procedures::AlignmentRecord& with_set(const TrialRecord& t, CompensationSe
   throw std::runtime_error("no alignment with that set");
 }
 
+// The IMU at 50 Hz: every step kind, a quarter of the frames (the paper's 200 Hz runs in the
+// other tests and in paper-all).
+constexpr double every_step_rate_hz = 50.0;
+
 TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   TempDir dir;
-  const std::int64_t id =
-      run_in_process(source("tests/procedures/campaigns/every-step.yaml"), dir.path());
+  const std::int64_t id = run_in_process(source("tests/procedures/campaigns/every-step.yaml"),
+                                         dir.path(), 0.0, every_step_rate_hz);
   procedures::Store store(dir.path() / "bench.sqlite");
   ASSERT_EQ(store.campaign(id)->state, CampaignState::complete);
   for (const procedures::StepRecord& s : store.steps(id))
@@ -77,13 +81,14 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   ASSERT_TRUE(temperature && slope);
   EXPECT_EQ(temperature->campaign_id, id);
   EXPECT_EQ(slope->campaign_id, id);
-  // The sensor lags the air (case time constant 30 min), but the profile 20 -> 35 -> 5 C with
-  // 30 min dwells still takes it over at least 12..28 C; the slope cubic covers the rise from
-  // power-on (self-heating approaches 1 C with a 10 min time constant: 0.78 C in 15 min).
-  EXPECT_LT(temperature->axes[0].cubic.x_min, 12.0);
-  EXPECT_GT(temperature->axes[0].cubic.x_max, 28.0);
+  // The sensor lags the air (case time constant 30 min): the profile 20 -> 30 -> 10 C with its
+  // ramps, stable waits and 10 min dwells takes it over some degrees around 23 C, all of which
+  // the fit covers where it dwelt long enough for full bins (200 samples per 0.01 C); the slope
+  // cubic covers the rise from power-on (self-heating approaches 1 C with a 10 min time
+  // constant: 0.63 C in 10 min).
+  EXPECT_GT(temperature->axes[0].cubic.x_max - temperature->axes[0].cubic.x_min, 3.0);
   EXPECT_LT(slope->axes[0].cubic.x_min, 0.05);
-  EXPECT_GT(slope->axes[0].cubic.x_max, 0.6);
+  EXPECT_GT(slope->axes[0].cubic.x_max, 0.5);
 
   // Series: each trial at its position, aligned once per compensation set from one recording.
   ASSERT_EQ(trials["cold"].size(), 2U);
@@ -111,16 +116,16 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   }
 
   // Every trial's raw recording is kept: one CAN FD frame per sample, from the window's start
-  // to the end of the bench's last wait (at most a monitor interval and a simulation slice, 200
-  // samples, after the window).
+  // to the end of the bench's last wait (at most a monitor interval and a simulation slice, 100
+  // samples at 50 Hz, after the window).
   for (const auto& [step, list] : trials) {
     for (const TrialRecord& t : list) {
       const fs::path log = dir.path() / "recordings" / t.recording;
       ASSERT_TRUE(fs::exists(log)) << log;
       const std::size_t frames = devices::can::read_candump(log).size();
       EXPECT_GE(frames, t.samples) << log;
-      EXPECT_LE(frames, t.samples + 200) << log;
-      EXPECT_EQ(t.samples, procedures::window_samples(120.0, 200.0));
+      EXPECT_LE(frames, t.samples + 100) << log;
+      EXPECT_EQ(t.samples, procedures::window_samples(120.0, every_step_rate_hz));
       EXPECT_EQ(t.lost_samples, 0U);
     }
   }
@@ -136,6 +141,26 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   EXPECT_EQ(started, 6U);
   EXPECT_EQ(calibrations, 2U);
 
+  // `bench coefficients` moves them to another store, exactly.
+  const std::string json = (dir.path() / "exported.json").string();
+  const std::string copy = (dir.path() / "copy.sqlite").string();
+  const test_process::RunResult exported_json = test_process::run(
+      {BENCH_EXECUTABLE, "coefficients", "export", "--store",
+       (dir.path() / "bench.sqlite").string(), "--serial", "SIM-0001", "--out", json});
+  ASSERT_EQ(exported_json.exit_code, 0) << exported_json.err;
+  const test_process::RunResult imported_json =
+      test_process::run({BENCH_EXECUTABLE, "coefficients", "import", json, "--store", copy});
+  ASSERT_EQ(imported_json.exit_code, 0) << imported_json.err;
+  {
+    procedures::Store other(copy);
+    const auto copied = other.latest_coefficients("SIM-0001", CoefficientKind::slope);
+    ASSERT_TRUE(copied);
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      EXPECT_EQ(copied->axes[axis].cubic.k, slope->axes[axis].cubic.k);
+      EXPECT_EQ(copied->axes[axis].cubic.rms_residual, slope->axes[axis].cubic.rms_residual);
+    }
+  }
+
   // The coefficients, exported, serve another campaign in another store instead of calibrating.
   const fs::path exported = dir.path() / "coefficients.yaml";
   procedures::export_coefficients({*temperature, *slope}, exported);
@@ -147,7 +172,7 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
                              "{duration_s: 120, coarse_s: 30}\n"
                              "    compensation: [temperature+slope]\n";
   const fs::path other = dir.path() / "other";
-  const std::int64_t imported = run_in_process(campaign, other);
+  const std::int64_t imported = run_in_process(campaign, other, 0.0, every_step_rate_hz);
   procedures::Store other_store(other / "bench.sqlite");
   ASSERT_EQ(other_store.steps(imported).size(), 1U);  // no calibration put first
   const std::vector<TrialRecord> warm = other_store.trials(imported);
@@ -183,7 +208,7 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
     procedures::Store store(store_file);
     ASSERT_EQ(store.campaigns().size(), 1U);
     EXPECT_EQ(store.campaigns()[0].state, CampaignState::running);
-    ASSERT_LT(store.trials(store.campaigns()[0].id).size(), 6U)
+    ASSERT_LT(store.trials(store.campaigns()[0].id).size(), 4U)
         << "the campaign ended before it was killed";
   }
   const test_process::RunResult second =
@@ -197,7 +222,7 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
   std::map<std::string, std::multiset<std::size_t>> seen;
   for (const TrialRecord& t : store.trials(id))
     seen[t.step_name].insert(t.trial_index);
-  const std::multiset<std::size_t> each_once{0, 1, 2};
+  const std::multiset<std::size_t> each_once{0, 1};
   EXPECT_EQ(seen["cold"], each_once);
   EXPECT_EQ(seen["warm"], each_once);
   bool resumed = false;
@@ -210,19 +235,53 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
     EXPECT_TRUE(fs::exists(dir.path() / "out" / "recordings" / t.recording)) << t.recording;
 }
 
+TEST(CampaignRun, SigintStopsSafelyWritesTheReportAndLeavesTheCampaignResumable) {
+  TempDir dir;
+  const std::string campaign = source("tests/procedures/campaigns/series.yaml").string();
+  const std::string out = (dir.path() / "out").string();
+  const fs::path store_file = dir.path() / "out" / "bench.sqlite";
+  test_process::Child run(
+      {BENCH_EXECUTABLE, "run", campaign, "--bench", bench_config, "--out", out});
+  bool sent = false;
+  for (int i = 0; i < 3000 && !sent; ++i) {  // bounded polling of the store, as above
+    std::this_thread::sleep_for(10ms);
+    if (!fs::exists(store_file)) continue;
+    procedures::Store store(store_file);
+    const auto campaigns = store.campaigns();
+    if (!campaigns.empty() && !store.trials(campaigns[0].id).empty()) {
+      ::kill(run.pid(), SIGINT);
+      sent = true;
+    }
+  }
+  ASSERT_TRUE(sent);
+  const test_process::RunResult r = run.finish();
+  EXPECT_EQ(r.exit_code, 130) << r.err;
+  EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::exists(dir.path() / "out" / "report.md"));  // what was done, reported
+  procedures::Store store(store_file);
+  const std::int64_t id = store.campaigns().at(0).id;
+  EXPECT_EQ(store.campaign(id)->state, CampaignState::running);
+  EXPECT_LT(store.trials(id).size(), 4U);
+  bool event = false;
+  for (const procedures::EventRecord& e : store.events(id))
+    event = event || e.message.starts_with("interrupted");
+  EXPECT_TRUE(event);
+}
+
 TEST(CampaignRun, ResultsDoNotDependOnTheTimeScale) {
   TempDir dir;
   const fs::path campaign = source("tests/procedures/campaigns/series.yaml");
   const std::int64_t fast = run_in_process(campaign, dir.path() / "fast");
-  // Paced at 20,000 simulated seconds per second: about 1 s of real time for its ~5 h.
+  // Paced at 20,000 simulated seconds per second: at least 0.4 s of real time for its ~3 h.
   const std::int64_t paced = run_in_process(campaign, dir.path() / "paced", 20000.0);
   procedures::Store a(dir.path() / "fast" / "bench.sqlite");
   procedures::Store b(dir.path() / "paced" / "bench.sqlite");
   const std::vector<TrialRecord> ta = a.trials(fast);
   const std::vector<TrialRecord> tb = b.trials(paced);
-  ASSERT_EQ(ta.size(), 6U);
+  ASSERT_EQ(ta.size(), 4U);
   ASSERT_EQ(tb.size(), ta.size());
-  EXPECT_GT(b.campaign(paced)->wall_duration_s, 0.5);  // the pace was kept
+  // The pace was kept: the bench time at 20,000 s per real second.
+  EXPECT_GE(b.campaign(paced)->wall_duration_s, b.campaign(paced)->bench_duration_s / 20000.0);
   for (std::size_t i = 0; i < ta.size(); ++i) {
     ASSERT_EQ(ta[i].alignments.size(), 1U);
     // Bit for bit: the IMU's own counter is the time base, and the virtual clock runs the

@@ -1,18 +1,22 @@
 // The overnight campaign, configs/campaigns/paper-all.yaml, on the simulated bench: the report
 // must show what the paper shows, for the reasons the simulation has. The checks compare the
 // bench's results with eq. 14 applied to the simulator's own truth (its north-equivalent
-// warm-up ramp, its gyro drift), with tolerances from the statistics of six runs.
+// warm-up ramp, its gyro drift), with tolerances from the statistics of six runs; and the
+// coefficients its calibrations fitted (the bench only ever saw the IMU's CAN frames) with the
+// simulator's warm-up.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "alignment/attitude.hpp"
+#include "alignment/compensation.hpp"
 #include "alignment/error_theory.hpp"
 #include "alignment/units.hpp"
 #include "reports/report.hpp"
@@ -52,6 +56,20 @@ std::vector<double> errors(const reports::SeriesReport& s) {
   return e;
 }
 
+// The compensated drift of the simulated IMU's accelerometers over the first 300 s after a cold
+// start at `ambient_c` [m/s^2], and the raw one.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> warm_up_drift(
+    const alignment::AccelCompensation& compensation, double ambient_c,
+    const alignment::Site& site) {
+  const BiasHistory h = cold_start_bias(ambient_c, 300.0, site);
+  const double t0 = h.temp_c.front();
+  const Eigen::Vector3d raw = h.bias.back() - h.bias.front();
+  const Eigen::Vector3d end =
+      h.bias.back() - alignment::predicted_bias(compensation, h.temp_c.back(), t0);
+  const Eigen::Vector3d start = h.bias.front() - alignment::predicted_bias(compensation, t0, t0);
+  return {end - start, raw};
+}
+
 TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   TempDir dir;
   const auto wall_start = std::chrono::steady_clock::now();
@@ -73,6 +91,27 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   }
 
   const alignment::Site site{bench.latitude_rad, bench.height_m};
+  // The calibrations: eq. 15 + 16 must take the warm-up drift of a cold start out to the level
+  // the paper reports, about 1e-5 g over the 5-minute alignment, at every chamber temperature
+  // the slope calibration visited. The raw warm-up is 1e-4 to 2e-4 g there.
+  const alignment::AccelCompensation compensation = procedures::to_compensation(
+      store.latest_coefficients("SIM-0001", procedures::CoefficientKind::temperature),
+      store.latest_coefficients("SIM-0001", procedures::CoefficientKind::slope));
+  ASSERT_TRUE(compensation.temperature && compensation.slope);
+  for (const double ambient : {0.0, 20.0, 40.0}) {
+    const auto [drift, raw] = warm_up_drift(compensation, ambient, site);
+    const Eigen::Vector3d drift_ug = drift / alignment::g0 * 1e6;
+    const Eigen::Vector3d raw_ug = raw / alignment::g0 * 1e6;
+    std::printf(
+        "[          ] cold start at %3.0f C: 300 s drift raw [%+.1f %+.1f %+.1f] ug, "
+        "compensated [%+.2f %+.2f %+.2f] ug\n",
+        ambient, raw_ug.x(), raw_ug.y(), raw_ug.z(), drift_ug.x(), drift_ug.y(), drift_ug.z());
+    for (Eigen::Index axis = 0; axis < 3; ++axis) {
+      EXPECT_LE(std::abs(drift_ug(axis)), 10.0) << "axis " << axis << " at " << ambient << " C";
+      EXPECT_GT(std::abs(raw_ug(axis)), 5.0 * std::abs(drift_ug(axis)));
+    }
+  }
+
   // Six runs: the mean of the heading errors is known to sigma / sqrt(6), with sigma = 0.045 deg
   // for this IMU (drift and bias drawn per turn-on, docs/alignment.md): 0.018 deg. Four of those
   // (0.073 deg) is a false alarm once in 15,000 campaigns. The Kalman filter reaches 99.8 % of

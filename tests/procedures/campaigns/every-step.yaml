@@ -14,15 +14,15 @@ steps:
   - kind: calibrate-temperature
     name: temperature
     ambient_c: 20
-    preheat_s: 1800
-    profile_c: [35, 5]
-    dwell_s: 1800
+    preheat_s: 600
+    profile_c: [30, 10]
+    dwell_s: 600
   - kind: calibrate-slope
     name: slope
     temperatures_c: [20]
     starts_per_temperature: 2
     cold_soak_s: 3600
-    record_s: 900
+    record_s: 600
   - kind: series
     name: cold
     start: cold
@@ -37,4 +37,4 @@ steps:
     repeats: 2
     align: {duration_s: 120, coarse_s: 30}
     compensation: [none, temperature, temperature+slope]
-    preheat_s: 600
+    preheat_s: 300

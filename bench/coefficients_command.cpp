@@ -1,0 +1,75 @@
+// `bench coefficients export|import`: calibration coefficients between a store and a file, for
+// another bench, an archive, or a campaign's `coefficients:` key.
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "bench/commands.hpp"
+#include "devices/input_error.hpp"
+#include "procedures/store.hpp"
+
+namespace bench {
+namespace {
+
+struct CoefficientsOptions {
+  std::string store;
+  std::string serial;
+  std::string file;
+};
+
+void export_sets(const CoefficientsOptions& o) {
+  const procedures::Store store(o.store);
+  std::vector<procedures::CoefficientSet> sets;
+  for (const procedures::CoefficientKind kind :
+       {procedures::CoefficientKind::temperature, procedures::CoefficientKind::slope}) {
+    if (auto set = store.latest_coefficients(o.serial, kind)) sets.push_back(std::move(*set));
+  }
+  if (sets.empty()) {
+    throw devices::InputError(o.store, "", "holds no coefficients for IMU " + o.serial);
+  }
+  procedures::export_coefficients(sets, o.file);
+  std::cout << "exported " << sets.size() << " coefficient sets of IMU " << o.serial << " to "
+            << o.file << '\n';
+}
+
+void import_sets(const CoefficientsOptions& o) {
+  // Read (and so validate) the whole file before the store is touched.
+  std::vector<procedures::CoefficientSet> sets = procedures::import_coefficients(o.file);
+  procedures::Store store(o.store);
+  for (procedures::CoefficientSet& set : sets) {
+    set.campaign_id = 0;
+    if (set.source.empty()) set.source = o.file;
+    store.add_coefficients(set);
+    std::cout << "imported " << procedures::to_string(set.kind) << " coefficients of IMU "
+              << set.imu_serial << '\n';
+  }
+}
+
+}  // namespace
+
+void add_coefficients_command(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand(
+      "coefficients",
+      "Export an IMU's latest calibration coefficients from a store to YAML/JSON, or import a "
+      "file into a store (docs/store.md)");
+  cmd->require_subcommand(1);
+  auto o = std::make_shared<CoefficientsOptions>();
+  CLI::App* out = cmd->add_subcommand("export", "Write the IMU's latest eq. 15 and eq. 16 sets");
+  out->add_option("--store", o->store, "Store file (DIR/bench.sqlite of a run)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  out->add_option("--serial", o->serial, "IMU serial number")->required();
+  out->add_option("--out", o->file, "File to write: .yaml, .yml or .json")->required();
+  out->callback([o] { export_sets(*o); });
+  CLI::App* in = cmd->add_subcommand("import", "Add the sets of a file to a store");
+  in->add_option("file", o->file, "Coefficients file (.yaml, .yml or .json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  in->add_option("--store", o->store, "Store file (created if missing)")->required();
+  in->callback([o] { import_sets(*o); });
+}
+
+}  // namespace bench
