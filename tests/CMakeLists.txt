@@ -4,10 +4,15 @@ include(GoogleTest)
 
 # One test executable per part; every test is discovered by ctest.
 function(bench_test name)
-  cmake_parse_arguments(arg "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(arg "" "" "SOURCES;LIBS;LABELS;DEFINES" ${ARGN})
+  # Slow tests run in the release build only (the ASan run leaves them out): not built there.
+  if(BENCH_SANITIZE AND "slow" IN_LIST arg_LABELS)
+    return()
+  endif()
   add_executable(${name} ${arg_SOURCES})
   target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gmock GTest::gtest_main
                                         bench_options)
+  target_compile_definitions(${name} PRIVATE ${arg_DEFINES})
   # A hung test fails after 5 minutes instead of stalling the run.
   set(properties TIMEOUT 300)
   if(arg_LABELS)
@@ -122,12 +127,18 @@ bench_test(campaign_run_tests
 target_compile_definitions(campaign_run_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 
+bench_test(campaign_determinism_tests
+  SOURCES procedures/determinism_test.cpp
+  LIBS bench::cli
+  LABELS slow
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The overnight campaign on the simulated bench, its calibrations included (a minute and a half).
 bench_test(paper_all_tests
   SOURCES procedures/paper_all_test.cpp
   LIBS bench::cli
-  LABELS slow)
-target_compile_definitions(paper_all_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  LABELS slow
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(bench)
 if(BENCH_BENCHMARKS)

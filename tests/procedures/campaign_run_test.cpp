@@ -1,6 +1,6 @@
 // Campaigns run end to end against the simulators, through the same drivers, Modbus servers and
-// CAN link as `bench run`: every step kind, resume after SIGKILL, independence of the time
-// scale, the dry run, and refusals before anything moves.
+// CAN link as `bench run`: every step kind, resume after SIGKILL or SIGINT, the dry run, and
+// refusals before anything moves. (Independence of the time scale: determinism_test.cpp.)
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -266,32 +266,6 @@ TEST(CampaignRun, SigintStopsSafelyWritesTheReportAndLeavesTheCampaignResumable)
   for (const procedures::EventRecord& e : store.events(id))
     event = event || e.message.starts_with("interrupted");
   EXPECT_TRUE(event);
-}
-
-TEST(CampaignRun, ResultsDoNotDependOnTheTimeScale) {
-  TempDir dir;
-  const fs::path campaign = source("tests/procedures/campaigns/series.yaml");
-  const std::int64_t fast = run_in_process(campaign, dir.path() / "fast");
-  // Paced at 20,000 simulated seconds per second: at least 0.4 s of real time for its ~3 h.
-  const std::int64_t paced = run_in_process(campaign, dir.path() / "paced", 20000.0);
-  procedures::Store a(dir.path() / "fast" / "bench.sqlite");
-  procedures::Store b(dir.path() / "paced" / "bench.sqlite");
-  const std::vector<TrialRecord> ta = a.trials(fast);
-  const std::vector<TrialRecord> tb = b.trials(paced);
-  ASSERT_EQ(ta.size(), 4U);
-  ASSERT_EQ(tb.size(), ta.size());
-  // The pace was kept: the bench time at 20,000 s per real second.
-  EXPECT_GE(b.campaign(paced)->wall_duration_s, b.campaign(paced)->bench_duration_s / 20000.0);
-  for (std::size_t i = 0; i < ta.size(); ++i) {
-    ASSERT_EQ(ta[i].alignments.size(), 1U);
-    // Bit for bit: the IMU's own counter is the time base, and the virtual clock runs the
-    // simulation through the same states whatever the pace.
-    EXPECT_EQ(ta[i].alignments[0].heading_deg, tb[i].alignments[0].heading_deg) << i;
-    EXPECT_EQ(ta[i].power_on_temp_c, tb[i].power_on_temp_c) << i;
-    EXPECT_EQ(read_text(dir.path() / "fast" / "recordings" / ta[i].recording),
-              read_text(dir.path() / "paced" / "recordings" / tb[i].recording))
-        << ta[i].recording;
-  }
 }
 
 TEST(CampaignRun, DryRunPrintsThePlanAndTouchesNothing) {
