@@ -2,7 +2,7 @@
 # commands are a library too, so that tests run a campaign on the same assembled bench.
 add_library(bench_cli STATIC align_command.cpp bench_devices.cpp coefficients_command.cpp
                              devsim_command.cpp
-                             recordings.cpp run_command.cpp sim_imu_command.cpp)
+                             recordings.cpp report_command.cpp run_command.cpp sim_imu_command.cpp)
 add_library(bench::cli ALIAS bench_cli)
 target_include_directories(bench_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_cli PUBLIC bench::alignment bench::devices bench::procedures

@@ -22,4 +22,7 @@ void add_run_command(CLI::App& app);
 /// `bench coefficients export|import`: calibration coefficients between a store and a file.
 void add_coefficients_command(CLI::App& app);
 
+/// `bench report`: a campaign's report from its store, or a results CSV tabulated like one.
+void add_report_command(CLI::App& app);
+
 }  // namespace bench

@@ -578,7 +578,9 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
   return report;
 }
 
-void write_report(const CampaignReport& report, const std::filesystem::path& dir) {
+std::vector<std::filesystem::path> write_report(const CampaignReport& report,
+                                                const std::filesystem::path& dir,
+                                                ReportFiles files) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) {
@@ -586,9 +588,20 @@ void write_report(const CampaignReport& report, const std::filesystem::path& dir
                             "write_report: cannot create the directory '" + dir.string() + "'");
   }
   // Each file is complete before the next starts; JSON indented for people who read it.
-  devices::write_file_atomically(dir / "report.md", markdown(report), "write_report");
-  devices::write_file_atomically(dir / "report.csv", csv(report), "write_report");
-  devices::write_file_atomically(dir / "report.json", json(report).dump(2) + "\n", "write_report");
+  std::vector<std::filesystem::path> written;
+  if (files.md) {
+    written.push_back(dir / "report.md");
+    devices::write_file_atomically(written.back(), markdown(report), "write_report");
+  }
+  if (files.csv) {
+    written.push_back(dir / "report.csv");
+    devices::write_file_atomically(written.back(), csv(report), "write_report");
+  }
+  if (files.json) {
+    written.push_back(dir / "report.json");
+    devices::write_file_atomically(written.back(), json(report).dump(2) + "\n", "write_report");
+  }
+  return written;
 }
 
 }  // namespace reports

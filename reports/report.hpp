@@ -73,10 +73,21 @@ struct CampaignReport {
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
                             const procedures::Campaign* campaign = nullptr);
 
-/// Writes DIR/report.md, DIR/report.csv and DIR/report.json (docs/report-format.md), creating
-/// DIR if needed; each is written to a temporary file in DIR, fsync'd, then renamed over the
-/// old one, so a reader sees an old or a new file, never a torn one.
+/// Which of the three report files write_report writes: all of them unless told otherwise.
+struct ReportFiles {
+  bool md = true;    ///< report.md
+  bool csv = true;   ///< report.csv
+  bool json = true;  ///< report.json
+};
+
+/// Writes DIR/report.md, DIR/report.csv and DIR/report.json (docs/report-format.md), or those
+/// of them `files` selects, creating DIR if needed; each is written to a temporary file in DIR,
+/// fsync'd, then renamed over the old one, so a reader sees an old or a new file, never a torn
+/// one.
+/// \return the paths written, in the order md, csv, json.
 /// \throws std::runtime_error naming the file on an I/O error.
-void write_report(const CampaignReport& report, const std::filesystem::path& dir);
+std::vector<std::filesystem::path> write_report(const CampaignReport& report,
+                                                const std::filesystem::path& dir,
+                                                ReportFiles files = {});
 
 }  // namespace reports

@@ -118,8 +118,12 @@ bench_test(store_tests
   LIBS bench::procedures SQLite::SQLite3)
 
 bench_test(report_tests
-  SOURCES reports/report_test.cpp
+  SOURCES
+    reports/report_test.cpp
+    reports/results_csv_test.cpp
   LIBS bench::reports nlohmann_json::nlohmann_json)
+# The results CSV tests read the paper's tables from tests/reports/data.
+target_compile_definitions(report_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 bench_test(campaign_run_tests
   SOURCES procedures/campaign_run_test.cpp

@@ -378,3 +378,44 @@ TEST_F(BenchCli, RefusesALogWithLostSamplesNamingTheLoss) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(BenchCli, ReportTabulatesAResultsCsvIntoReportBesideIt) {
+  std::ofstream(path("table.csv")) << "series,start,position_deg,heading_deg\n"
+                                      "circle,cold,0,359.96\n"
+                                      "circle,cold,60,60.02\n";
+  const RunResult r = run({"report", "--results", path("table.csv").string(), "--format", "md"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  // --format md writes report.md only, into DIR/report by default, and prints its path.
+  EXPECT_EQ(r.out, (path("report") / "report.md").string() + "\n");
+  EXPECT_TRUE(fs::is_regular_file(path("report") / "report.md"));
+  EXPECT_FALSE(fs::exists(path("report") / "report.csv"));
+}
+
+TEST_F(BenchCli, ReportRefusesBadSourcesInOneLine) {
+  std::ofstream(path("bad.csv")) << "series,start,position_deg,heading_deg\ncircle,cold,0,north\n";
+  const std::string csv = path("bad.csv").string();
+  const std::vector<std::vector<std::string>> bad = {
+      {"report"},                                       // no source
+      {"report", "--results", csv, "--campaign", "1"},  // two sources
+      {"report", "--campaign", "1"},                    // --campaign without --store
+      {"report", "--campaign", "1", "--store", path("none.sqlite").string()},  // no such store
+      {"report", "--results", csv, "--format", "pdf"},                         // unknown format
+  };
+  for (const auto& args : bad) {
+    SCOPED_TRACE(testing::PrintToString(args));
+    const RunResult r = run(args);
+    expect_one_line_refusal(r);
+    EXPECT_EQ(r.exit_code, 2);
+  }
+  const RunResult r = run({"report", "--results", csv});
+  expect_one_line_refusal(r);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err,
+              HasSubstr(csv + ":line 2, column heading_deg: 'north' is not a finite number"));
+  EXPECT_FALSE(fs::exists(path("report")));
+}
+
+}  // namespace

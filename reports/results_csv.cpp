@@ -1,0 +1,315 @@
+#include "reports/results_csv.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstddef>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include "devices/input_error.hpp"
+
+namespace reports {
+namespace {
+
+using procedures::CompensationSet;
+using procedures::Start;
+
+// The columns a results CSV may have, in the order docs/report-format.md lists them.
+enum class Column : std::size_t {
+  series = 0,
+  start,
+  position,
+  heading,
+  compensation,
+  truth,
+  table,
+};
+constexpr std::size_t column_count = 7;
+
+struct ColumnSpec {
+  const char* name;
+  bool required;
+};
+constexpr std::array<ColumnSpec, column_count> column_specs{{{"series", true},
+                                                             {"start", true},
+                                                             {"position_deg", true},
+                                                             {"heading_deg", true},
+                                                             {"compensation", false},
+                                                             {"truth_deg", false},
+                                                             {"table", false}}};
+
+constexpr std::size_t absent = std::numeric_limits<std::size_t>::max();
+
+const char* column_name(Column column) {
+  return column_specs[static_cast<std::size_t>(column)].name;
+}
+
+// "series, start, ..., table": what an unknown column could have been.
+std::string known_columns() {
+  std::string names;
+  for (const auto& spec : column_specs) {
+    names += (names.empty() ? "" : ", ") + std::string(spec.name);
+  }
+  return names;
+}
+
+// An InputError's location: "line N", or "line N, column NAME" for one field.
+std::string line_text(std::size_t line) {
+  return "line " + std::to_string(line);
+}
+
+std::string at(std::size_t line, std::string_view column) {
+  return line_text(line) + ", column " + std::string(column);
+}
+
+// Spaces and tabs around a field are not part of it (a table typed by hand).
+std::string_view trim(std::string_view text) {
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return {};
+  const auto last = text.find_last_not_of(" \t");
+  return text.substr(first, last - first + 1);
+}
+
+// Every comma separates two fields: no quoting (documented), so a field cannot hold one.
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> fields;
+  std::size_t begin = 0;
+  while (true) {
+    const auto comma = line.find(',', begin);
+    fields.push_back(trim(line.substr(
+        begin, comma == std::string_view::npos ? std::string_view::npos : comma - begin)));
+    if (comma == std::string_view::npos) return fields;
+    begin = comma + 1;
+  }
+}
+
+// The whole field as a finite double; a leading '+' is allowed, as tables print "+0.016".
+std::optional<double> finite_number(std::string_view text) {
+  if (text.size() > 1 && text.front() == '+' && text[1] != '-') text.remove_prefix(1);
+  double value = 0.0;
+  const char* end = text.data() + text.size();
+  const auto result = std::from_chars(text.data(), end, value);
+  if (result.ec != std::errc{} || result.ptr != end || !std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
+std::optional<Start> start_of(std::string_view text) {
+  if (text == "cold") return Start::cold;
+  if (text == "warm") return Start::warm;
+  return std::nullopt;
+}
+
+std::optional<CompensationSet> compensation_of(std::string_view text) {
+  for (const auto set :
+       {CompensationSet::none, CompensationSet::temperature, CompensationSet::temperature_slope}) {
+    if (text == procedures::to_string(set)) return set;
+  }
+  return std::nullopt;
+}
+
+// heading - truth wrapped into (-180, 180] [deg], as the runner stores a trial's error.
+double wrapped_error_deg(double heading_deg, double truth_deg) {
+  double error = std::fmod(heading_deg - truth_deg, 360.0);
+  if (error > 180.0) error -= 360.0;
+  if (error <= -180.0) error += 360.0;
+  return error;
+}
+
+// One pass over the file's lines; every error names the file.
+class Reader {
+ public:
+  explicit Reader(const std::filesystem::path& file) : file_(file.string()) {}
+
+  CampaignReport read(const std::string& text) {
+    CampaignReport report;
+    std::size_t line_number = 0;
+    bool header_read = false;
+    // Spreadsheets often start their CSV with a UTF-8 byte-order mark: not part of the header.
+    std::size_t begin = text.starts_with("\xEF\xBB\xBF") ? 3 : 0;
+    while (begin < text.size()) {
+      auto end = text.find('\n', begin);
+      if (end == std::string::npos) end = text.size();
+      std::string_view line(text.data() + begin, end - begin);
+      begin = end + 1;
+      ++line_number;
+      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+      if (trim(line).empty()) continue;
+      if (!header_read) {
+        read_header(line, line_number);
+        header_read = true;
+      } else {
+        read_row(report, line, line_number);
+      }
+    }
+    if (!header_read) {
+      fail(line_text(1), "empty file: a header line naming the columns comes first");
+    }
+    if (report.series.empty()) fail(line_text(line_number + 1), "no trials: a header and no rows");
+    for (auto& series : report.series) {
+      std::vector<double> errors;
+      errors.reserve(series.trials.size());
+      for (const auto& row : series.trials) {
+        errors.push_back(row.error_deg);
+      }
+      series.statistics = error_statistics(errors);
+    }
+    return report;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& location, const std::string& reason) const {
+    throw devices::InputError(file_, location, reason);
+  }
+
+  void read_header(std::string_view line, std::size_t line_number) {
+    index_.fill(absent);
+    const auto names = split(line);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      const std::string_view name = names[i];
+      if (name.empty()) {
+        fail(at(line_number, std::to_string(i + 1)), "empty column name");
+      }
+      std::size_t known = absent;
+      for (std::size_t c = 0; c < column_count; ++c) {
+        if (name == column_specs[c].name) known = c;
+      }
+      if (known == absent) {
+        fail(at(line_number, name), "unknown column (known: " + known_columns() + ")");
+      }
+      if (index_[known] != absent) fail(at(line_number, name), "column named twice");
+      index_[known] = i;
+    }
+    for (std::size_t c = 0; c < column_count; ++c) {
+      if (column_specs[c].required && index_[c] == absent) {
+        fail(at(line_number, column_specs[c].name), "missing required column");
+      }
+    }
+    field_count_ = names.size();
+  }
+
+  // The field of `column` in `fields`, empty when the file has no such column.
+  std::string_view field(const std::vector<std::string_view>& fields, Column column) const {
+    const std::size_t i = index_[static_cast<std::size_t>(column)];
+    return i == absent ? std::string_view{} : fields[i];
+  }
+
+  std::string_view required_text(const std::vector<std::string_view>& fields, Column column,
+                                 std::size_t line_number) const {
+    const std::string_view text = field(fields, column);
+    if (text.empty()) fail(at(line_number, column_name(column)), "empty field");
+    return text;
+  }
+
+  double number(std::string_view text, Column column, std::size_t line_number) const {
+    const auto value = finite_number(text);
+    if (!value) {
+      fail(at(line_number, column_name(column)),
+           "'" + std::string(text) + "' is not a finite number");
+    }
+    return *value;
+  }
+
+  void read_row(CampaignReport& report, std::string_view line, std::size_t line_number) {
+    const auto fields = split(line);
+    if (fields.size() != field_count_) {
+      fail(line_text(line_number), std::to_string(fields.size()) + " fields where the header has " +
+                                       std::to_string(field_count_) +
+                                       " (fields are split on every comma, without quoting)");
+    }
+    const std::string series_name(required_text(fields, Column::series, line_number));
+
+    const std::string_view start_text = required_text(fields, Column::start, line_number);
+    const auto start = start_of(start_text);
+    if (!start) {
+      fail(at(line_number, column_name(Column::start)),
+           "unknown start '" + std::string(start_text) + "' (cold or warm)");
+    }
+
+    // Empty optional fields take their defaults, like absent columns.
+    CompensationSet compensation = CompensationSet::none;
+    if (const auto text = field(fields, Column::compensation); !text.empty()) {
+      const auto set = compensation_of(text);
+      if (!set) {
+        fail(at(line_number, column_name(Column::compensation)),
+             "unknown compensation '" + std::string(text) +
+                 "' (none, temperature or temperature+slope)");
+      }
+      compensation = *set;
+    }
+    std::string table(field(fields, Column::table));
+    if (table.empty()) table = series_name;
+
+    TrialRow row;
+    row.position_deg =
+        number(required_text(fields, Column::position, line_number), Column::position, line_number);
+    row.heading_deg =
+        number(required_text(fields, Column::heading, line_number), Column::heading, line_number);
+    const auto truth_text = field(fields, Column::truth);
+    row.truth_heading_deg =
+        truth_text.empty() ? row.position_deg : number(truth_text, Column::truth, line_number);
+    row.error_deg = wrapped_error_deg(row.heading_deg, row.truth_heading_deg);
+    // A results table has no slope indicator; NaN is "no value" in every report file.
+    row.slope_indicator_deg = std::numeric_limits<double>::quiet_NaN();
+    row.outcome = procedures::Outcome::pass;
+
+    SeriesReport* series = nullptr;
+    for (std::size_t i = 0; i < report.series.size(); ++i) {
+      SeriesReport& s = report.series[i];
+      if (s.name != series_name) continue;
+      // All rows of a series are one set of trials: one start and one table.
+      if (s.start != *start) {
+        fail(at(line_number, column_name(Column::start)),
+             "series '" + series_name + "' is " + procedures::to_string(s.start) + " on line " +
+                 std::to_string(first_line_[i]));
+      }
+      if (s.table != table) {
+        fail(at(line_number, column_name(Column::table)),
+             "series '" + series_name + "' is in table '" + s.table + "' on line " +
+                 std::to_string(first_line_[i]));
+      }
+      if (s.compensation == compensation) series = &s;
+    }
+    if (series == nullptr) {
+      SeriesReport s;
+      s.name = series_name;
+      s.table = std::move(table);
+      s.start = *start;
+      s.compensation = compensation;
+      report.series.push_back(std::move(s));
+      first_line_.push_back(line_number);
+      series = &report.series.back();
+    }
+    row.trial_index = series->trials.size();
+    series->trials.push_back(row);
+  }
+
+  std::string file_;
+  std::array<std::size_t, column_count> index_{};  // field index of each Column, or `absent`
+  std::size_t field_count_ = 0;
+  std::vector<std::size_t> first_line_;  // the line each series first appears on
+};
+
+}  // namespace
+
+CampaignReport read_results_csv(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw devices::InputError(file.string(), "", "read error");
+
+  CampaignReport report = Reader(file).read(text);
+  report.campaign.name = file.stem().string();
+  report.campaign.file = file.string();
+  report.campaign.state = procedures::CampaignState::complete;
+  return report;
+}
+
+}  // namespace reports
