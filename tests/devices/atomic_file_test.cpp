@@ -14,7 +14,11 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include "tests/text.hpp"
+
 namespace {
+
+using test_text::read_text;
 
 namespace fs = std::filesystem;
 using devices::write_file_atomically;
@@ -30,13 +34,6 @@ class AtomicFile : public testing::Test {
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
-
-  static std::string read_text(const fs::path& file) {
-    std::ifstream in(file, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
 
   // The names in `dir`, hidden ones (the temporary files) included.
   static std::set<std::string> entries(const fs::path& dir) {

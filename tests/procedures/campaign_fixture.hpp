@@ -5,8 +5,6 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include <unistd.h>
@@ -16,6 +14,7 @@
 #include "procedures/campaign.hpp"
 #include "procedures/runner.hpp"
 #include "procedures/store.hpp"
+#include "tests/text.hpp"
 
 namespace campaign_test {
 
@@ -53,12 +52,7 @@ class TempDir {
   fs::path path_;
 };
 
-inline std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using test_text::read_text;
 
 /// Runs (or resumes) a campaign on the simulated bench in this process, with its store and
 /// recordings in `dir`; returns the campaign id. `imu_rate_hz` replaces the shipped config's

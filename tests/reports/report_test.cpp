@@ -19,8 +19,12 @@
 #include <unistd.h>
 
 #include "alignment/units.hpp"
+#include "tests/text.hpp"
 
 namespace {
+
+using test_text::read_text;
+using test_text::three_decimals;
 
 namespace fs = std::filesystem;
 using procedures::CompensationSet;
@@ -54,17 +58,6 @@ std::vector<double> errors_of(const double (&headings)[6], const double (&truths
 }
 
 constexpr double at_90[] = {90.0, 90.0, 90.0, 90.0, 90.0, 90.0};
-
-std::string three_decimals(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.3f", value);
-  return buffer;
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 // ---------------------------------------------------------------------------------------------
 // error_statistics: numbers only.

@@ -13,8 +13,12 @@
 #include <unistd.h>
 
 #include "devices/input_error.hpp"
+#include "tests/text.hpp"
 
 namespace {
+
+using test_text::read_text;
+using test_text::three_decimals;
 
 namespace fs = std::filesystem;
 using procedures::CompensationSet;
@@ -23,17 +27,6 @@ using procedures::Start;
 using testing::HasSubstr;
 
 const fs::path data_dir = fs::path(BENCH_SOURCE_DIR) / "tests" / "reports" / "data";
-
-std::string three_decimals(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.3f", value);
-  return buffer;
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 // ---------------------------------------------------------------------------------------------
 // The paper's Tables 2 and 3 (tests/reports/data, the headings as the paper prints them).
