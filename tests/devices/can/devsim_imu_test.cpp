@@ -23,8 +23,8 @@ std::pair<std::string, int> host_port(const std::string& address) {
 }
 
 TEST(DevsimImu, StreamsTheSimulatedImuOverSocketcandOnceTheRelayPowersIt) {
-  test_process::Child devsim({BENCH_EXECUTABLE, "devsim", "--bench",
-                              std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml"});
+  test_process::Child devsim(
+      {BENCH_EXECUTABLE, "devsim", "--bench", BENCH_SOURCE_DIR "/configs/bench.sim.yaml"});
   std::string power_address;
   std::string imu_address;
   for (int i = 0; i < 4; ++i) {
