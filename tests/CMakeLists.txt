@@ -133,6 +133,7 @@ bench_test(report_tests
   SOURCES
     reports/report_test.cpp
     reports/results_csv_test.cpp
+    reports/svg_plot_test.cpp
   LIBS bench::reports nlohmann_json::nlohmann_json)
 # The results CSV tests read the paper's tables from tests/reports/data.
 target_compile_definitions(report_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
