@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <vector>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -11,6 +13,8 @@
 #include "bench/commands.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/store.hpp"
+#include "devices/config/bench_config.hpp"
+#include "reports/exports.hpp"
 #include "reports/report.hpp"
 #include "reports/results_csv.hpp"
 
@@ -23,13 +27,16 @@ struct ReportOptions {
   std::int64_t campaign = 0;
   std::string store;
   std::string results;
+  std::string bench;
+  std::optional<double> accuracy_deg;
+  bool samples = false;
   std::string format = "all";
   std::string out;
 };
 
 reports::ReportFiles files_of(const std::string& format) {
   if (format == "all") return {};
-  return reports::ReportFiles{format == "md", format == "csv", format == "json"};
+  return reports::ReportFiles{format == "md", format == "html", format == "csv", format == "json"};
 }
 
 // A file's directory, "." for a bare file name (fs::path("x").parent_path() is empty).
@@ -41,21 +48,50 @@ fs::path directory_of(const fs::path& file) {
 void report(const ReportOptions& o) {
   reports::CampaignReport campaign_report;
   fs::path out;
+  std::vector<fs::path> written;
   if (!o.results.empty()) {
     campaign_report = reports::read_results_csv(o.results);
+    campaign_report.accuracy_deg = o.accuracy_deg.value_or(campaign_report.accuracy_deg);
     out = o.out.empty() ? directory_of(o.results) / "report" : fs::path(o.out);
   } else {
     const procedures::Store store(o.store);
     // Checked here so that an unknown id is a bad input (exit 2) naming the store.
-    if (!store.campaign(o.campaign)) {
+    const auto campaign = store.campaign(o.campaign);
+    if (!campaign) {
       throw devices::InputError(
           o.store, "", "holds no campaign " + std::to_string(o.campaign) + " (--campaign)");
     }
+    // The bench config tells how the recordings are framed: the one given, else the one the
+    // campaign ran on when it is still there. Without one the report has no cold-start traces.
+    std::optional<devices::config::BenchConfig> bench;
+    const fs::path bench_file = o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
+    if (!o.bench.empty() || fs::exists(bench_file)) {
+      bench = devices::config::load_bench_config(bench_file);
+    } else {
+      std::cerr << "report: no bench config " << bench_file.string()
+                << " (--bench): no cold-start traces or samples\n";
+    }
     // No campaign file: a series' table is its step's name (docs/report-format.md).
-    campaign_report = reports::build_report(store, o.campaign);
+    reports::ReportSources sources;
+    if (bench) {
+      sources.dir = directory_of(o.store);
+      sources.imu = &bench->imu;
+    }
+    sources.accuracy_deg =
+        o.accuracy_deg.value_or(bench ? bench->imu.heading_accuracy_deg : sources.accuracy_deg);
+    campaign_report = reports::build_report(store, o.campaign, sources);
     out = o.out.empty() ? directory_of(o.store) : fs::path(o.out);
+    if (o.samples) {
+      if (!bench) {
+        throw devices::InputError(bench_file.string(), "",
+                                  "does not exist: --samples needs the bench config (--bench)");
+      }
+      written = reports::write_trial_samples(store, o.campaign, sources, out);
+    }
   }
-  for (const fs::path& file : reports::write_report(campaign_report, out, files_of(o.format))) {
+  const auto files = reports::write_report(campaign_report, out, files_of(o.format));
+  written.insert(written.begin(), files.begin(), files.end());
+  for (const fs::path& file : written) {
     std::cout << file.string() << '\n';
   }
 }
@@ -85,8 +121,20 @@ void add_report_command(CLI::App& app) {
           ->check(CLI::ExistingFile);
   campaign->needs(store);
   store->excludes(results);
+  cmd->add_option("--bench", o->bench,
+                  "Bench config the campaign ran on, for its recordings' framing (default: the "
+                  "one stored with the campaign, if it is there)")
+      ->check(CLI::ExistingFile)
+      ->excludes(results);
+  cmd->add_option("--accuracy", o->accuracy_deg,
+                  "The IMU's specified heading accuracy [deg] for the series' verdicts (default: "
+                  "the bench config's imu.heading_accuracy_deg, else 0.05)")
+      ->check(CLI::Range(1e-4, 10.0));
+  cmd->add_flag("--samples", o->samples,
+                "Also write every trial's samples as OUT/samples/STEP-NNN.csv")
+      ->excludes(results);
   cmd->add_option("--format", o->format, "Which report files to write")
-      ->check(CLI::IsMember({"md", "csv", "json", "all"}))
+      ->check(CLI::IsMember({"md", "html", "csv", "json", "all"}))
       ->capture_default_str();
   cmd->add_option("--out", o->out,
                   "Directory of report.* (default: the store's directory, or the CSV's "

@@ -184,7 +184,9 @@ void run(const RunOptions& o) {
   std::signal(SIGTERM, SIG_DFL);
   const std::int64_t id = runner.campaign_id();
   if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
-  const reports::CampaignReport report = reports::build_report(store, id, &runner.campaign());
+  const reports::CampaignReport report = reports::build_report(
+      store, id,
+      reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg});
   reports::write_report(report, out);
   const procedures::CampaignRecord& c = report.campaign;
   if (o.json) {
@@ -201,7 +203,8 @@ void run(const RunOptions& o) {
               << procedures::format_duration(c.bench_duration_s) << " on the bench in "
               << procedures::format_duration(c.wall_duration_s) << " ("
               << (c.wall_duration_s > 0 ? std::llround(c.bench_duration_s / c.wall_duration_s) : 0)
-              << "x)\nreport: " << (out / "report.md").string() << ", report.csv, report.json\n";
+              << "x)\nreport: " << (out / "report.html").string()
+              << ", report.md, report.csv, report.json, figures/\n";
   }
   if (failure) std::rethrow_exception(failure);
 }

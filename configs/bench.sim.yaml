@@ -61,6 +61,7 @@ imu:
   base_id: 0x100
   fd: true             # one CAN FD frame per sample (docs/can-protocol.md)
   max_loss_fraction: 0 # a trial that lost any sample is repeated
+  heading_accuracy_deg: 0.05 # the IMU's specified heading accuracy (1 sigma), for the report
 
 simulation:            # simulators in-process: `bench run` needs no hardware
   seed: 1

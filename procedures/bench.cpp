@@ -6,7 +6,9 @@
 #include <utility>
 
 #include "alignment/units.hpp"
+#include "alignment/attitude.hpp"
 #include "devices/status.hpp"
+#include "procedures/trial.hpp"
 
 namespace procedures {
 namespace {
@@ -14,6 +16,9 @@ namespace {
 // How often a waiting bench drains the IMU and reads the turntable (bench clock): below half the
 // turntable's watchdog (2 s on the shipped benches), and 100 samples of queue at 200 Hz.
 constexpr double monitor_interval_s = 0.5;
+
+// The monitor log's interval (bench clock): a 12 h calibration is 720 records.
+constexpr double log_interval_s = 60.0;
 
 // How often it reads the chamber: its air changes over minutes, and a 4 h soak then costs 1440
 // requests instead of 28,800.
@@ -69,6 +74,11 @@ void Bench::set_monitor(std::function<void()> monitor) {
   monitor_ = std::move(monitor);
 }
 
+void Bench::set_log(std::function<void(const MonitorRecord&)> log) {
+  log_ = std::move(log);
+  log_start_s_ = std::numeric_limits<double>::quiet_NaN();
+}
+
 void Bench::pump() {
   buffer_.clear();
   imu_.take(buffer_);
@@ -87,7 +97,44 @@ void Bench::pump() {
     chamber_state_ = chamber_->read();
     chamber_read_s_ = now_s();
   }
+  if (log_) log(buffer_);
   if (monitor_) monitor_();
+}
+
+void Bench::log(std::span<const alignment::ImuSample> samples) {
+  for (const alignment::ImuSample& s : samples) {
+    log_temp_sum_ += s.temp_c;
+    for (std::size_t i = 0; i < 3; ++i) log_dv_sum_[i] += s.dv[static_cast<Eigen::Index>(i)];
+  }
+  log_samples_ += samples.size();
+  const double now = now_s();
+  if (std::isnan(log_start_s_)) log_start_s_ = now;
+  if (now - log_start_s_ < log_interval_s) return;
+
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  MonitorRecord record;
+  record.bench_time_s = now;
+  record.chamber_air_c = chamber_state_ ? chamber_state_->air_temp_c : nan;
+  const double n = static_cast<double>(log_samples_);
+  record.imu_temp_c = log_samples_ > 0 ? log_temp_sum_ / n : nan;
+  record.samples = log_samples_;
+  // A resting turntable is not read; its last reading still says where it is.
+  if (turntable_state_) {
+    // Each sample's increment spans one sample interval.
+    const double span_s = n / config_.imu.rate_hz;
+    const Eigen::Vector3d rest = rest_specific_force_b();
+    for (std::size_t i = 0; i < 3; ++i) {
+      record.accel_error_mps2[i] = log_samples_ > 0 ? log_dv_sum_[i] / span_s - rest[i] : nan;
+      record.position_deg[i] = turntable_state_->axes[i].angle_rad / alignment::deg;
+    }
+  } else {
+    for (std::size_t i = 0; i < 3; ++i) record.accel_error_mps2[i] = record.position_deg[i] = nan;
+  }
+  log_start_s_ = now;
+  log_temp_sum_ = 0.0;
+  log_samples_ = 0;
+  for (double& dv : log_dv_sum_) dv = 0.0;
+  log_(record);
 }
 
 void Bench::hold(double seconds_to_wait) {
@@ -183,6 +230,11 @@ void Bench::collect(std::size_t count, double stall_s) {
 devices::TurntableState Bench::turntable_state() {
   if (!turntable_state_ && turntable_ != nullptr) turntable_state_ = turntable_->read();
   return turntable_state_.value_or(devices::TurntableState{});
+}
+
+Eigen::Vector3d Bench::rest_specific_force_b() {
+  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(attitude_of(turntable_state()));
+  return c_bn.transpose() * alignment::static_specific_force_n(site());
 }
 
 double Bench::chamber_air_c() {

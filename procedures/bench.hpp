@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -8,6 +9,8 @@
 #include <span>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
@@ -18,6 +21,7 @@
 #include "devices/power_switch.hpp"
 #include "devices/turntable.hpp"
 #include "procedures/campaign.hpp"
+#include "procedures/records.hpp"
 
 namespace procedures {
 
@@ -55,6 +59,8 @@ class Bench {
   /// Called at every monitor interval of every wait (progress displays, stop requests: what
   /// it throws ends the wait).
   void set_monitor(std::function<void()> monitor);
+  /// Receives the monitor log: one record per bench minute of waiting (docs/store.md).
+  void set_log(std::function<void(const MonitorRecord&)> log);
 
   /// Waits `seconds` of bench time, keeping the bench alive.
   void hold(double seconds);
@@ -80,11 +86,14 @@ class Bench {
 
   /// The last turntable reading (read now if there is none).
   devices::TurntableState turntable_state();
+  /// What the IMU senses at rest at the turntable's attitude, C_n^b g^n [m/s^2, body axes].
+  Eigen::Vector3d rest_specific_force_b();
   /// The chamber's air temperature now [deg C]; NaN on a bench without a chamber.
   double chamber_air_c();
 
  private:
   void pump();
+  void log(std::span<const alignment::ImuSample> samples);
   void await(devices::Status status, double timeout_s, const std::string& what);
 
   devices::config::BenchConfig config_;
@@ -95,6 +104,12 @@ class Bench {
   devices::ImuSource& imu_;
   SampleSink sink_;
   std::function<void()> monitor_;
+  std::function<void(const MonitorRecord&)> log_;
+  // The monitor log's current minute: its start and the sums of its samples.
+  double log_start_s_ = std::numeric_limits<double>::quiet_NaN();
+  double log_temp_sum_ = 0.0;
+  double log_dv_sum_[3] = {0.0, 0.0, 0.0};
+  std::uint64_t log_samples_ = 0;
   std::vector<alignment::ImuSample> buffer_;
   std::size_t delivered_ = 0;  // samples given to the sink since the last collect()
   bool imu_on_ = false;

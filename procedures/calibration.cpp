@@ -74,12 +74,6 @@ alignment::BiasBins restore(alignment::CalibrationArgument argument,
   return bins;
 }
 
-// What the IMU must sense at rest at the table's attitude: C_n^b g^n.
-Eigen::Vector3d specific_force_b(Bench& bench) {
-  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(attitude_of(bench.turntable_state()));
-  return c_bn.transpose() * alignment::static_specific_force_n(bench.site());
-}
-
 // Commits a record's points, keeping them for the fit.
 void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t record) {
   std::vector<CalibrationPoint> points = bins.points(record);
@@ -135,7 +129,7 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
       bench.hold(step.preheat_s);
       prepared = true;
     }
-    RecordBins bins(bench, alignment::CalibrationArgument::temperature, specific_force_b(bench),
+    RecordBins bins(bench, alignment::CalibrationArgument::temperature, bench.rest_specific_force_b(),
                     {});
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_chamber(step.profile_c[record], true);
@@ -165,7 +159,7 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
     bench.hold(step.cold_soak_s);
     bench.move_to(step.position);
     RecordBins bins(bench, alignment::CalibrationArgument::temperature_rise,
-                    specific_force_b(bench), known);
+                    bench.rest_specific_force_b(), known);
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_imu_power(true);
     bench.collect(window_samples(step.record_s, bench.config().imu.rate_hz));

@@ -65,9 +65,25 @@ struct TrialRecord {
   std::uint64_t lost_samples = 0;
   std::uint64_t crc_errors = 0;
   std::uint64_t malformed_frames = 0;
-  std::string recording;       ///< raw candump log, relative to the campaign's directory
+  std::string recording;       ///< raw candump log: its file name in DIR/recordings/
   double bench_start_s = 0.0;  ///< bench clock at the window's start [s]
   std::vector<AlignmentRecord> alignments;
+};
+
+/// One minute of the bench's state: the monitor log, which the report's temperature and
+/// accelerometer figures are drawn from. Written by the bench whatever the campaign is doing.
+struct MonitorRecord {
+  double bench_time_s = 0.0;  ///< bench clock at the minute's end [s]
+  double chamber_air_c = 0.0;  ///< chamber air at the minute's end; NaN without a chamber
+  std::size_t step_index = 0;  ///< the step the campaign was running
+  /// Means over the minute's IMU samples: the sensor temperature [deg C], and the accelerometer
+  /// error in body axes [m/s^2], the output less what the IMU senses at rest at the turntable's
+  /// attitude (its bias while the turntable stands still); NaN when no sample came (IMU
+  /// unpowered) or there is no turntable.
+  double imu_temp_c = 0.0;
+  double accel_error_mps2[3] = {0.0, 0.0, 0.0};
+  std::uint64_t samples = 0;                 ///< IMU samples in the minute
+  double position_deg[3] = {0.0, 0.0, 0.0};  ///< turntable encoders (outer, middle, inner)
 };
 
 /// One fitted axis of a calibration.

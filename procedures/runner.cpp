@@ -115,6 +115,11 @@ std::int64_t CampaignRunner::run() {
     if (stop_) throw Interrupted();
     report_progress(false);
   });
+  bench_.set_log([this](const MonitorRecord& record) {
+    log_.push_back(record);
+    log_.back().step_index = step_;
+    if (log_.size() >= log_batch) flush_log();
+  });
   try {
     bench_.start();
     const std::vector<StepRecord> stored = store_.steps(id_);
@@ -127,12 +132,12 @@ std::int64_t CampaignRunner::run() {
       event("step", "finished " + step_name(campaign_.steps[step_]));
     }
   } catch (const Interrupted& e) {
-    bench_.set_monitor({});
+    detach();
     bench_.safe_stop();
     event("campaign", e.what());
     throw;
   } catch (const std::exception& e) {
-    bench_.set_monitor({});
+    detach();
     bench_.safe_stop();
     event("fault", e.what());
     const double wall =
@@ -141,7 +146,7 @@ std::int64_t CampaignRunner::run() {
                            wall);
     throw;
   }
-  bench_.set_monitor({});
+  detach();
   bench_.safe_stop();
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
@@ -231,7 +236,19 @@ void CampaignRunner::store_trial(std::size_t index, TrialRecord trial) {
 }
 
 void CampaignRunner::event(const std::string& kind, const std::string& message) {
+  flush_log();
   store_.add_event(id_, bench_.now_s(), kind, message);
+}
+
+void CampaignRunner::flush_log() {
+  store_.add_monitor(id_, log_);
+  log_.clear();
+}
+
+void CampaignRunner::detach() {
+  bench_.set_monitor({});
+  bench_.set_log({});
+  flush_log();
 }
 
 alignment::AccelCompensation CampaignRunner::coefficients() const {

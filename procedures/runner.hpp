@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "procedures/bench.hpp"
 #include "procedures/calibration.hpp"
@@ -75,7 +76,11 @@ class CampaignRunner {
   void run_align(std::size_t index, const AlignStep& step);
   CalibrationRecords calibration_records(std::size_t index);
   void store_trial(std::size_t index, TrialRecord trial);
+  // Commits the buffered monitor log (then each event follows the log before it).
   void event(const std::string& kind, const std::string& message);
+  void flush_log();
+  // Stops the bench's calls into the runner, the log committed.
+  void detach();
   void report_progress(bool force);
   alignment::AccelCompensation coefficients() const;
   std::filesystem::path recording(std::size_t step, std::size_t unit) const;
@@ -89,6 +94,10 @@ class CampaignRunner {
   std::atomic<bool> stop_{false};
   std::int64_t id_ = 0;
   Plan plan_;
+  // Monitor records not yet committed: they go in batches of log_batch (a crash loses at most
+  // those minutes of the log, never a result), and before every event.
+  static constexpr std::size_t log_batch = 10;
+  std::vector<MonitorRecord> log_;
   std::size_t step_ = 0;
   std::size_t units_done_ = 0;
   double bench_start_s_ = 0.0;

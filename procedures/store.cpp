@@ -44,7 +44,7 @@ constexpr std::int64_t bench_application_id = 0x424E4348;
 // Tables are STRICT, so a column holds only its declared type. Doubles are in ANY columns:
 // SQLite writes an integral value of a REAL column as an integer, which turns -0.0 into 0,
 // whereas ANY keeps the 8 bytes of sqlite3_bind_double as they were bound.
-constexpr std::array<const char*, 1> migrations{R"sql(
+constexpr std::array<const char*, 2> migrations{R"sql(
 PRAGMA application_id = 1112425288;
 
 CREATE TABLE campaigns (
@@ -180,6 +180,23 @@ CREATE TABLE events (
   message TEXT NOT NULL
 ) STRICT;
 CREATE INDEX events_by_campaign ON events (campaign_id, id);
+)sql",
+                                                 R"sql(
+CREATE TABLE monitor (
+  campaign_id INTEGER NOT NULL REFERENCES campaigns (id),
+  step_index INTEGER NOT NULL CHECK (step_index >= 0),
+  bench_time_s ANY,
+  chamber_air_c ANY,
+  imu_temp_c ANY,
+  accel_error_x_mps2 ANY,
+  accel_error_y_mps2 ANY,
+  accel_error_z_mps2 ANY,
+  samples INTEGER NOT NULL CHECK (samples >= 0),
+  outer_deg ANY,
+  middle_deg ANY,
+  inner_deg ANY
+) STRICT;
+CREATE INDEX monitor_by_campaign ON monitor (campaign_id, bench_time_s);
 )sql"};
 
 // ---------------------------------------------------------------------------------------------
@@ -1192,6 +1209,47 @@ std::vector<EventRecord> Store::events(std::int64_t campaign_id) const {
     e.kind = row.text();
     e.message = row.text();
     out.push_back(std::move(e));
+  }
+  return out;
+}
+
+void Store::add_monitor(std::int64_t campaign_id, std::span<const MonitorRecord> records) {
+  if (records.empty()) return;
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement insert(db_, file_,
+                   "INSERT INTO monitor (campaign_id, step_index, bench_time_s, chamber_air_c, "
+                   "imu_temp_c, "
+                   "accel_error_x_mps2, accel_error_y_mps2, accel_error_z_mps2, samples, outer_deg, middle_deg, "
+                   "inner_deg) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+  for (const MonitorRecord& r : records) {
+    insert
+        .bind(campaign_id, r.step_index, r.bench_time_s, r.chamber_air_c, r.imu_temp_c,
+              r.accel_error_mps2[0], r.accel_error_mps2[1], r.accel_error_mps2[2], r.samples,
+              r.position_deg[0], r.position_deg[1], r.position_deg[2])
+        .run();
+  }
+  transaction.commit();
+}
+
+std::vector<MonitorRecord> Store::monitor(std::int64_t campaign_id) const {
+  Statement select(db_, file_,
+                   "SELECT step_index, bench_time_s, chamber_air_c, imu_temp_c, "
+                   "accel_error_x_mps2, accel_error_y_mps2, accel_error_z_mps2, samples, "
+                   "outer_deg, middle_deg, inner_deg FROM monitor "
+                   "WHERE campaign_id = ?1 ORDER BY rowid");
+  select.bind(campaign_id);
+  std::vector<MonitorRecord> out;
+  while (select.next()) {
+    Row row(select);
+    MonitorRecord r;
+    r.step_index = row.integer<std::size_t>();
+    r.bench_time_s = row.real();
+    r.chamber_air_c = row.real();
+    r.imu_temp_c = row.real();
+    for (double& a : r.accel_error_mps2) a = row.real();
+    r.samples = row.integer<std::uint64_t>();
+    for (double& p : r.position_deg) p = row.real();
+    out.push_back(r);
   }
   return out;
 }

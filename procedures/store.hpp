@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -128,6 +129,11 @@ class Store {
                  const std::string& message);
   /// A campaign's events, oldest first.
   std::vector<EventRecord> events(std::int64_t campaign_id) const;
+
+  /// Appends monitor records (the bench's state minute by minute), in one transaction.
+  void add_monitor(std::int64_t campaign_id, std::span<const MonitorRecord> records);
+  /// A campaign's monitor log, in the order it was written.
+  std::vector<MonitorRecord> monitor(std::int64_t campaign_id) const;
 
  private:
   std::filesystem::path file_;

@@ -15,6 +15,8 @@
 
 #include "alignment/units.hpp"
 #include "devices/atomic_file.hpp"
+#include "devices/can/imu_log.hpp"
+#include "reports/figures.hpp"
 
 namespace reports {
 namespace {
@@ -127,6 +129,104 @@ void append_step_series(std::vector<SeriesReport>& out, const procedures::StepRe
 }
 
 // ---------------------------------------------------------------------------------------------
+// Calibration spreads and cold-start traces.
+
+// The spread of the points of the step that fitted `set` ("step NAME", Calibration's source).
+std::optional<CalibrationSpread> calibration_spread(const procedures::Store& store,
+                                                    std::int64_t campaign_id,
+                                                    const std::vector<procedures::StepRecord>& steps,
+                                                    const procedures::CoefficientSet& set) {
+  const auto step = std::find_if(steps.begin(), steps.end(), [&](const auto& s) {
+    return set.source == "step " + s.name;
+  });
+  if (step == steps.end() || set.axes.size() != 3) return std::nullopt;
+  const auto points = store.calibration_points(campaign_id, step->index);
+  CalibrationSpread spread;
+  for (const auto& axis : set.axes) {
+    double before_min = std::numeric_limits<double>::infinity();
+    double before_max = -before_min;
+    double after_min = before_min;
+    double after_max = -before_min;
+    for (const auto& p : points) {
+      if (p.samples == 0 || axis.axis >= 3) continue;
+      const double before = p.bias[axis.axis];
+      const double after = before - axis.cubic(p.argument_c);
+      before_min = std::min(before_min, before);
+      before_max = std::max(before_max, before);
+      after_min = std::min(after_min, after);
+      after_max = std::max(after_max, after);
+    }
+    if (before_min > before_max) return std::nullopt;
+    spread.before_mps2[axis.axis] = before_max - before_min;
+    spread.after_mps2[axis.axis] = after_max - after_min;
+  }
+  spread.points = points.size();
+  return spread;
+}
+
+// The part of the stored compensation that a set applies.
+alignment::AccelCompensation compensation_of(CompensationSet set,
+                                             const alignment::AccelCompensation& stored) {
+  alignment::AccelCompensation c;
+  if (set != CompensationSet::none) c.temperature = stored.temperature;
+  if (set == CompensationSet::temperature_slope) c.slope = stored.slope;
+  return c;
+}
+
+// One-second means of the specific force less the first second's mean, per axis.
+void one_second_means(std::span<const alignment::ImuSample> samples, double rate_hz,
+                      std::vector<double>* time_s, std::vector<double> (&out)[3]) {
+  const auto per_second = static_cast<std::size_t>(std::lround(rate_hz));
+  if (per_second == 0) return;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  for (std::size_t start = 0; start + per_second <= samples.size(); start += per_second) {
+    Eigen::Vector3d dv = Eigen::Vector3d::Zero();
+    for (std::size_t i = start; i < start + per_second; ++i) dv += samples[i].dv;
+    // per_second samples span one second: their summed increment is the mean force.
+    if (start == 0) first = dv;
+    if (time_s != nullptr) time_s->push_back(static_cast<double>(start) / rate_hz);
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      const auto a = static_cast<Eigen::Index>(axis);
+      out[axis].push_back(dv[a] - first[a]);
+    }
+  }
+}
+
+std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& series,
+                                              const std::vector<procedures::TrialRecord>& trials,
+                                              const ReportSources& sources,
+                                              const alignment::AccelCompensation& stored) {
+  std::vector<ColdStartTrace> traces;
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const SeriesReport& s = series[i];
+    // A step's series come together, one per set: its last set is the most compensated.
+    const bool last_of_step = i + 1 == series.size() || series[i + 1].name != s.name;
+    if (s.start != procedures::Start::cold || !last_of_step) continue;
+    const alignment::AccelCompensation c = compensation_of(s.compensation, stored);
+    for (const TrialRow& row : s.trials) {
+      if (row.outcome != Outcome::pass) continue;
+      const auto trial = std::find_if(trials.begin(), trials.end(), [&](const auto& t) {
+        return t.step_name == s.name && t.trial_index == row.trial_index;
+      });
+      if (trial == trials.end() || trial->recording.empty()) continue;
+      std::vector<alignment::ImuSample> samples =
+          devices::can::read_imu_log(sources.dir / "recordings" / trial->recording, sources.imu->framing,
+                                     sources.imu->rate_hz)
+              .samples;
+      ColdStartTrace trace;
+      trace.series = s.name;
+      trace.trial_index = row.trial_index;
+      trace.compensation = s.compensation;
+      one_second_means(samples, sources.imu->rate_hz, &trace.time_s, trace.raw_mps2);
+      alignment::compensate(samples, c, trial->power_on_temp_c);
+      one_second_means(samples, sources.imu->rate_hz, nullptr, trace.compensated_mps2);
+      traces.push_back(std::move(trace));
+    }
+  }
+  return traces;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Numbers and text.
 
 // Shortest text that reads back as the same double; empty for NaN (a cell with no value).
@@ -167,12 +267,14 @@ std::string duration_text(double seconds) {
   return buffer;
 }
 
-// A Markdown table cell: a '|' would end the cell and a line end the row.
+// A Markdown table cell: a '|' would end the cell and a line end the row; a '<' could start
+// raw HTML, which the HTML report leaves out, so it is escaped to show as itself.
 std::string md_cell(std::string_view text) {
   std::string cell;
   for (const char c : text) {
-    if (c == '|') {
-      cell += "\\|";
+    if (c == '|' || c == '<') {
+      cell += '\\';
+      cell += c;
     } else if (c == '\n' || c == '\r') {
       cell += ' ';
     } else {
@@ -276,7 +378,32 @@ const TrialRow* find_row(const SeriesReport& series, std::size_t trial_index) {
   return nullptr;
 }
 
-void write_table_group(std::string& md, const TableGroup& group) {
+// The group's cold and warm series when it has exactly one of each (the paper's two columns).
+std::optional<std::pair<const SeriesReport*, const SeriesReport*>> cold_and_warm(
+    const std::vector<const SeriesReport*>& columns) {
+  const SeriesReport* cold = nullptr;
+  const SeriesReport* warm = nullptr;
+  for (const auto* s : columns) {
+    auto& slot = s->start == procedures::Start::cold ? cold : warm;
+    if (slot != nullptr) return std::nullopt;
+    slot = s;
+  }
+  if (cold == nullptr || warm == nullptr) return std::nullopt;
+  return std::pair{cold, warm};
+}
+
+// Cold - warm heading error of the trial `index`, when both rows are PASS; NaN otherwise.
+double cold_warm_difference(const SeriesReport& cold, const SeriesReport& warm,
+                            std::size_t index) {
+  const TrialRow* c = find_row(cold, index);
+  const TrialRow* w = find_row(warm, index);
+  if (c == nullptr || w == nullptr || c->outcome != Outcome::pass || w->outcome != Outcome::pass) {
+    return nan;
+  }
+  return c->error_deg - w->error_deg;
+}
+
+void write_table_group(std::string& md, const TableGroup& group, double accuracy_deg) {
   // Rows are matched by trial index: a series without that trial leaves its cells empty.
   std::vector<std::size_t> indices;
   std::vector<double> positions;
@@ -312,7 +439,13 @@ void write_table_group(std::string& md, const TableGroup& group) {
     append_cell(line, title + " error (deg)");
     rule += "---:|---:|";
   }
+  const auto pair = cold_and_warm(group.columns);
+  if (pair) {
+    append_cell(line, "Cold − warm (deg)");
+    rule += "---:|";
+  }
   md += line + "\n" + rule + "\n";
+  std::vector<double> differences;
 
   for (const auto index : indices) {
     line = "|";
@@ -326,11 +459,18 @@ void write_table_group(std::string& md, const TableGroup& group) {
       if (row && !position) position = row->position_deg;
     }
     if (multi_position) append_cell(line, fixed3(*position));
+    if (pair) {
+      const double d = cold_warm_difference(*pair->first, *pair->second, index);
+      append_cell(cells, fixed3(d));
+      if (!std::isnan(d)) differences.push_back(d);
+    }
     md += line + cells + "\n";
   }
+  const ErrorStatistics difference = error_statistics(differences);
 
   // Statistics go in the error columns, the heading columns stay empty; a statistic that a
   // series does not have (no PASS row, or a precision of fewer than two) is left empty too.
+  // The cold - warm column gets the statistics of its differences (n counts PASS pairs).
   const auto statistics_row = [&](const std::string& name, auto value) {
     line = "|";
     append_cell(line, name);
@@ -339,6 +479,7 @@ void write_table_group(std::string& md, const TableGroup& group) {
       append_cell(line, "");
       append_cell(line, value(series->statistics));
     }
+    if (pair) append_cell(line, value(difference));
     md += line + "\n";
   };
   const auto if_any = [](const ErrorStatistics& s, double value) {
@@ -350,10 +491,75 @@ void write_table_group(std::string& md, const TableGroup& group) {
     return s.n > 1 ? fixed3(s.precision_deg) : std::string();
   });
   statistics_row("Max |error|", [&](const ErrorStatistics& s) { return if_any(s, s.max_abs_deg); });
+  line = "|";
+  append_cell(line, "Verdict (±" + fixed3(accuracy_deg) + ")");
+  if (multi_position) append_cell(line, "");
+  for (const auto* series : group.columns) {
+    append_cell(line, "");
+    append_cell(line, procedures::to_string(series_verdict(series->statistics, accuracy_deg)));
+  }
+  if (pair) append_cell(line, "");
+  md += line + "\n\n";
+}
+
+// One table's series with every compensation set side by side: mean ± precision and verdict.
+void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::size_t first,
+                   std::size_t end, double accuracy_deg) {
+  md += "#### Compensation sets side by side\n\nMean error ± precision (1σ), deg, and the "
+        "verdict against ±" +
+        fixed3(accuracy_deg) + " deg.\n\n";
+  std::string line = "|";
+  std::string rule = "|";
+  append_cell(line, "Series");
+  rule += "---|";
+  for (std::size_t g = first; g < end; ++g) {
+    append_cell(line, procedures::to_string(groups[g].compensation));
+    rule += "---:|";
+  }
+  md += line + "\n" + rule + "\n";
+  // Rows by series name, in order of first appearance.
+  std::vector<const SeriesReport*> rows;
+  for (std::size_t g = first; g < end; ++g) {
+    for (const auto* s : groups[g].columns) {
+      if (std::none_of(rows.begin(), rows.end(), [&](auto* r) { return r->name == s->name; })) {
+        rows.push_back(s);
+      }
+    }
+  }
+  for (const auto* row : rows) {
+    line = "|";
+    append_cell(line, row->name + " (" + procedures::to_string(row->start) + ")");
+    for (std::size_t g = first; g < end; ++g) {
+      const auto& columns = groups[g].columns;
+      const auto s = std::find_if(columns.begin(), columns.end(),
+                                  [&](const SeriesReport* c) { return c->name == row->name; });
+      if (s == columns.end() || (*s)->statistics.n == 0) {
+        append_cell(line, "");
+        continue;
+      }
+      const ErrorStatistics& st = (*s)->statistics;
+      append_cell(line, fixed3(st.mean_deg) + " ± " + (st.n > 1 ? fixed3(st.precision_deg) : "–") +
+                            " " + procedures::to_string(series_verdict(st, accuracy_deg)));
+    }
+    md += line + "\n";
+  }
+  line = "|";
+  append_cell(line, "Cold − warm mean");
+  bool any = false;
+  for (std::size_t g = first; g < end; ++g) {
+    const auto pair = cold_and_warm(groups[g].columns);
+    const bool both = pair && pair->first->statistics.n > 0 && pair->second->statistics.n > 0;
+    append_cell(line, both ? fixed3(pair->first->statistics.mean_deg -
+                                    pair->second->statistics.mean_deg)
+                           : "");
+    any = any || both;
+  }
+  if (any) md += line + "\n";
   md += "\n";
 }
 
-void write_calibration(std::string& md, const procedures::CoefficientSet& set) {
+void write_calibration(std::string& md, const procedures::CoefficientSet& set,
+                       const std::optional<CalibrationSpread>& spread) {
   const bool slope = set.kind == procedures::CoefficientKind::slope;
   md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
         "\n\n";
@@ -380,17 +586,27 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set) {
           significant4(to_ug(cubic.max_residual)) + " | " + std::to_string(cubic.points) + " |\n";
   }
   md += "\n";
+  if (!spread) return;
+  md += std::string("Spread of the accelerometer error over the whole ") +
+        (slope ? "warm-up (after eq. 15)" : "temperature range") + ", max − min of " +
+        std::to_string(spread->points) + " bin means, before and after this fit:\n\n";
+  md += "| Axis | Before (mg) | After (mg) |\n|---|---:|---:|\n";
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    md += "| " + axis_name(axis) + " | " + fixed3(to_ug(spread->before_mps2[axis]) / 1000.0) +
+          " | " + fixed3(to_ug(spread->after_mps2[axis]) / 1000.0) + " |\n";
+  }
+  md += "\n";
 }
 
 std::string markdown(const CampaignReport& report) {
   const auto& campaign = report.campaign;
-  std::string md = "# Campaign report: " + campaign.name + "\n\n";
+  std::string md = "# Campaign report: " + md_cell(campaign.name) + "\n\n";
   md += "- Campaign id: " + std::to_string(campaign.id) + "\n";
   md += std::string("- State: ") + procedures::to_string(campaign.state);
-  if (!campaign.message.empty()) md += " (" + campaign.message + ")";
-  md += "\n- File: " + campaign.file + "\n";
-  md += "- Bench config: " + campaign.bench_file + "\n";
-  md += "- IMU serial: " + campaign.imu_serial + "\n";
+  if (!campaign.message.empty()) md += " (" + md_cell(campaign.message) + ")";
+  md += "\n- File: " + md_cell(campaign.file) + "\n";
+  md += "- Bench config: " + md_cell(campaign.bench_file) + "\n";
+  md += "- IMU serial: " + md_cell(campaign.imu_serial) + "\n";
   md += "- Created (UTC): " + campaign.created_utc + "\n";
   md += "- Bench duration (bench clock; simulated time on a simulator): " +
         duration_text(campaign.bench_duration_s) + "\n";
@@ -404,19 +620,21 @@ std::string markdown(const CampaignReport& report) {
         "Headings and errors in deg. Statistics over PASS trials only: precision is the sample "
         "standard deviation (n - 1) of the heading error, as in the paper's tables.\n\n";
   }
-  const std::string* table = nullptr;
-  for (const auto& group : group_tables(report.series)) {
-    if (table == nullptr || group.table != *table) {
-      table = &group.table;
-      md += "### Table: " + md_cell(*table) + "\n\n";
-    }
-    write_table_group(md, group);
+  const std::vector<TableGroup> groups = group_tables(report.series);
+  for (std::size_t first = 0; first < groups.size();) {
+    std::size_t end = first;
+    while (end < groups.size() && groups[end].table == groups[first].table) ++end;
+    md += "### Table: " + md_cell(groups[first].table) + "\n\n";
+    for (std::size_t g = first; g < end; ++g) write_table_group(md, groups[g], report.accuracy_deg);
+    if (end - first > 1) write_summary(md, groups, first, end, report.accuracy_deg);
+    first = end;
   }
 
   md += "## Calibrations\n\n";
   if (report.calibrations.empty()) md += "None.\n\n";
-  for (const auto& set : report.calibrations) {
-    write_calibration(md, set);
+  for (std::size_t i = 0; i < report.calibrations.size(); ++i) {
+    write_calibration(md, report.calibrations[i],
+                      i < report.spreads.size() ? report.spreads[i] : std::nullopt);
   }
 
   md += "## Events\n\n";
@@ -474,7 +692,8 @@ Json json(const CampaignReport& report) {
                       {"file", c.file},
                       {"imu_serial", c.imu_serial},
                       {"bench_duration_s", c.bench_duration_s},
-                      {"wall_duration_s", c.wall_duration_s}};
+                      {"wall_duration_s", c.wall_duration_s},
+                      {"accuracy_deg", report.accuracy_deg}};
   Json series_list = Json::array();
   for (const auto& series : report.series) {
     Json trials = Json::array();
@@ -497,7 +716,9 @@ Json json(const CampaignReport& report) {
                            {"n", series.statistics.n},
                            {"mean_error_deg", series.statistics.mean_deg},
                            {"precision_deg", series.statistics.precision_deg},
-                           {"max_abs_error_deg", series.statistics.max_abs_deg}});
+                           {"max_abs_error_deg", series.statistics.max_abs_deg},
+                           {"verdict", procedures::to_string(series_verdict(
+                                           series.statistics, report.accuracy_deg))}});
   }
   root["series"] = std::move(series_list);
   Json calibrations = Json::array();
@@ -513,10 +734,17 @@ Json json(const CampaignReport& report) {
                       {"max_residual", cubic.max_residual},
                       {"points", cubic.points}});
     }
-    calibrations.push_back({{"kind", procedures::to_string(set.kind)},
-                            {"imu_serial", set.imu_serial},
-                            {"source", set.source},
-                            {"axes", std::move(axes)}});
+    Json entry = {{"kind", procedures::to_string(set.kind)},
+                  {"imu_serial", set.imu_serial},
+                  {"source", set.source},
+                  {"axes", std::move(axes)}};
+    const std::size_t i = calibrations.size();
+    if (i < report.spreads.size() && report.spreads[i]) {
+      const auto& s = *report.spreads[i];
+      entry["spread_before_mps2"] = s.before_mps2;
+      entry["spread_after_mps2"] = s.after_mps2;
+    }
+    calibrations.push_back(std::move(entry));
   }
   root["calibrations"] = std::move(calibrations);
   Json events = Json::array();
@@ -555,7 +783,7 @@ ErrorStatistics error_statistics(std::span<const double> errors_deg) {
 }
 
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
-                            const procedures::Campaign* campaign) {
+                            const ReportSources& sources) {
   auto record = store.campaign(campaign_id);
   if (!record) {
     throw std::runtime_error("build_report: no campaign " + std::to_string(campaign_id) +
@@ -563,19 +791,39 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
   }
   CampaignReport report;
   report.campaign = std::move(*record);
+  report.accuracy_deg = sources.accuracy_deg;
 
   const auto trials = store.trials(campaign_id);
-  for (const auto& step : store.steps(campaign_id)) {
+  const auto steps = store.steps(campaign_id);
+  for (const auto& step : steps) {
+    report.step_names.push_back(step.name);
     if (step.kind != "series" && step.kind != "align") continue;
     std::vector<const procedures::TrialRecord*> step_trials;
     for (const auto& trial : trials) {
       if (trial.step_index == step.index) step_trials.push_back(&trial);
     }
-    append_step_series(report.series, step, step_trials, find_plan(campaign, step.name));
+    append_step_series(report.series, step, step_trials, find_plan(sources.campaign, step.name));
   }
   report.calibrations = store.campaign_coefficients(campaign_id);
+  for (const auto& set : report.calibrations) {
+    report.spreads.push_back(calibration_spread(store, campaign_id, steps, set));
+  }
   report.events = store.events(campaign_id);
+  report.monitor = store.monitor(campaign_id);
+  if (!sources.dir.empty() && sources.imu != nullptr) {
+    const alignment::AccelCompensation stored = procedures::to_compensation(
+        store.latest_coefficients(report.campaign.imu_serial,
+                                  procedures::CoefficientKind::temperature),
+        store.latest_coefficients(report.campaign.imu_serial, procedures::CoefficientKind::slope));
+    report.cold_starts = cold_start_traces(report.series, trials, sources, stored);
+  }
   return report;
+}
+
+procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg) {
+  const bool pass = statistics.n > 0 && std::abs(statistics.mean_deg) <= accuracy_deg &&
+                    (statistics.n < 2 || statistics.precision_deg <= accuracy_deg);
+  return pass ? Outcome::pass : Outcome::fail;
 }
 
 std::vector<std::filesystem::path> write_report(const CampaignReport& report,
@@ -592,6 +840,18 @@ std::vector<std::filesystem::path> write_report(const CampaignReport& report,
   if (files.md) {
     written.push_back(dir / "report.md");
     devices::write_file_atomically(written.back(), markdown(report), "write_report");
+  }
+  if (files.html) {
+    const std::vector<Figure> figures = report_figures(report);
+    written.push_back(dir / "report.html");
+    devices::write_file_atomically(written.back(), report_html(report, markdown(report), figures),
+                                   "write_report");
+    const std::filesystem::path figure_dir = dir / "figures";
+    std::filesystem::create_directories(figure_dir);
+    for (const Figure& figure : figures) {
+      written.push_back(figure_dir / (figure.id + ".svg"));
+      devices::write_file_atomically(written.back(), figure.svg, "write_report");
+    }
   }
   if (files.csv) {
     written.push_back(dir / "report.csv");

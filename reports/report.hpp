@@ -3,10 +3,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
@@ -53,38 +55,87 @@ struct SeriesReport {
   ErrorStatistics statistics;
 };
 
+/// A series' verdict against the IMU's specified heading accuracy: PASS when it has a PASS
+/// trial, |mean error| <= accuracy and (with two or more) precision <= accuracy; else FAIL.
+procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg);
+
+/// How far a calibration's data spread over its whole range, per axis, before and after its
+/// own fit is subtracted: max - min of the stored bin means [m/s^2] (the paper's 3.7/8.5/6.5 mg
+/// before and about 0.5 mg after eq. 15). For eq. 16 "before" is the warm-up bias left after
+/// eq. 15, as it was fitted.
+struct CalibrationSpread {
+  double before_mps2[3] = {0.0, 0.0, 0.0};
+  double after_mps2[3] = {0.0, 0.0, 0.0};
+  std::size_t points = 0;  ///< bin means over all axes' range
+};
+
+/// The accelerometer error through one cold-start alignment window, one-second means since the
+/// window's start: raw and with the series' compensation set (docs/report-format.md).
+struct ColdStartTrace {
+  std::string series;  ///< the step's name
+  std::size_t trial_index = 0;
+  procedures::CompensationSet compensation = procedures::CompensationSet::none;
+  std::vector<double> time_s;
+  std::vector<double> raw_mps2[3];          ///< output less its first second's mean
+  std::vector<double> compensated_mps2[3];  ///< the same after compensation
+};
+
 /// Everything a campaign report shows.
 struct CampaignReport {
   procedures::CampaignRecord campaign;
+  double accuracy_deg = 0.05;        ///< the IMU's specified heading accuracy (series verdicts)
   std::vector<SeriesReport> series;  ///< in step order, then compensation order
   std::vector<procedures::CoefficientSet> calibrations;
+  /// calibrations[i]'s spread, when the campaign fitted it (its points are in the store).
+  std::vector<std::optional<CalibrationSpread>> spreads;
   std::vector<procedures::EventRecord> events;
+  std::vector<procedures::MonitorRecord> monitor;
+  /// The steps' names by index (monitor records name their step by index).
+  std::vector<std::string> step_names;
+  std::vector<ColdStartTrace> cold_starts;
+};
+
+/// What a report reads besides the store.
+struct ReportSources {
+  /// The loaded campaign file: each series' table name, start and compensation list (see
+  /// build_report).
+  const procedures::Campaign* campaign = nullptr;
+  /// The campaign's directory (its recordings are in DIR/recordings/) and how they are framed:
+  /// without both, the report has no cold-start traces.
+  std::filesystem::path dir{};
+  const devices::config::ImuConfig* imu = nullptr;
+  double accuracy_deg = 0.05;  ///< CampaignReport::accuracy_deg
 };
 
 /// Builds the report of a stored campaign. Each `series` and `align` step (an align step is a
 /// series of one) gives one series per compensation set, in step order and then in the order
 /// of the step's `compensation` list; sets found only in the stored alignments follow, in the
 /// order they first appear.
-/// \param campaign the loaded campaign file, if the caller has it: it gives each series' table
+/// `sources.campaign`, the loaded campaign file, if the caller has it, gives each series' table
 /// name, start and compensation list (matched by step name). Without it (or for a step it does
 /// not hold) the table is the step's name and the rest comes from the stored trials, so a step
 /// with no stored trial yet is left out.
-/// \throws std::runtime_error for an unknown campaign id.
+/// Cold-start traces come from the recordings of the PASS cold trials of each cold series, with
+/// the compensation of the series' last compensation set (the stored coefficients the campaign
+/// used: the latest of its IMU).
+/// \throws std::runtime_error for an unknown campaign id; devices::InputError for a recording
+/// that cannot be read.
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
-                            const procedures::Campaign* campaign = nullptr);
+                            const ReportSources& sources = {});
 
-/// Which of the three report files write_report writes: all of them unless told otherwise.
+/// Which of the report files write_report writes: all of them unless told otherwise.
 struct ReportFiles {
   bool md = true;    ///< report.md
+  bool html = true;  ///< report.html and its figures as figures/ID.svg
   bool csv = true;   ///< report.csv
   bool json = true;  ///< report.json
 };
 
-/// Writes DIR/report.md, DIR/report.csv and DIR/report.json (docs/report-format.md), or those
-/// of them `files` selects, creating DIR if needed; each is written to a temporary file in DIR,
-/// fsync'd, then renamed over the old one, so a reader sees an old or a new file, never a torn
-/// one.
-/// \return the paths written, in the order md, csv, json.
+/// Writes DIR/report.md, DIR/report.html (with DIR/figures/*.svg), DIR/report.csv and
+/// DIR/report.json (docs/report-format.md), or those of them `files` selects, creating DIR if
+/// needed; each is written to a temporary file in its directory, fsync'd, then renamed over the
+/// old one, so a reader sees an old or a new file, never a torn one.
+/// \return the paths written, in the order md, html, the figures, csv, json.
 /// \throws std::runtime_error naming the file on an I/O error.
 std::vector<std::filesystem::path> write_report(const CampaignReport& report,
                                                 const std::filesystem::path& dir,

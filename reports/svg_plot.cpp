@@ -17,7 +17,7 @@ namespace {
 // Layout [px]: the plot area, with the tick labels and axis labels left of and below it, the
 // title above it and the legend right of it.
 
-constexpr double width = 720.0;
+constexpr double width = 880.0;  // the legend gets 300 px: labels of about 40 characters
 constexpr double height = 400.0;
 constexpr double area_left = 78.0;
 constexpr double area_right = 550.0;

@@ -26,7 +26,7 @@ struct Plot {
 };
 
 /// A standalone, well-formed SVG 1.1 document (with xmlns, width/height and a viewBox, so it
-/// scales when embedded inline in HTML) of `plot`, 720 x 400 px: a frame, "nice" ticks
+/// scales when embedded inline in HTML) of `plot`, 880 x 400 px: a frame, "nice" ticks
 /// (1/2/5 x 10^k steps, 4-8 per axis, the axis ending on ticks) with tick labels formatted to the
 /// step's decimals, grid lines, axis labels, the title, a legend on the right (one entry per
 /// series, its colour, dash pattern and marker), each series in a distinct colour of the

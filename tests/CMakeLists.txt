@@ -135,6 +135,12 @@ bench_test(report_tests
     reports/results_csv_test.cpp
     reports/svg_plot_test.cpp
   LIBS bench::reports nlohmann_json::nlohmann_json)
+# The HTML report rendered by headless Chromium; its figures parsed by Python's XML parser.
+bench_test(report_render_tests
+  SOURCES reports/html_report_test.cpp
+  LIBS bench::reports
+  DEFINES CHROMIUM="/usr/bin/chromium" PYTHON3="/usr/bin/python3")
+
 # The results CSV tests read the paper's tables from tests/reports/data.
 target_compile_definitions(report_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

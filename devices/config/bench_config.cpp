@@ -145,7 +145,8 @@ ChamberLimits load_chamber_limits(const YamlNode& n) {
 }
 
 ImuConfig load_imu(const YamlNode& n, bool simulated) {
-  n.allow_only({"serial", "rate_hz", "base_id", "extended", "fd", "link", "max_loss_fraction"});
+  n.allow_only({"serial", "rate_hz", "base_id", "extended", "fd", "link", "max_loss_fraction",
+                "heading_accuracy_deg"});
   ImuConfig imu;
   if (const auto s = n.optional("serial")) {
     imu.serial = s->as_string();
@@ -166,6 +167,9 @@ ImuConfig load_imu(const YamlNode& n, bool simulated) {
   if (const auto fd = n.optional("fd")) imu.framing.fd = fd->as_bool();
   if (const auto l = n.optional("max_loss_fraction"))
     imu.max_loss_fraction = number_in(*l, 0.0, 1.0);
+  if (const auto a = n.optional("heading_accuracy_deg")) {
+    imu.heading_accuracy_deg = number_in(*a, 1e-4, 10.0);
+  }
   if (const auto link = n.optional("link")) {
     if (simulated) link->fail("a simulated bench has no CAN link to name (remove `link`)");
     imu.link = link->as_string();

@@ -40,6 +40,9 @@ struct ImuConfig {
   std::string link;
   /// A trial whose window lost more than this fraction of its samples is repeated.
   double max_loss_fraction = 0.0;
+  /// The IMU's specified heading alignment accuracy [deg]: reports judge each series' mean
+  /// error and precision against it.
+  double heading_accuracy_deg = 0.05;
 };
 
 /// The in-process simulation (bench config `simulation`): when present, `bench run` starts the

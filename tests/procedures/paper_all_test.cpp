@@ -80,7 +80,7 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   const devices::config::BenchConfig bench = sim_bench();
   const procedures::Campaign campaign =
       procedures::load_campaign(source("configs/campaigns/paper-all.yaml"), bench);
-  const reports::CampaignReport report = reports::build_report(store, id, &campaign);
+  const reports::CampaignReport report = reports::build_report(store, id, {.campaign = &campaign});
   ASSERT_EQ(report.campaign.state, procedures::CampaignState::complete);
   std::printf("[          ] paper-all: %.0f s simulated in %.1f s wall (%.0fx)\n",
               report.campaign.bench_duration_s, wall_s, report.campaign.bench_duration_s / wall_s);

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -297,6 +298,58 @@ TEST_F(StoreTest, CreatesTheCurrentSchemaAndKeepsItOnReopen) {
   EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
   { const Store store(file_); }
   EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
+}
+
+TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
+  std::int64_t id = 0;
+  {
+    Store store(file_);
+    id = create_campaign(store);
+  }
+  // A store as version 1 left it: no monitor log yet.
+  Sqlite(file_).exec("DROP TABLE monitor; PRAGMA user_version = 1");
+  Store store(file_);
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
+  ASSERT_TRUE(store.campaign(id));
+  EXPECT_EQ(store.campaign(id)->name, "trials");
+  EXPECT_TRUE(store.monitor(id).empty());
+  const procedures::MonitorRecord record;
+  store.add_monitor(id, std::span(&record, 1));
+  EXPECT_EQ(store.monitor(id).size(), 1U);
+}
+
+TEST_F(StoreTest, KeepsTheMonitorLogInOrderWithItsGaps) {
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<procedures::MonitorRecord> log(3);
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    log[i].bench_time_s = 60.0 * static_cast<double>(i + 1);
+    log[i].step_index = i;
+    log[i].chamber_air_c = -40.0 + static_cast<double>(i);
+    log[i].imu_temp_c = i == 1 ? nan : 20.0 + 0.1 * static_cast<double>(i);
+    log[i].samples = i == 1 ? 0 : 12000;
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      log[i].accel_error_mps2[axis] = i == 1 ? nan : 1e-3 * static_cast<double>(axis + 1);
+      log[i].position_deg[axis] = 90.0 * static_cast<double>(axis);
+    }
+  }
+  store.add_monitor(id, std::span(log).first(2));
+  store.add_monitor(id, std::span(log).last(1));
+  const auto back = store.monitor(id);
+  ASSERT_EQ(back.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(back[i].bench_time_s, log[i].bench_time_s);
+    EXPECT_EQ(back[i].step_index, i);
+    EXPECT_EQ(back[i].chamber_air_c, log[i].chamber_air_c);
+    EXPECT_EQ(back[i].samples, log[i].samples);
+    // NaN (no sample in the minute) reads back as NaN.
+    EXPECT_EQ(std::isnan(back[i].imu_temp_c), i == 1);
+    EXPECT_EQ(std::isnan(back[i].accel_error_mps2[2]), i == 1);
+    EXPECT_EQ(back[i].position_deg[2], 180.0);
+  }
+  EXPECT_EQ(back[2].accel_error_mps2[1], 2e-3);
+  EXPECT_TRUE(store.monitor(id + 1).empty());
 }
 
 TEST_F(StoreTest, UsesWriteAheadLog) {

@@ -186,22 +186,46 @@ TEST_F(WriteReport, PrintsTable3AsThePaperDoes) {
   EXPECT_THAT(md, HasSubstr("# Campaign report: table-3\n"));
   EXPECT_THAT(md, HasSubstr("### Table: Table 3\n"));
   EXPECT_THAT(md, HasSubstr("#### Compensation: temperature+slope\n"));
-  // A full circle: the rows carry their position; cold and warm side by side.
+  // A full circle: the rows carry their position; cold and warm side by side, then their
+  // difference.
   EXPECT_THAT(md, HasSubstr("| Trial | Position (deg) | Cold heading (deg) | Cold error (deg) | "
-                            "Warm heading (deg) | Warm error (deg) |\n"));
-  EXPECT_THAT(md, HasSubstr("| 1 | 0.000 | 359.960 | -0.040 | 0.010 | 0.010 |\n"));
-  EXPECT_THAT(md, HasSubstr("| 6 | 300.000 | 299.980 | -0.020 | 300.030 | 0.030 |\n"));
-  EXPECT_THAT(md, HasSubstr("| n (PASS) | | | 6 | | 6 |\n"));
-  EXPECT_THAT(md, HasSubstr("| Mean error | | | 0.010 | | 0.005 |\n"));
-  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | | 0.033 | | 0.025 |\n"));
-  EXPECT_THAT(md, HasSubstr("| Max \\|error\\| | | | 0.050 | | 0.030 |\n"));
-  EXPECT_EQ(entries(dir_), (std::set<std::string>{"report.csv", "report.json", "report.md"}));
+                            "Warm heading (deg) | Warm error (deg) | Cold − warm (deg) |\n"));
+  EXPECT_THAT(md, HasSubstr("| 1 | 0.000 | 359.960 | -0.040 | 0.010 | 0.010 | -0.050 |\n"));
+  EXPECT_THAT(md, HasSubstr("| 6 | 300.000 | 299.980 | -0.020 | 300.030 | 0.030 | -0.050 |\n"));
+  // The differences -0.05 -0.01 0.05 0.04 0.05 -0.05: mean 0.005, sample deviation
+  // sqrt(0.01155 / 5) = 0.048, largest 0.05.
+  EXPECT_THAT(md, HasSubstr("| n (PASS) | | | 6 | | 6 | 6 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Mean error | | | 0.010 | | 0.005 | 0.005 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | | 0.033 | | 0.025 | 0.048 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Max \\|error\\| | | | 0.050 | | 0.030 | 0.050 |\n"));
+  // Against the default 0.05 deg both series pass: |mean| and precision are within it.
+  EXPECT_THAT(md, HasSubstr("| Verdict (±0.050) | | | PASS | | PASS | |\n"));
+  EXPECT_EQ(entries(dir_), (std::set<std::string>{"figures", "report.csv", "report.html",
+                                                  "report.json", "report.md"}));
+}
+
+TEST_F(WriteReport, JudgesEachSeriesAgainstTheAccuracy) {
+  reports::CampaignReport report;
+  report.series = {table3_series(Start::cold, table3_cold),
+                   table3_series(Start::warm, table3_warm)};
+  // The cold series' precision is 0.033 and the warm one's 0.025: 0.03 fails the cold one only.
+  report.accuracy_deg = 0.03;
+  reports::write_report(report, dir_, reports::ReportFiles{true, false, false, true});
+  const std::string md = read_text(dir_ / "report.md");
+  EXPECT_THAT(md, HasSubstr("| Verdict (±0.030) | | | FAIL | | PASS | |\n"));
+  const auto json = nlohmann::json::parse(read_text(dir_ / "report.json"));
+  EXPECT_EQ(json["campaign"]["accuracy_deg"], 0.03);
+  EXPECT_EQ(json["series"][0]["verdict"], "FAIL");
+  EXPECT_EQ(json["series"][1]["verdict"], "PASS");
+  EXPECT_EQ(reports::series_verdict(reports::ErrorStatistics{}, 1.0), Outcome::fail)
+      << "a series without a PASS trial never passes";
 }
 
 TEST_F(WriteReport, CreatesItsDirectory) {
   reports::write_report(reports::CampaignReport{}, dir_ / "a" / "b");
-  EXPECT_EQ(entries(dir_ / "a" / "b"),
-            (std::set<std::string>{"report.csv", "report.json", "report.md"}));
+  EXPECT_EQ(entries(dir_ / "a" / "b"), (std::set<std::string>{"figures", "report.csv",
+                                                                "report.html", "report.json",
+                                                                "report.md"}));
 }
 
 TEST_F(WriteReport, NamesTheFileItCannotWriteAndLeavesNoTemporary) {
@@ -214,7 +238,8 @@ TEST_F(WriteReport, NamesTheFileItCannotWriteAndLeavesNoTemporary) {
   } catch (const std::runtime_error& e) {
     EXPECT_THAT(e.what(), HasSubstr((dir_ / "report.csv").string()));
   }
-  EXPECT_EQ(entries(dir_), (std::set<std::string>{"report.csv", "report.md"}));
+  EXPECT_EQ(entries(dir_),
+            (std::set<std::string>{"figures", "report.csv", "report.html", "report.md"}));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -344,7 +369,7 @@ class StoreReport : public ScratchDir {
 };
 
 TEST_F(StoreReport, SeriesInStepThenCompensationOrder) {
-  const auto report = reports::build_report(*store_, id_, &plan_);
+  const auto report = reports::build_report(*store_, id_, {.campaign = &plan_});
   std::vector<std::string> order;
   for (const auto& s : report.series) {
     order.push_back(s.name + "/" + procedures::to_string(s.compensation) + "/" + s.table);
@@ -362,7 +387,7 @@ TEST_F(StoreReport, SeriesInStepThenCompensationOrder) {
 }
 
 TEST_F(StoreReport, StatisticsCountPassRowsOnly) {
-  const auto report = reports::build_report(*store_, id_, &plan_);
+  const auto report = reports::build_report(*store_, id_, {.campaign = &plan_});
   const auto& faults = report.series[7];  // warm-faults, temperature+slope
   ASSERT_EQ(faults.trials.size(), 3U);
   EXPECT_EQ(faults.trials[1].outcome, Outcome::fail);
@@ -406,7 +431,7 @@ TEST_F(StoreReport, UnknownCampaignThrows) {
 }
 
 TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
-  reports::write_report(reports::build_report(*store_, id_, &plan_), dir_ / "out");
+  reports::write_report(reports::build_report(*store_, id_, {.campaign = &plan_}), dir_ / "out");
   // Not const: a missing key or index then reads as null and fails its check, where a const
   // json's operator[] would be undefined behaviour.
   auto json = nlohmann::json::parse(read_text(dir_ / "out" / "report.json"));
@@ -423,7 +448,7 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
 
   auto& campaign = json["campaign"];
   ASSERT_EQ(keys(campaign), (Keys{"id", "name", "state", "file", "imu_serial", "bench_duration_s",
-                                  "wall_duration_s"}));
+                                  "wall_duration_s", "accuracy_deg"}));
   EXPECT_EQ(campaign["id"], id_);
   EXPECT_EQ(campaign["name"], "paper-tables");
   EXPECT_EQ(campaign["state"], "complete");
@@ -433,8 +458,9 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
   EXPECT_EQ(campaign["wall_duration_s"].get<double>(), 12.25);
 
   ASSERT_EQ(json["series"].size(), 9U);
-  const Keys series_keys{"name", "table",          "start",         "compensation",     "trials",
-                         "n",    "mean_error_deg", "precision_deg", "max_abs_error_deg"};
+  const Keys series_keys{"name",          "table",           "start", "compensation",
+                         "trials",        "n",               "mean_error_deg",
+                         "precision_deg", "max_abs_error_deg", "verdict"};
   const Keys trial_keys{"trial",     "position_deg",        "middle_deg",
                         "inner_deg", "truth_heading_deg",   "heading_deg",
                         "error_deg", "slope_indicator_deg", "outcome"};
@@ -509,7 +535,7 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
 }
 
 TEST_F(StoreReport, CsvHasOneRowPerTrialAlignment) {
-  reports::write_report(reports::build_report(*store_, id_, &plan_), dir_);
+  reports::write_report(reports::build_report(*store_, id_, {.campaign = &plan_}), dir_);
   std::istringstream csv(read_text(dir_ / "report.csv"));
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
@@ -534,7 +560,7 @@ TEST_F(StoreReport, CsvHasOneRowPerTrialAlignment) {
 }
 
 TEST_F(StoreReport, MarkdownShowsPaperStyleTables) {
-  reports::write_report(reports::build_report(*store_, id_, &plan_), dir_);
+  reports::write_report(reports::build_report(*store_, id_, {.campaign = &plan_}), dir_);
   const std::string md = read_text(dir_ / "report.md");
   EXPECT_THAT(md, HasSubstr("# Campaign report: paper-tables\n"));
   EXPECT_THAT(md, HasSubstr("- Campaign id: " + std::to_string(id_) + "\n"));
@@ -546,24 +572,32 @@ TEST_F(StoreReport, MarkdownShowsPaperStyleTables) {
   EXPECT_THAT(md, HasSubstr("### Table: Table 2\n"));
   EXPECT_THAT(md, HasSubstr("Turntable position (outer axis): 90.000 deg."));
   EXPECT_THAT(md, HasSubstr("| Trial | Cold heading (deg) | Cold error (deg) | Warm heading (deg) "
-                            "| Warm error (deg) |\n"));
-  EXPECT_THAT(md, HasSubstr("| 1 | 90.040 | 0.040 | 90.050 | 0.050 |\n"));
-  EXPECT_THAT(md, HasSubstr("| 2 | 89.940 | -0.060 | 90.030 | 0.030 |\n"));
-  EXPECT_THAT(md, HasSubstr("| Mean error | | 0.015 | | 0.002 |\n"));
+                            "| Warm error (deg) | Cold − warm (deg) |\n"));
+  EXPECT_THAT(md, HasSubstr("| 1 | 90.040 | 0.040 | 90.050 | 0.050 | -0.010 |\n"));
+  EXPECT_THAT(md, HasSubstr("| 2 | 89.940 | -0.060 | 90.030 | 0.030 | -0.090 |\n"));
+  // Differences -0.01 -0.09 0 0.01 0.07 0.1: mean 0.013, sample deviation 0.067.
+  EXPECT_THAT(md, HasSubstr("| Mean error | | 0.015 | | 0.002 | 0.013 |\n"));
   // 0.046 as printed; 0.044 where the paper prints 0.043 (see
   // ErrorStatistics.Table2WarmFromPrintedHeadingsIs0_04355).
-  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | 0.046 | | 0.044 |\n"));
-  EXPECT_THAT(md, HasSubstr("| Max \\|error\\| | | 0.060 | | 0.050 |\n"));
-  // Uncompensated cold starts: the paper's Table 1 offset.
-  EXPECT_THAT(md, HasSubstr("| 1 | 90.310 | 0.310 | 90.050 | 0.050 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | 0.046 | | 0.044 | 0.067 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Max \\|error\\| | | 0.060 | | 0.050 | 0.100 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Verdict (±0.050) | | PASS | | PASS | |\n"));
+  // Uncompensated cold starts: the paper's Table 1 offset, which fails the accuracy.
+  EXPECT_THAT(md, HasSubstr("| 1 | 90.310 | 0.310 | 90.050 | 0.050 | 0.260 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Verdict (±0.050) | | FAIL | | PASS | |\n"));
+  // The compensation sets side by side, and what compensation did to the cold-warm shift.
+  EXPECT_THAT(md, HasSubstr("| Series | none | temperature+slope |\n"));
+  EXPECT_THAT(md, HasSubstr("| cold-90 (cold) | 0.285 ± 0.046 FAIL | 0.015 ± 0.046 PASS |\n"));
+  EXPECT_THAT(md, HasSubstr("| Cold − warm mean | 0.283 | 0.013 |\n"));
 
   // Different lengths leave cells empty; FAIL and ERROR rows are listed with their outcome.
-  EXPECT_THAT(md, HasSubstr("| 2 | 19.980 | -0.020 | 20.300 (FAIL) | 0.300 |\n"));
-  EXPECT_THAT(md, HasSubstr("| 3 | | | ERROR | |\n"));
-  EXPECT_THAT(md, HasSubstr("| n (PASS) | | 2 | | 1 |\n"));
+  // A difference needs both rows PASS.
+  EXPECT_THAT(md, HasSubstr("| 2 | 19.980 | -0.020 | 20.300 (FAIL) | 0.300 | |\n"));
+  EXPECT_THAT(md, HasSubstr("| 3 | | | ERROR | | |\n"));
+  EXPECT_THAT(md, HasSubstr("| n (PASS) | | 2 | | 1 | 1 |\n"));
   // A precision of one PASS row, and statistics of none, are left empty.
-  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | 0.021 | | |\n"));
-  EXPECT_THAT(md, HasSubstr("| Mean error | | | | |\n"));
+  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | 0.021 | | | |\n"));
+  EXPECT_THAT(md, HasSubstr("| Mean error | | | | | |\n"));
 
   // Calibration: stored units and micro-g.
   EXPECT_THAT(md, HasSubstr("## Calibrations\n"));

@@ -154,14 +154,14 @@ TEST_F(ResultsCsvFile, DefaultsAndColumnOrder) {
 TEST_F(ResultsCsvFile, WriteReportTabulatesIt) {
   const auto report = reports::read_results_csv(data_dir / "paper-table3.csv");
   const auto written =
-      reports::write_report(report, dir_, reports::ReportFiles{true, false, false});
+      reports::write_report(report, dir_, reports::ReportFiles{true, false, false, false});
   ASSERT_EQ(written.size(), 1U);
   EXPECT_EQ(written[0].string(), (dir_ / "report.md").string());
   EXPECT_FALSE(fs::exists(dir_ / "report.csv"));
   const std::string md = read_text(dir_ / "report.md");
   EXPECT_THAT(md, HasSubstr("# Campaign report: paper-table3\n"));
-  EXPECT_THAT(md, HasSubstr("| 1 | 0.000 | 359.960 | -0.040 | 0.010 | 0.010 |\n"));
-  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | | 0.033 | | 0.025 |\n"));
+  EXPECT_THAT(md, HasSubstr("| 1 | 0.000 | 359.960 | -0.040 | 0.010 | 0.010 | -0.050 |\n"));
+  EXPECT_THAT(md, HasSubstr("| Precision (1σ) | | | 0.033 | | 0.025 | 0.048 |\n"));
 }
 
 TEST_F(ResultsCsvFile, RefusesAMissingRequiredColumn) {

@@ -128,9 +128,9 @@ TEST(SvgPlot, RootIsSvgWithNamespaceSizeAndViewBox) {
   ASSERT_EQ(svg.rfind("<svg ", 0), 0u);
   const std::string root = svg.substr(0, svg.find('>'));
   EXPECT_THAT(root, HasSubstr("xmlns=\"http://www.w3.org/2000/svg\""));
-  EXPECT_THAT(root, HasSubstr("width=\"720\""));
+  EXPECT_THAT(root, HasSubstr("width=\"880\""));
   EXPECT_THAT(root, HasSubstr("height=\"400\""));
-  EXPECT_THAT(root, HasSubstr("viewBox=\"0 0 720 400\""));
+  EXPECT_THAT(root, HasSubstr("viewBox=\"0 0 880 400\""));
   EXPECT_EQ(svg.substr(svg.size() - 7), "</svg>\n");
 }
 
