@@ -5,15 +5,15 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <vector>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "bench/commands.hpp"
+#include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/store.hpp"
-#include "devices/config/bench_config.hpp"
 #include "reports/exports.hpp"
 #include "reports/report.hpp"
 #include "reports/results_csv.hpp"
@@ -64,7 +64,8 @@ void report(const ReportOptions& o) {
     // The bench config tells how the recordings are framed: the one given, else the one the
     // campaign ran on when it is still there. Without one the report has no cold-start traces.
     std::optional<devices::config::BenchConfig> bench;
-    const fs::path bench_file = o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
+    const fs::path bench_file =
+        o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
     if (!o.bench.empty() || fs::exists(bench_file)) {
       bench = devices::config::load_bench_config(bench_file);
     } else {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <utility>
 
-#include "alignment/units.hpp"
 #include "alignment/attitude.hpp"
+#include "alignment/units.hpp"
 #include "devices/status.hpp"
 #include "procedures/trial.hpp"
 
@@ -104,7 +104,8 @@ void Bench::pump() {
 void Bench::log(std::span<const alignment::ImuSample> samples) {
   for (const alignment::ImuSample& s : samples) {
     log_temp_sum_ += s.temp_c;
-    for (std::size_t i = 0; i < 3; ++i) log_dv_sum_[i] += s.dv[static_cast<Eigen::Index>(i)];
+    for (std::size_t i = 0; i < 3; ++i)
+      log_dv_sum_[i] += s.dv[static_cast<Eigen::Index>(i)];
   }
   log_samples_ += samples.size();
   const double now = now_s();
@@ -128,12 +129,14 @@ void Bench::log(std::span<const alignment::ImuSample> samples) {
       record.position_deg[i] = turntable_state_->axes[i].angle_rad / alignment::deg;
     }
   } else {
-    for (std::size_t i = 0; i < 3; ++i) record.accel_error_mps2[i] = record.position_deg[i] = nan;
+    for (std::size_t i = 0; i < 3; ++i)
+      record.accel_error_mps2[i] = record.position_deg[i] = nan;
   }
   log_start_s_ = now;
   log_temp_sum_ = 0.0;
   log_samples_ = 0;
-  for (double& dv : log_dv_sum_) dv = 0.0;
+  for (double& dv : log_dv_sum_)
+    dv = 0.0;
   log_(record);
 }
 

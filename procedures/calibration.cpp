@@ -129,8 +129,8 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
       bench.hold(step.preheat_s);
       prepared = true;
     }
-    RecordBins bins(bench, alignment::CalibrationArgument::temperature, bench.rest_specific_force_b(),
-                    {});
+    RecordBins bins(bench, alignment::CalibrationArgument::temperature,
+                    bench.rest_specific_force_b(), {});
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_chamber(step.profile_c[record], true);
     bench.hold(step.dwell_s);

@@ -73,7 +73,7 @@ struct TrialRecord {
 /// One minute of the bench's state: the monitor log, which the report's temperature and
 /// accelerometer figures are drawn from. Written by the bench whatever the campaign is doing.
 struct MonitorRecord {
-  double bench_time_s = 0.0;  ///< bench clock at the minute's end [s]
+  double bench_time_s = 0.0;   ///< bench clock at the minute's end [s]
   double chamber_air_c = 0.0;  ///< chamber air at the minute's end; NaN without a chamber
   std::size_t step_index = 0;  ///< the step the campaign was running
   /// Means over the minute's IMU samples: the sensor temperature [deg C], and the accelerometer

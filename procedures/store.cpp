@@ -181,7 +181,7 @@ CREATE TABLE events (
 ) STRICT;
 CREATE INDEX events_by_campaign ON events (campaign_id, id);
 )sql",
-                                                 R"sql(
+                                                R"sql(
 CREATE TABLE monitor (
   campaign_id INTEGER NOT NULL REFERENCES campaigns (id),
   step_index INTEGER NOT NULL CHECK (step_index >= 0),
@@ -1216,11 +1216,12 @@ std::vector<EventRecord> Store::events(std::int64_t campaign_id) const {
 void Store::add_monitor(std::int64_t campaign_id, std::span<const MonitorRecord> records) {
   if (records.empty()) return;
   Transaction transaction(db_, file_, Transaction::Kind::write);
-  Statement insert(db_, file_,
-                   "INSERT INTO monitor (campaign_id, step_index, bench_time_s, chamber_air_c, "
-                   "imu_temp_c, "
-                   "accel_error_x_mps2, accel_error_y_mps2, accel_error_z_mps2, samples, outer_deg, middle_deg, "
-                   "inner_deg) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+  Statement insert(
+      db_, file_,
+      "INSERT INTO monitor (campaign_id, step_index, bench_time_s, chamber_air_c, "
+      "imu_temp_c, "
+      "accel_error_x_mps2, accel_error_y_mps2, accel_error_z_mps2, samples, outer_deg, middle_deg, "
+      "inner_deg) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
   for (const MonitorRecord& r : records) {
     insert
         .bind(campaign_id, r.step_index, r.bench_time_s, r.chamber_air_c, r.imu_temp_c,
@@ -1246,9 +1247,11 @@ std::vector<MonitorRecord> Store::monitor(std::int64_t campaign_id) const {
     r.bench_time_s = row.real();
     r.chamber_air_c = row.real();
     r.imu_temp_c = row.real();
-    for (double& a : r.accel_error_mps2) a = row.real();
+    for (double& a : r.accel_error_mps2)
+      a = row.real();
     r.samples = row.integer<std::uint64_t>();
-    for (double& p : r.position_deg) p = row.real();
+    for (double& p : r.position_deg)
+      p = row.real();
     out.push_back(r);
   }
   return out;

@@ -38,7 +38,8 @@ std::string slug(const std::string& text) {
       id += '-';
     }
   }
-  while (!id.empty() && id.back() == '-') id.pop_back();
+  while (!id.empty() && id.back() == '-')
+    id.pop_back();
   return id.empty() ? "figure" : id;
 }
 
@@ -77,10 +78,10 @@ void heading_figures(const CampaignReport& report, std::vector<Figure>& out) {
       }
       plot.series.push_back(std::move(line));
     }
-    out.push_back({"heading-error-" + slug(table),
-                   "Heading error of every PASS trial of " + table +
-                       ", by series and compensation set.",
-                   svg(plot)});
+    out.push_back(
+        {"heading-error-" + slug(table),
+         "Heading error of every PASS trial of " + table + ", by series and compensation set.",
+         svg(plot)});
   }
 }
 
@@ -156,8 +157,7 @@ void calibration_figures(const CampaignReport& report, std::vector<Figure>& out)
                        std::string("Accelerometer error (output less gravity at the turntable's "
                                    "attitude), one-minute means, ") +
                            (compensated ? "after the fitted eq. 15 is subtracted" : "raw") +
-                           ", against " + (against_time ? "time" : "the sensor temperature") +
-                           ".",
+                           ", against " + (against_time ? "time" : "the sensor temperature") + ".",
                        svg(plot)});
       }
     }
@@ -176,8 +176,8 @@ void cold_start_figures(const CampaignReport& report, std::vector<Figure>& out) 
   for (const auto& name : series) {
     for (std::size_t axis = 0; axis < 3; ++axis) {
       Plot plot;
-      plot.title = "Accelerometer " + std::string(axis_names[axis]) + " during the cold starts of " +
-                   name;
+      plot.title =
+          "Accelerometer " + std::string(axis_names[axis]) + " during the cold starts of " + name;
       plot.x_label = "Time since the window's start (s)";
       plot.y_label = "Change of the accelerometer error (mg)";
       CompensationSet set = CompensationSet::none;
@@ -186,12 +186,14 @@ void cold_start_figures(const CampaignReport& report, std::vector<Figure>& out) 
         set = t.compensation;
         const std::string trial = "trial " + std::to_string(t.trial_index + 1);
         PlotSeries raw{trial + " raw", t.time_s, {}, PlotSeries::Style::line};
-        for (const double v : t.raw_mps2[axis]) raw.y.push_back(to_mg(v));
+        for (const double v : t.raw_mps2[axis])
+          raw.y.push_back(to_mg(v));
         plot.series.push_back(std::move(raw));
         if (set == CompensationSet::none) continue;
-        PlotSeries comp{trial + " " + procedures::to_string(set), t.time_s, {},
-                        PlotSeries::Style::line};
-        for (const double v : t.compensated_mps2[axis]) comp.y.push_back(to_mg(v));
+        PlotSeries comp{
+            trial + " " + procedures::to_string(set), t.time_s, {}, PlotSeries::Style::line};
+        for (const double v : t.compensated_mps2[axis])
+          comp.y.push_back(to_mg(v));
         plot.series.push_back(std::move(comp));
       }
       out.push_back({slug("cold-starts-" + name) + "-" + axis_names[axis],
@@ -213,11 +215,20 @@ std::string escape(std::string_view text) {
   std::string out;
   for (const char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -230,7 +241,8 @@ std::string markdown_html(std::string_view markdown) {
   const std::unique_ptr<cmark_parser, decltype(&cmark_parser_free)> parser(
       cmark_parser_new(CMARK_OPT_DEFAULT), cmark_parser_free);
   cmark_syntax_extension* table = cmark_find_syntax_extension("table");
-  if (!parser || table == nullptr || cmark_parser_attach_syntax_extension(parser.get(), table) == 0) {
+  if (!parser || table == nullptr ||
+      cmark_parser_attach_syntax_extension(parser.get(), table) == 0) {
     throw std::runtime_error("report_html: cmark-gfm has no table extension");
   }
   cmark_parser_feed(parser.get(), markdown.data(), markdown.size());

@@ -132,13 +132,11 @@ void append_step_series(std::vector<SeriesReport>& out, const procedures::StepRe
 // Calibration spreads and cold-start traces.
 
 // The spread of the points of the step that fitted `set` ("step NAME", Calibration's source).
-std::optional<CalibrationSpread> calibration_spread(const procedures::Store& store,
-                                                    std::int64_t campaign_id,
-                                                    const std::vector<procedures::StepRecord>& steps,
-                                                    const procedures::CoefficientSet& set) {
-  const auto step = std::find_if(steps.begin(), steps.end(), [&](const auto& s) {
-    return set.source == "step " + s.name;
-  });
+std::optional<CalibrationSpread> calibration_spread(
+    const procedures::Store& store, std::int64_t campaign_id,
+    const std::vector<procedures::StepRecord>& steps, const procedures::CoefficientSet& set) {
+  const auto step = std::find_if(steps.begin(), steps.end(),
+                                 [&](const auto& s) { return set.source == "step " + s.name; });
   if (step == steps.end() || set.axes.size() != 3) return std::nullopt;
   const auto points = store.calibration_points(campaign_id, step->index);
   CalibrationSpread spread;
@@ -181,7 +179,8 @@ void one_second_means(std::span<const alignment::ImuSample> samples, double rate
   Eigen::Vector3d first = Eigen::Vector3d::Zero();
   for (std::size_t start = 0; start + per_second <= samples.size(); start += per_second) {
     Eigen::Vector3d dv = Eigen::Vector3d::Zero();
-    for (std::size_t i = start; i < start + per_second; ++i) dv += samples[i].dv;
+    for (std::size_t i = start; i < start + per_second; ++i)
+      dv += samples[i].dv;
     // per_second samples span one second: their summed increment is the mean force.
     if (start == 0) first = dv;
     if (time_s != nullptr) time_s->push_back(static_cast<double>(start) / rate_hz);
@@ -210,8 +209,8 @@ std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& s
       });
       if (trial == trials.end() || trial->recording.empty()) continue;
       std::vector<alignment::ImuSample> samples =
-          devices::can::read_imu_log(sources.dir / "recordings" / trial->recording, sources.imu->framing,
-                                     sources.imu->rate_hz)
+          devices::can::read_imu_log(sources.dir / "recordings" / trial->recording,
+                                     sources.imu->framing, sources.imu->rate_hz)
               .samples;
       ColdStartTrace trace;
       trace.series = s.name;
@@ -393,8 +392,7 @@ std::optional<std::pair<const SeriesReport*, const SeriesReport*>> cold_and_warm
 }
 
 // Cold - warm heading error of the trial `index`, when both rows are PASS; NaN otherwise.
-double cold_warm_difference(const SeriesReport& cold, const SeriesReport& warm,
-                            std::size_t index) {
+double cold_warm_difference(const SeriesReport& cold, const SeriesReport& warm, std::size_t index) {
   const TrialRow* c = find_row(cold, index);
   const TrialRow* w = find_row(warm, index);
   if (c == nullptr || w == nullptr || c->outcome != Outcome::pass || w->outcome != Outcome::pass) {
@@ -505,9 +503,10 @@ void write_table_group(std::string& md, const TableGroup& group, double accuracy
 // One table's series with every compensation set side by side: mean ± precision and verdict.
 void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::size_t first,
                    std::size_t end, double accuracy_deg) {
-  md += "#### Compensation sets side by side\n\nMean error ± precision (1σ), deg, and the "
-        "verdict against ±" +
-        fixed3(accuracy_deg) + " deg.\n\n";
+  md +=
+      "#### Compensation sets side by side\n\nMean error ± precision (1σ), deg, and the "
+      "verdict against ±" +
+      fixed3(accuracy_deg) + " deg.\n\n";
   std::string line = "|";
   std::string rule = "|";
   append_cell(line, "Series");
@@ -549,9 +548,9 @@ void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::
   for (std::size_t g = first; g < end; ++g) {
     const auto pair = cold_and_warm(groups[g].columns);
     const bool both = pair && pair->first->statistics.n > 0 && pair->second->statistics.n > 0;
-    append_cell(line, both ? fixed3(pair->first->statistics.mean_deg -
-                                    pair->second->statistics.mean_deg)
-                           : "");
+    append_cell(
+        line,
+        both ? fixed3(pair->first->statistics.mean_deg - pair->second->statistics.mean_deg) : "");
     any = any || both;
   }
   if (any) md += line + "\n";
@@ -623,9 +622,11 @@ std::string markdown(const CampaignReport& report) {
   const std::vector<TableGroup> groups = group_tables(report.series);
   for (std::size_t first = 0; first < groups.size();) {
     std::size_t end = first;
-    while (end < groups.size() && groups[end].table == groups[first].table) ++end;
+    while (end < groups.size() && groups[end].table == groups[first].table)
+      ++end;
     md += "### Table: " + md_cell(groups[first].table) + "\n\n";
-    for (std::size_t g = first; g < end; ++g) write_table_group(md, groups[g], report.accuracy_deg);
+    for (std::size_t g = first; g < end; ++g)
+      write_table_group(md, groups[g], report.accuracy_deg);
     if (end - first > 1) write_summary(md, groups, first, end, report.accuracy_deg);
     first = end;
   }

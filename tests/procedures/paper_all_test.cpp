@@ -90,6 +90,22 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
                 s.statistics.mean_deg, s.statistics.precision_deg, s.statistics.max_abs_deg);
   }
 
+  // Eq. 15's spread over the whole range: the paper has 3.7/8.5/6.5 mg before and about 0.5 mg
+  // after. The simulated IMU's thermal bias is a few mg over -40..60 C, and what the cubic leaves
+  // must be under the paper's 0.5 mg and a tenth of what it started from.
+  ASSERT_FALSE(report.calibrations.empty());
+  ASSERT_EQ(report.calibrations[0].kind, procedures::CoefficientKind::temperature);
+  ASSERT_TRUE(report.spreads[0]);
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const double before_mg = report.spreads[0]->before_mps2[axis] / (1e-3 * alignment::g0);
+    const double after_mg = report.spreads[0]->after_mps2[axis] / (1e-3 * alignment::g0);
+    std::printf("[          ] eq. 15 spread, axis %zu: %.3f mg before, %.3f mg after\n", axis,
+                before_mg, after_mg);
+    EXPECT_GT(before_mg, 1.0);
+    EXPECT_LT(after_mg, 0.5);
+    EXPECT_LT(after_mg, before_mg / 10.0);
+  }
+
   const alignment::Site site{bench.latitude_rad, bench.height_m};
   // The calibrations: eq. 15 + 16 must take the warm-up drift of a cold start out to the level
   // the paper reports, about 1e-5 g over the 5-minute alignment, at every chamber temperature

@@ -12,10 +12,10 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <span>
 #include <utility>
 #include <vector>
 

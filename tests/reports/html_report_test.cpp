@@ -147,12 +147,9 @@ class HtmlReport : public testing::Test {
 
   // Headless Chromium with a profile of its own (CI has no home to write to), as root too.
   test_process::RunResult chromium(const std::vector<std::string>& args) {
-    std::vector<std::string> all = {CHROMIUM,
-                                    "--headless",
-                                    "--no-sandbox",
-                                    "--disable-gpu",
-                                    "--hide-scrollbars",
-                                    "--user-data-dir=" + (dir_ / "profile").string()};
+    std::vector<std::string> all = {
+        CHROMIUM,        "--headless",        "--no-sandbox",
+        "--disable-gpu", "--hide-scrollbars", "--user-data-dir=" + (dir_ / "profile").string()};
     all.insert(all.end(), args.begin(), args.end());
     all.push_back("file://" + (dir_ / "report.html").string());
     return test_process::run(all);
@@ -206,12 +203,12 @@ TEST_F(HtmlReport, EveryFigureFileIsWellFormedSvg) {
     if (file.extension() != ".svg") continue;
     ++svgs;
     EXPECT_EQ(file.parent_path(), dir_ / "figures");
-    const auto parsed = test_process::run(
-        {PYTHON3, "-c",
-         "import sys, xml.etree.ElementTree as E\n"
-         "root = E.parse(sys.argv[1]).getroot()\n"
-         "assert root.tag == '{http://www.w3.org/2000/svg}svg', root.tag\n",
-         file.string()});
+    const auto parsed =
+        test_process::run({PYTHON3, "-c",
+                           "import sys, xml.etree.ElementTree as E\n"
+                           "root = E.parse(sys.argv[1]).getroot()\n"
+                           "assert root.tag == '{http://www.w3.org/2000/svg}svg', root.tag\n",
+                           file.string()});
     EXPECT_EQ(parsed.exit_code, 0) << file << ": " << parsed.err;
   }
   EXPECT_EQ(svgs, 9U);

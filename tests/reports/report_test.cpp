@@ -223,9 +223,9 @@ TEST_F(WriteReport, JudgesEachSeriesAgainstTheAccuracy) {
 
 TEST_F(WriteReport, CreatesItsDirectory) {
   reports::write_report(reports::CampaignReport{}, dir_ / "a" / "b");
-  EXPECT_EQ(entries(dir_ / "a" / "b"), (std::set<std::string>{"figures", "report.csv",
-                                                                "report.html", "report.json",
-                                                                "report.md"}));
+  EXPECT_EQ(
+      entries(dir_ / "a" / "b"),
+      (std::set<std::string>{"figures", "report.csv", "report.html", "report.json", "report.md"}));
 }
 
 TEST_F(WriteReport, NamesTheFileItCannotWriteAndLeavesNoTemporary) {
@@ -458,9 +458,8 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
   EXPECT_EQ(campaign["wall_duration_s"].get<double>(), 12.25);
 
   ASSERT_EQ(json["series"].size(), 9U);
-  const Keys series_keys{"name",          "table",           "start", "compensation",
-                         "trials",        "n",               "mean_error_deg",
-                         "precision_deg", "max_abs_error_deg", "verdict"};
+  const Keys series_keys{"name", "table",          "start",         "compensation",      "trials",
+                         "n",    "mean_error_deg", "precision_deg", "max_abs_error_deg", "verdict"};
   const Keys trial_keys{"trial",     "position_deg",        "middle_deg",
                         "inner_deg", "truth_heading_deg",   "heading_deg",
                         "error_deg", "slope_indicator_deg", "outcome"};
