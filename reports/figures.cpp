@@ -180,21 +180,24 @@ void cold_start_figures(const CampaignReport& report, std::vector<Figure>& out) 
           "Accelerometer " + std::string(axis_names[axis]) + " during the cold starts of " + name;
       plot.x_label = "Time since the window's start (s)";
       plot.y_label = "Change of the accelerometer error (mg)";
+      // Every raw trace first, then every compensated one: the raw ones get the palette's
+      // solid colours and the compensated ones the dashed lines that follow.
       CompensationSet set = CompensationSet::none;
-      for (const auto& t : report.cold_starts) {
-        if (t.series != name) continue;
-        set = t.compensation;
-        const std::string trial = "trial " + std::to_string(t.trial_index + 1);
-        PlotSeries raw{trial + " raw", t.time_s, {}, PlotSeries::Style::line};
-        for (const double v : t.raw_mps2[axis])
-          raw.y.push_back(to_mg(v));
-        plot.series.push_back(std::move(raw));
-        if (set == CompensationSet::none) continue;
-        PlotSeries comp{
-            trial + " " + procedures::to_string(set), t.time_s, {}, PlotSeries::Style::line};
-        for (const double v : t.compensated_mps2[axis])
-          comp.y.push_back(to_mg(v));
-        plot.series.push_back(std::move(comp));
+      for (const bool compensated : {false, true}) {
+        for (const auto& t : report.cold_starts) {
+          if (t.series != name) continue;
+          set = t.compensation;
+          if (compensated && set == CompensationSet::none) continue;
+          PlotSeries line{"trial " + std::to_string(t.trial_index + 1) + " " +
+                              (compensated ? procedures::to_string(set) : "raw"),
+                          t.time_s,
+                          {},
+                          PlotSeries::Style::line};
+          for (const double v : compensated ? t.compensated_mps2[axis] : t.raw_mps2[axis]) {
+            line.y.push_back(to_mg(v));
+          }
+          plot.series.push_back(std::move(line));
+        }
       }
       out.push_back({slug("cold-starts-" + name) + "-" + axis_names[axis],
                      "Change of the " + std::string(axis_names[axis]) +

@@ -30,6 +30,11 @@ function(bench_test name)
   if(arg_LABELS)
     list(APPEND properties LABELS "${arg_LABELS}")
   endif()
+  # The long runs start first (ctest runs the costliest first), so that none is left running
+  # alone at the end of a parallel run.
+  if("slow" IN_LIST arg_LABELS)
+    list(APPEND properties COST 1000)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 

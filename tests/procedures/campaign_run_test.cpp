@@ -14,8 +14,12 @@
 #include <nlohmann/json.hpp>
 #include <signal.h>
 
+#include "alignment/units.hpp"
 #include "devices/can/candump_log.hpp"
+#include "devices/recording/sample_csv.hpp"
 #include "procedures/trial.hpp"
+#include "reports/exports.hpp"
+#include "reports/report.hpp"
 #include "tests/procedures/campaign_fixture.hpp"
 #include "tests/process.hpp"
 
@@ -178,6 +182,79 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   const std::vector<TrialRecord> warm = other_store.trials(imported);
   ASSERT_EQ(warm.size(), 1U);
   EXPECT_EQ(warm[0].alignments.at(0).outcome, Outcome::pass) << warm[0].alignments[0].message;
+}
+
+// What the report reads besides the trials: the monitor log the bench wrote minute by minute,
+// the cold starts' traces from their recordings, and every trial's samples exported as CSV.
+TEST(CampaignRun, ReportReadsTheMonitorLogAndTheRecordings) {
+  TempDir dir;
+  const std::int64_t id = run_in_process(source("tests/procedures/campaigns/series.yaml"),
+                                         dir.path(), 0.0, every_step_rate_hz);
+  procedures::Store store(dir.path() / "bench.sqlite");
+  const std::vector<TrialRecord> trials = store.trials(id);
+  ASSERT_EQ(trials.size(), 4U);
+
+  // A record per bench minute, in order. A minute holds at most a minute of samples (the bench
+  // drains the IMU every 0.5 s, so a minute's edge may move a batch of 25 samples across it);
+  // a minute in which the IMU was powered throughout holds a whole minute.
+  const std::vector<procedures::MonitorRecord> log = store.monitor(id);
+  ASSERT_GT(log.size(), 150U) << "the series take about 3 h of bench time";
+  const double minute = 60.0 * every_step_rate_hz;
+  std::size_t whole = 0;
+  for (std::size_t i = 1; i < log.size(); ++i) {
+    EXPECT_NEAR(log[i].bench_time_s - log[i - 1].bench_time_s, 60.0, 0.5 + 1e-9);
+    EXPECT_LE(static_cast<double>(log[i].samples), minute + 0.5 * every_step_rate_hz);
+    if (std::abs(static_cast<double>(log[i].samples) - minute) <= 0.5 * every_step_rate_hz) {
+      ++whole;
+      // The level IMU at rest: its error is its bias, a few mg at most for this model.
+      EXPECT_LT(std::abs(log[i].accel_error_mps2[0]), 10e-3 * alignment::g0);
+    }
+    EXPECT_EQ(std::isnan(log[i].imu_temp_c), log[i].samples == 0);
+    EXPECT_LE(log[i - 1].step_index, log[i].step_index);
+  }
+  // Two 5-minute preheats and four 2-minute windows at least.
+  EXPECT_GE(whole, 10U);
+  // The sensor temperature the log saw during each window lies within the trial's own ends.
+  for (const TrialRecord& t : trials) {
+    const double lo = std::min(t.start_temp_c, t.end_temp_c) - 0.05;
+    const double hi = std::max(t.start_temp_c, t.end_temp_c) + 0.05;
+    for (const procedures::MonitorRecord& r : log) {
+      if (r.bench_time_s > t.bench_start_s + 61.0 && r.bench_time_s < t.bench_start_s + 119.0) {
+        EXPECT_GE(r.imu_temp_c, lo) << t.step_name << " " << t.trial_index;
+        EXPECT_LE(r.imu_temp_c, hi) << t.step_name << " " << t.trial_index;
+      }
+    }
+  }
+
+  devices::config::BenchConfig bench = sim_bench();
+  bench.imu.rate_hz = every_step_rate_hz;
+  reports::ReportSources sources;
+  sources.dir = dir.path();
+  sources.imu = &bench.imu;
+  const reports::CampaignReport report = reports::build_report(store, id, sources);
+  EXPECT_EQ(report.monitor.size(), log.size());
+  // The two cold starts, a point a second through their 120 s windows, from zero.
+  ASSERT_EQ(report.cold_starts.size(), 2U);
+  for (const reports::ColdStartTrace& trace : report.cold_starts) {
+    EXPECT_EQ(trace.series, "cold");
+    EXPECT_EQ(trace.time_s.size(), 120U);
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      ASSERT_EQ(trace.raw_mps2[axis].size(), 120U);
+      EXPECT_EQ(trace.raw_mps2[axis][0], 0.0);
+    }
+  }
+
+  const auto files = reports::write_trial_samples(store, id, sources, dir.path() / "export");
+  ASSERT_EQ(files.size(), trials.size());
+  // A recording holds its window and what came in the bench's last drain of it (0.5 s).
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const auto samples = devices::recording::read_samples_csv(files[i]);
+    EXPECT_GE(samples.size(), trials[i].samples) << files[i];
+    EXPECT_LE(static_cast<double>(samples.size()),
+              static_cast<double>(trials[i].samples) + 0.5 * every_step_rate_hz)
+        << files[i];
+  }
+  EXPECT_EQ(files[0].filename(), "cold-001.csv");
 }
 
 TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
