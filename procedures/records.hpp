@@ -97,7 +97,7 @@ struct CoefficientSet {
   std::string imu_serial;
   CoefficientKind kind = CoefficientKind::temperature;
   std::int64_t campaign_id = 0;        ///< 0 when imported
-  std::string source;                  ///< "campaign 3, step temperature" or the imported file
+  std::string source;                  ///< "step NAME" (its fitting step), or the imported file
   std::vector<AxisCoefficients> axes;  ///< three, x first
 };
 
