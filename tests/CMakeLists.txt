@@ -13,6 +13,7 @@ function(bench_test name)
   target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gmock GTest::gtest_main
                                         nlohmann_json::nlohmann_json Eigen3::Eigen asio bench_options)
   target_compile_definitions(${name} PRIVATE ${arg_DEFINES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})  # "tests/process.hpp" etc.
   # The headers every test parses are compiled once, by the first test program, and reused by
   # the others (a third of each test's compile time). A reused header needs the same definitions
   # everywhere, hence the libraries every test links.

@@ -1,23 +1,20 @@
 // End-to-end tests of the `bench` tool: each test runs the built executable (BENCH_EXECUTABLE)
 // in a fresh directory and checks its exit status, stdout and stderr.
-#include <array>
-#include <cerrno>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <system_error>
 #include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <poll.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
+
+#include "tests/process.hpp"
+#include "tests/text.hpp"
 
 namespace {
 
@@ -26,80 +23,14 @@ using nlohmann::json;
 using testing::HasSubstr;
 using testing::StartsWith;
 
-/// What one run of the tool gave.
-struct RunResult {
-  int exit_code = -1;  ///< the exit status, or 128 + signal number if it was killed
-  std::string out;
-  std::string err;
-};
-
-/// Closes a file descriptor once.
-void close_fd(int& fd) {
-  if (fd >= 0) ::close(fd);
-  fd = -1;
-}
+using test_process::RunResult;
 
 /// Runs BENCH_EXECUTABLE with `args` (no shell: each argument is passed as is) and collects
-/// its stdout, stderr and exit status. \throws std::system_error when it cannot be started.
+/// its stdout, stderr and exit status.
 RunResult run(const std::vector<std::string>& args) {
-  std::vector<std::string> argv_text{BENCH_EXECUTABLE};
-  argv_text.insert(argv_text.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : argv_text)
-    argv.push_back(a.data());
-  argv.push_back(nullptr);
-
-  std::array<int, 2> out_pipe{-1, -1};
-  std::array<int, 2> err_pipe{-1, -1};
-  if (::pipe(out_pipe.data()) != 0 || ::pipe(err_pipe.data()) != 0) {
-    throw std::system_error(errno, std::generic_category(), "pipe");
-  }
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, out_pipe[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, err_pipe[1], STDERR_FILENO);
-  for (const int fd : {out_pipe[0], out_pipe[1], err_pipe[0], err_pipe[1]}) {
-    posix_spawn_file_actions_addclose(&actions, fd);
-  }
-  pid_t pid = 0;
-  const int spawn_error = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  close_fd(out_pipe[1]);
-  close_fd(err_pipe[1]);
-  if (spawn_error != 0) {
-    close_fd(out_pipe[0]);
-    close_fd(err_pipe[0]);
-    throw std::system_error(spawn_error, std::generic_category(), "posix_spawn " + argv_text[0]);
-  }
-
-  // Drain both pipes together, so a child that fills one while we block on the other cannot
-  // deadlock.
-  RunResult result;
-  std::array<pollfd, 2> fds{pollfd{out_pipe[0], POLLIN, 0}, pollfd{err_pipe[0], POLLIN, 0}};
-  std::array<std::string*, 2> sinks{&result.out, &result.err};
-  while (fds[0].fd >= 0 || fds[1].fd >= 0) {
-    if (::poll(fds.data(), fds.size(), -1) < 0) {
-      if (errno == EINTR) continue;
-      throw std::system_error(errno, std::generic_category(), "poll");
-    }
-    for (std::size_t i = 0; i < fds.size(); ++i) {
-      if (fds[i].fd < 0 || fds[i].revents == 0) continue;
-      std::array<char, 4096> buffer;
-      const ssize_t n = ::read(fds[i].fd, buffer.data(), buffer.size());
-      if (n > 0) {
-        sinks[i]->append(buffer.data(), static_cast<std::size_t>(n));
-      } else if (n == 0 || errno != EINTR) {
-        ::close(fds[i].fd);
-        fds[i].fd = -1;  // poll ignores negative descriptors
-      }
-    }
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::system_error(errno, std::generic_category(), "waitpid");
-  }
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return result;
+  std::vector<std::string> argv{BENCH_EXECUTABLE};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return test_process::run(std::move(argv));
 }
 
 /// Number of lines in `text`, each ended by '\n' (a last line without one counts too).
@@ -394,6 +325,25 @@ TEST_F(BenchCli, ReportTabulatesAResultsCsvIntoReportBesideIt) {
   EXPECT_FALSE(fs::exists(path("report") / "report.csv"));
 }
 
+TEST_F(BenchCli, ReportWritesTheHtmlPageAndItsFigures) {
+  std::ofstream(path("table.csv")) << "series,start,position_deg,heading_deg\n"
+                                      "circle,cold,0,359.96\n"
+                                      "circle,cold,60,60.02\n";
+  const RunResult r = run({"report", "--results", path("table.csv").string(), "--format", "html",
+                           "--accuracy", "0.01"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The page, then its one figure (the heading errors of the one table).
+  const fs::path dir = path("report");
+  EXPECT_EQ(r.out, (dir / "report.html").string() + "\n" +
+                       (dir / "figures" / "heading-error-circle.svg").string() + "\n");
+  const std::string html = test_text::read_text(dir / "report.html");
+  EXPECT_THAT(html, HasSubstr("<figure id=\"heading-error-circle\">"));
+  // Errors -0.04 and 0.02: the mean is within 0.01 deg, the spread is not.
+  EXPECT_THAT(html, HasSubstr("Verdict (±0.010)"));
+  EXPECT_THAT(html, HasSubstr("FAIL"));
+  EXPECT_FALSE(fs::exists(dir / "report.md"));
+}
+
 TEST_F(BenchCli, ReportRefusesBadSourcesInOneLine) {
   std::ofstream(path("bad.csv")) << "series,start,position_deg,heading_deg\ncircle,cold,0,north\n";
   const std::string csv = path("bad.csv").string();
@@ -403,6 +353,9 @@ TEST_F(BenchCli, ReportRefusesBadSourcesInOneLine) {
       {"report", "--campaign", "1"},                    // --campaign without --store
       {"report", "--campaign", "1", "--store", path("none.sqlite").string()},  // no such store
       {"report", "--results", csv, "--format", "pdf"},                         // unknown format
+      {"report", "--results", csv, "--samples"},         // no recordings to export
+      {"report", "--results", csv, "--accuracy", "-1"},  // an accuracy out of range
+      {"report", "--results", csv, "--bench", csv},      // a bench without a campaign
   };
   for (const auto& args : bad) {
     SCOPED_TRACE(testing::PrintToString(args));
