@@ -97,12 +97,16 @@ std::size_t record_count(const SlopeCalibrationStep& step) noexcept {
   return step.temperatures_c.size() * step.starts_per_temperature;
 }
 
+std::string step_source(const std::string& step_name) {
+  return "step " + step_name;
+}
+
 CoefficientSet coefficient_set(const alignment::AxisFits& fits, CoefficientKind kind,
                                const std::string& imu_serial, const std::string& step_name) {
   CoefficientSet set;
   set.imu_serial = imu_serial;
   set.kind = kind;
-  set.source = "step " + step_name;
+  set.source = step_source(step_name);
   for (std::size_t axis = 0; axis < 3; ++axis) {
     if (fits.axes[axis].status != alignment::Status::ok) {
       throw std::runtime_error(

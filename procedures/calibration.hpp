@@ -44,7 +44,10 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
                                const alignment::AccelCompensation& temperature,
                                CalibrationRecords& records);
 
-/// The coefficient set of a fit (the IMU's serial, the kind, the three axes).
+/// The `source` of the coefficient set a calibration step fits: "step NAME".
+std::string step_source(const std::string& step_name);
+
+/// The coefficient set of a fit (the IMU's serial, the kind, the three axes, step_source()).
 /// \throws std::runtime_error naming the step and the axis when a fit failed.
 CoefficientSet coefficient_set(const alignment::AxisFits& fits, CoefficientKind kind,
                                const std::string& imu_serial, const std::string& step_name);

@@ -252,9 +252,7 @@ void CampaignRunner::detach() {
 }
 
 alignment::AccelCompensation CampaignRunner::coefficients() const {
-  const std::string& serial = bench_.config().imu.serial;
-  return to_compensation(store_.latest_coefficients(serial, CoefficientKind::temperature),
-                         store_.latest_coefficients(serial, CoefficientKind::slope));
+  return latest_compensation(store_, bench_.config().imu.serial);
 }
 
 fs::path CampaignRunner::recording(std::size_t step, std::size_t unit) const {

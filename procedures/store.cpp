@@ -1257,6 +1257,12 @@ std::vector<MonitorRecord> Store::monitor(std::int64_t campaign_id) const {
   return out;
 }
 
+alignment::AccelCompensation latest_compensation(const Store& store,
+                                                 const std::string& imu_serial) {
+  return to_compensation(store.latest_coefficients(imu_serial, CoefficientKind::temperature),
+                         store.latest_coefficients(imu_serial, CoefficientKind::slope));
+}
+
 void export_coefficients(const std::vector<CoefficientSet>& sets, const fs::path& file) {
   const std::optional<FileType> type = file_type(file);
   if (!type) {

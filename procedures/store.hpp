@@ -140,6 +140,10 @@ class Store {
   sqlite3* db_ = nullptr;
 };
 
+/// The compensation the latest stored sets of an IMU make (to_compensation of each kind's
+/// latest_coefficients): what a campaign applies, and what its report shows it with.
+alignment::AccelCompensation latest_compensation(const Store& store, const std::string& imu_serial);
+
 /// Writes coefficient sets to a file: YAML for .yaml/.yml, JSON for .json (docs/store.md).
 /// Written to a temporary file, fsync'd and renamed. \throws std::runtime_error on I/O errors
 /// or another extension, std::invalid_argument for a set that add_coefficients() refuses.

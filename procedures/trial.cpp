@@ -28,6 +28,8 @@ std::string missing_coefficients(CompensationSet set,
   return {};
 }
 
+}  // namespace
+
 alignment::AccelCompensation coefficients_of(CompensationSet set,
                                              const alignment::AccelCompensation& all) {
   alignment::AccelCompensation c;
@@ -35,8 +37,6 @@ alignment::AccelCompensation coefficients_of(CompensationSet set,
   if (set == CompensationSet::temperature_slope) c.slope = all.slope;
   return c;
 }
-
-}  // namespace
 
 std::size_t window_samples(double duration_s, double rate_hz) {
   return static_cast<std::size_t>(std::llround(duration_s * rate_hz)) + 1;

@@ -17,6 +17,10 @@
 /// align it once per compensation set.
 namespace procedures {
 
+/// The part of an IMU's coefficients that a compensation set applies (none, eq. 15, or both).
+alignment::AccelCompensation coefficients_of(CompensationSet set,
+                                             const alignment::AccelCompensation& all);
+
 /// Aligns one recorded window once per compensation set, each from its own copy of the raw
 /// samples. A set whose coefficients are missing gives an ERROR record naming them.
 std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> samples,

@@ -12,6 +12,7 @@
 #include <cmark-gfm.h>
 
 #include "alignment/units.hpp"
+#include "procedures/calibration.hpp"
 #include "reports/svg_plot.hpp"
 
 namespace reports {
@@ -112,11 +113,11 @@ void temperature_figure(const CampaignReport& report, std::vector<Figure>& out) 
                  svg(plot)});
 }
 
-// The index of a calibration set's step ("step NAME"), if the report names it.
+// The index of the step that fitted a calibration set, if the report names it.
 std::optional<std::size_t> step_of(const CampaignReport& report,
                                    const procedures::CoefficientSet& set) {
   for (std::size_t i = 0; i < report.step_names.size(); ++i) {
-    if (set.source == "step " + report.step_names[i]) return i;
+    if (set.source == procedures::step_source(report.step_names[i])) return i;
   }
   return std::nullopt;
 }
@@ -213,30 +214,6 @@ void cold_start_figures(const CampaignReport& report, std::vector<Figure>& out) 
   }
 }
 
-// Text as HTML character data.
-std::string escape(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 // GitHub-flavoured Markdown as HTML, by cmark-gfm with its table extension; raw HTML in the
 // text is not passed through (CMARK_OPT_DEFAULT is safe).
 std::string markdown_html(std::string_view markdown) {
@@ -303,7 +280,7 @@ std::vector<Figure> report_figures(const CampaignReport& report) {
 std::string report_html(const CampaignReport& report, std::string_view markdown,
                         const std::vector<Figure>& figures) {
   std::string html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
-  html += "<title>Campaign report: " + escape(report.campaign.name) + "</title>\n";
+  html += "<title>Campaign report: " + escape_xml(report.campaign.name) + "</title>\n";
   html += std::string("<style>") + style_sheet + "</style>\n</head>\n<body>\n";
   html += "<div class=\"wide\">\n" + markdown_html(markdown) + "</div>\n";
   html += "<h2>Figures</h2>\n";
@@ -312,7 +289,7 @@ std::string report_html(const CampaignReport& report, std::string_view markdown,
     const Figure& f = figures[i];
     html += "<figure id=\"" + f.id + "\">\n";
     html += inline_svg(f.svg);
-    html += "\n<figcaption>Figure " + std::to_string(i + 1) + ". " + escape(f.caption) +
+    html += "\n<figcaption>Figure " + std::to_string(i + 1) + ". " + escape_xml(f.caption) +
             "</figcaption>\n</figure>\n";
   }
   html += "</body>\n</html>\n";

@@ -16,6 +16,8 @@
 #include "alignment/units.hpp"
 #include "devices/atomic_file.hpp"
 #include "devices/can/imu_log.hpp"
+#include "procedures/calibration.hpp"
+#include "procedures/trial.hpp"
 #include "reports/figures.hpp"
 
 namespace reports {
@@ -131,12 +133,13 @@ void append_step_series(std::vector<SeriesReport>& out, const procedures::StepRe
 // ---------------------------------------------------------------------------------------------
 // Calibration spreads and cold-start traces.
 
-// The spread of the points of the step that fitted `set` ("step NAME", Calibration's source).
+// The spread of the points of the step that fitted `set` (procedures::step_source).
 std::optional<CalibrationSpread> calibration_spread(
     const procedures::Store& store, std::int64_t campaign_id,
     const std::vector<procedures::StepRecord>& steps, const procedures::CoefficientSet& set) {
-  const auto step = std::find_if(steps.begin(), steps.end(),
-                                 [&](const auto& s) { return set.source == "step " + s.name; });
+  const auto step = std::find_if(steps.begin(), steps.end(), [&](const auto& s) {
+    return set.source == procedures::step_source(s.name);
+  });
   if (step == steps.end() || set.axes.size() != 3) return std::nullopt;
   const auto points = store.calibration_points(campaign_id, step->index);
   CalibrationSpread spread;
@@ -160,15 +163,6 @@ std::optional<CalibrationSpread> calibration_spread(
   }
   spread.points = points.size();
   return spread;
-}
-
-// The part of the stored compensation that a set applies.
-alignment::AccelCompensation compensation_of(CompensationSet set,
-                                             const alignment::AccelCompensation& stored) {
-  alignment::AccelCompensation c;
-  if (set != CompensationSet::none) c.temperature = stored.temperature;
-  if (set == CompensationSet::temperature_slope) c.slope = stored.slope;
-  return c;
 }
 
 // One-second means of the specific force less the first second's mean, per axis.
@@ -201,17 +195,14 @@ std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& s
     // A step's series come together, one per set: its last set is the most compensated.
     const bool last_of_step = i + 1 == series.size() || series[i + 1].name != s.name;
     if (s.start != procedures::Start::cold || !last_of_step) continue;
-    const alignment::AccelCompensation c = compensation_of(s.compensation, stored);
+    const alignment::AccelCompensation c = procedures::coefficients_of(s.compensation, stored);
     for (const TrialRow& row : s.trials) {
       if (row.outcome != Outcome::pass) continue;
       const auto trial = std::find_if(trials.begin(), trials.end(), [&](const auto& t) {
         return t.step_name == s.name && t.trial_index == row.trial_index;
       });
       if (trial == trials.end() || trial->recording.empty()) continue;
-      std::vector<alignment::ImuSample> samples =
-          devices::can::read_imu_log(sources.dir / "recordings" / trial->recording,
-                                     sources.imu->framing, sources.imu->rate_hz)
-              .samples;
+      std::vector<alignment::ImuSample> samples = trial_samples(sources, *trial);
       ColdStartTrace trace;
       trace.series = s.name;
       trace.trial_index = row.trial_index;
@@ -812,13 +803,21 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
   report.events = store.events(campaign_id);
   report.monitor = store.monitor(campaign_id);
   if (!sources.dir.empty() && sources.imu != nullptr) {
-    const alignment::AccelCompensation stored = procedures::to_compensation(
-        store.latest_coefficients(report.campaign.imu_serial,
-                                  procedures::CoefficientKind::temperature),
-        store.latest_coefficients(report.campaign.imu_serial, procedures::CoefficientKind::slope));
-    report.cold_starts = cold_start_traces(report.series, trials, sources, stored);
+    report.cold_starts =
+        cold_start_traces(report.series, trials, sources,
+                          procedures::latest_compensation(store, report.campaign.imu_serial));
   }
   return report;
+}
+
+std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
+                                                const procedures::TrialRecord& trial) {
+  if (sources.dir.empty() || sources.imu == nullptr) {
+    throw std::invalid_argument("trial_samples: needs the campaign's directory and IMU");
+  }
+  return devices::can::read_imu_log(sources.dir / "recordings" / trial.recording,
+                                    sources.imu->framing, sources.imu->rate_hz)
+      .samples;
 }
 
 procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg) {

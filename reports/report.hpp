@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "alignment/imu_sample.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
@@ -115,6 +116,12 @@ struct ReportSources {
 /// name, start and compensation list (matched by step name). Without it (or for a step it does
 /// not hold) the table is the step's name and the rest comes from the stored trials, so a step
 /// with no stored trial yet is left out.
+/// The samples of a trial's recording: sources.dir/recordings/ its `recording`, decoded as
+/// sources.imu frames it. \throws std::invalid_argument without sources.dir and sources.imu;
+/// devices::InputError naming a recording that cannot be read.
+std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
+                                                const procedures::TrialRecord& trial);
+
 /// Cold-start traces come from the recordings of the PASS cold trials of each cold series, with
 /// the compensation of the series' last compensation set (the stored coefficients the campaign
 /// used: the latest of its IMU).

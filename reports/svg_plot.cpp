@@ -56,8 +56,9 @@ bool plottable(double v) {
 // ---------------------------------------------------------------------------------------------
 // Text.
 
-// `text` escaped for XML content and attribute values.
-std::string escape(std::string_view text) {
+}  // namespace
+
+std::string escape_xml(std::string_view text) {
   std::string out;
   out.reserve(text.size());
   for (const char c : text) {
@@ -86,6 +87,8 @@ std::string escape(std::string_view text) {
   }
   return out;
 }
+
+namespace {
 
 // A coordinate [px] with at most 2 decimals, trailing zeros dropped, never "-0".
 std::string num(double v) {
@@ -245,7 +248,7 @@ void write_legend(std::string& out, const std::vector<PlotSeries>& series) {
              std::string(palette[i % palette.size()]) + "\"/>\n";
     }
     out += "<text x=\"" + num(x + legend_sample + 8.0) + "\" y=\"" + num(y + 4.0) + "\">" +
-           escape(series[i].label) + "</text>\n";
+           escape_xml(series[i].label) + "</text>\n";
   }
   out += "</g>\n";
 }
@@ -326,12 +329,12 @@ std::string svg(const Plot& plot) {
          num(area_right - area_left) + "\" height=\"" + num(area_bottom - area_top) +
          "\" fill=\"none\" stroke=\"#000\" stroke-width=\"1.5\"/>\n";
   out += "<text class=\"title\" x=\"" + num(centre_x) + "\" y=\"24\" font-size=\"16\"" +
-         " font-weight=\"bold\" text-anchor=\"middle\">" + escape(plot.title) + "</text>\n";
+         " font-weight=\"bold\" text-anchor=\"middle\">" + escape_xml(plot.title) + "</text>\n";
   out += "<text class=\"x-label\" x=\"" + num(centre_x) + "\" y=\"" + num(height - 14.0) +
-         "\" font-size=\"13\" text-anchor=\"middle\">" + escape(plot.x_label) + "</text>\n";
+         "\" font-size=\"13\" text-anchor=\"middle\">" + escape_xml(plot.x_label) + "</text>\n";
   // Rotated a quarter turn counter-clockwise about the origin: x is then minus the height.
   out += "<text class=\"y-label\" transform=\"rotate(-90)\" x=\"" + num(-centre_y) +
-         "\" y=\"20\" font-size=\"13\" text-anchor=\"middle\">" + escape(plot.y_label) +
+         "\" y=\"20\" font-size=\"13\" text-anchor=\"middle\">" + escape_xml(plot.y_label) +
          "</text>\n";
   out += "</svg>\n";
   return out;

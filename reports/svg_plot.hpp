@@ -1,6 +1,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 /// Charts for the campaign reports, as standalone SVG documents.
@@ -24,6 +25,11 @@ struct Plot {
   std::string y_label;
   std::vector<PlotSeries> series;
 };
+
+/// `text` escaped for XML (and HTML) content and attribute values: &, <, >, " and ' as
+/// entities; the C0 control characters XML 1.0 cannot hold (all but tab, newline and carriage
+/// return) dropped.
+std::string escape_xml(std::string_view text);
 
 /// A standalone, well-formed SVG 1.1 document (with xmlns, width/height and a viewBox, so it
 /// scales when embedded inline in HTML) of `plot`, 880 x 400 px: a frame, "nice" ticks

@@ -110,9 +110,8 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   // The calibrations: eq. 15 + 16 must take the warm-up drift of a cold start out to the level
   // the paper reports, about 1e-5 g over the 5-minute alignment, at every chamber temperature
   // the slope calibration visited. The raw warm-up is 1e-4 to 2e-4 g there.
-  const alignment::AccelCompensation compensation = procedures::to_compensation(
-      store.latest_coefficients("SIM-0001", procedures::CoefficientKind::temperature),
-      store.latest_coefficients("SIM-0001", procedures::CoefficientKind::slope));
+  const alignment::AccelCompensation compensation =
+      procedures::latest_compensation(store, "SIM-0001");
   ASSERT_TRUE(compensation.temperature && compensation.slope);
   for (const double ambient : {0.0, 20.0, 40.0}) {
     const auto [drift, raw] = warm_up_drift(compensation, ambient, site);
