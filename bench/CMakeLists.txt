@@ -1,8 +1,10 @@
-# The command-line tool `bench` (later also the daemon `benchd`): the composition root. Its
-# commands are a library too, so that tests run a campaign on the same assembled bench.
+# The command-line tool `bench` and the daemon `benchd`: the composition root. Their parts are
+# libraries too, so that tests run a campaign on the same assembled bench.
+find_package(spdlog REQUIRED)
 add_library(bench_cli STATIC align_command.cpp bench_devices.cpp coefficients_command.cpp
-                             devsim_command.cpp
-                             recordings.cpp report_command.cpp run_command.cpp sim_imu_command.cpp)
+                             daemon_commands.cpp devsim_command.cpp
+                             recordings.cpp report_command.cpp run_command.cpp sim_imu_command.cpp
+                             daemon/api_client.cpp)
 add_library(bench::cli ALIAS bench_cli)
 target_include_directories(bench_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_cli PUBLIC bench::alignment bench::devices bench::procedures
@@ -11,3 +13,12 @@ target_link_libraries(bench_cli PUBLIC bench::alignment bench::devices bench::pr
 
 add_executable(bench main.cpp)
 target_link_libraries(bench PRIVATE bench::cli bench_options)
+
+# benchd: the daemon's services (docs/daemon.md).
+add_library(bench_daemon STATIC daemon/api_server.cpp daemon/campaign_worker.cpp
+                                daemon/control_api.cpp daemon/daemon_config.cpp
+                                daemon/daemon_log.cpp daemon/notifier.cpp)
+target_link_libraries(bench_daemon PUBLIC bench::cli spdlog::spdlog PRIVATE bench_options)
+
+add_executable(benchd daemon/benchd_main.cpp)
+target_link_libraries(benchd PRIVATE bench_daemon bench_options)

@@ -53,8 +53,12 @@ BenchDevices::BenchDevices(const devices::config::BenchConfig& config, double ti
     clock = &simulation_->clock();
     link = &simulation_->imu_link();
   } else {
-    steady_ = std::make_unique<devices::SteadyClock>();
-    clock = steady_.get();
+    if (time_scale > 0.0) {
+      real_clock_ = std::make_unique<devices::ScaledClock>(time_scale);
+    } else {
+      real_clock_ = std::make_unique<devices::SteadyClock>();
+    }
+    clock = real_clock_.get();
     link_ = open_link(io_, config.imu);
     link = link_.get();
     io_thread_ = std::thread([this] { io_.run(); });

@@ -25,7 +25,8 @@ namespace bench {
 class BenchDevices {
  public:
   /// \param time_scale  simulated benches: at most this many simulated seconds per real second
-  ///                    (0: as fast as the bench keeps up); ignored on hardware
+  ///                    (0: as fast as the bench keeps up); otherwise a bench served by
+  ///                    `bench devsim --time-scale K` runs on a clock K times real time (0: real)
   /// \throws std::system_error when a link cannot be opened
   BenchDevices(const devices::config::BenchConfig& config, double time_scale);
   ~BenchDevices();
@@ -39,7 +40,7 @@ class BenchDevices {
  private:
   std::unique_ptr<devices::sim::SimulatedBench> simulation_;
   devices::config::BenchConfig config_;  // the drivers keep references to its profiles
-  std::unique_ptr<devices::SteadyClock> steady_;
+  std::unique_ptr<devices::Clock> real_clock_;  // SteadyClock, or ScaledClock for bench devsim
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> guard_;
   std::unique_ptr<devices::can::Transport> link_;

@@ -3,7 +3,9 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -27,6 +29,7 @@ struct DevsimOptions {
   std::uint16_t imu_port = 0;
   double imu_rate_hz = 200.0;
   std::uint64_t imu_seed = 1;
+  bool control = false;
 };
 
 /// One running simulator endpoint: what `bench devsim` prints, and what keeps it running.
@@ -47,15 +50,42 @@ RunningEndpoint start_modbus(const devices::config::DeviceConfig& device,
 }
 
 /// Starts the simulated IMU as a socketcand server (classic CAN framing, base id 0x100).
-RunningEndpoint start_imu(const DevsimOptions& o, const devices::config::BenchConfig& config,
-                          const devices::sim::ImuEnvironment& senses, devices::Clock& clock) {
+std::shared_ptr<devices::sim::SimulatedImuServer> start_imu(
+    const DevsimOptions& o, const devices::config::BenchConfig& config,
+    const devices::sim::ImuEnvironment& senses, devices::Clock& clock) {
   devices::sim::ImuServerOptions options;
   options.port = o.imu_port;
   options.rate_hz = o.imu_rate_hz;
   options.seed = o.imu_seed;
-  auto server = std::make_shared<devices::sim::SimulatedImuServer>(
+  return std::make_shared<devices::sim::SimulatedImuServer>(
       senses, alignment::Site{config.latitude_rad, config.height_m}, clock, options);
-  return {"imu", "socketcand", server->address(), server};
+}
+
+/// One `--control` line: "imu-drop P" (a frame of each sample lost with probability P),
+/// "imu-silent S" (no frames for S simulated seconds) or "imu-clear". \return what it did, or
+/// an error text.
+std::string control(devices::sim::SimulatedImuServer& imu, const std::string& line) {
+  std::istringstream in(line);
+  std::string command;
+  in >> command;
+  double value = 0.0;
+  const bool has_value = static_cast<bool>(in >> value);
+  if (command == "imu-drop" && has_value && value >= 0.0 && value <= 1.0) {
+    devices::sim::FrameFaultRates rates;
+    rates.drop = value;
+    imu.set_fault_rates(rates);
+    return "ok imu-drop " + std::to_string(value);
+  }
+  if (command == "imu-silent" && has_value && value >= 0.0) {
+    imu.go_silent(value);
+    return "ok imu-silent " + std::to_string(value);
+  }
+  if (command == "imu-clear") {
+    imu.set_fault_rates({});
+    imu.go_silent(0.0);
+    return "ok imu-clear";
+  }
+  return "error: '" + line + "' is not imu-drop P (0..1), imu-silent SECONDS or imu-clear";
 }
 
 void print(const RunningEndpoint& e, bool json) {
@@ -89,9 +119,19 @@ void run_devsim(const DevsimOptions& o) {
   if (config.turntable) endpoints.push_back(start_modbus(*config.turntable, world, clock));
   if (config.chamber) endpoints.push_back(start_modbus(*config.chamber, world, clock));
   if (config.power) endpoints.push_back(start_modbus(config.power->device, world, clock));
-  endpoints.push_back(start_imu(o, config, senses, clock));
+  const std::shared_ptr<devices::sim::SimulatedImuServer> imu = start_imu(o, config, senses, clock);
+  endpoints.push_back({"imu", "socketcand", imu->address(), imu});
   for (const RunningEndpoint& e : endpoints)
     print(e, o.json);
+  if (o.control) {
+    // Fault commands on standard input; the thread ends with the process (it may be blocked in
+    // a read when the stop signal comes).
+    std::thread([imu] {
+      std::string line;
+      while (std::getline(std::cin, line))
+        std::cout << control(*imu, line) << std::endl;
+    }).detach();
+  }
 
   int signal = 0;
   sigwait(&stop_signals, &signal);
@@ -122,6 +162,10 @@ void add_devsim_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--imu-seed", options->imu_seed, "Random seed of the simulated IMU")
       ->capture_default_str();
+  cmd->add_flag("--control", options->control,
+                "Read IMU fault commands on standard input, one per line: imu-drop P, "
+                "imu-silent SECONDS, imu-clear (Modbus faults go through the simulators' "
+                "registers 65280-65285)");
   cmd->callback([options] { run_devsim(*options); });
 }
 

@@ -6,10 +6,8 @@
 #include <ctime>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -45,14 +43,6 @@ std::atomic<procedures::CampaignRunner*> running{nullptr};
 
 extern "C" void on_stop_signal(int /*signal*/) {
   if (procedures::CampaignRunner* r = running.load()) r->request_stop();
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 std::string clock_text(double seconds) {
@@ -166,7 +156,7 @@ void run(const RunOptions& o) {
   procedures::Store store(out / "bench.sqlite");
   BenchDevices devices(bench, o.time_scale);
   ProgressPrinter printer(o.json);
-  procedures::CampaignRunner runner(devices.bench(), store, campaign, read_text(o.campaign), out,
+  procedures::CampaignRunner runner(devices.bench(), store, campaign, procedures::campaign_text(o.campaign), out,
                                     [&printer](const procedures::Progress& p) { printer(p); });
   running = &runner;
   std::signal(SIGINT, on_stop_signal);

@@ -66,6 +66,40 @@ void Bench::safe_stop() noexcept {
   if (power_ != nullptr) power_->safe_stop();
 }
 
+std::size_t Bench::probe() {
+  start();
+  if (turntable_ != nullptr) {
+    turntable_state_ = turntable_->read();
+    for (const devices::AxisState& axis : turntable_state_->axes) {
+      if (axis.fault) {
+        throw devices::DeviceError(devices::StatusErrc::device_fault, "turntable",
+                                   "turntable: an axis reports a fault");
+      }
+    }
+  }
+  if (chamber_ != nullptr) {
+    chamber_state_ = chamber_->read();
+    chamber_read_s_ = now_s();
+  }
+  if (power_ != nullptr) power_->read();
+  buffer_.clear();
+  return imu_.take(buffer_);
+}
+
+BenchReadings Bench::readings() const {
+  BenchReadings r;
+  r.turntable = turntable_state_;
+  r.chamber = chamber_state_;
+  if (turntable_ != nullptr) r.turntable_lifecycle = turntable_->lifecycle();
+  if (chamber_ != nullptr) r.chamber_lifecycle = chamber_->lifecycle();
+  if (power_ != nullptr) r.power_lifecycle = power_->lifecycle();
+  r.imu_powered = imu_on_;
+  r.imu_temp_c = last_temp_c_;
+  r.imu = imu_.stats();
+  r.bench_time_s = now_s();
+  return r;
+}
+
 void Bench::set_sink(SampleSink sink) {
   sink_ = std::move(sink);
 }
@@ -88,6 +122,7 @@ void Bench::pump() {
       awaiting_first_sample_ = false;
     }
     delivered_ += buffer_.size();
+    last_temp_c_ = buffer_.back().temp_c;
     if (sink_) sink_(buffer_);
   }
   if (turntable_ != nullptr && turntable_->lifecycle() == devices::Lifecycle::active) {

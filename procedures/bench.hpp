@@ -25,6 +25,19 @@
 
 namespace procedures {
 
+/// What the bench last read of its devices, without asking them again (a status display).
+struct BenchReadings {
+  std::optional<devices::TurntableState> turntable;
+  std::optional<devices::ChamberState> chamber;
+  std::optional<devices::Lifecycle> turntable_lifecycle;  ///< empty: no such device
+  std::optional<devices::Lifecycle> chamber_lifecycle;
+  std::optional<devices::Lifecycle> power_lifecycle;
+  bool imu_powered = false;
+  double imu_temp_c = std::numeric_limits<double>::quiet_NaN();  ///< of the last sample
+  devices::ImuStreamStats imu;
+  double bench_time_s = 0.0;
+};
+
 /// The devices a campaign runs on, and the operations its steps are made of.
 ///
 /// Every wait keeps the bench alive: every 0.5 s of bench time it drains the IMU into the current
@@ -53,6 +66,12 @@ class Bench {
   void start();
   /// Makes every device safe and leaves it connected; never throws.
   void safe_stop() noexcept;
+  /// Connects and reads every device now, and drains the IMU: how a suspended campaign sees
+  /// whether its fault has cleared. Returns the IMU samples drained (dropped).
+  /// \throws devices::DeviceError when a device does not answer or reports a fault.
+  std::size_t probe();
+  /// The last readings (no device is asked; call from the bench's thread).
+  BenchReadings readings() const;
 
   /// Where the IMU's samples go from now on (empty: drained and dropped).
   void set_sink(SampleSink sink);
@@ -111,6 +130,7 @@ class Bench {
   double log_dv_sum_[3] = {0.0, 0.0, 0.0};
   std::uint64_t log_samples_ = 0;
   std::vector<alignment::ImuSample> buffer_;
+  double last_temp_c_ = std::numeric_limits<double>::quiet_NaN();
   std::size_t delivered_ = 0;  // samples given to the sink since the last collect()
   bool imu_on_ = false;
   double power_on_temp_c_ = std::numeric_limits<double>::quiet_NaN();

@@ -4,14 +4,17 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <initializer_list>
 #include <map>
 #include <numbers>
+#include <sstream>
 #include <string_view>
 #include <system_error>
 #include <utility>
 
 #include "devices/config/yaml_node.hpp"
+#include "devices/input_error.hpp"
 #include "devices/limits.hpp"
 
 // The file format is docs/campaigns.md; every fault names the file, line and key through
@@ -510,6 +513,14 @@ class Reader {
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench) {
   return Reader(bench).campaign(file);
+}
+
+std::string campaign_text(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 }  // namespace procedures

@@ -136,4 +136,8 @@ struct Campaign {
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench);
 
+/// A campaign file's text, as a run stores it (a later run of the same text resumes it).
+/// \throws devices::InputError when the file cannot be read.
+std::string campaign_text(const std::filesystem::path& file);
+
 }  // namespace procedures

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "devices/input_error.hpp"
+#include "devices/status.hpp"
 #include "procedures/trial.hpp"
 
 namespace procedures {
@@ -21,7 +22,67 @@ constexpr std::size_t max_attempts = 3;
 // The progress display is refreshed at most this often (real time).
 constexpr auto progress_period = std::chrono::milliseconds(500);
 
+// A paused bench is probed this often (real time): the turntable's watchdog is fed and the
+// IMU's queue drained.
+constexpr auto pause_probe_period = std::chrono::milliseconds(200);
+
+// The operator's pause, thrown from the bench's monitor to leave the wait it is in. Not a
+// std::exception: nothing between the monitor and the runner may take it for a fault.
+struct PauseRequest {};
+
+// A recording kept after its unit was interrupted: NAME.interrupted.log.
+fs::path interrupted_name(const fs::path& file) {
+  return file.parent_path() / (file.stem().string() + ".interrupted.log");
+}
+
 }  // namespace
+
+const char* to_string(RunState state) noexcept {
+  switch (state) {
+    case RunState::running:
+      return "running";
+    case RunState::paused:
+      return "paused";
+    case RunState::suspended:
+      return "suspended";
+  }
+  return "?";
+}
+
+void RunControl::pause() {
+  const std::lock_guard lock(mutex_);
+  pause_ = true;
+  changed_.notify_all();
+}
+
+void RunControl::resume() {
+  const std::lock_guard lock(mutex_);
+  pause_ = false;
+  changed_.notify_all();
+}
+
+void RunControl::abort() {
+  const std::lock_guard lock(mutex_);
+  abort_ = true;
+  changed_.notify_all();
+}
+
+bool RunControl::pause_requested() const {
+  const std::lock_guard lock(mutex_);
+  return pause_;
+}
+
+bool RunControl::abort_requested() const {
+  const std::lock_guard lock(mutex_);
+  return abort_;
+}
+
+void RunControl::wait(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  const bool pause = pause_;
+  const bool abort = abort_;
+  changed_.wait_for(lock, timeout, [&] { return pause_ != pause || abort_ != abort; });
+}
 
 CampaignRunner::CampaignRunner(Bench& bench, Store& store, Campaign campaign, std::string text,
                                fs::path dir, ProgressFn progress)
@@ -67,6 +128,13 @@ std::int64_t CampaignRunner::open_campaign() {
     for (const StepRecord& r : stored)
       units_done_ += r.done_trials;
     event("campaign", "resumed: " + std::to_string(units_done_) + " trials and records were done");
+    // After a crash the unit that was running left its recording half-written.
+    for (const StepRecord& r : stored) {
+      if (!r.done) {
+        mark_interrupted(r.index);
+        break;
+      }
+    }
     return id_;
   }
 
@@ -113,6 +181,8 @@ std::int64_t CampaignRunner::run() {
   plan_ = make_plan(campaign_, bench_.config());
   bench_.set_monitor([this] {
     if (stop_) throw Interrupted();
+    check_abort();
+    if (control_ != nullptr && control_->pause_requested()) throw PauseRequest{};
     report_progress(false);
   });
   bench_.set_log([this](const MonitorRecord& record) {
@@ -120,41 +190,185 @@ std::int64_t CampaignRunner::run() {
     log_.back().step_index = step_;
     if (log_.size() >= log_batch) flush_log();
   });
+  const auto wall_s = [this] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  };
   try {
-    bench_.start();
     const std::vector<StepRecord> stored = store_.steps(id_);
     for (step_ = 0; step_ < campaign_.steps.size(); ++step_) {
       if (stored[step_].done) continue;
       report_progress(true);
       event("step", "started " + step_name(campaign_.steps[step_]));
-      run_step(step_);
+      run_step_held(step_);
       store_.finish_step(id_, step_);
       event("step", "finished " + step_name(campaign_.steps[step_]));
     }
+  } catch (const Aborted& e) {
+    detach();
+    bench_.safe_stop();
+    mark_interrupted(step_);
+    event("campaign", e.what());
+    store_.finish_campaign(id_, CampaignState::aborted, e.what(), bench_.now_s() - bench_start_s_,
+                           wall_s());
+    throw;
   } catch (const Interrupted& e) {
     detach();
     bench_.safe_stop();
+    mark_interrupted(step_);
     event("campaign", e.what());
     throw;
   } catch (const std::exception& e) {
     detach();
     bench_.safe_stop();
+    mark_interrupted(step_);
     event("fault", e.what());
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
     store_.finish_campaign(id_, CampaignState::error, e.what(), bench_.now_s() - bench_start_s_,
-                           wall);
+                           wall_s());
     throw;
   }
   detach();
   bench_.safe_stop();
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
   step_ = campaign_.steps.size();
   report_progress(true);
   event("campaign", "complete");
-  store_.finish_campaign(id_, CampaignState::complete, "", bench_.now_s() - bench_start_s_, wall);
+  store_.finish_campaign(id_, CampaignState::complete, "", bench_.now_s() - bench_start_s_,
+                         wall_s());
   return id_;
+}
+
+void CampaignRunner::run_step_held(std::size_t index) {
+  for (;;) {
+    try {
+      bench_.start();
+      run_step(index);
+      return;
+    } catch (const PauseRequest&) {
+      hold_paused(index);
+    } catch (const devices::DeviceError& e) {
+      if (!policy_.enabled) throw;
+      suspend(index, e.what());
+    } catch (const ImuStreamError& e) {
+      if (!policy_.enabled) throw;
+      suspend(index, e.what());
+    }
+  }
+}
+
+std::string CampaignRunner::unit_name(std::size_t index) const {
+  const StepRecord step = store_.steps(id_).at(index);
+  std::string name = step.name;
+  if (step.total_trials > 0) {
+    name += (step.kind == "series" || step.kind == "align" ? " trial " : " record ") +
+            std::to_string(step.done_trials + 1) + " of " + std::to_string(step.total_trials);
+  }
+  return name;
+}
+
+void CampaignRunner::hold_paused(std::size_t index) {
+  bench_.set_sink({});
+  bench_.safe_stop();
+  mark_interrupted(index);
+  state_ = RunState::paused;
+  suspension_ = "paused by the operator";
+  event("pause", "paused by the operator, the bench made safe: " + unit_name(index) +
+                     " will be repeated");
+  while (control_->pause_requested()) {
+    check_abort();
+    if (stop_) throw Interrupted();
+    try {
+      bench_.probe();
+    } catch (const devices::DeviceError&) {
+      // A fault while paused is met on resuming: the step's start suspends on it.
+    }
+    report_progress(false);
+    control_->wait(pause_probe_period);
+  }
+  state_ = RunState::running;
+  suspension_.clear();
+  event("resume", "resumed by the operator: repeating " + unit_name(index));
+}
+
+void CampaignRunner::suspend(std::size_t index, const std::string& cause) {
+  ++suspensions_;
+  bench_.set_sink({});
+  bench_.safe_stop();
+  mark_interrupted(index);
+  event("trial", "ERROR: " + unit_name(index) + " interrupted: " + cause);
+  if (suspensions_ > policy_.max_suspensions) {
+    throw std::runtime_error("gave up after " + std::to_string(policy_.max_suspensions) +
+                             " suspensions; the last: " + cause);
+  }
+  state_ = RunState::suspended;
+  suspension_ = cause;
+  event("suspend", "the bench made safe (turntable stopped, chamber to its safe set point); "
+                   "suspended until the fault has been clear for " +
+                       format_duration(policy_.clear_s));
+  const double start = bench_.now_s();
+  double clear_since = std::numeric_limits<double>::quiet_NaN();
+  std::string last = cause;
+  for (;;) {
+    check_abort();
+    if (stop_) throw Interrupted();
+    if (bench_.now_s() - start > policy_.max_suspended_s) {
+      throw std::runtime_error("suspended for more than " +
+                               format_duration(policy_.max_suspended_s) + ": " + last);
+    }
+    bool clear = true;
+    try {
+      if (bench_.probe() == 0 && bench_.imu_powered()) {
+        clear = false;
+        last = "the IMU sends no samples";
+      }
+    } catch (const devices::DeviceError& e) {
+      clear = false;
+      last = e.what();
+    }
+    const double now = bench_.now_s();
+    if (!clear) {
+      clear_since = std::numeric_limits<double>::quiet_NaN();
+      suspension_ = last;
+    } else if (std::isnan(clear_since)) {
+      clear_since = now;
+    } else if (now - clear_since >= policy_.clear_s) {
+      break;
+    }
+    report_progress(false);
+    bench_.clock().sleep_for(std::chrono::duration_cast<devices::Clock::duration>(
+        std::chrono::duration<double>(policy_.probe_s)));
+  }
+  state_ = RunState::running;
+  suspension_.clear();
+  event("resume", "the fault has been clear for " + format_duration(policy_.clear_s) + " after " +
+                      format_duration(bench_.now_s() - start) + " suspended: repeating " +
+                      unit_name(index));
+}
+
+void CampaignRunner::check_abort() const {
+  if (control_ != nullptr && control_->abort_requested()) throw Aborted();
+}
+
+void CampaignRunner::mark_interrupted(std::size_t index) {
+  if (id_ == 0 || index >= campaign_.steps.size()) return;
+  const std::size_t unit = store_.steps(id_).at(index).done_trials;
+  // The unit's last attempt that has a recording not yet marked.
+  fs::path last;
+  for (std::size_t attempt = 1;; ++attempt) {
+    const fs::path file = recording_name(index, unit, attempt);
+    if (fs::exists(file)) {
+      last = file;
+    } else if (!fs::exists(interrupted_name(file))) {
+      break;
+    }
+  }
+  if (last.empty()) return;
+  std::error_code ec;
+  fs::rename(last, interrupted_name(last), ec);
+  event("recording", last.filename().string() +
+                         (ec ? " is incomplete (interrupted) and could not be renamed: " +
+                                   ec.message()
+                             : " is incomplete (interrupted): kept as " +
+                                   interrupted_name(last).filename().string() +
+                                   ", not a result"));
 }
 
 void CampaignRunner::run_step(std::size_t index) {
@@ -238,6 +452,7 @@ void CampaignRunner::store_trial(std::size_t index, TrialRecord trial) {
 void CampaignRunner::event(const std::string& kind, const std::string& message) {
   flush_log();
   store_.add_event(id_, bench_.now_s(), kind, message);
+  if (observer_) observer_(kind, message);
 }
 
 void CampaignRunner::flush_log() {
@@ -255,16 +470,20 @@ alignment::AccelCompensation CampaignRunner::coefficients() const {
   return latest_compensation(store_, bench_.config().imu.serial);
 }
 
+fs::path CampaignRunner::recording_name(std::size_t step, std::size_t unit,
+                                        std::size_t attempt) const {
+  char name[64];
+  std::snprintf(name, sizeof name, "-%03zu-a%zu.log", unit + 1, attempt);
+  return dir_ / "recordings" /
+         ("c" + std::to_string(id_) + "-" + step_name(campaign_.steps[step]) + name);
+}
+
 fs::path CampaignRunner::recording(std::size_t step, std::size_t unit) const {
-  const fs::path dir = dir_ / "recordings";
-  fs::create_directories(dir);
+  fs::create_directories(dir_ / "recordings");
   // A new file per attempt: the log of an interrupted or repeated attempt stays as it was.
   for (std::size_t attempt = 1;; ++attempt) {
-    char name[64];
-    std::snprintf(name, sizeof name, "-%03zu-a%zu.log", unit + 1, attempt);
-    fs::path file =
-        dir / ("c" + std::to_string(id_) + "-" + step_name(campaign_.steps[step]) + name);
-    if (!fs::exists(file)) return file;
+    fs::path file = recording_name(step, unit, attempt);
+    if (!fs::exists(file) && !fs::exists(interrupted_name(file))) return file;
   }
 }
 
@@ -283,11 +502,18 @@ void CampaignRunner::report_progress(bool force) {
   }
   p.units_done = units_done_;
   p.units_total = plan_.units;
+  p.state = state_;
+  p.suspension = suspension_;
+  p.suspensions = suspensions_;
   p.bench_s = bench_.now_s() - bench_start_s_;
   p.wall_s = std::chrono::duration<double>(now - wall_start_).count();
   // What is left: the plan's estimate of the steps not reached, and the unfinished share of
   // the current one.
   const std::vector<StepRecord> stored = store_.steps(id_);
+  if (step_ < stored.size()) {
+    p.step_units_done = stored[step_].done_trials;
+    p.step_units_total = stored[step_].total_trials;
+  }
   for (std::size_t i = step_; i < plan_.steps.size(); ++i) {
     const PlannedStep& s = plan_.steps[i];
     const double left = s.units == 0 ? 1.0

@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -19,6 +21,11 @@
 
 namespace procedures {
 
+/// What a running campaign is doing.
+enum class RunState { running, paused, suspended };
+/// "running", "paused" or "suspended".
+const char* to_string(RunState state) noexcept;
+
 /// Where a running campaign is, for a progress display.
 struct Progress {
   std::int64_t campaign_id = 0;
@@ -28,6 +35,11 @@ struct Progress {
   std::string step_kind;
   std::size_t units_done = 0;  ///< trials and calibration records committed (all steps)
   std::size_t units_total = 0;
+  std::size_t step_units_done = 0;  ///< of the current step
+  std::size_t step_units_total = 0;
+  RunState state = RunState::running;
+  std::string suspension;  ///< why it is suspended (the fault), or paused
+  std::size_t suspensions = 0;  ///< suspensions so far in this run
   double bench_s = 0.0;            ///< bench-clock time this run has spent
   double wall_s = 0.0;             ///< real time this run has spent
   double remaining_bench_s = 0.0;  ///< estimate, from the plan
@@ -40,6 +52,47 @@ struct Progress {
 class Interrupted : public std::runtime_error {
  public:
   Interrupted() : std::runtime_error("interrupted: the campaign can be resumed") {}
+};
+
+/// The operator stopped the campaign (`bench abort`): the bench was made safe and the campaign
+/// ended in state aborted.
+class Aborted : public std::runtime_error {
+ public:
+  Aborted() : std::runtime_error("aborted by the operator") {}
+};
+
+/// The operator's requests to a running campaign, from any thread (the daemon's control API).
+class RunControl {
+ public:
+  /// Asks for a pause: at its next wait the runner makes the bench safe and holds.
+  void pause();
+  /// Lets a paused campaign go on (it repeats the interrupted trial).
+  void resume();
+  /// Asks for an abort: the bench is made safe and the campaign ends aborted.
+  void abort();
+  bool pause_requested() const;
+  bool abort_requested() const;
+  /// Blocks until a request changes or `timeout` (real time) has passed.
+  void wait(std::chrono::milliseconds timeout);
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  bool pause_ = false;
+  bool abort_ = false;
+};
+
+/// How a campaign rides through a fault (bluesky's suspenders): a device that stops answering
+/// or reports a fault, or an IMU stream that stops. The runner makes the bench safe, records the
+/// interrupted trial as ERROR (its recording kept and marked), probes the devices every probe_s,
+/// and once the fault has been clear for clear_s repeats the trial (a cold start re-soaks).
+/// Disabled, a fault ends the campaign in error (bench run).
+struct SuspendPolicy {
+  bool enabled = false;
+  double clear_s = 60.0;            ///< the fault must stay clear this long (bench clock)
+  double probe_s = 5.0;             ///< how often a suspended bench probes its devices
+  std::size_t max_suspensions = 10;  ///< in one run; the next fault ends the campaign in error
+  double max_suspended_s = 4.0 * 3600.0;  ///< one suspension longer than this: error
 };
 
 /// Runs a campaign on a bench, committing every trial, calibration record and step to the
@@ -58,6 +111,15 @@ class CampaignRunner {
 
   /// Stops the run at the bench's next wait (from a signal handler's thread: atomic).
   void request_stop() noexcept { stop_ = true; }
+  /// Takes the operator's pause, resume and abort from `control` (which must outlive the run).
+  void set_control(RunControl* control) noexcept { control_ = control; }
+  /// Rides through faults by this policy instead of ending in error.
+  void set_suspend_policy(const SuspendPolicy& policy) { policy_ = policy; }
+  /// Called with every event as it is stored (a daemon's log), on the runner's thread.
+  void set_event_observer(std::function<void(const std::string& kind, const std::string& message)>
+                              observer) {
+    observer_ = std::move(observer);
+  }
 
   /// Runs the campaign, or resumes its unfinished run; returns the campaign id. A fault ends
   /// the campaign in state error (stored, with the event) and is rethrown; Interrupted leaves
@@ -72,6 +134,15 @@ class CampaignRunner {
  private:
   std::int64_t open_campaign();
   void run_step(std::size_t index);
+  // run_step() through pauses and suspensions: the step is run again (it resumes at its
+  // first unit not committed) until it ends.
+  void run_step_held(std::size_t index);
+  void hold_paused(std::size_t index);
+  void suspend(std::size_t index, const std::string& cause);
+  // The unit (trial, record) of a step that was interrupted: its last recording is renamed
+  // *.interrupted.log and an event says so.
+  void mark_interrupted(std::size_t index);
+  void check_abort() const;
   void run_series(std::size_t index, const SeriesStep& series);
   void run_align(std::size_t index, const AlignStep& step);
   CalibrationRecords calibration_records(std::size_t index);
@@ -84,6 +155,10 @@ class CampaignRunner {
   void report_progress(bool force);
   alignment::AccelCompensation coefficients() const;
   std::filesystem::path recording(std::size_t step, std::size_t unit) const;
+  std::filesystem::path recording_name(std::size_t step, std::size_t unit,
+                                       std::size_t attempt) const;
+  // "NAME trial i of n" (or record) for the step's first unit not committed.
+  std::string unit_name(std::size_t index) const;
 
   Bench& bench_;
   Store& store_;
@@ -92,6 +167,12 @@ class CampaignRunner {
   std::filesystem::path dir_;
   ProgressFn progress_;
   std::atomic<bool> stop_{false};
+  RunControl* control_ = nullptr;
+  SuspendPolicy policy_;
+  std::function<void(const std::string&, const std::string&)> observer_;
+  RunState state_ = RunState::running;
+  std::string suspension_;
+  std::size_t suspensions_ = 0;
   std::int64_t id_ = 0;
   Plan plan_;
   // Monitor records not yet committed: they go in batches of log_batch (a crash loses at most

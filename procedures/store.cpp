@@ -44,7 +44,7 @@ constexpr std::int64_t bench_application_id = 0x424E4348;
 // Tables are STRICT, so a column holds only its declared type. Doubles are in ANY columns:
 // SQLite writes an integral value of a REAL column as an integer, which turns -0.0 into 0,
 // whereas ANY keeps the 8 bytes of sqlite3_bind_double as they were bound.
-constexpr std::array<const char*, 2> migrations{R"sql(
+constexpr std::array<const char*, 3> migrations{R"sql(
 PRAGMA application_id = 1112425288;
 
 CREATE TABLE campaigns (
@@ -197,6 +197,18 @@ CREATE TABLE monitor (
   inner_deg ANY
 ) STRICT;
 CREATE INDEX monitor_by_campaign ON monitor (campaign_id, bench_time_s);
+)sql",
+                                                R"sql(
+CREATE TABLE queue (
+  id INTEGER PRIMARY KEY,
+  file TEXT NOT NULL,
+  text TEXT NOT NULL,
+  name TEXT NOT NULL,
+  submitted_utc TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('queued', 'running', 'finished')),
+  campaign_id INTEGER REFERENCES campaigns (id),
+  message TEXT NOT NULL
+) STRICT;
 )sql"};
 
 // ---------------------------------------------------------------------------------------------
@@ -1294,6 +1306,76 @@ std::vector<CoefficientSet> import_coefficients(const fs::path& file) {
     set.campaign_id = 0;
   }
   return sets;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The daemon's queue
+
+const char* to_string(QueueState state) noexcept {
+  switch (state) {
+    case QueueState::queued:
+      return "queued";
+    case QueueState::running:
+      return "running";
+    case QueueState::finished:
+      return "finished";
+  }
+  return "?";
+}
+
+std::int64_t Store::enqueue(const std::string& file, const std::string& text,
+                            const std::string& name) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement insert(db_, file_,
+                   "INSERT INTO queue (file, text, name, submitted_utc, state, message) "
+                   "VALUES (?1, ?2, ?3, ?4, ?5, '')");
+  insert.bind(file, text, name, utc_now(), to_string(QueueState::queued)).run();
+  const std::int64_t id = sqlite3_last_insert_rowid(db_);
+  transaction.commit();
+  return id;
+}
+
+std::vector<QueueEntry> Store::queue() const {
+  Statement select(db_, file_,
+                   "SELECT id, file, text, name, submitted_utc, state, campaign_id, message "
+                   "FROM queue ORDER BY id");
+  std::vector<QueueEntry> out;
+  while (select.next()) {
+    Row row(select);
+    QueueEntry e;
+    e.id = row.integer<std::int64_t>();
+    e.file = row.text();
+    e.text = row.text();
+    e.name = row.text();
+    e.submitted_utc = row.text();
+    const std::string state = row.text();
+    e.state = state == "queued"    ? QueueState::queued
+              : state == "running" ? QueueState::running
+                                   : QueueState::finished;
+    if (row.is_null()) {
+      row.skip();
+    } else {
+      e.campaign_id = row.integer<std::int64_t>();
+    }
+    e.message = row.text();
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+void Store::set_queue_state(std::int64_t id, QueueState state, std::int64_t campaign_id,
+                            const std::string& message) {
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  Statement update(db_, file_,
+                   "UPDATE queue SET state = ?2, campaign_id = ?3, message = ?4 WHERE id = ?1");
+  update
+      .bind(id, to_string(state),
+            campaign_id == 0 ? std::nullopt : std::optional<std::int64_t>(campaign_id), message)
+      .run();
+  if (sqlite3_changes(db_) == 0) {
+    throw std::runtime_error(file_.string() + ": no queue entry " + std::to_string(id));
+  }
+  transaction.commit();
 }
 
 }  // namespace procedures

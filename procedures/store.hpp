@@ -66,6 +66,23 @@ struct CalibrationPoint {
   std::uint64_t samples = 0;
 };
 
+/// Where a campaign submitted to the daemon is.
+enum class QueueState { queued, running, finished };
+/// "queued", "running" or "finished".
+const char* to_string(QueueState state) noexcept;
+
+/// A campaign submitted to the daemon (benchd), in submission order.
+struct QueueEntry {
+  std::int64_t id = 0;
+  std::string file;  ///< the campaign file (absolute)
+  std::string text;  ///< its text when submitted: a file changed since is refused
+  std::string name;  ///< the campaign's name
+  std::string submitted_utc;
+  QueueState state = QueueState::queued;
+  std::int64_t campaign_id = 0;  ///< its campaign once it started (0 before)
+  std::string message;           ///< why it did not start, when it did not
+};
+
 /// The bench store. Not thread-safe: one owner (the runner).
 class Store {
  public:
@@ -134,6 +151,14 @@ class Store {
   void add_monitor(std::int64_t campaign_id, std::span<const MonitorRecord> records);
   /// A campaign's monitor log, in the order it was written.
   std::vector<MonitorRecord> monitor(std::int64_t campaign_id) const;
+
+  /// Appends a campaign to the daemon's queue (state queued); returns its entry's id.
+  std::int64_t enqueue(const std::string& file, const std::string& text, const std::string& name);
+  /// The queue, oldest first, finished entries included.
+  std::vector<QueueEntry> queue() const;
+  /// Moves a queue entry on (campaign_id 0: none yet).
+  void set_queue_state(std::int64_t id, QueueState state, std::int64_t campaign_id,
+                       const std::string& message);
 
  private:
   std::filesystem::path file_;

@@ -26,6 +26,7 @@ SimulatedImuServer::SimulatedImuServer(const ImuEnvironment& world, const alignm
     while (!stop_) {
       next += interval;
       clock_.sleep_until(next);
+      const std::lock_guard lock(imu_mutex_);
       imu_->advance_to(std::chrono::duration<double>(next.time_since_epoch()).count());
     }
   });
@@ -37,6 +38,16 @@ SimulatedImuServer::~SimulatedImuServer() {
   server_->close();
   io_.stop();
   io_thread_.join();
+}
+
+void SimulatedImuServer::set_fault_rates(const FrameFaultRates& rates) {
+  const std::lock_guard lock(imu_mutex_);
+  imu_->set_fault_rates(rates);
+}
+
+void SimulatedImuServer::go_silent(double duration_s) {
+  const std::lock_guard lock(imu_mutex_);
+  imu_->go_silent(duration_s);
 }
 
 std::string SimulatedImuServer::address() const {

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -40,11 +41,17 @@ class SimulatedImuServer {
   /// "127.0.0.1:PORT".
   std::string address() const;
 
+  /// Injects frame faults at these rates from now on (any thread).
+  void set_fault_rates(const FrameFaultRates& rates);
+  /// Keeps the IMU off the bus for `duration_s` of the clock (any thread).
+  void go_silent(double duration_s);
+
  private:
   Clock& clock_;
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> guard_;
   std::unique_ptr<can::SocketcandServer> server_;
+  std::mutex imu_mutex_;  // the IMU against fault injection from other threads
   std::unique_ptr<SimulatedCanImu> imu_;
   std::atomic<bool> stop_{false};
   std::thread io_thread_;

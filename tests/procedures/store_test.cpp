@@ -306,8 +306,8 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
     Store store(file_);
     id = create_campaign(store);
   }
-  // A store as version 1 left it: no monitor log yet.
-  Sqlite(file_).exec("DROP TABLE monitor; PRAGMA user_version = 1");
+  // A store as version 1 left it: no monitor log and no queue yet.
+  Sqlite(file_).exec("DROP TABLE monitor; DROP TABLE queue; PRAGMA user_version = 1");
   Store store(file_);
   EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
   ASSERT_TRUE(store.campaign(id));
@@ -316,6 +316,34 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   const procedures::MonitorRecord record;
   store.add_monitor(id, std::span(&record, 1));
   EXPECT_EQ(store.monitor(id).size(), 1U);
+  EXPECT_TRUE(store.queue().empty());
+}
+
+TEST_F(StoreTest, KeepsTheDaemonsQueueInSubmissionOrder) {
+  std::int64_t campaign = 0;
+  std::int64_t first = 0;
+  std::int64_t second = 0;
+  {
+    Store store(file_);
+    first = store.enqueue("/lab/a.yaml", "name: a\n", "a");
+    second = store.enqueue("/lab/b.yaml", "name: b\n", "b");
+    campaign = create_campaign(store);
+    store.set_queue_state(first, procedures::QueueState::running, campaign, "");
+  }
+  Store store(file_);  // what a restarted daemon reads
+  const std::vector<procedures::QueueEntry> queue = store.queue();
+  ASSERT_EQ(queue.size(), 2U);
+  EXPECT_EQ(queue[0].id, first);
+  EXPECT_EQ(queue[0].state, procedures::QueueState::running);
+  EXPECT_EQ(queue[0].campaign_id, campaign);
+  EXPECT_EQ(queue[0].text, "name: a\n");
+  EXPECT_EQ(queue[1].id, second);
+  EXPECT_EQ(queue[1].state, procedures::QueueState::queued);
+  EXPECT_EQ(queue[1].campaign_id, 0);
+  store.set_queue_state(second, procedures::QueueState::finished, 0, "the file changed");
+  EXPECT_EQ(store.queue()[1].message, "the file changed");
+  EXPECT_THROW(store.set_queue_state(99, procedures::QueueState::finished, 0, ""),
+               std::runtime_error);
 }
 
 TEST_F(StoreTest, KeepsTheMonitorLogInOrderWithItsGaps) {

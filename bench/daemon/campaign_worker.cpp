@@ -1,0 +1,304 @@
+#include "bench/daemon/campaign_worker.hpp"
+
+#include <cmath>
+#include <optional>
+#include <utility>
+
+#include <spdlog/spdlog.h>
+
+#include "bench/bench_devices.hpp"
+#include "bench/daemon/daemon_log.hpp"
+#include "bench/daemon/notifier.hpp"
+#include "devices/status.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/store.hpp"
+#include "reports/report.hpp"
+
+namespace bench::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// How long a campaign waits for a bench that cannot be opened at all (a link refused) before
+// trying again (real time): after a power cut the daemon may come up before the devices.
+constexpr auto bench_retry = std::chrono::seconds(5);
+
+// A notification command that runs longer than this is killed.
+constexpr auto notify_timeout = std::chrono::seconds(60);
+
+// NaN (not known) is JSON null.
+json number(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+json lifecycle(const std::optional<devices::Lifecycle>& state) {
+  return state ? json(devices::to_string(*state)) : json(nullptr);
+}
+
+}  // namespace
+
+CampaignWorker::CampaignWorker(const DaemonConfig& config, devices::config::BenchConfig bench)
+    : config_(config), bench_(std::move(bench)), store_file_(config.data_dir / "bench.sqlite") {}
+
+CampaignWorker::~CampaignWorker() {
+  {
+    const std::lock_guard lock(mutex_);
+    stopping_ = true;
+    if (runner_ != nullptr) runner_->request_stop();
+    wake_.notify_all();
+  }
+  if (thread_.joinable()) thread_.join();
+}
+
+void CampaignWorker::start() {
+  thread_ = std::thread([this] { run(); });
+}
+
+void CampaignWorker::wake() {
+  const std::lock_guard lock(mutex_);
+  woken_ = true;
+  wake_.notify_all();
+}
+
+json CampaignWorker::status() const {
+  const std::lock_guard lock(mutex_);
+  return status_;
+}
+
+bool CampaignWorker::pause() {
+  const std::lock_guard lock(mutex_);
+  if (!control_) return false;
+  control_->pause();
+  return true;
+}
+
+bool CampaignWorker::resume() {
+  const std::lock_guard lock(mutex_);
+  if (!control_ || !control_->pause_requested()) return false;
+  control_->resume();
+  return true;
+}
+
+bool CampaignWorker::abort() {
+  const std::lock_guard lock(mutex_);
+  if (!control_) return false;
+  control_->abort();
+  return true;
+}
+
+void CampaignWorker::run() {
+  try {
+    procedures::Store store(store_file_);
+    for (;;) {
+      // An entry left running (a crash, a stop) comes first, then the queue in order.
+      std::optional<procedures::QueueEntry> next;
+      for (const procedures::QueueEntry& e : store.queue()) {
+        if (e.state == procedures::QueueState::running) {
+          next = e;
+          break;
+        }
+        if (e.state == procedures::QueueState::queued && !next) next = e;
+      }
+      if (!next) {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [this] { return woken_ || stopping_; });
+        woken_ = false;
+        if (stopping_) return;
+        continue;
+      }
+      run_entry(*next);
+      const std::lock_guard lock(mutex_);
+      if (stopping_) return;
+    }
+  } catch (const std::exception& e) {
+    // The queue cannot be read: nothing more can run, but the API still answers.
+    spdlog::critical("the campaign queue stopped: {}", e.what());
+    const std::lock_guard lock(mutex_);
+    status_ = {{"state", "error"}, {"message", e.what()}};
+  }
+}
+
+void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
+  procedures::Store store(store_file_);
+  const auto refuse = [&](const std::string& why) {
+    spdlog::error("queue entry {} ({}) not run: {}", entry.id, entry.file, why);
+    store.set_queue_state(entry.id, procedures::QueueState::finished, entry.campaign_id, why);
+  };
+  std::optional<procedures::Campaign> campaign;
+  try {
+    if (procedures::campaign_text(entry.file) != entry.text) {
+      refuse("the campaign file changed since it was submitted; submit it again");
+      return;
+    }
+    campaign = procedures::load_campaign(entry.file, bench_);
+  } catch (const std::exception& e) {
+    refuse(e.what());
+    return;
+  }
+  store.set_queue_state(entry.id, procedures::QueueState::running, entry.campaign_id, "");
+
+  std::unique_ptr<BenchDevices> devices;
+  while (!devices) {
+    try {
+      devices = std::make_unique<BenchDevices>(bench_, config_.time_scale);
+    } catch (const std::exception& e) {
+      spdlog::warn("waiting for the bench: {}", e.what());
+      std::unique_lock lock(mutex_);
+      if (wake_.wait_for(lock, bench_retry, [this] { return stopping_; })) return;
+    }
+  }
+  procedures::Bench& bench = devices->bench();
+  std::int64_t linked = entry.campaign_id;
+  procedures::CampaignRunner runner(
+      bench, store, *campaign, entry.text, config_.data_dir,
+      [&](const procedures::Progress& p) {
+        if (linked == 0 && p.campaign_id != 0) {
+          linked = p.campaign_id;
+          store.set_queue_state(entry.id, procedures::QueueState::running, linked, "");
+        }
+        publish(p, bench);
+      });
+  runner.set_suspend_policy(config_.suspend);
+  runner.set_event_observer([](const std::string& kind, const std::string& message) {
+    if (kind == "fault" || kind == "suspend" || message.starts_with("ERROR")) {
+      spdlog::warn("{}: {}", kind, message);
+    } else {
+      spdlog::info("{}: {}", kind, message);
+    }
+  });
+  {
+    const std::lock_guard lock(mutex_);
+    if (stopping_) return;
+    control_ = std::make_unique<procedures::RunControl>();
+    runner.set_control(control_.get());
+    runner_ = &runner;
+    status_ = {{"state", "starting"}, {"queue_id", entry.id}, {"campaign", entry.name}};
+  }
+  spdlog::info("queue entry {}: campaign {} from {}", entry.id, entry.name, entry.file);
+  std::string outcome = "complete";
+  std::string message;
+  try {
+    runner.run();
+  } catch (const procedures::Interrupted&) {
+    outcome = "interrupted";
+  } catch (const procedures::Aborted& e) {
+    outcome = "aborted";
+    message = e.what();
+  } catch (const std::exception& e) {
+    outcome = "error";
+    message = e.what();
+  }
+  {
+    const std::lock_guard lock(mutex_);
+    runner_ = nullptr;
+    control_.reset();
+    status_ = {{"state", "idle"}};
+  }
+  const std::int64_t id = runner.campaign_id();
+  set_log_ids(id, 0, 0);
+  if (outcome == "interrupted") {
+    spdlog::info("campaign {} stopped with the daemon; it resumes at the next start", id);
+    return;  // the entry stays running
+  }
+  if (id == 0) {  // refused before it was stored
+    refuse(message);
+    return;
+  }
+  const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
+  try {
+    const reports::CampaignReport report = reports::build_report(
+        store, id,
+        reports::ReportSources{&runner.campaign(), config_.data_dir, &bench_.imu,
+                               bench_.imu.heading_accuracy_deg});
+    reports::write_report(report, report_dir);
+  } catch (const std::exception& e) {
+    spdlog::error("the report of campaign {} could not be written: {}", id, e.what());
+    message += (message.empty() ? "" : "; ") + std::string("no report: ") + e.what();
+  }
+  store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
+  spdlog::info("campaign {} {}{}{}; report {}", id, outcome, message.empty() ? "" : ": ", message,
+               (report_dir / "report.html").string());
+  notify(id, entry.name, outcome, message, report_dir / "report.html");
+  set_log_ids(0, 0, 0);
+}
+
+void CampaignWorker::publish(const procedures::Progress& p, const procedures::Bench& bench) {
+  const procedures::BenchReadings r = bench.readings();
+  const std::size_t step = std::min(p.step_index + 1, p.step_count);
+  const std::size_t trial = std::min(p.step_units_done + 1, p.step_units_total);
+  set_log_ids(p.campaign_id, static_cast<std::int64_t>(step), static_cast<std::int64_t>(trial));
+  json turntable = {{"state", lifecycle(r.turntable_lifecycle)}};
+  if (r.turntable) {
+    json angles = json::array();
+    for (const devices::AxisState& a : r.turntable->axes)
+      angles.push_back(a.angle_rad * 180.0 / 3.14159265358979323846);
+    turntable["angles_deg"] = angles;
+  }
+  json chamber = {{"state", lifecycle(r.chamber_lifecycle)}};
+  if (r.chamber) {
+    chamber["air_c"] = number(r.chamber->air_temp_c);
+    chamber["set_point_c"] = number(r.chamber->set_point_c);
+  }
+  const std::lock_guard lock(mutex_);
+  const double dt = r.bench_time_s - last_bench_s_;
+  const double rate = dt > 0.0 && r.imu.decode.frames >= last_frames_
+                          ? static_cast<double>(r.imu.decode.frames - last_frames_) / dt
+                          : std::numeric_limits<double>::quiet_NaN();
+  last_frames_ = r.imu.decode.frames;
+  last_bench_s_ = r.bench_time_s;
+  const json queue_id = status_.value("queue_id", json(nullptr));
+  const json name = status_.value("campaign", json(nullptr));
+  status_ = {
+      {"state", procedures::to_string(p.state)},
+      {"queue_id", queue_id},
+      {"campaign", name},
+      {"campaign_id", p.campaign_id},
+      {"step", {{"number", step}, {"count", p.step_count}, {"name", p.step_name},
+                {"kind", p.step_kind}}},
+      {"trial", {{"number", trial}, {"count", p.step_units_total}}},
+      {"progress",
+       {{"units_done", p.units_done},
+        {"units_total", p.units_total},
+        {"fraction", p.units_total > 0 ? static_cast<double>(p.units_done) /
+                                             static_cast<double>(p.units_total)
+                                       : 0.0},
+        {"bench_s", p.bench_s},
+        {"wall_s", p.wall_s},
+        {"remaining_bench_s", p.remaining_bench_s},
+        {"eta_s", number(p.eta_wall_s)}}},
+      {"suspension", {{"cause", p.suspension}, {"count", p.suspensions}}},
+      {"devices", {{"turntable", turntable}, {"chamber", chamber},
+                   {"power", {{"state", lifecycle(r.power_lifecycle)}}}}},
+      {"imu",
+       {{"powered", r.imu_powered},
+        {"temp_c", number(r.imu_temp_c)},
+        {"frame_rate_hz", number(rate)},
+        {"frames", r.imu.decode.frames},
+        {"samples", r.imu.decode.samples},
+        {"lost_samples", r.imu.decode.lost_samples},
+        {"crc_errors", r.imu.decode.crc_errors},
+        {"malformed_frames", r.imu.decode.malformed_frames},
+        {"queue_overflows", r.imu.queue_overflows}}},
+      {"bench_time_s", r.bench_time_s}};
+}
+
+void CampaignWorker::notify(std::int64_t campaign, const std::string& name,
+                            const std::string& outcome, const std::string& message,
+                            const fs::path& report) const {
+  if (config_.notify.empty()) return;
+  const int rc = run_notification(config_.notify,
+                                  {{"BENCH_CAMPAIGN_ID", std::to_string(campaign)},
+                                   {"BENCH_CAMPAIGN_NAME", name},
+                                   {"BENCH_OUTCOME", outcome},
+                                   {"BENCH_MESSAGE", message},
+                                   {"BENCH_REPORT", report.string()}},
+                                  notify_timeout);
+  if (rc == 0) {
+    spdlog::info("notification sent");
+  } else {
+    spdlog::error("the notification command failed (exit status {})", rc);
+  }
+}
+
+}  // namespace bench::daemon

@@ -1,0 +1,219 @@
+#include "bench/daemon/control_api.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "devices/input_error.hpp"
+#include "procedures/campaign.hpp"
+
+namespace bench::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// A request the API refuses: the reply's error text.
+class Refused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Each call and the keys it takes besides "call" and "token".
+const std::map<std::string, std::set<std::string>, std::less<>>& calls() {
+  static const std::map<std::string, std::set<std::string>, std::less<>> known{
+      {"submit", {"file"}}, {"list", {}},  {"status", {}},           {"pause", {}},
+      {"resume", {}},       {"abort", {}}, {"results", {"campaign_id"}}};
+  return known;
+}
+
+std::string known_calls() {
+  std::string names;
+  for (const auto& [name, keys] : calls())
+    names += (names.empty() ? "" : ", ") + name;
+  return names;
+}
+
+json number(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+json alignment_json(const procedures::AlignmentRecord& a) {
+  return {{"compensation", procedures::to_string(a.compensation)},
+          {"outcome", procedures::to_string(a.outcome)},
+          {"message", a.message},
+          {"heading_deg", number(a.heading_deg)},
+          {"heading_error_deg", number(a.heading_error_deg)},
+          {"pitch_error_deg", number(a.pitch_error_deg)},
+          {"roll_error_deg", number(a.roll_error_deg)},
+          {"heading_sigma_deg", number(a.heading_sigma_deg)}};
+}
+
+json trial_json(const procedures::TrialRecord& t) {
+  json alignments = json::array();
+  for (const procedures::AlignmentRecord& a : t.alignments)
+    alignments.push_back(alignment_json(a));
+  return {{"step_index", t.step_index},
+          {"step", t.step_name},
+          {"trial_index", t.trial_index},
+          {"start", procedures::to_string(t.start)},
+          {"outcome", procedures::to_string(t.outcome)},
+          {"message", t.message},
+          {"truth_heading_deg", number(t.truth_heading_deg)},
+          {"samples", t.samples},
+          {"lost_samples", t.lost_samples},
+          {"crc_errors", t.crc_errors},
+          {"recording", t.recording},
+          {"alignments", alignments}};
+}
+
+}  // namespace
+
+bool same_token(std::string_view a, std::string_view b) noexcept {
+  if (a.size() != b.size()) return false;
+  unsigned diff = 0U;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    diff |= static_cast<unsigned>(static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i]));
+  return diff == 0U;
+}
+
+ControlApi::ControlApi(const DaemonConfig& config, const devices::config::BenchConfig& bench,
+                       CampaignWorker& worker)
+    : config_(config), bench_(bench), worker_(worker), store_(config.data_dir / "bench.sqlite") {}
+
+std::string ControlApi::handle(std::string_view request, bool over_tcp) {
+  json reply;
+  try {
+    if (request.size() > config_.max_request_bytes) {
+      throw Refused("the request is longer than " + std::to_string(config_.max_request_bytes) +
+                    " bytes");
+    }
+    json parsed;
+    try {
+      parsed = json::parse(request);
+    } catch (const json::parse_error& e) {
+      throw Refused(std::string("the request is not JSON: ") + e.what());
+    }
+    if (!parsed.is_object()) throw Refused("the request must be a JSON object");
+    // Over TCP with a token configured (always, off loopback), every request carries it.
+    if (over_tcp && config_.tcp && !config_.tcp->token.empty()) {
+      const auto token = parsed.find("token");
+      if (token == parsed.end() || !token->is_string() ||
+          !same_token(token->get<std::string>(), config_.tcp->token)) {
+        throw Refused("refused: a request over TCP needs the daemon's token");
+      }
+    }
+    reply = answer(parsed);
+    reply["ok"] = true;
+  } catch (const Refused& e) {
+    reply = {{"ok", false}, {"error", e.what()}};
+  } catch (const std::exception& e) {
+    // An input error (a campaign file) or a store error: named, and nothing was changed.
+    reply = {{"ok", false}, {"error", e.what()}};
+  }
+  if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", reply["error"].dump());
+  return reply.dump();
+}
+
+json ControlApi::answer(const json& request) {
+  const auto call = request.find("call");
+  if (call == request.end() || !call->is_string()) {
+    throw Refused("the request has no \"call\" (known: " + known_calls() + ")");
+  }
+  const std::string name = call->get<std::string>();
+  const auto entry = calls().find(name);
+  if (entry == calls().end()) {
+    throw Refused("unknown call '" + name + "' (known: " + known_calls() + ")");
+  }
+  for (const auto& [key, value] : request.items()) {
+    if (key != "call" && key != "token" && entry->second.count(key) == 0) {
+      throw Refused("call '" + name + "' takes no key '" + key + "'");
+    }
+  }
+  if (name == "submit") return submit(request);
+  if (name == "list") return list();
+  if (name == "results") return results(request);
+  if (name == "status") return worker_.status();
+  const bool done = name == "pause" ? worker_.pause()
+                    : name == "resume" ? worker_.resume()
+                                       : worker_.abort();
+  if (!done) {
+    throw Refused(name == "resume" ? "nothing is paused" : "no campaign is running");
+  }
+  spdlog::info("{} requested through the API", name);
+  return {{"requested", name}};
+}
+
+json ControlApi::submit(const json& request) {
+  const auto file = request.find("file");
+  if (file == request.end() || !file->is_string()) {
+    throw Refused("submit needs \"file\": the campaign file's absolute path");
+  }
+  const fs::path path = file->get<std::string>();
+  if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
+  // Validated now against the daemon's bench, so a bad file is refused at once, not at night.
+  const procedures::Campaign campaign = procedures::load_campaign(path, bench_);
+  const std::string text = procedures::campaign_text(path);
+  std::size_t ahead = 0;
+  for (const procedures::QueueEntry& e : store_.queue())
+    ahead += e.state == procedures::QueueState::finished ? 0 : 1;
+  const std::int64_t id = store_.enqueue(path.string(), text, campaign.name);
+  worker_.wake();
+  spdlog::info("queued {} from {} as entry {}", campaign.name, path.string(), id);
+  return {{"queue_id", id}, {"campaign", campaign.name}, {"ahead", ahead}};
+}
+
+json ControlApi::list() const {
+  json entries = json::array();
+  for (const procedures::QueueEntry& e : store_.queue()) {
+    json entry = {{"queue_id", e.id},
+                  {"campaign", e.name},
+                  {"file", e.file},
+                  {"submitted_utc", e.submitted_utc},
+                  {"state", procedures::to_string(e.state)},
+                  {"campaign_id", e.campaign_id == 0 ? json(nullptr) : json(e.campaign_id)},
+                  {"message", e.message}};
+    if (e.campaign_id != 0) {
+      if (const auto c = store_.campaign(e.campaign_id)) {
+        entry["outcome"] = procedures::to_string(c->state);
+      }
+    }
+    entries.push_back(entry);
+  }
+  return {{"queue", entries}};
+}
+
+json ControlApi::results(const json& request) const {
+  const auto id = request.find("campaign_id");
+  if (id == request.end() || !id->is_number_integer()) {
+    throw Refused("results needs \"campaign_id\": an integer");
+  }
+  const auto campaign = store_.campaign(id->get<std::int64_t>());
+  if (!campaign) throw Refused("no campaign " + id->dump() + " in the store");
+  json trials = json::array();
+  for (const procedures::TrialRecord& t : store_.trials(campaign->id))
+    trials.push_back(trial_json(t));
+  json events = json::array();
+  for (const procedures::EventRecord& e : store_.events(campaign->id)) {
+    events.push_back({{"wall_utc", e.wall_utc},
+                      {"bench_time_s", number(e.bench_time_s)},
+                      {"kind", e.kind},
+                      {"message", e.message}});
+  }
+  const fs::path report =
+      config_.data_dir / "reports" / ("c" + std::to_string(campaign->id)) / "report.html";
+  return {{"campaign_id", campaign->id},
+          {"campaign", campaign->name},
+          {"state", procedures::to_string(campaign->state)},
+          {"message", campaign->message},
+          {"bench_duration_s", campaign->bench_duration_s},
+          {"wall_duration_s", campaign->wall_duration_s},
+          {"report", fs::exists(report) ? json(report.string()) : json(nullptr)},
+          {"trials", trials},
+          {"events", events}};
+}
+
+}  // namespace bench::daemon

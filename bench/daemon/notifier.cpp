@@ -1,0 +1,49 @@
+#include "bench/daemon/notifier.hpp"
+
+#include <thread>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+
+namespace bench::daemon {
+
+int run_notification(const std::string& command,
+                     const std::vector<std::pair<std::string, std::string>>& environment,
+                     std::chrono::seconds timeout) {
+  std::vector<std::string> env;
+  for (char** e = environ; *e != nullptr; ++e)
+    env.emplace_back(*e);
+  for (const auto& [name, value] : environment)
+    env.push_back(name + "=" + value);
+  std::vector<char*> envp;
+  for (std::string& e : env)
+    envp.push_back(e.data());
+  envp.push_back(nullptr);
+  std::string shell = "/bin/sh";
+  std::string flag = "-c";
+  std::string text = command;
+  char* argv[] = {shell.data(), flag.data(), text.data(), nullptr};
+  pid_t pid = 0;
+  if (posix_spawn(&pid, shell.c_str(), nullptr, nullptr, argv, envp.data()) != 0) return -1;
+  // Polled, so that a command that hangs is killed instead of holding the queue.
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  for (;;) {
+    const pid_t done = ::waitpid(pid, &status, WNOHANG);
+    if (done == pid) break;
+    if (done < 0) return -1;
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
+}
+
+}  // namespace bench::daemon

@@ -1,0 +1,18 @@
+# benchd on a lab PC (configs/benchd.service runs it). Every key is described in docs/daemon.md.
+# Relative paths are relative to this file.
+bench: bench.sim.yaml              # the lab's bench config; this one simulates the bench in-process
+data_dir: /var/lib/bench           # bench.sqlite, recordings/, reports/cID/, benchd.log
+socket: /run/bench/benchd.sock     # the control API (mode 0660: the service's group may use it)
+log:
+  max_size_mb: 10                  # benchd.log is rotated at this size
+  files: 5
+suspend:                           # riding through device faults
+  clear_s: 60                      # a fault must stay clear this long before the trial is repeated
+  probe_s: 5                       # how often a suspended bench probes its devices
+  max_suspensions: 10              # the next fault in the same run ends the campaign in error
+  max_suspended_h: 4               # one suspension longer than this ends it in error
+# notify: /usr/local/bin/bench-notify   # run at every campaign's end: BENCH_CAMPAIGN_ID, ...
+# tcp:                             # off by default; a token is required off loopback
+#   address: 127.0.0.1
+#   port: 7878
+#   token: a-long-random-string
