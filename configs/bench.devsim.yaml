@@ -16,8 +16,8 @@ devices:
   chamber:
     profile: chamber-watlow-f4
     endpoint: tcp://127.0.0.1:15022?unit=1
-    response_timeout_ms: 500         # an F4 behind a serial gateway answers in tens of ms
-    retries: 2
+    response_timeout_ms: 200         # real time: 20 s of bench time at 100x
+    retries: 1
     poll_interval_ms: 1000
   power:
     profile: power-relay
@@ -28,7 +28,10 @@ devices:
 
 limits:
   turntable:
-    watchdog_s: 30   # sped up 100x, 2 s of bench time would be 20 ms of the host's
+    # Sped up 100x, 2 s of bench time would be 20 ms of the host's; and while the bench waits for
+    # a chamber that does not answer (0.2 s x 2 tries of real time: 40 s of bench time), nothing
+    # feeds the watchdog.
+    watchdog_s: 65
     outer:
       continuous: true
       max_rate_dps: 20

@@ -46,13 +46,28 @@ Bench::Bench(const devices::config::BenchConfig& config, devices::Clock& clock,
 
 void Bench::start() {
   if (turntable_ != nullptr && turntable_->lifecycle() != devices::Lifecycle::active) {
-    if (turntable_->lifecycle() != devices::Lifecycle::connected) turntable_->connect();
+    connect_turntable();
     turntable_->activate();
   }
+  start_chamber();
+  start_power();
+}
+
+void Bench::connect_turntable() {
+  if (turntable_->lifecycle() != devices::Lifecycle::connected &&
+      turntable_->lifecycle() != devices::Lifecycle::active) {
+    turntable_->connect();
+  }
+}
+
+void Bench::start_chamber() {
   if (chamber_ != nullptr && chamber_->lifecycle() != devices::Lifecycle::active) {
     if (chamber_->lifecycle() != devices::Lifecycle::connected) chamber_->connect();
     chamber_->activate();
   }
+}
+
+void Bench::start_power() {
   if (power_ != nullptr && power_->lifecycle() != devices::Lifecycle::active) {
     if (power_->lifecycle() != devices::Lifecycle::connected) power_->connect();
     power_->activate();
@@ -67,23 +82,41 @@ void Bench::safe_stop() noexcept {
 }
 
 std::size_t Bench::probe() {
-  start();
-  if (turntable_ != nullptr) {
-    turntable_state_ = turntable_->read();
-    for (const devices::AxisState& axis : turntable_state_->axes) {
-      if (axis.fault) {
-        throw devices::DeviceError(devices::StatusErrc::device_fault, "turntable",
-                                   "turntable: an axis reports a fault");
-      }
+  // Each device on its own, so that one that is down does not hide the others' state; the
+  // turntable is only connected (not switched on): it stays stopped until the next move.
+  std::optional<devices::DeviceError> fault;
+  const auto probe_one = [&fault](const auto& op) {
+    try {
+      op();
+    } catch (const devices::DeviceError& e) {
+      if (!fault) fault = e;
     }
+  };
+  if (turntable_ != nullptr) {
+    // An axis fault (its watchdog, while the bench waited on another device) is reset when
+    // the step starts again; one that stays fails that start, and suspends again.
+    probe_one([this] {
+      connect_turntable();
+      turntable_state_ = turntable_->read();
+    });
   }
   if (chamber_ != nullptr) {
-    chamber_state_ = chamber_->read();
-    chamber_read_s_ = now_s();
+    probe_one([this] {
+      start_chamber();
+      chamber_state_ = chamber_->read();
+      chamber_read_s_ = now_s();
+    });
   }
-  if (power_ != nullptr) power_->read();
+  if (power_ != nullptr) {
+    probe_one([this] {
+      start_power();
+      power_->read();
+    });
+  }
   buffer_.clear();
-  return imu_.take(buffer_);
+  const std::size_t samples = imu_.take(buffer_);
+  if (fault) throw *fault;
+  return samples;
 }
 
 BenchReadings Bench::readings() const {

@@ -112,6 +112,9 @@ class Bench {
 
  private:
   void pump();
+  void connect_turntable();
+  void start_chamber();
+  void start_power();
   void log(std::span<const alignment::ImuSample> samples);
   void await(devices::Status status, double timeout_s, const std::string& what);
 

@@ -25,31 +25,43 @@ struct RunResult {
   std::string err;
 };
 
-/// A child process with its stdout and stderr on pipes.
+/// A child process with its stdout and stderr on pipes (and its stdin, when asked for).
 class Child {
  public:
-  /// Starts `args[0]` (a path) with `args` (no shell). \throws std::system_error.
-  explicit Child(std::vector<std::string> args) {
+  /// Starts `args[0]` (a path) with `args` (no shell); with `input`, its stdin is a pipe that
+  /// write_line() feeds. \throws std::system_error.
+  explicit Child(std::vector<std::string> args, bool input = false) {
     std::vector<char*> argv;
     for (std::string& a : args)
       argv.push_back(a.data());
     argv.push_back(nullptr);
-    if (::pipe(out_.data()) != 0 || ::pipe(err_.data()) != 0) {
+    if (::pipe(out_.data()) != 0 || ::pipe(err_.data()) != 0 ||
+        (input && ::pipe(in_.data()) != 0)) {
       throw std::system_error(errno, std::generic_category(), "pipe");
     }
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_adddup2(&actions, out_[1], STDOUT_FILENO);
     posix_spawn_file_actions_adddup2(&actions, err_[1], STDERR_FILENO);
-    for (const int fd : {out_[0], out_[1], err_[0], err_[1]}) {
-      posix_spawn_file_actions_addclose(&actions, fd);
+    if (input) posix_spawn_file_actions_adddup2(&actions, in_[0], STDIN_FILENO);
+    for (const int fd : {out_[0], out_[1], err_[0], err_[1], in_[0], in_[1]}) {
+      if (fd >= 0) posix_spawn_file_actions_addclose(&actions, fd);
     }
     const int rc = posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
-    ::close(out_[1]);
-    ::close(err_[1]);
-    out_[1] = err_[1] = -1;
+    for (int* fd : {&out_[1], &err_[1], &in_[0]}) {
+      if (*fd >= 0) ::close(*fd);
+      *fd = -1;
+    }
     if (rc != 0) throw std::system_error(rc, std::generic_category(), "posix_spawn " + args[0]);
+  }
+
+  /// Writes one line to the child's stdin (a Child started with `input`).
+  void write_line(const std::string& line) {
+    const std::string text = line + "\n";
+    if (::write(in_[1], text.data(), text.size()) != static_cast<ssize_t>(text.size())) {
+      throw std::system_error(errno, std::generic_category(), "write to the child");
+    }
   }
   /// The child's process id.
   pid_t pid() const noexcept { return pid_; }
@@ -60,7 +72,7 @@ class Child {
       int status = 0;
       ::waitpid(pid_, &status, 0);
     }
-    for (const int fd : {out_[0], err_[0]}) {
+    for (const int fd : {out_[0], err_[0], in_[1]}) {
       if (fd >= 0) ::close(fd);
     }
   }
@@ -121,6 +133,7 @@ class Child {
   pid_t pid_ = -1;
   std::array<int, 2> out_{-1, -1};
   std::array<int, 2> err_{-1, -1};
+  std::array<int, 2> in_{-1, -1};
   std::string buffer_;
 };
 

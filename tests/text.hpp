@@ -1,4 +1,4 @@
-// Text helpers the tests share: a file's whole contents, and numbers as the reports print them.
+// Text helpers the tests share: a file's whole contents (read and written), and numbers as the reports print them.
 #pragma once
 
 #include <cstdio>
@@ -13,6 +13,11 @@ namespace test_text {
 inline std::string read_text(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// Writes `text` to `file`, replacing it.
+inline void write_text(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream(file, std::ios::binary) << text;
 }
 
 /// A value with three decimals, as the paper's tables (and the reports) print it.

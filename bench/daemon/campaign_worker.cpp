@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "alignment/units.hpp"
 #include "bench/bench_devices.hpp"
 #include "bench/daemon/daemon_log.hpp"
 #include "bench/daemon/notifier.hpp"
@@ -34,6 +35,25 @@ json number(double v) {
 
 json lifecycle(const std::optional<devices::Lifecycle>& state) {
   return state ? json(devices::to_string(*state)) : json(nullptr);
+}
+
+// An axis as the status shows it: "off" (servo off), "position", "rate", "abort" (stopped by
+// the bench: holding where it stopped) or "unknown".
+const char* mode_name(devices::AxisState::Mode mode, bool enabled) {
+  if (!enabled) return "off";
+  switch (mode) {
+    case devices::AxisState::Mode::position:
+      return "position";
+    case devices::AxisState::Mode::rate:
+      return "rate";
+    case devices::AxisState::Mode::abort:
+      return "abort";
+    case devices::AxisState::Mode::off:
+      return "off";
+    case devices::AxisState::Mode::unknown:
+      break;
+  }
+  return "unknown";
 }
 
 }  // namespace
@@ -231,9 +251,16 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
   json turntable = {{"state", lifecycle(r.turntable_lifecycle)}};
   if (r.turntable) {
     json angles = json::array();
-    for (const devices::AxisState& a : r.turntable->axes)
-      angles.push_back(a.angle_rad * 180.0 / 3.14159265358979323846);
+    json modes = json::array();
+    json moving = json::array();
+    for (const devices::AxisState& a : r.turntable->axes) {
+      angles.push_back(a.angle_rad / alignment::deg);
+      modes.push_back(mode_name(a.mode, a.enabled));
+      moving.push_back(a.moving);
+    }
     turntable["angles_deg"] = angles;
+    turntable["modes"] = modes;
+    turntable["moving"] = moving;
   }
   json chamber = {{"state", lifecycle(r.chamber_lifecycle)}};
   if (r.chamber) {

@@ -5,3 +5,12 @@ bench_test(bench_cli_tests
 # The tests spawn this exact binary, so it must be built first and its path compiled in.
 target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 add_dependencies(bench_cli_tests bench)
+
+# benchd as a process, against bench devsim as a process and against its in-process simulation.
+bench_test(benchd_tests
+  SOURCES daemon_test.cpp
+  LIBS bench::cli bench::procedures PkgConfig::MODBUS
+  LABELS daemon
+  DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
+          BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(benchd_tests bench benchd)

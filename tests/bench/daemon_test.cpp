@@ -1,0 +1,449 @@
+// benchd as a process, as a lab runs it: against `bench devsim` (another process) over loopback
+// Modbus TCP and socketcand at accelerated time, or against its in-process simulation, steered
+// through its control API and `bench submit`. Faults are injected the way a third party would:
+// the simulators' Modbus control registers and devsim's --control input.
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+
+#include <asio/io_context.hpp>
+#include <asio/local/stream_protocol.hpp>
+#include <asio/read_until.hpp>
+#include <asio/streambuf.hpp>
+#include <asio/write.hpp>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <modbus.h>
+#include <nlohmann/json.hpp>
+#include <sys/stat.h>
+
+#include "bench/daemon/api_client.hpp"
+#include "procedures/store.hpp"
+#include "tests/process.hpp"
+#include "tests/text.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using nlohmann::json;
+using testing::HasSubstr;
+
+// devsim and benchd share this speed-up: a 3-trial campaign (about 840 s of bench time) takes
+// about 17 s. The Modbus timeouts are real time (0.5 s for the chamber: 25 s of bench time).
+constexpr double time_scale = 50.0;
+
+const std::string source_dir = BENCH_SOURCE_DIR;
+const std::string campaign = source_dir + "/tests/bench/campaigns/daemon-warm.yaml";
+
+// The simulators' fault block (docs/device-profiles.md "Simulator control").
+constexpr int fault_kind_register = 0xFF00;
+constexpr int fault_silent = 1;
+
+class Benchd : public testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("benchd-" + std::to_string(::getpid()) + "-" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    fs::create_directory_symlink(source_dir + "/configs/devices", dir_ / "devices");
+  }
+  void TearDown() override {
+    benchd_.reset();
+    devsim_.reset();
+    fs::remove_all(dir_);
+  }
+
+  // bench devsim on free ports, reading IMU fault commands on its stdin.
+  void start_devsim() {
+    devsim_ = std::make_unique<test_process::Child>(
+        std::vector<std::string>{BENCH_EXECUTABLE, "devsim", "--bench",
+                                 source_dir + "/configs/bench.sim.yaml", "--time-scale",
+                                 std::to_string(time_scale), "--control", "--json"},
+        true);
+    for (int i = 0; i < 4; ++i) {
+      const std::optional<std::string> line = devsim_->read_line(20s);
+      ASSERT_TRUE(line) << "devsim printed " << i << " endpoint lines";
+      const json e = json::parse(*line);
+      const std::string address = e["address"];
+      ports_[e["device"]] = address.substr(address.rfind(':') + 1);
+    }
+  }
+
+  // configs/bench.devsim.yaml on devsim's ports, with a 30 s chamber stability time.
+  fs::path devsim_bench() {
+    std::string text = test_text::read_text(source_dir + "/configs/bench.devsim.yaml");
+    const auto replace = [&text](const std::string& from, const std::string& to) {
+      const auto at = text.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      text.replace(at, from.size(), to);
+    };
+    replace("127.0.0.1:15021", "127.0.0.1:" + ports_["turntable"]);
+    replace("127.0.0.1:15022", "127.0.0.1:" + ports_["chamber"]);
+    replace("127.0.0.1:15023", "127.0.0.1:" + ports_["power"]);
+    replace("127.0.0.1:29536", "127.0.0.1:" + ports_["imu"]);
+    replace("stable_time_s: 300", "stable_time_s: 30");
+    const fs::path file = dir_ / "bench.yaml";
+    test_text::write_text(file, text);
+    return file;
+  }
+
+  fs::path daemon_config(const std::string& bench, const std::string& extra = "") {
+    const fs::path file = dir_ / "benchd.yaml";
+    test_text::write_text(file, "bench: " + bench + "\ndata_dir: data\n" + extra);
+    return file;
+  }
+
+  // The daemon against devsim: suspensions clear after 20 s of bench time, probed every 2 s.
+  fs::path devsim_daemon_config() {
+    return daemon_config(devsim_bench().string(),
+                         "time_scale: " + std::to_string(time_scale) +
+                             "\nsuspend: {clear_s: 20, probe_s: 2}\n");
+  }
+
+  void start_benchd(const fs::path& config) {
+    benchd_ = std::make_unique<test_process::Child>(
+        std::vector<std::string>{BENCHD_EXECUTABLE, "--config", config.string()});
+    const std::optional<std::string> line = benchd_->read_line(20s);
+    ASSERT_TRUE(line) << "benchd printed no socket line";
+    ASSERT_THAT(*line, testing::StartsWith("socket "));
+    address_.socket = line->substr(7);
+  }
+
+  json call(const json& request) { return bench::daemon::call_daemon(address_, request); }
+
+  // Polls the status until `done` holds; fails the test after `timeout`.
+  json wait_status(const std::function<bool(const json&)>& done, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    json s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      s = call({{"call", "status"}});
+      if (done(s)) return s;
+      std::this_thread::sleep_for(50ms);
+    }
+    ADD_FAILURE() << "status never came: " << s.dump();
+    return s;
+  }
+
+  // The queue entry once it has finished.
+  json wait_finished(std::int64_t queue_id, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    json entry;
+    while (std::chrono::steady_clock::now() < deadline) {
+      const json list = call({{"call", "list"}});
+      for (const json& e : list["queue"]) {
+        if (e["queue_id"] == queue_id) entry = e;
+      }
+      if (entry.is_object() && entry["state"] == "finished") return entry;
+      std::this_thread::sleep_for(100ms);
+    }
+    ADD_FAILURE() << "entry " << queue_id << " did not finish: " << entry.dump();
+    return entry;
+  }
+
+  static bool at_trial(const json& s, int done) {
+    return s["state"] == "running" && s["progress"]["units_done"].get<int>() >= done;
+  }
+
+  // Writes a simulator's fault block (kind, parameter, count 0: until cleared).
+  void modbus_fault(const std::string& device, int kind) {
+    modbus_t* ctx = modbus_new_tcp("127.0.0.1", std::stoi(ports_[device]));
+    ASSERT_NE(ctx, nullptr);
+    modbus_set_slave(ctx, 1);
+    ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+    const std::uint16_t block[3] = {static_cast<std::uint16_t>(kind), 0, 0};
+    EXPECT_EQ(modbus_write_registers(ctx, fault_kind_register, 3, block), 3)
+        << modbus_strerror(errno);
+    modbus_close(ctx);
+    modbus_free(ctx);
+  }
+
+  // The turntable made safe: the simulator holds the bench's stop command for every axis (mode
+  // abort, configs/devices/turntable-3axis.yaml), and the status shows no axis moving.
+  void expect_stopped(const json& status) {
+    const json& table = status["devices"]["turntable"];
+    ASSERT_EQ(table["moving"].size(), 3U) << status.dump();
+    for (std::size_t i = 0; i < 3; ++i)
+      EXPECT_FALSE(table["moving"][i].get<bool>()) << status.dump();
+    modbus_t* ctx = modbus_new_tcp("127.0.0.1", std::stoi(ports_["turntable"]));
+    ASSERT_NE(ctx, nullptr);
+    modbus_set_slave(ctx, 1);
+    ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+    for (const int mode_register : {3, 15, 27}) {  // outer, middle, inner .mode
+      std::uint16_t mode = 0;
+      EXPECT_EQ(modbus_read_registers(ctx, mode_register, 1, &mode), 1);
+      EXPECT_EQ(static_cast<std::int16_t>(mode), -1) << "register " << mode_register;
+    }
+    modbus_close(ctx);
+    modbus_free(ctx);
+  }
+
+  // Every stored trial of a campaign once, in order, and each PASS.
+  static void expect_every_trial_once(const json& results, std::size_t trials) {
+    std::multiset<int> indices;
+    for (const json& t : results["trials"]) {
+      indices.insert(t["trial_index"].get<int>());
+      EXPECT_EQ(t["outcome"], "PASS") << t.dump();
+      EXPECT_EQ(t["lost_samples"], 0) << t.dump();
+      EXPECT_THAT(t["recording"].get<std::string>(), testing::Not(HasSubstr("interrupted")));
+    }
+    std::multiset<int> expected;
+    for (std::size_t i = 0; i < trials; ++i)
+      expected.insert(static_cast<int>(i));
+    EXPECT_EQ(indices, expected);
+  }
+
+  // The index of the first event of `kind` whose message has `text`, from `from` on; -1: none.
+  static int find_event(const json& results, const std::string& kind, const std::string& text,
+                        int from = 0) {
+    const json& events = results["events"];
+    for (int i = from; i < static_cast<int>(events.size()); ++i) {
+      if (events[i]["kind"] == kind &&
+          events[i]["message"].get<std::string>().find(text) != std::string::npos) {
+        return i;
+      }
+    }
+    return -1;
+  }
+
+  fs::path dir_;
+  std::map<std::string, std::string> ports_;
+  std::unique_ptr<test_process::Child> devsim_;
+  std::unique_ptr<test_process::Child> benchd_;
+  bench::daemon::DaemonAddress address_;
+};
+
+// The daemon adds nothing to the results: on the in-process simulation (its virtual clock makes
+// every run of the same seed identical) a campaign submitted with `bench submit` gives exactly
+// the headings `bench run` gives, and the notification command hears of its end.
+TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
+                             "notify: env | grep BENCH_ > " + (dir_ / "notified").string() + "\n"));
+  const test_process::RunResult submitted = test_process::run(
+      {BENCH_EXECUTABLE, "submit", "--socket", address_.socket, campaign});
+  ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
+  EXPECT_THAT(submitted.out, HasSubstr("queued daemon-warm as entry 1"));
+  const json entry = wait_finished(1, 120s);
+  EXPECT_EQ(entry["outcome"], "complete");
+  const json daemon = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
+  ASSERT_TRUE(daemon["ok"]) << daemon.dump();
+  EXPECT_EQ(daemon["state"], "complete");
+  expect_every_trial_once(daemon, 3);
+  EXPECT_TRUE(fs::exists(daemon["report"].get<std::string>()));
+
+  const test_process::RunResult run =
+      test_process::run({BENCH_EXECUTABLE, "run", campaign, "--bench",
+                         source_dir + "/configs/bench.sim.yaml", "--out", (dir_ / "run").string(),
+                         "--json"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const procedures::Store store(dir_ / "run" / "bench.sqlite");
+  const std::vector<procedures::TrialRecord> trials = store.trials(1);
+  ASSERT_EQ(trials.size(), daemon["trials"].size());
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    const json& d = daemon["trials"][i];
+    EXPECT_EQ(d["truth_heading_deg"].get<double>(), trials[i].truth_heading_deg);
+    EXPECT_EQ(d["samples"].get<std::uint64_t>(), trials[i].samples);
+    ASSERT_EQ(d["alignments"].size(), trials[i].alignments.size());
+    EXPECT_EQ(d["alignments"][0]["heading_error_deg"].get<double>(),
+              trials[i].alignments[0].heading_error_deg)
+        << "trial " << i;
+  }
+
+  const std::string notified = test_text::read_text(dir_ / "notified");
+  EXPECT_THAT(notified, HasSubstr("BENCH_OUTCOME=complete"));
+  EXPECT_THAT(notified, HasSubstr("BENCH_CAMPAIGN_ID=" + entry["campaign_id"].dump()));
+  EXPECT_THAT(notified, HasSubstr("BENCH_REPORT=" + daemon["report"].get<std::string>()));
+}
+
+// The chamber stops answering in the middle of a trial: the campaign suspends with the bench
+// made safe (servos off), resumes by itself once the chamber has answered for clear_s, repeats
+// the trial, and ends with every trial once; the events and the report say what happened.
+TEST_F(Benchd, RidesThroughAChamberThatStopsAnswering) {
+  start_devsim();
+  start_benchd(devsim_daemon_config());
+  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  ASSERT_TRUE(submitted["ok"]) << submitted.dump();
+  wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
+  modbus_fault("chamber", fault_silent);
+  const json suspended = wait_status([](const json& s) { return s["state"] == "suspended"; }, 60s);
+  EXPECT_THAT(suspended["suspension"]["cause"].get<std::string>(), HasSubstr("chamber"));
+  expect_stopped(suspended);
+  std::this_thread::sleep_for(2s);  // 100 s of bench time without a chamber
+  EXPECT_EQ(call({{"call", "status"}})["state"], "suspended");
+  modbus_fault("chamber", 0);
+
+  const json entry = wait_finished(submitted["queue_id"], 120s);
+  EXPECT_EQ(entry["outcome"], "complete");
+  const json results = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
+  expect_every_trial_once(results, 3);
+  const int error = find_event(results, "trial", "ERROR: warm trial 2 of 3 interrupted: chamber");
+  ASSERT_GE(error, 0) << results["events"].dump(1);
+  const int suspend = find_event(results, "suspend", "made safe", error);
+  ASSERT_GT(suspend, error);
+  const int resume = find_event(results, "resume", "repeating warm trial 2 of 3", suspend);
+  ASSERT_GT(resume, suspend);
+  // Suspended at least as long as the chamber was silent plus the clear time.
+  EXPECT_GT(results["events"][resume]["bench_time_s"].get<double>() -
+                results["events"][suspend]["bench_time_s"].get<double>(),
+            20.0 + 50.0);
+  const std::string report = test_text::read_text(
+      fs::path(results["report"].get<std::string>()).parent_path() / "report.md");
+  EXPECT_THAT(report, HasSubstr("| suspend |"));
+  EXPECT_THAT(report, HasSubstr("| resume |"));
+}
+
+// IMU frames lost beyond the limit (none allowed here): the trial is repeated, never reported.
+TEST_F(Benchd, RepeatsATrialWhoseImuFramesWereLost) {
+  start_devsim();
+  start_benchd(devsim_daemon_config());
+  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  ASSERT_TRUE(submitted["ok"]) << submitted.dump();
+  const json s = wait_status([](const json& st) { return at_trial(st, 1); }, 60s);
+  devsim_->write_line("imu-drop 0.05");
+  // Until the first repeat: then the link is clean again for the next attempt.
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  json results;
+  while (std::chrono::steady_clock::now() < deadline) {
+    results = call({{"call", "results"}, {"campaign_id", s["campaign_id"]}});
+    if (find_event(results, "trial", "repeated: the window lost") >= 0) break;
+    std::this_thread::sleep_for(20ms);
+  }
+  devsim_->write_line("imu-clear");
+  ASSERT_GE(find_event(results, "trial", "repeated: the window lost"), 0)
+      << results["events"].dump(1);
+
+  const json entry = wait_finished(submitted["queue_id"], 120s);
+  EXPECT_EQ(entry["outcome"], "complete");
+  expect_every_trial_once(call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}}), 3);
+}
+
+// kill -9 in the middle of the campaign, then a restart: it resumes on its own (the socket the
+// crash left behind is replaced), and the store ends with every trial once.
+TEST_F(Benchd, ResumesAfterKill9) {
+  start_devsim();
+  const fs::path config = devsim_daemon_config();
+  start_benchd(config);
+  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  ASSERT_TRUE(submitted["ok"]) << submitted.dump();
+  wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
+  std::this_thread::sleep_for(1500ms);  // into the next trial's window
+  EXPECT_EQ(benchd_->finish(SIGKILL).exit_code, 128 + SIGKILL);
+  ASSERT_TRUE(fs::exists(address_.socket));
+
+  start_benchd(config);
+  const json entry = wait_finished(submitted["queue_id"], 120s);
+  EXPECT_EQ(entry["outcome"], "complete");
+  const json results = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
+  expect_every_trial_once(results, 3);
+  EXPECT_GE(find_event(results, "campaign", "resumed: 1 trials"), 0) << results["events"].dump(1);
+  // A window the kill cut short is kept, marked, and named in the events.
+  for (const auto& f : fs::directory_iterator(dir_ / "data" / "recordings")) {
+    const std::string name = f.path().filename().string();
+    if (name.find(".interrupted.log") != std::string::npos) {
+      EXPECT_GE(find_event(results, "recording", name), 0) << name;
+    }
+  }
+}
+
+// Pause holds the campaign with the bench safe, resume repeats the trial, abort ends it.
+TEST_F(Benchd, PausesResumesAndAborts) {
+  start_devsim();
+  start_benchd(devsim_daemon_config());
+  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  wait_status([](const json& s) { return at_trial(s, 0) && s["campaign_id"] != nullptr; }, 60s);
+  EXPECT_FALSE(call({{"call", "resume"}})["ok"]) << "nothing is paused yet";
+  ASSERT_TRUE(call({{"call", "pause"}})["ok"]);
+  const json paused = wait_status([](const json& s) { return s["state"] == "paused"; }, 60s);
+  expect_stopped(paused);
+  ASSERT_TRUE(call({{"call", "resume"}})["ok"]);
+  wait_status([](const json& s) { return s["state"] == "running"; }, 60s);
+  ASSERT_TRUE(call({{"call", "abort"}})["ok"]);
+  const json entry = wait_finished(submitted["queue_id"], 60s);
+  EXPECT_EQ(entry["outcome"], "aborted");
+  const json results = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
+  EXPECT_GE(find_event(results, "pause", "paused by the operator"), 0);
+  EXPECT_GE(find_event(results, "resume", "resumed by the operator"), 0);
+  EXPECT_GE(find_event(results, "campaign", "aborted by the operator"), 0);
+  EXPECT_FALSE(call({{"call", "abort"}})["ok"]) << "nothing runs any more";
+}
+
+// Bad requests get an error reply naming the fault, and none changes the queue; over TCP every
+// request needs the token; the socket is the lab group's (0660).
+TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
+  const std::string token = "0123456789abcdef-token";
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
+                             "tcp: {address: 127.0.0.1, port: 0, token: " + token + "}\n"));
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  ASSERT_THAT(*tcp, testing::StartsWith("tcp "));
+  struct stat st {};
+  ASSERT_EQ(::stat(address_.socket.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0660);
+
+  bench::daemon::DaemonAddress over_tcp{"", tcp->substr(4), ""};
+  const json no_token = bench::daemon::call_daemon(over_tcp, {{"call", "list"}});
+  EXPECT_FALSE(no_token["ok"]);
+  EXPECT_THAT(no_token["error"].get<std::string>(), HasSubstr("token"));
+  over_tcp.token = "wrong-token-wrong-token";
+  EXPECT_FALSE(bench::daemon::call_daemon(over_tcp, {{"call", "submit"}, {"file", campaign}})["ok"]);
+  over_tcp.token = token;
+  EXPECT_TRUE(bench::daemon::call_daemon(over_tcp, {{"call", "list"}})["ok"]);
+
+  const auto raw = [&](const std::string& line) {
+    // call_daemon sends JSON; a raw line goes through the client's socket by hand.
+    asio::io_context io;
+    asio::local::stream_protocol::socket socket(io);
+    socket.connect(asio::local::stream_protocol::endpoint(address_.socket));
+    asio::write(socket, asio::buffer(line + "\n"));
+    asio::streambuf reply;
+    asio::read_until(socket, reply, '\n');
+    std::istream in(&reply);
+    std::string text;
+    std::getline(in, text);
+    return json::parse(text);
+  };
+  EXPECT_THAT(raw("{\"call\": \"submit\", ")["error"].get<std::string>(), HasSubstr("not JSON"));
+  EXPECT_THAT(raw("[1, 2]")["error"].get<std::string>(), HasSubstr("JSON object"));
+  EXPECT_THAT(raw(std::string(100000, 'x'))["error"].get<std::string>(), HasSubstr("longer than"));
+  const auto error = [&](const json& request) {
+    const json r = call(request);
+    EXPECT_FALSE(r["ok"]) << request.dump();
+    return r.value("error", std::string());
+  };
+  EXPECT_THAT(error({{"call", "launch"}}), HasSubstr("unknown call 'launch'"));
+  EXPECT_THAT(error({{"verb", "list"}}), HasSubstr("no \"call\""));
+  EXPECT_THAT(error({{"call", "list"}, {"all", true}}), HasSubstr("takes no key 'all'"));
+  EXPECT_THAT(error({{"call", "submit"}, {"file", "campaign.yaml"}}), HasSubstr("absolute"));
+  EXPECT_THAT(error({{"call", "submit"}, {"file", (dir_ / "none.yaml").string()}}),
+              HasSubstr("none.yaml"));
+  test_text::write_text(dir_ / "bad.yaml", "name: bad\nsteps:\n  - kind: dance\n");
+  EXPECT_THAT(error({{"call", "submit"}, {"file", (dir_ / "bad.yaml").string()}}),
+              HasSubstr("bad.yaml"));
+  EXPECT_THAT(error({{"call", "results"}, {"campaign_id", "one"}}), HasSubstr("integer"));
+  EXPECT_THAT(error({{"call", "results"}, {"campaign_id", 99}}), HasSubstr("no campaign 99"));
+  EXPECT_THAT(error({{"call", "pause"}}), HasSubstr("no campaign is running"));
+  EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+}
+
+// A TCP listener off loopback without a token: benchd does not start, and says why.
+TEST_F(Benchd, RefusesANetworkListenerWithoutAToken) {
+  const test_process::RunResult r = test_process::run(
+      {BENCHD_EXECUTABLE, "--config",
+       daemon_config(source_dir + "/configs/bench.sim.yaml",
+                     "tcp: {address: 0.0.0.0, port: 0}\n")
+           .string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("needs a token"));
+  EXPECT_FALSE(fs::exists(dir_ / "data" / "benchd.sock"));
+}
+
+}  // namespace
