@@ -250,11 +250,18 @@ void Bench::move_to(const Position& position) {
   if (turntable_ == nullptr) return;
   if (turntable_->lifecycle() != devices::Lifecycle::active) turntable_->activate();
   const devices::AxisValues target{position.outer_rad, position.middle_rad, position.inner_rad};
-  // Each axis' move takes at most half a turn at its rate limit, plus the acceleration
-  // phases, plus the settle time: the wait allows twice the slowest axis and a minute.
+  const devices::TurntableState from = turntable_->read();
+  // Each axis' move at its rate and acceleration limits (a trapezoid, or a triangle when it is
+  // too short to reach the rate), plus its settle time: the wait allows twice the slowest axis
+  // and a minute.
   double slowest = 0.0;
-  for (const devices::AxisLimits& axis : config_.turntable_limits.axes) {
-    const double move = alignment::pi / axis.max_rate + 2.0 * axis.max_rate / axis.max_accel;
+  for (std::size_t i = 0; i < config_.turntable_limits.axes.size(); ++i) {
+    const devices::AxisLimits& axis = config_.turntable_limits.axes[i];
+    double distance = std::abs(target[i] - from.axes[i].angle_rad);
+    if (axis.continuous) distance = std::abs(alignment::wrap_pi(target[i] - from.axes[i].angle_rad));
+    const double ramp = axis.max_rate * axis.max_rate / axis.max_accel;  // accelerate and brake
+    const double move = distance >= ramp ? distance / axis.max_rate + axis.max_rate / axis.max_accel
+                                         : 2.0 * std::sqrt(distance / axis.max_accel);
     slowest = std::max(slowest, move + seconds(axis.settle_time));
   }
   await(turntable_->move_to(target), 2.0 * slowest + 60.0, "turntable: moving");

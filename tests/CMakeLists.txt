@@ -32,8 +32,8 @@ function(bench_test name)
     list(APPEND properties LABELS "${arg_LABELS}")
   endif()
   # The long runs start first (ctest runs the costliest first), so that none is left running
-  # alone at the end of a parallel run.
-  if("slow" IN_LIST arg_LABELS)
+  # alone at the end of a parallel run; the daemon's mostly wait on accelerated real time.
+  if("slow" IN_LIST arg_LABELS OR "daemon" IN_LIST arg_LABELS)
     list(APPEND properties COST 1000)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})

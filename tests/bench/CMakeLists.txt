@@ -14,3 +14,13 @@ bench_test(benchd_tests
   DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchd_tests bench benchd)
+
+# The soak (docs/daemon.md): built, never run by ctest; run the program itself.
+add_executable(benchd_soak_tests soak_test.cpp)
+target_link_libraries(benchd_soak_tests PRIVATE bench::cli GTest::gtest GTest::gmock
+                                                GTest::gtest_main PkgConfig::MODBUS bench_options)
+target_include_directories(benchd_soak_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(benchd_soak_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\""
+                           "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
+                           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(benchd_soak_tests bench benchd)

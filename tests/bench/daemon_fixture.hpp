@@ -1,0 +1,222 @@
+// What the benchd tests share: benchd and bench devsim as processes in a scratch directory,
+// the control API, and faults injected the way a third party would (the simulators' Modbus
+// control registers, devsim's --control input).
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <modbus.h>
+#include <nlohmann/json.hpp>
+
+#include "bench/daemon/api_client.hpp"
+#include "tests/process.hpp"
+#include "tests/text.hpp"
+
+namespace daemon_test {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+const std::string source_dir = BENCH_SOURCE_DIR;
+
+// The simulators' fault block (docs/device-profiles.md "Simulator control").
+constexpr int fault_kind_register = 0xFF00;
+constexpr int fault_silent = 1;
+
+class BenchdFixture : public testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("benchd-" + std::to_string(::getpid()) + "-" + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    fs::create_directory_symlink(source_dir + "/configs/devices", dir_ / "devices");
+  }
+  void TearDown() override {
+    benchd_.reset();
+    devsim_.reset();
+    fs::remove_all(dir_);
+  }
+
+  /// The speed-up devsim and benchd share.
+  explicit BenchdFixture(double time_scale = 50.0) : time_scale_(time_scale) {}
+
+  // bench devsim on free ports, reading IMU fault commands on its stdin.
+  void start_devsim() {
+    devsim_ = std::make_unique<test_process::Child>(
+        std::vector<std::string>{BENCH_EXECUTABLE, "devsim", "--bench",
+                                 source_dir + "/configs/bench.sim.yaml", "--time-scale",
+                                 std::to_string(time_scale_), "--control", "--json"},
+        true);
+    for (int i = 0; i < 4; ++i) {
+      const std::optional<std::string> line = devsim_->read_line(20s);
+      ASSERT_TRUE(line) << "devsim printed " << i << " endpoint lines";
+      const json e = json::parse(*line);
+      const std::string address = e["address"];
+      ports_[e["device"]] = address.substr(address.rfind(':') + 1);
+    }
+  }
+
+  // configs/bench.devsim.yaml on devsim's ports, with a 30 s chamber stability time.
+  fs::path devsim_bench() {
+    std::string text = test_text::read_text(source_dir + "/configs/bench.devsim.yaml");
+    const auto replace = [&text](const std::string& from, const std::string& to) {
+      const auto at = text.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      text.replace(at, from.size(), to);
+    };
+    replace("127.0.0.1:15021", "127.0.0.1:" + ports_["turntable"]);
+    replace("127.0.0.1:15022", "127.0.0.1:" + ports_["chamber"]);
+    replace("127.0.0.1:15023", "127.0.0.1:" + ports_["power"]);
+    replace("127.0.0.1:29536", "127.0.0.1:" + ports_["imu"]);
+    replace("stable_time_s: 300", "stable_time_s: 30");
+    const fs::path file = dir_ / "bench.yaml";
+    test_text::write_text(file, text);
+    return file;
+  }
+
+  fs::path daemon_config(const std::string& bench, const std::string& extra = "") {
+    const fs::path file = dir_ / "benchd.yaml";
+    test_text::write_text(file, "bench: " + bench + "\ndata_dir: data\n" + extra);
+    return file;
+  }
+
+  // The daemon against devsim: suspensions clear after 20 s of bench time, probed every 2 s.
+  fs::path devsim_daemon_config() {
+    return daemon_config(devsim_bench().string(),
+                         "time_scale: " + std::to_string(time_scale_) +
+                             "\nsuspend: {clear_s: 20, probe_s: 2}\n");
+  }
+
+  void start_benchd(const fs::path& config) {
+    benchd_ = std::make_unique<test_process::Child>(
+        std::vector<std::string>{BENCHD_EXECUTABLE, "--config", config.string()});
+    const std::optional<std::string> line = benchd_->read_line(20s);
+    ASSERT_TRUE(line) << "benchd printed no socket line";
+    ASSERT_THAT(*line, testing::StartsWith("socket "));
+    address_.socket = line->substr(7);
+  }
+
+  json call(const json& request) { return bench::daemon::call_daemon(address_, request); }
+
+  // Polls the status until `done` holds; fails the test after `timeout`.
+  json wait_status(const std::function<bool(const json&)>& done, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    json s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      s = call({{"call", "status"}});
+      if (done(s)) return s;
+      std::this_thread::sleep_for(50ms);
+    }
+    ADD_FAILURE() << "status never came: " << s.dump();
+    return s;
+  }
+
+  // The queue entry once it has finished.
+  json wait_finished(std::int64_t queue_id, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    json entry;
+    while (std::chrono::steady_clock::now() < deadline) {
+      const json list = call({{"call", "list"}});
+      for (const json& e : list["queue"]) {
+        if (e["queue_id"] == queue_id) entry = e;
+      }
+      if (entry.is_object() && entry["state"] == "finished") return entry;
+      std::this_thread::sleep_for(100ms);
+    }
+    ADD_FAILURE() << "entry " << queue_id << " did not finish: " << entry.dump();
+    return entry;
+  }
+
+  static bool at_trial(const json& s, int done) {
+    return s["state"] == "running" && s["progress"]["units_done"].get<int>() >= done;
+  }
+
+  // Runs `op` on a Modbus connection to a simulator (unit 1).
+  void with_modbus(const std::string& device, const std::function<void(modbus_t*)>& op) {
+    modbus_t* ctx = modbus_new_tcp("127.0.0.1", std::stoi(ports_[device]));
+    ASSERT_NE(ctx, nullptr);
+    modbus_set_slave(ctx, 1);
+    if (modbus_connect(ctx) == 0) {
+      op(ctx);
+    } else {
+      ADD_FAILURE() << device << ": " << modbus_strerror(errno);
+    }
+    modbus_close(ctx);
+    modbus_free(ctx);
+  }
+
+  // Writes a simulator's fault block (kind, parameter, count 0: until cleared).
+  void modbus_fault(const std::string& device, int kind) {
+    with_modbus(device, [kind](modbus_t* ctx) {
+      const std::uint16_t block[3] = {static_cast<std::uint16_t>(kind), 0, 0};
+      EXPECT_EQ(modbus_write_registers(ctx, fault_kind_register, 3, block), 3)
+          << modbus_strerror(errno);
+    });
+  }
+
+  // The turntable made safe: the simulator holds the bench's stop command for every axis (mode
+  // abort, configs/devices/turntable-3axis.yaml), and the status shows no axis moving.
+  void expect_stopped(const json& status) {
+    const json& table = status["devices"]["turntable"];
+    ASSERT_EQ(table["moving"].size(), 3U) << status.dump();
+    for (std::size_t i = 0; i < 3; ++i)
+      EXPECT_FALSE(table["moving"][i].get<bool>()) << status.dump();
+    with_modbus("turntable", [](modbus_t* ctx) {
+      for (const int mode_register : {3, 15, 27}) {  // outer, middle, inner .mode
+        std::uint16_t mode = 0;
+        EXPECT_EQ(modbus_read_registers(ctx, mode_register, 1, &mode), 1);
+        EXPECT_EQ(static_cast<std::int16_t>(mode), -1) << "register " << mode_register;
+      }
+    });
+  }
+
+  // Every stored trial of a campaign once, in order, and each PASS.
+  static void expect_every_trial_once(const json& results, std::size_t trials) {
+    std::multiset<int> indices;
+    for (const json& t : results["trials"]) {
+      indices.insert(t["trial_index"].get<int>());
+      EXPECT_EQ(t["outcome"], "PASS") << t.dump();
+      EXPECT_EQ(t["lost_samples"], 0) << t.dump();
+      EXPECT_THAT(t["recording"].get<std::string>(), testing::Not(testing::HasSubstr("interrupted")));
+    }
+    std::multiset<int> expected;
+    for (std::size_t i = 0; i < trials; ++i)
+      expected.insert(static_cast<int>(i));
+    EXPECT_EQ(indices, expected);
+  }
+
+  // The index of the first event of `kind` whose message has `text`, from `from` on; -1: none.
+  static int find_event(const json& results, const std::string& kind, const std::string& text,
+                        int from = 0) {
+    const json& events = results["events"];
+    for (int i = from; i < static_cast<int>(events.size()); ++i) {
+      if (events[i]["kind"] == kind &&
+          events[i]["message"].get<std::string>().find(text) != std::string::npos) {
+        return i;
+      }
+    }
+    return -1;
+  }
+
+  double time_scale_;
+  fs::path dir_;
+  std::map<std::string, std::string> ports_;
+  std::unique_ptr<test_process::Child> devsim_;
+  std::unique_ptr<test_process::Child> benchd_;
+  bench::daemon::DaemonAddress address_;
+};
+
+}  // namespace daemon_test
