@@ -39,7 +39,7 @@ class BenchDevices {
 
  private:
   std::unique_ptr<devices::sim::SimulatedBench> simulation_;
-  devices::config::BenchConfig config_;  // the drivers keep references to its profiles
+  devices::config::BenchConfig config_;         // the drivers keep references to its profiles
   std::unique_ptr<devices::Clock> real_clock_;  // SteadyClock, or ScaledClock for bench devsim
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> guard_;

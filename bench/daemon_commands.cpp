@@ -67,8 +67,8 @@ std::string status_text(const json& s) {
     return "benchd: " + state + (s.contains("message") ? ": " + text(s["message"]) : "") + "\n";
   }
   const json& p = s["progress"];
-  std::string out = "campaign " + text(s["campaign"]) + " (id " + text(s["campaign_id"]) +
-                    "): " + state + "\n";
+  std::string out =
+      "campaign " + text(s["campaign"]) + " (id " + text(s["campaign_id"]) + "): " + state + "\n";
   out += "  step " + text(s["step"]["number"]) + "/" + text(s["step"]["count"]) + " " +
          text(s["step"]["name"]) + " (" + text(s["step"]["kind"]) + "), trial " +
          text(s["trial"]["number"]) + "/" + text(s["trial"]["count"]) + "\n";
@@ -119,8 +119,7 @@ void list(const ClientOptions& o) {
                 text(e["state"]).c_str(), text(e["campaign_id"]).c_str(),
                 text(e.value("outcome", json())).c_str(), text(e["campaign"]).c_str(),
                 text(e["submitted_utc"]).c_str(),
-                e["message"].get<std::string>().empty() ? ""
-                                                        : ("  " + text(e["message"])).c_str());
+                e["message"].get<std::string>().empty() ? "" : ("  " + text(e["message"])).c_str());
   }
 }
 
@@ -186,8 +185,7 @@ CLI::App* client_command(CLI::App& app, const std::string& name, const std::stri
                   "The daemon's Unix socket (default: $BENCH_SOCKET or /run/bench/benchd.sock)")
       ->capture_default_str();
   cmd->add_option("--tcp", o->address.tcp, "HOST:PORT of the daemon's TCP listener instead");
-  cmd->add_option("--token", o->address.token,
-                  "The TCP listener's token (default: $BENCH_TOKEN)");
+  cmd->add_option("--token", o->address.token, "The TCP listener's token (default: $BENCH_TOKEN)");
   cmd->add_flag("--json", o->json, "The daemon's reply as JSON");
   return cmd;
 }
@@ -225,19 +223,20 @@ void add_daemon_commands(CLI::App& app) {
     cmd->callback([o] { status(*o); });
   }
   for (const auto& [name, help] :
-       {std::pair<std::string, std::string>{"pause", "Pause the running campaign: the bench is "
-                                                     "made safe; the trial is repeated on resume"},
+       {std::pair<std::string, std::string>{"pause",
+                                            "Pause the running campaign: the bench is "
+                                            "made safe; the trial is repeated on resume"},
         {"resume", "Resume a paused campaign"},
-        {"abort", "Abort the running campaign: the bench is made safe, the campaign ends "
-                  "aborted"}}) {
+        {"abort",
+         "Abort the running campaign: the bench is made safe, the campaign ends "
+         "aborted"}}) {
     auto o = make();
     client_command(app, name, help, o)->callback([o, n = name] { request(*o, n); });
   }
   {
     auto o = make();
     CLI::App* cmd = client_command(
-        app, "results", "A campaign's outcome, trials, events and report path, from the daemon",
-        o);
+        app, "results", "A campaign's outcome, trials, events and report path, from the daemon", o);
     cmd->add_option("campaign_id", o->campaign_id, "Campaign id (bench list)")->required();
     cmd->callback([o] { results(*o); });
   }

@@ -258,7 +258,8 @@ void Bench::move_to(const Position& position) {
   for (std::size_t i = 0; i < config_.turntable_limits.axes.size(); ++i) {
     const devices::AxisLimits& axis = config_.turntable_limits.axes[i];
     double distance = std::abs(target[i] - from.axes[i].angle_rad);
-    if (axis.continuous) distance = std::abs(alignment::wrap_pi(target[i] - from.axes[i].angle_rad));
+    if (axis.continuous)
+      distance = std::abs(alignment::wrap_pi(target[i] - from.axes[i].angle_rad));
     const double ramp = axis.max_rate * axis.max_rate / axis.max_accel;  // accelerate and brake
     const double move = distance >= ramp ? distance / axis.max_rate + axis.max_rate / axis.max_accel
                                          : 2.0 * std::sqrt(distance / axis.max_accel);

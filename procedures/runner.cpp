@@ -270,8 +270,8 @@ void CampaignRunner::hold_paused(std::size_t index) {
   mark_interrupted(index);
   state_ = RunState::paused;
   suspension_ = "paused by the operator";
-  event("pause", "paused by the operator, the bench made safe: " + unit_name(index) +
-                     " will be repeated");
+  event("pause",
+        "paused by the operator, the bench made safe: " + unit_name(index) + " will be repeated");
   while (control_->pause_requested()) {
     check_abort();
     if (stop_) throw Interrupted();
@@ -300,9 +300,10 @@ void CampaignRunner::suspend(std::size_t index, const std::string& cause) {
   }
   state_ = RunState::suspended;
   suspension_ = cause;
-  event("suspend", "the bench made safe (turntable stopped, chamber to its safe set point); "
-                   "suspended until the fault has been clear for " +
-                       format_duration(policy_.clear_s));
+  event("suspend",
+        "the bench made safe (turntable stopped, chamber to its safe set point); "
+        "suspended until the fault has been clear for " +
+            format_duration(policy_.clear_s));
   const double start = bench_.now_s();
   double clear_since = std::numeric_limits<double>::quiet_NaN();
   std::string last = cause;
@@ -363,12 +364,11 @@ void CampaignRunner::mark_interrupted(std::size_t index) {
   if (last.empty()) return;
   std::error_code ec;
   fs::rename(last, interrupted_name(last), ec);
-  event("recording", last.filename().string() +
-                         (ec ? " is incomplete (interrupted) and could not be renamed: " +
-                                   ec.message()
-                             : " is incomplete (interrupted): kept as " +
-                                   interrupted_name(last).filename().string() +
-                                   ", not a result"));
+  event("recording",
+        last.filename().string() +
+            (ec ? " is incomplete (interrupted) and could not be renamed: " + ec.message()
+                : " is incomplete (interrupted): kept as " +
+                      interrupted_name(last).filename().string() + ", not a result"));
 }
 
 void CampaignRunner::run_step(std::size_t index) {

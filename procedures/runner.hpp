@@ -3,11 +3,11 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <mutex>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -38,8 +38,8 @@ struct Progress {
   std::size_t step_units_done = 0;  ///< of the current step
   std::size_t step_units_total = 0;
   RunState state = RunState::running;
-  std::string suspension;  ///< why it is suspended (the fault), or paused
-  std::size_t suspensions = 0;  ///< suspensions so far in this run
+  std::string suspension;          ///< why it is suspended (the fault), or paused
+  std::size_t suspensions = 0;     ///< suspensions so far in this run
   double bench_s = 0.0;            ///< bench-clock time this run has spent
   double wall_s = 0.0;             ///< real time this run has spent
   double remaining_bench_s = 0.0;  ///< estimate, from the plan
@@ -89,9 +89,9 @@ class RunControl {
 /// Disabled, a fault ends the campaign in error (bench run).
 struct SuspendPolicy {
   bool enabled = false;
-  double clear_s = 60.0;            ///< the fault must stay clear this long (bench clock)
-  double probe_s = 5.0;             ///< how often a suspended bench probes its devices
-  std::size_t max_suspensions = 10;  ///< in one run; the next fault ends the campaign in error
+  double clear_s = 60.0;                  ///< the fault must stay clear this long (bench clock)
+  double probe_s = 5.0;                   ///< how often a suspended bench probes its devices
+  std::size_t max_suspensions = 10;       ///< in one run; the next fault ends the campaign in error
   double max_suspended_s = 4.0 * 3600.0;  ///< one suspension longer than this: error
 };
 
@@ -116,8 +116,8 @@ class CampaignRunner {
   /// Rides through faults by this policy instead of ending in error.
   void set_suspend_policy(const SuspendPolicy& policy) { policy_ = policy; }
   /// Called with every event as it is stored (a daemon's log), on the runner's thread.
-  void set_event_observer(std::function<void(const std::string& kind, const std::string& message)>
-                              observer) {
+  void set_event_observer(
+      std::function<void(const std::string& kind, const std::string& message)> observer) {
     observer_ = std::move(observer);
   }
 

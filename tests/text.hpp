@@ -1,4 +1,5 @@
-// Text helpers the tests share: a file's whole contents (read and written), and numbers as the reports print them.
+// Text helpers the tests share: a file's whole contents (read and written), and numbers as the
+// reports print them.
 #pragma once
 
 #include <cstdio>

@@ -49,11 +49,11 @@ class Session : public std::enable_shared_from_this<Session<Socket>> {
  private:
   void reply(std::string text, bool more) {
     reply_ = std::move(text) + "\n";
-    asio::async_write(socket_, asio::buffer(reply_),
-                      [self = this->shared_from_this(), more](const asio::error_code& ec,
-                                                              std::size_t /*n*/) {
-                        if (!ec && more) self->read();
-                      });
+    asio::async_write(
+        socket_, asio::buffer(reply_),
+        [self = this->shared_from_this(), more](const asio::error_code& ec, std::size_t /*n*/) {
+          if (!ec && more) self->read();
+        });
   }
 
   Socket socket_;
@@ -104,8 +104,8 @@ ApiServer::ApiServer(asio::io_context& io, const DaemonConfig& config, ControlAp
     if (!ec) tcp_->bind(endpoint, ec);
     if (!ec) tcp_->listen(asio::socket_base::max_listen_connections, ec);
     if (ec) {
-      throw std::system_error(ec, "tcp " + config.tcp->address + ":" +
-                                      std::to_string(config.tcp->port));
+      throw std::system_error(
+          ec, "tcp " + config.tcp->address + ":" + std::to_string(config.tcp->port));
     }
     accept_tcp();
   }

@@ -37,9 +37,10 @@ void serve(const std::filesystem::path& config_file) {
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&io](const asio::error_code& ec, int signal) {
     if (ec) return;
-    spdlog::info("signal {}: stopping; a running campaign stops safely and resumes at the next "
-                 "start",
-                 signal);
+    spdlog::info(
+        "signal {}: stopping; a running campaign stops safely and resumes at the next "
+        "start",
+        signal);
     io.stop();
   });
   std::signal(SIGPIPE, SIG_IGN);  // a client gone mid-reply is an error code, not a death
@@ -59,10 +60,11 @@ void serve(const std::filesystem::path& config_file) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"benchd: the turntable alignment bench's daemon. Runs submitted campaigns one at "
-               "a time from a persistent queue, rides through device faults, resumes after a "
-               "crash, and answers the control API (bench submit|list|status|pause|resume|abort|"
-               "results)"};
+  CLI::App app{
+      "benchd: the turntable alignment bench's daemon. Runs submitted campaigns one at "
+      "a time from a persistent queue, rides through device faults, resumes after a "
+      "crash, and answers the control API (bench submit|list|status|pause|resume|abort|"
+      "results)"};
   std::string config;
   app.add_option("--config", config, "The daemon's config (configs/benchd.yaml, docs/daemon.md)")
       ->required()

@@ -171,8 +171,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   procedures::Bench& bench = devices->bench();
   std::int64_t linked = entry.campaign_id;
   procedures::CampaignRunner runner(
-      bench, store, *campaign, entry.text, config_.data_dir,
-      [&](const procedures::Progress& p) {
+      bench, store, *campaign, entry.text, config_.data_dir, [&](const procedures::Progress& p) {
         if (linked == 0 && p.campaign_id != 0) {
           linked = p.campaign_id;
           store.set_queue_state(entry.id, procedures::QueueState::running, linked, "");
@@ -227,10 +226,10 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   }
   const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
   try {
-    const reports::CampaignReport report = reports::build_report(
-        store, id,
-        reports::ReportSources{&runner.campaign(), config_.data_dir, &bench_.imu,
-                               bench_.imu.heading_accuracy_deg});
+    const reports::CampaignReport report =
+        reports::build_report(store, id,
+                              reports::ReportSources{&runner.campaign(), config_.data_dir,
+                                                     &bench_.imu, bench_.imu.heading_accuracy_deg});
     reports::write_report(report, report_dir);
   } catch (const std::exception& e) {
     spdlog::error("the report of campaign {} could not be written: {}", id, e.what());
@@ -281,22 +280,24 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
       {"queue_id", queue_id},
       {"campaign", name},
       {"campaign_id", p.campaign_id},
-      {"step", {{"number", step}, {"count", p.step_count}, {"name", p.step_name},
-                {"kind", p.step_kind}}},
+      {"step",
+       {{"number", step}, {"count", p.step_count}, {"name", p.step_name}, {"kind", p.step_kind}}},
       {"trial", {{"number", trial}, {"count", p.step_units_total}}},
       {"progress",
        {{"units_done", p.units_done},
         {"units_total", p.units_total},
-        {"fraction", p.units_total > 0 ? static_cast<double>(p.units_done) /
-                                             static_cast<double>(p.units_total)
-                                       : 0.0},
+        {"fraction", p.units_total > 0
+                         ? static_cast<double>(p.units_done) / static_cast<double>(p.units_total)
+                         : 0.0},
         {"bench_s", p.bench_s},
         {"wall_s", p.wall_s},
         {"remaining_bench_s", p.remaining_bench_s},
         {"eta_s", number(p.eta_wall_s)}}},
       {"suspension", {{"cause", p.suspension}, {"count", p.suspensions}}},
-      {"devices", {{"turntable", turntable}, {"chamber", chamber},
-                   {"power", {{"state", lifecycle(r.power_lifecycle)}}}}},
+      {"devices",
+       {{"turntable", turntable},
+        {"chamber", chamber},
+        {"power", {{"state", lifecycle(r.power_lifecycle)}}}}},
       {"imu",
        {{"powered", r.imu_powered},
         {"temp_c", number(r.imu_temp_c)},

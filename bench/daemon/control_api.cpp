@@ -25,8 +25,13 @@ class Refused : public std::runtime_error {
 // Each call and the keys it takes besides "call" and "token".
 const std::map<std::string, std::set<std::string>, std::less<>>& calls() {
   static const std::map<std::string, std::set<std::string>, std::less<>> known{
-      {"submit", {"file"}}, {"list", {}},  {"status", {}},           {"pause", {}},
-      {"resume", {}},       {"abort", {}}, {"results", {"campaign_id"}}};
+      {"submit", {"file"}},
+      {"list", {}},
+      {"status", {}},
+      {"pause", {}},
+      {"resume", {}},
+      {"abort", {}},
+      {"results", {"campaign_id"}}};
   return known;
 }
 
@@ -75,8 +80,10 @@ json trial_json(const procedures::TrialRecord& t) {
 bool same_token(std::string_view a, std::string_view b) noexcept {
   if (a.size() != b.size()) return false;
   unsigned diff = 0U;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    diff |= static_cast<unsigned>(static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i]));
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |=
+        static_cast<unsigned>(static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i]));
+  }
   return diff == 0U;
 }
 
@@ -130,14 +137,17 @@ json ControlApi::answer(const json& request) {
   }
   for (const auto& [key, value] : request.items()) {
     if (key != "call" && key != "token" && entry->second.count(key) == 0) {
-      throw Refused("call '" + name + "' takes no key '" + key + "'");
+      std::string why = "call '" + name + "' takes no key '";
+      why += key;
+      why += '\'';
+      throw Refused(why);
     }
   }
   if (name == "submit") return submit(request);
   if (name == "list") return list();
   if (name == "results") return results(request);
   if (name == "status") return worker_.status();
-  const bool done = name == "pause" ? worker_.pause()
+  const bool done = name == "pause"    ? worker_.pause()
                     : name == "resume" ? worker_.resume()
                                        : worker_.abort();
   if (!done) {

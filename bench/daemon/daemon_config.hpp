@@ -19,9 +19,9 @@ struct TcpConfig {
 
 /// The daemon's log (benchd config `log`): the console and a rotating file.
 struct LogConfig {
-  std::filesystem::path file;          ///< default DATA_DIR/benchd.log
-  std::size_t max_bytes = 10 << 20;    ///< a file is rotated at this size
-  std::size_t files = 5;               ///< rotated files kept
+  std::filesystem::path file;        ///< default DATA_DIR/benchd.log
+  std::size_t max_bytes = 10 << 20;  ///< a file is rotated at this size
+  std::size_t files = 5;             ///< rotated files kept
 };
 
 /// A benchd config (docs/daemon.md), paths resolved against the config file's folder.
@@ -36,7 +36,7 @@ struct DaemonConfig {
   /// (hardware, or an in-process simulation, which has its own clock).
   double time_scale = 0.0;
   procedures::SuspendPolicy suspend;  ///< enabled
-  std::string notify;  ///< shell command run at every campaign's end; empty: none
+  std::string notify;                 ///< shell command run at every campaign's end; empty: none
   std::size_t max_request_bytes = 64 << 10;  ///< a longer request line is refused
 };
 

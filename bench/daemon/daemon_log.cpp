@@ -46,11 +46,9 @@ std::string log_ids() {
 
 void start_logging(const LogConfig& config) {
   auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
-  auto file = std::make_shared<spdlog::sinks::rotating_file_sink_mt>(config.file.string(),
-                                                                      config.max_bytes,
-                                                                      config.files);
-  auto logger =
-      std::make_shared<spdlog::logger>("benchd", spdlog::sinks_init_list{console, file});
+  auto file = std::make_shared<spdlog::sinks::rotating_file_sink_mt>(
+      config.file.string(), config.max_bytes, config.files);
+  auto logger = std::make_shared<spdlog::logger>("benchd", spdlog::sinks_init_list{console, file});
   auto formatter = std::make_unique<spdlog::pattern_formatter>();
   formatter->add_flag<IdsFlag>('*').set_pattern("%Y-%m-%dT%H:%M:%S.%e %l [%*] %v");
   logger->set_formatter(std::move(formatter));

@@ -7,7 +7,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-
 namespace bench::daemon {
 
 int run_notification(const std::string& command,
@@ -16,9 +15,13 @@ int run_notification(const std::string& command,
   std::vector<std::string> env;
   for (char** e = environ; *e != nullptr; ++e)
     env.emplace_back(*e);
-  for (const auto& [name, value] : environment)
-    env.push_back(name + "=" + value);
+  for (const auto& [name, value] : environment) {
+    env.push_back(name);
+    env.back() += '=';
+    env.back() += value;
+  }
   std::vector<char*> envp;
+  envp.reserve(env.size() + 1);
   for (std::string& e : env)
     envp.push_back(e.data());
   envp.push_back(nullptr);

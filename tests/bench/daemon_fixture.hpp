@@ -38,8 +38,8 @@ class BenchdFixture : public testing::Test {
  protected:
   void SetUp() override {
     const auto* info = testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("benchd-" + std::to_string(::getpid()) + "-" + info->name());
+    dir_ =
+        fs::temp_directory_path() / ("benchd-" + std::to_string(::getpid()) + "-" + info->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     fs::create_directory_symlink(source_dir + "/configs/devices", dir_ / "devices");
@@ -95,9 +95,8 @@ class BenchdFixture : public testing::Test {
 
   // The daemon against devsim: suspensions clear after 20 s of bench time, probed every 2 s.
   fs::path devsim_daemon_config() {
-    return daemon_config(devsim_bench().string(),
-                         "time_scale: " + std::to_string(time_scale_) +
-                             "\nsuspend: {clear_s: 20, probe_s: 2}\n");
+    return daemon_config(devsim_bench().string(), "time_scale: " + std::to_string(time_scale_) +
+                                                      "\nsuspend: {clear_s: 20, probe_s: 2}\n");
   }
 
   void start_benchd(const fs::path& config) {
@@ -190,7 +189,8 @@ class BenchdFixture : public testing::Test {
       indices.insert(t["trial_index"].get<int>());
       EXPECT_EQ(t["outcome"], "PASS") << t.dump();
       EXPECT_EQ(t["lost_samples"], 0) << t.dump();
-      EXPECT_THAT(t["recording"].get<std::string>(), testing::Not(testing::HasSubstr("interrupted")));
+      EXPECT_THAT(t["recording"].get<std::string>(),
+                  testing::Not(testing::HasSubstr("interrupted")));
     }
     std::multiset<int> expected;
     for (std::size_t i = 0; i < trials; ++i)

@@ -35,8 +35,8 @@ using Benchd = BenchdFixture;
 TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
                              "notify: env | grep BENCH_ > " + (dir_ / "notified").string() + "\n"));
-  const test_process::RunResult submitted = test_process::run(
-      {BENCH_EXECUTABLE, "submit", "--socket", address_.socket, campaign});
+  const test_process::RunResult submitted =
+      test_process::run({BENCH_EXECUTABLE, "submit", "--socket", address_.socket, campaign});
   ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
   EXPECT_THAT(submitted.out, HasSubstr("queued daemon-warm as entry 1"));
   const json entry = wait_finished(1, 120s);
@@ -47,10 +47,9 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   expect_every_trial_once(daemon, 3);
   EXPECT_TRUE(fs::exists(daemon["report"].get<std::string>()));
 
-  const test_process::RunResult run =
-      test_process::run({BENCH_EXECUTABLE, "run", campaign, "--bench",
-                         source_dir + "/configs/bench.sim.yaml", "--out", (dir_ / "run").string(),
-                         "--json"});
+  const test_process::RunResult run = test_process::run(
+      {BENCH_EXECUTABLE, "run", campaign, "--bench", source_dir + "/configs/bench.sim.yaml",
+       "--out", (dir_ / "run").string(), "--json"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const procedures::Store store(dir_ / "run" / "bench.sqlite");
   const std::vector<procedures::TrialRecord> trials = store.trials(1);
@@ -201,7 +200,8 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   EXPECT_FALSE(no_token["ok"]);
   EXPECT_THAT(no_token["error"].get<std::string>(), HasSubstr("token"));
   over_tcp.token = "wrong-token-wrong-token";
-  EXPECT_FALSE(bench::daemon::call_daemon(over_tcp, {{"call", "submit"}, {"file", campaign}})["ok"]);
+  EXPECT_FALSE(
+      bench::daemon::call_daemon(over_tcp, {{"call", "submit"}, {"file", campaign}})["ok"]);
   over_tcp.token = token;
   EXPECT_TRUE(bench::daemon::call_daemon(over_tcp, {{"call", "list"}})["ok"]);
 
@@ -246,8 +246,7 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
 TEST_F(Benchd, RefusesANetworkListenerWithoutAToken) {
   const test_process::RunResult r = test_process::run(
       {BENCHD_EXECUTABLE, "--config",
-       daemon_config(source_dir + "/configs/bench.sim.yaml",
-                     "tcp: {address: 0.0.0.0, port: 0}\n")
+       daemon_config(source_dir + "/configs/bench.sim.yaml", "tcp: {address: 0.0.0.0, port: 0}\n")
            .string()});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("needs a token"));

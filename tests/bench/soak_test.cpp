@@ -46,15 +46,18 @@ TEST_F(BenchdSoak, RunsALongCampaignThroughRandomFaultsAndLosesNothing) {
   const double hours = env_number("BENCH_SOAK_HOURS", 4.0);
   // A warm trial takes about 270 s of bench time (restart, preheat, window, moves).
   const int positions = 8;
-  const int repeats = std::max(1, static_cast<int>(std::lround(hours * 3600.0 / 270.0 / positions)));
+  const int repeats =
+      std::max(1, static_cast<int>(std::lround(hours * 3600.0 / 270.0 / positions)));
   const fs::path campaign = dir_ / "soak.yaml";
-  test_text::write_text(campaign, "name: soak\nsteps:\n  - kind: series\n    name: warm\n"
-                                  "    start: warm\n    positions: [{outer_deg: 0}, {outer_deg: 45}, "
-                                  "{outer_deg: 90}, {outer_deg: 135}, {outer_deg: 180}, "
-                                  "{outer_deg: 225}, {outer_deg: 270}, {outer_deg: 315}]\n"
-                                  "    repeats: " + std::to_string(repeats) +
-                                  "\n    align: {duration_s: 60, coarse_s: 20}\n"
-                                  "    compensation: [none]\n    preheat_s: 60\n");
+  test_text::write_text(campaign,
+                        "name: soak\nsteps:\n  - kind: series\n    name: warm\n"
+                        "    start: warm\n    positions: [{outer_deg: 0}, {outer_deg: 45}, "
+                        "{outer_deg: 90}, {outer_deg: 135}, {outer_deg: 180}, "
+                        "{outer_deg: 225}, {outer_deg: 270}, {outer_deg: 315}]\n"
+                        "    repeats: " +
+                            std::to_string(repeats) +
+                            "\n    align: {duration_s: 60, coarse_s: 20}\n"
+                            "    compensation: [none]\n    preheat_s: 60\n");
   start_devsim();
   start_benchd(devsim_daemon_config());
   const json submitted = call({{"call", "submit"}, {"file", campaign.string()}});
@@ -109,8 +112,8 @@ TEST_F(BenchdSoak, RunsALongCampaignThroughRandomFaultsAndLosesNothing) {
     suspensions += e["kind"] == "suspend" ? 1 : 0;
   }
   std::cout << "soak: " << results["bench_duration_s"].get<double>() / 3600.0
-            << " simulated hours in " << results["wall_duration_s"].get<double>() / 60.0
-            << " min; " << trials << " trials planned, " << results["trials"].size()
+            << " simulated hours in " << results["wall_duration_s"].get<double>() / 60.0 << " min; "
+            << trials << " trials planned, " << results["trials"].size()
             << " stored\nfaults injected:";
   for (int k = 0; k < 5; ++k)
     std::cout << ' ' << names[k] << ' ' << injected[k] << ';';
