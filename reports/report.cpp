@@ -634,6 +634,21 @@ std::string markdown(const CampaignReport& report) {
     md += "None.\n";
     return md;
   }
+  // What interrupted the run, counted, before the whole history.
+  std::size_t suspensions = 0;
+  std::size_t pauses = 0;
+  std::size_t repeats = 0;
+  std::size_t interrupted = 0;
+  for (const auto& event : report.events) {
+    suspensions += event.kind == "suspend" ? 1 : 0;
+    pauses += event.kind == "pause" ? 1 : 0;
+    repeats += event.kind == "trial" && event.message.find("repeated") != std::string::npos;
+    interrupted += event.kind == "recording" ? 1 : 0;
+  }
+  md += "Interruptions: " + std::to_string(suspensions) + " suspended for a device fault, " +
+        std::to_string(pauses) + " paused by the operator, " + std::to_string(repeats) +
+        " trials repeated for their data, " + std::to_string(interrupted) +
+        " recordings kept as interrupted.\n\n";
   md += "| Bench time (s) | Wall time (UTC) | Kind | Message |\n|---:|---|---|---|\n";
   for (const auto& event : report.events) {
     md += "| " + fixed3(event.bench_time_s) + " | " + md_cell(event.wall_utc) + " | " +

@@ -23,7 +23,6 @@ class Session : public std::enable_shared_from_this<Session<Socket>> {
       : socket_(std::move(socket)),
         api_(api),
         buffer_(max_bytes + 1),
-        max_bytes_(max_bytes),
         over_tcp_(over_tcp) {}
 
   void read() {
@@ -32,8 +31,7 @@ class Session : public std::enable_shared_from_this<Session<Socket>> {
         [self = this->shared_from_this()](const asio::error_code& ec, std::size_t n) {
           if (ec == asio::error::not_found) {
             // The buffer filled without a line's end: refused, and the rest is not read.
-            self->reply(self->api_.handle(std::string(self->max_bytes_ + 1, ' '), self->over_tcp_),
-                        false);
+            self->reply(self->api_.too_long(), false);
             return;
           }
           if (ec) return;  // closed by the client
@@ -59,7 +57,6 @@ class Session : public std::enable_shared_from_this<Session<Socket>> {
   Socket socket_;
   ControlApi& api_;
   asio::streambuf buffer_;
-  std::size_t max_bytes_;
   bool over_tcp_;
   std::string reply_;
 };

@@ -165,6 +165,10 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
     } catch (const std::exception& e) {
       spdlog::warn("waiting for the bench: {}", e.what());
       std::unique_lock lock(mutex_);
+      status_ = {{"state", "starting"},
+                 {"queue_id", entry.id},
+                 {"campaign", entry.name},
+                 {"message", std::string("waiting for the bench: ") + e.what()}};
       if (wake_.wait_for(lock, bench_retry, [this] { return stopping_; })) return;
     }
   }

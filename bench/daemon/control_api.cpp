@@ -94,10 +94,7 @@ ControlApi::ControlApi(const DaemonConfig& config, const devices::config::BenchC
 std::string ControlApi::handle(std::string_view request, bool over_tcp) {
   json reply;
   try {
-    if (request.size() > config_.max_request_bytes) {
-      throw Refused("the request is longer than " + std::to_string(config_.max_request_bytes) +
-                    " bytes");
-    }
+    if (request.size() > config_.max_request_bytes) return too_long();
     json parsed;
     try {
       parsed = json::parse(request);
@@ -123,6 +120,13 @@ std::string ControlApi::handle(std::string_view request, bool over_tcp) {
   }
   if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", reply["error"].dump());
   return reply.dump();
+}
+
+std::string ControlApi::too_long() const {
+  return json{{"ok", false},
+              {"error", "the request is longer than " +
+                            std::to_string(config_.max_request_bytes) + " bytes"}}
+      .dump();
 }
 
 json ControlApi::answer(const json& request) {

@@ -26,6 +26,8 @@ class ControlApi {
   /// Answers one request. \param over_tcp  it came over TCP: it must carry the configured
   /// token, if there is one. Never throws: every fault is an error reply.
   std::string handle(std::string_view request, bool over_tcp);
+  /// The reply to a request line longer than the config's max_request_bytes.
+  std::string too_long() const;
 
  private:
   nlohmann::json answer(const nlohmann::json& request);

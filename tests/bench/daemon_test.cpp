@@ -103,6 +103,7 @@ TEST_F(Benchd, RidesThroughAChamberThatStopsAnswering) {
             20.0 + 50.0);
   const std::string report = test_text::read_text(
       fs::path(results["report"].get<std::string>()).parent_path() / "report.md");
+  EXPECT_THAT(report, HasSubstr("Interruptions: 1 suspended for a device fault, 0 paused"));
   EXPECT_THAT(report, HasSubstr("| suspend |"));
   EXPECT_THAT(report, HasSubstr("| resume |"));
 }

@@ -1,6 +1,7 @@
 // Campaigns run end to end against the simulators, through the same drivers, Modbus servers and
 // CAN link as `bench run`: every step kind, resume after SIGKILL or SIGINT, the dry run, and
 // refusals before anything moves. (Independence of the time scale: determinism_test.cpp.)
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -396,6 +397,74 @@ TEST(CampaignRun, CampaignNeedingCoefficientsItCannotGetIsRefused) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("needs temperature coefficients for IMU SIM-0001"), std::string::npos)
       << r.err;
+}
+
+
+// A campaign whose recordings cannot be written is never reported complete or PASS: it ends in
+// error with the reason, and no trial is stored. (DIR/recordings is a file here: root, as CI
+// runs, would write through any permission bits.)
+TEST(CampaignRun, IsNeverCompleteWhenItsRecordingsCannotBeWritten) {
+  TempDir dir;
+  std::ofstream(dir.path() / "recordings") << "not a directory\n";
+  const fs::path campaign = source("tests/bench/campaigns/daemon-warm.yaml");
+  EXPECT_THROW(run_in_process(campaign, dir.path()), std::exception);
+  const procedures::Store store(dir.path() / "bench.sqlite");
+  ASSERT_EQ(store.campaigns().size(), 1U);
+  const procedures::CampaignRecord c = store.campaigns()[0];
+  EXPECT_EQ(c.state, CampaignState::error);
+  EXPECT_NE(c.message.find("recordings"), std::string::npos) << c.message;
+  EXPECT_TRUE(store.trials(c.id).empty());
+}
+
+// The suspenders in the runner itself (the daemon's tests run them across processes): a chamber
+// that stops answering for a few requests in the middle of the campaign suspends it with the
+// interrupted trial recorded as ERROR, and once the chamber has answered for clear_s the trial is
+// repeated; the store ends with every trial once and PASS.
+TEST(CampaignRun, SuspendsOnADeviceFaultAndRepeatsTheTrial) {
+  TempDir dir;
+  const fs::path file = source("tests/bench/campaigns/daemon-warm.yaml");
+  const devices::config::BenchConfig bench = sim_bench();
+  procedures::Store store(dir.path() / "bench.sqlite");
+  bench::BenchDevices devices(bench, 0.0);
+  bool injected = false;
+  std::vector<procedures::RunState> states;
+  procedures::CampaignRunner runner(
+      devices.bench(), store, procedures::load_campaign(file, bench), read_text(file), dir.path(),
+      [&](const procedures::Progress& p) {
+        states.push_back(p.state);
+        if (p.units_done == 1 && !injected) {
+          devices::sim::Fault silent;
+          silent.kind = devices::sim::FaultKind::silent;
+          silent.count = 4;  // two reads of three tries each fail, the next one answers
+          devices.simulation()->server("chamber")->inject(silent);
+          injected = true;
+        }
+      });
+  procedures::SuspendPolicy policy;
+  policy.enabled = true;
+  policy.clear_s = 20.0;
+  policy.probe_s = 2.0;
+  runner.set_suspend_policy(policy);
+  const std::int64_t id = runner.run();
+  ASSERT_TRUE(injected);
+
+  EXPECT_EQ(store.campaign(id)->state, CampaignState::complete);
+  std::multiset<std::size_t> indices;
+  for (const TrialRecord& t : store.trials(id)) {
+    indices.insert(t.trial_index);
+    EXPECT_EQ(t.outcome, Outcome::pass) << t.message;
+  }
+  EXPECT_EQ(indices, (std::multiset<std::size_t>{0, 1, 2}));
+  std::vector<std::string> kinds;
+  for (const procedures::EventRecord& e : store.events(id)) {
+    if (e.kind == "suspend" || e.kind == "resume" ||
+        (e.kind == "trial" && e.message.starts_with("ERROR"))) {
+      kinds.push_back(e.kind);
+    }
+  }
+  EXPECT_EQ(kinds, (std::vector<std::string>{"trial", "suspend", "resume"}));
+  EXPECT_NE(std::find(states.begin(), states.end(), procedures::RunState::suspended),
+            states.end());
 }
 
 }  // namespace

@@ -332,6 +332,8 @@ class StoreReport : public ScratchDir {
     store_->add_coefficients(set);
     store_->add_event(id_, 10.5, "step", "cold-90 started");
     store_->add_event(id_, 7200.25, "fault", "turntable | timeout");
+    store_->add_event(id_, 7300.0, "suspend", "the bench made safe");
+    store_->add_event(id_, 7400.0, "trial", "cold-90 trial 2 repeated: the window lost 3 samples");
     store_->finish_campaign(id_, procedures::CampaignState::complete, "", 86400.5, 12.25);
 
     plan_.name = "paper-tables";
@@ -382,7 +384,7 @@ TEST_F(StoreReport, SeriesInStepThenCompensationOrder) {
                                   "warm-faults/none/Faults", "warm-faults/temperature+slope/Faults",
                                   "spot-check/none/spot-check"));
   EXPECT_EQ(report.calibrations.size(), 1U);
-  EXPECT_EQ(report.events.size(), 2U);
+  EXPECT_EQ(report.events.size(), 4U);
   EXPECT_EQ(report.campaign.state, procedures::CampaignState::complete);
 }
 
@@ -525,7 +527,7 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
     EXPECT_EQ(axis["points"], 1000 + i);
   }
 
-  ASSERT_EQ(json["events"].size(), 2U);
+  ASSERT_EQ(json["events"].size(), 4U);
   auto& event = json["events"][1];
   ASSERT_EQ(keys(event), (Keys{"id", "wall_utc", "bench_time_s", "kind", "message"}));
   EXPECT_EQ(event["bench_time_s"].get<double>(), 7200.25);
@@ -603,7 +605,10 @@ TEST_F(StoreReport, MarkdownShowsPaperStyleTables) {
   EXPECT_THAT(md, HasSubstr("| x | 4.903325e-03 | -1.961330e-05 | 2.941995e-07 | -9.806650e-10 "
                             "| 500 | -2 | 0.03 | -0.0001 | -40.00 to 60.00 | 2.5 | 7 | 1000 |\n"));
 
-  // Events, with the message's '|' kept inside its cell.
+  // Events, counted by what interrupted the run, with the message's '|' kept inside its cell.
+  EXPECT_THAT(md, HasSubstr("Interruptions: 1 suspended for a device fault, 0 paused by the "
+                            "operator, 1 trials repeated for their data, 0 recordings kept as "
+                            "interrupted.\n"));
   EXPECT_THAT(md, HasSubstr("| 7200.250 |"));
   EXPECT_THAT(md, HasSubstr("| fault | turntable \\| timeout |\n"));
   EXPECT_THAT(md, Not(HasSubstr("nan")));
