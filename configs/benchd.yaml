@@ -9,7 +9,7 @@ log:
 suspend:                           # riding through device faults
   clear_s: 60                      # a fault must stay clear this long before the trial is repeated
   probe_s: 5                       # how often a suspended bench probes its devices
-  max_suspensions: 10              # the next fault in the same run ends the campaign in error
+  max_retries: 3                   # a trial interrupted a fourth time ends the campaign in error
   max_suspended_h: 4               # one suspension longer than this ends it in error
 # notify: /usr/local/bin/bench-notify   # run at every campaign's end: BENCH_CAMPAIGN_ID, ...
 # tcp:                             # off by default; a token is required off loopback

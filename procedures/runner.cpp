@@ -294,9 +294,12 @@ void CampaignRunner::suspend(std::size_t index, const std::string& cause) {
   bench_.safe_stop();
   mark_interrupted(index);
   event("trial", "ERROR: " + unit_name(index) + " interrupted: " + cause);
-  if (suspensions_ > policy_.max_suspensions) {
-    throw std::runtime_error("gave up after " + std::to_string(policy_.max_suspensions) +
-                             " suspensions; the last: " + cause);
+  const std::pair<std::size_t, std::size_t> unit{index, store_.steps(id_).at(index).done_trials};
+  unit_suspensions_ = unit == suspended_unit_ ? unit_suspensions_ + 1 : 1;
+  suspended_unit_ = unit;
+  if (unit_suspensions_ > policy_.max_retries) {
+    throw std::runtime_error("gave up: " + unit_name(index) + " was interrupted " +
+                             std::to_string(unit_suspensions_) + " times; the last: " + cause);
   }
   state_ = RunState::suspended;
   suspension_ = cause;

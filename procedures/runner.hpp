@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "procedures/bench.hpp"
@@ -91,7 +92,9 @@ struct SuspendPolicy {
   bool enabled = false;
   double clear_s = 60.0;                  ///< the fault must stay clear this long (bench clock)
   double probe_s = 5.0;                   ///< how often a suspended bench probes its devices
-  std::size_t max_suspensions = 10;       ///< in one run; the next fault ends the campaign in error
+  /// Repeats of one trial (or record) after a fault: one interrupted once more ends the
+  /// campaign in error, whatever else the night brings.
+  std::size_t max_retries = 3;
   double max_suspended_s = 4.0 * 3600.0;  ///< one suspension longer than this: error
 };
 
@@ -173,6 +176,9 @@ class CampaignRunner {
   RunState state_ = RunState::running;
   std::string suspension_;
   std::size_t suspensions_ = 0;
+  // The unit (step, unit index) the last suspension interrupted, and how often in a row.
+  std::pair<std::size_t, std::size_t> suspended_unit_{static_cast<std::size_t>(-1), 0};
+  std::size_t unit_suspensions_ = 0;
   std::int64_t id_ = 0;
   Plan plan_;
   // Monitor records not yet committed: they go in batches of log_batch (a crash loses at most

@@ -81,11 +81,11 @@ DaemonConfig load_daemon_config(const fs::path& file) {
   if (root.has("time_scale")) c.time_scale = number_in(root["time_scale"], 0.0, 1e5);
   c.suspend.enabled = true;
   if (const auto s = root.optional("suspend")) {
-    s->allow_only({"clear_s", "probe_s", "max_suspensions", "max_suspended_h"});
+    s->allow_only({"clear_s", "probe_s", "max_retries", "max_suspended_h"});
     if (s->has("clear_s")) c.suspend.clear_s = number_in((*s)["clear_s"], 0.0, 86400.0);
     if (s->has("probe_s")) c.suspend.probe_s = number_in((*s)["probe_s"], 0.1, 3600.0);
-    if (s->has("max_suspensions")) {
-      c.suspend.max_suspensions = static_cast<std::size_t>((*s)["max_suspensions"].as_int(0, 1000));
+    if (s->has("max_retries")) {
+      c.suspend.max_retries = static_cast<std::size_t>((*s)["max_retries"].as_int(0, 100));
     }
     if (s->has("max_suspended_h")) {
       c.suspend.max_suspended_s = 3600.0 * number_in((*s)["max_suspended_h"], 0.01, 168.0);

@@ -371,4 +371,21 @@ TEST_F(BenchCli, ReportRefusesBadSourcesInOneLine) {
   EXPECT_FALSE(fs::exists(path("report")));
 }
 
+// The daemon's commands without a daemon: one line naming the socket, for every call.
+TEST_F(BenchCli, DaemonCommandsWithoutADaemonSayWhereTheyLooked) {
+  const std::string socket = path("no-daemon.sock").string();
+  for (const std::vector<std::string>& call :
+       {std::vector<std::string>{"list"}, {"status"}, {"pause"}, {"resume"}, {"abort"},
+        {"results", "1"}}) {
+    std::vector<std::string> args = call;
+    args.insert(args.end(), {"--socket", socket});
+    const RunResult r = run(args);
+    expect_one_line_refusal(r);
+    EXPECT_THAT(r.err, HasSubstr("no benchd at " + socket)) << call[0];
+  }
+  const RunResult missing = run({"submit", path("none.yaml").string(), "--socket", socket});
+  expect_one_line_refusal(missing);
+  EXPECT_THAT(missing.err, HasSubstr("none.yaml"));
+}
+
 }  // namespace
