@@ -90,8 +90,8 @@ class RunControl {
 /// Disabled, a fault ends the campaign in error (bench run).
 struct SuspendPolicy {
   bool enabled = false;
-  double clear_s = 60.0;                  ///< the fault must stay clear this long (bench clock)
-  double probe_s = 5.0;                   ///< how often a suspended bench probes its devices
+  double clear_s = 60.0;  ///< the fault must stay clear this long (bench clock)
+  double probe_s = 5.0;   ///< how often a suspended bench probes its devices
   /// Repeats of one trial (or record) after a fault: one interrupted once more ends the
   /// campaign in error, whatever else the night brings.
   std::size_t max_retries = 3;

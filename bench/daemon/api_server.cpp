@@ -20,10 +20,7 @@ template <class Socket>
 class Session : public std::enable_shared_from_this<Session<Socket>> {
  public:
   Session(Socket socket, ControlApi& api, std::size_t max_bytes, bool over_tcp)
-      : socket_(std::move(socket)),
-        api_(api),
-        buffer_(max_bytes + 1),
-        over_tcp_(over_tcp) {}
+      : socket_(std::move(socket)), api_(api), buffer_(max_bytes + 1), over_tcp_(over_tcp) {}
 
   void read() {
     asio::async_read_until(

@@ -124,8 +124,8 @@ std::string ControlApi::handle(std::string_view request, bool over_tcp) {
 
 std::string ControlApi::too_long() const {
   return json{{"ok", false},
-              {"error", "the request is longer than " +
-                            std::to_string(config_.max_request_bytes) + " bytes"}}
+              {"error", "the request is longer than " + std::to_string(config_.max_request_bytes) +
+                            " bytes"}}
       .dump();
 }
 

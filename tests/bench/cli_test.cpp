@@ -374,9 +374,12 @@ TEST_F(BenchCli, ReportRefusesBadSourcesInOneLine) {
 // The daemon's commands without a daemon: one line naming the socket, for every call.
 TEST_F(BenchCli, DaemonCommandsWithoutADaemonSayWhereTheyLooked) {
   const std::string socket = path("no-daemon.sock").string();
-  for (const std::vector<std::string>& call :
-       {std::vector<std::string>{"list"}, {"status"}, {"pause"}, {"resume"}, {"abort"},
-        {"results", "1"}}) {
+  for (const std::vector<std::string>& call : {std::vector<std::string>{"list"},
+                                               {"status"},
+                                               {"pause"},
+                                               {"resume"},
+                                               {"abort"},
+                                               {"results", "1"}}) {
     std::vector<std::string> args = call;
     args.insert(args.end(), {"--socket", socket});
     const RunResult r = run(args);

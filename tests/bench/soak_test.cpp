@@ -44,10 +44,10 @@ class BenchdSoak : public BenchdFixture {
 
 TEST_F(BenchdSoak, RunsALongCampaignThroughRandomFaultsAndLosesNothing) {
   const double hours = env_number("BENCH_SOAK_HOURS", 4.0);
-  // A warm trial takes about 270 s of bench time (restart, preheat, window, moves).
+  // A warm trial takes about 195 s of bench time (restart, preheat, window, moves).
   const int positions = 8;
   const int repeats =
-      std::max(1, static_cast<int>(std::lround(hours * 3600.0 / 270.0 / positions)));
+      std::max(1, static_cast<int>(std::lround(hours * 3600.0 / 195.0 / positions)));
   const fs::path campaign = dir_ / "soak.yaml";
   test_text::write_text(campaign,
                         "name: soak\nsteps:\n  - kind: series\n    name: warm\n"

@@ -399,7 +399,6 @@ TEST(CampaignRun, CampaignNeedingCoefficientsItCannotGetIsRefused) {
       << r.err;
 }
 
-
 // A campaign whose recordings cannot be written is never reported complete or PASS: it ends in
 // error with the reason, and no trial is stored. (DIR/recordings is a file here: root, as CI
 // runs, would write through any permission bits.)
@@ -463,8 +462,7 @@ TEST(CampaignRun, SuspendsOnADeviceFaultAndRepeatsTheTrial) {
     }
   }
   EXPECT_EQ(kinds, (std::vector<std::string>{"trial", "suspend", "resume"}));
-  EXPECT_NE(std::find(states.begin(), states.end(), procedures::RunState::suspended),
-            states.end());
+  EXPECT_NE(std::find(states.begin(), states.end(), procedures::RunState::suspended), states.end());
 }
 
 }  // namespace
