@@ -15,7 +15,11 @@ bench_test(benchd_tests
           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchd_tests bench benchd)
 
-# The soak (docs/daemon.md): built, never run by ctest; run the program itself.
+# The soak (docs/daemon.md): built in the release preset only, never run by ctest; run the
+# program itself.
+if(BENCH_SANITIZE)
+  return()
+endif()
 add_executable(benchd_soak_tests soak_test.cpp)
 target_link_libraries(benchd_soak_tests PRIVATE bench::cli GTest::gtest GTest::gmock
                                                 GTest::gtest_main PkgConfig::MODBUS bench_options)
