@@ -190,8 +190,17 @@ std::int64_t CampaignRunner::run() {
     log_.back().step_index = step_;
     if (log_.size() >= log_batch) flush_log();
   });
-  const auto wall_s = [this] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  // Every way out: the monitor log committed, the bench safe, an interrupted unit's recording
+  // marked; the campaign's end stored unless it stays resumable.
+  const auto stop_safely = [this] {
+    detach();
+    bench_.safe_stop();
+    mark_interrupted(step_);
+  };
+  const auto end = [this](CampaignState state, const std::string& message) {
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+    store_.finish_campaign(id_, state, message, bench_.now_s() - bench_start_s_, wall_s);
   };
   try {
     const std::vector<StepRecord> stored = store_.steps(id_);
@@ -204,35 +213,24 @@ std::int64_t CampaignRunner::run() {
       event("step", "finished " + step_name(campaign_.steps[step_]));
     }
   } catch (const Aborted& e) {
-    detach();
-    bench_.safe_stop();
-    mark_interrupted(step_);
+    stop_safely();
     event("campaign", e.what());
-    store_.finish_campaign(id_, CampaignState::aborted, e.what(), bench_.now_s() - bench_start_s_,
-                           wall_s());
+    end(CampaignState::aborted, e.what());
     throw;
   } catch (const Interrupted& e) {
-    detach();
-    bench_.safe_stop();
-    mark_interrupted(step_);
+    stop_safely();
     event("campaign", e.what());
     throw;
   } catch (const std::exception& e) {
-    detach();
-    bench_.safe_stop();
-    mark_interrupted(step_);
+    stop_safely();
     event("fault", e.what());
-    store_.finish_campaign(id_, CampaignState::error, e.what(), bench_.now_s() - bench_start_s_,
-                           wall_s());
+    end(CampaignState::error, e.what());
     throw;
   }
-  detach();
-  bench_.safe_stop();
-  step_ = campaign_.steps.size();
+  stop_safely();
   report_progress(true);
   event("campaign", "complete");
-  store_.finish_campaign(id_, CampaignState::complete, "", bench_.now_s() - bench_start_s_,
-                         wall_s());
+  end(CampaignState::complete, "");
   return id_;
 }
 

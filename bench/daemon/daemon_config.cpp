@@ -11,14 +11,6 @@ namespace {
 namespace fs = std::filesystem;
 using devices::config::YamlNode;
 
-double number_in(const YamlNode& n, double lo, double hi) {
-  const double v = n.as_double();
-  if (v < lo || v > hi) {
-    n.fail(std::to_string(v) + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
-  }
-  return v;
-}
-
 fs::path path_of(const YamlNode& n, const fs::path& dir) {
   const std::string text = n.as_string();
   if (text.empty()) n.fail("an empty path");
@@ -78,17 +70,17 @@ DaemonConfig load_daemon_config(const fs::path& file) {
     }
     if (log->has("files")) c.log.files = static_cast<std::size_t>((*log)["files"].as_int(1, 100));
   }
-  if (root.has("time_scale")) c.time_scale = number_in(root["time_scale"], 0.0, 1e5);
+  if (root.has("time_scale")) c.time_scale = root["time_scale"].as_double(0.0, 1e5);
   c.suspend.enabled = true;
   if (const auto s = root.optional("suspend")) {
     s->allow_only({"clear_s", "probe_s", "max_retries", "max_suspended_h"});
-    if (s->has("clear_s")) c.suspend.clear_s = number_in((*s)["clear_s"], 0.0, 86400.0);
-    if (s->has("probe_s")) c.suspend.probe_s = number_in((*s)["probe_s"], 0.1, 3600.0);
+    if (s->has("clear_s")) c.suspend.clear_s = (*s)["clear_s"].as_double(0.0, 86400.0);
+    if (s->has("probe_s")) c.suspend.probe_s = (*s)["probe_s"].as_double(0.1, 3600.0);
     if (s->has("max_retries")) {
       c.suspend.max_retries = static_cast<std::size_t>((*s)["max_retries"].as_int(0, 100));
     }
     if (s->has("max_suspended_h")) {
-      c.suspend.max_suspended_s = 3600.0 * number_in((*s)["max_suspended_h"], 0.01, 168.0);
+      c.suspend.max_suspended_s = 3600.0 * (*s)["max_suspended_h"].as_double(0.01, 168.0);
     }
   }
   if (root.has("notify")) c.notify = root["notify"].as_string();

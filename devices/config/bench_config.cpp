@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdio>
 #include <numbers>
 #include <stdexcept>
 
@@ -14,18 +13,6 @@ namespace devices::config {
 namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
-double number_in(const YamlNode& n, double lo, double hi) {
-  const double v = n.as_double();
-  if (v < lo || v > hi) n.fail(fmt(v) + " is outside " + fmt(lo) + ".." + fmt(hi));
-  return v;
-}
 
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
@@ -104,23 +91,23 @@ AxisLimits load_axis(const YamlNode& n) {
       if (n.has(k)) n[k].fail("a continuous axis has no angle range");
     }
   } else {
-    l.min_rad = number_in(n["min_deg"], -360.0, 360.0) * deg;
-    l.max_rad = number_in(n["max_deg"], -360.0, 360.0) * deg;
+    l.min_rad = n["min_deg"].as_double(-360.0, 360.0) * deg;
+    l.max_rad = n["max_deg"].as_double(-360.0, 360.0) * deg;
     if (!(l.min_rad < l.max_rad)) n["max_deg"].fail("max_deg must be above min_deg");
   }
-  l.max_rate = number_in(n["max_rate_dps"], 1e-6, 1000.0) * deg;
-  l.max_accel = number_in(n["max_accel_dps2"], 1e-6, 10000.0) * deg;
+  l.max_rate = n["max_rate_dps"].as_double(1e-6, 1000.0) * deg;
+  l.max_accel = n["max_accel_dps2"].as_double(1e-6, 10000.0) * deg;
   // The in-position register holds 1e-4 deg counts up to 6.5535 deg
   // (docs/turntable-register-map.md).
-  l.in_position_tolerance_rad = number_in(n["in_position_tolerance_deg"], 1e-4, 6.5) * deg;
-  l.settle_time = seconds(number_in(n["settle_time_s"], 0.0, 3600.0));
+  l.in_position_tolerance_rad = n["in_position_tolerance_deg"].as_double(1e-4, 6.5) * deg;
+  l.settle_time = seconds(n["settle_time_s"].as_double(0.0, 3600.0));
   return l;
 }
 
 TurntableLimits load_turntable_limits(const YamlNode& n) {
   n.allow_only({"watchdog_s", "outer", "middle", "inner"});
   TurntableLimits t;
-  if (const auto w = n.optional("watchdog_s")) t.watchdog = seconds(number_in(*w, 0.1, 65.0));
+  if (const auto w = n.optional("watchdog_s")) t.watchdog = seconds(w->as_double(0.1, 65.0));
   const auto names = modbus::turntable_axes();
   for (std::size_t i = 0; i < axis_count; ++i)
     t.axes[i] = load_axis(n[names[i]]);
@@ -131,16 +118,16 @@ ChamberLimits load_chamber_limits(const YamlNode& n) {
   n.allow_only({"min_set_point_c", "max_set_point_c", "max_ramp_c_per_min", "safe_set_point_c",
                 "stable_band_c", "stable_time_s"});
   ChamberLimits c;
-  c.min_set_point_c = number_in(n["min_set_point_c"], -100.0, 300.0);
-  c.max_set_point_c = number_in(n["max_set_point_c"], -100.0, 300.0);
+  c.min_set_point_c = n["min_set_point_c"].as_double(-100.0, 300.0);
+  c.max_set_point_c = n["max_set_point_c"].as_double(-100.0, 300.0);
   if (!(c.min_set_point_c < c.max_set_point_c)) {
     n["max_set_point_c"].fail("max_set_point_c must be above min_set_point_c");
   }
-  c.max_ramp_c_per_min = number_in(n["max_ramp_c_per_min"], 0.01, 100.0);
+  c.max_ramp_c_per_min = n["max_ramp_c_per_min"].as_double(0.01, 100.0);
   const YamlNode safe = n["safe_set_point_c"];
-  c.safe_set_point_c = number_in(safe, c.min_set_point_c, c.max_set_point_c);
-  c.stable_band_c = number_in(n["stable_band_c"], 0.01, 20.0);
-  c.stable_time = seconds(number_in(n["stable_time_s"], 0.0, 86400.0));
+  c.safe_set_point_c = safe.as_double(c.min_set_point_c, c.max_set_point_c);
+  c.stable_band_c = n["stable_band_c"].as_double(0.01, 20.0);
+  c.stable_time = seconds(n["stable_time_s"].as_double(0.0, 86400.0));
   return c;
 }
 
@@ -157,7 +144,7 @@ ImuConfig load_imu(const YamlNode& n, bool simulated) {
       s->fail("a serial number is 1 to 64 letters, digits, '-', '_' or '.'");
     }
   }
-  if (const auto r = n.optional("rate_hz")) imu.rate_hz = number_in(*r, 10.0, 2000.0);
+  if (const auto r = n.optional("rate_hz")) imu.rate_hz = r->as_double(10.0, 2000.0);
   if (const auto e = n.optional("extended")) imu.framing.extended = e->as_bool();
   if (const auto id = n.optional("base_id")) {
     // The IMU uses base_id .. base_id + 4 (docs/can-protocol.md).
@@ -166,9 +153,9 @@ ImuConfig load_imu(const YamlNode& n, bool simulated) {
   }
   if (const auto fd = n.optional("fd")) imu.framing.fd = fd->as_bool();
   if (const auto l = n.optional("max_loss_fraction"))
-    imu.max_loss_fraction = number_in(*l, 0.0, 1.0);
+    imu.max_loss_fraction = l->as_double(0.0, 1.0);
   if (const auto a = n.optional("heading_accuracy_deg")) {
-    imu.heading_accuracy_deg = number_in(*a, 1e-4, 10.0);
+    imu.heading_accuracy_deg = a->as_double(1e-4, 10.0);
   }
   if (const auto link = n.optional("link")) {
     if (simulated) link->fail("a simulated bench has no CAN link to name (remove `link`)");
@@ -201,8 +188,8 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
   b.file = file.string();
   const YamlNode site = root["site"];
   site.allow_only({"latitude_deg", "height_m"});
-  b.latitude_rad = number_in(site["latitude_deg"], -89.0, 89.0) * deg;
-  if (const auto h = site.optional("height_m")) b.height_m = number_in(*h, -500.0, 10000.0);
+  b.latitude_rad = site["latitude_deg"].as_double(-89.0, 89.0) * deg;
+  if (const auto h = site.optional("height_m")) b.height_m = h->as_double(-500.0, 10000.0);
 
   const YamlNode devices = root["devices"];
   devices.allow_only({"turntable", "chamber", "power"});

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -94,6 +95,16 @@ double YamlNode::as_double() const {
     fail("'" + text + "' is not a number");
   }
   return value;
+}
+
+double YamlNode::as_double(double lo, double hi) const {
+  const double v = as_double();
+  if (v < lo || v > hi) {
+    char text[96];
+    std::snprintf(text, sizeof text, "%.6g is outside %.6g..%.6g", v, lo, hi);
+    fail(text);
+  }
+  return v;
 }
 
 std::int64_t YamlNode::as_int(std::int64_t lo, std::int64_t hi) const {

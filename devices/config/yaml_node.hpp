@@ -53,6 +53,8 @@ class YamlNode {
   std::string as_string() const;
   /// The scalar as a finite number. \throws if it is not one.
   double as_double() const;
+  /// The scalar as a finite number in [lo, hi]. \throws if it is not one.
+  double as_double(double lo, double hi) const;
   /// The scalar as an integer in [lo, hi]. \throws if it is not one.
   std::int64_t as_int(std::int64_t lo, std::int64_t hi) const;
   /// The scalar as true/false. \throws if it is neither.
