@@ -87,15 +87,14 @@ BiasBins::BiasBins(CalibrationArgument argument, const CalibrationBinning& binni
 
 Status BiasBins::add(std::span<const ImuSample> samples, double interval_s,
                      const Eigen::Vector3d& specific_force_b, const AccelCompensation& known,
-                     double power_on_temp_c) {
+                     double air_c) {
   if (!(interval_s > 0.0) || !(binning_.width_c > 0.0)) return Status::invalid_config;
   Status status = Status::ok;
   for (const ImuSample& sample : samples) {
-    const double x = argument_ == CalibrationArgument::temperature
-                         ? sample.temp_c
-                         : sample.temp_c - power_on_temp_c;
-    const Eigen::Vector3d error = sample.dv / interval_s - specific_force_b -
-                                  predicted_bias(known, sample.temp_c, power_on_temp_c);
+    const double x =
+        argument_ == CalibrationArgument::temperature ? sample.temp_c : sample.temp_c - air_c;
+    const Eigen::Vector3d error =
+        sample.dv / interval_s - specific_force_b - predicted_bias(known, sample.temp_c, air_c);
     if (!std::isfinite(x) || !error.allFinite()) {
       status = Status::non_finite;
       continue;
@@ -117,14 +116,7 @@ void BiasBins::add_bin(const Bin& bin) {
   into.error_sum += bin.error_sum;
 }
 
-AxisFits BiasBins::fit() const {
-  AxisFits result;
-  if (!(binning_.width_c > 0.0)) {
-    result.status = Status::invalid_config;
-    return result;
-  }
-  std::vector<double> x;
-  std::array<std::vector<double>, 3> y;
+void BiasBins::means(std::vector<double>& x, std::array<std::vector<double>, 3>& y) const {
   for (const auto& [key, bin] : bins_) {
     if (bin.count < binning_.min_samples) continue;
     const auto n = static_cast<double>(bin.count);
@@ -133,10 +125,74 @@ AxisFits BiasBins::fit() const {
       y[axis].push_back(bin.error_sum(static_cast<Eigen::Index>(axis)) / n);
     }
   }
+}
+
+namespace {
+
+// Eq. 16 is the warm-up relative to the warm state: its cubic is zero at the warm end.
+void zero_at_warm_end(Cubic& c) {
+  c.k[0] -= c(c.x_max);
+}
+
+}  // namespace
+
+AxisFits BiasBins::fit() const {
+  AxisFits result;
+  if (!(binning_.width_c > 0.0)) {
+    result.status = Status::invalid_config;
+    return result;
+  }
+  std::vector<double> x;
+  std::array<std::vector<double>, 3> y;
+  means(x, y);
   for (std::size_t axis = 0; axis < 3; ++axis) {
     result.axes[axis] = fit_cubic(x, y[axis]);
     if (result.status == Status::ok) result.status = result.axes[axis].status;
+    if (argument_ == CalibrationArgument::rise_above_air && result.axes[axis].status == Status::ok)
+      zero_at_warm_end(result.axes[axis].cubic);
   }
+  return result;
+}
+
+SharedShapeFit BiasBins::fit_shared_shape() const {
+  SharedShapeFit result;
+  std::vector<double> x;
+  std::array<std::vector<double>, 3> y;
+  means(x, y);
+  const auto n = static_cast<Eigen::Index>(x.size());
+  if (n < 4) {
+    result.status = Status::too_few_distinct;
+    return result;
+  }
+  Eigen::MatrixXd centred(n, 3);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (Eigen::Index axis = 0; axis < 3; ++axis) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      centred(i, axis) = y[static_cast<std::size_t>(axis)][static_cast<std::size_t>(i)];
+    mean(axis) = centred.col(axis).mean();
+    centred.col(axis).array() -= mean(axis);
+  }
+  // The best rank-one approximation of the centred means: shape (left vector times the singular
+  // value) times gains (right vector, unit norm).
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd shape = svd.matrixU().col(0) * svd.singularValues()(0);
+  result.gain = svd.matrixV().col(0);
+  const std::vector<double> s(shape.data(), shape.data() + n);
+  const CubicFit cubic = fit_cubic(x, s);
+  result.status = cubic.status;
+  if (cubic.status != Status::ok) return result;
+  result.shape = cubic.cubic;
+  for (Eigen::Index axis = 0; axis < 3; ++axis) {
+    double sq = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double model =
+          mean(axis) + result.gain(axis) * result.shape(x[static_cast<std::size_t>(i)]);
+      const double r = model - y[static_cast<std::size_t>(axis)][static_cast<std::size_t>(i)];
+      sq += r * r;
+    }
+    result.rms_residual(axis) = std::sqrt(sq / static_cast<double>(n));
+  }
+  if (argument_ == CalibrationArgument::rise_above_air) zero_at_warm_end(result.shape);
   return result;
 }
 
@@ -148,7 +204,7 @@ AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationA
     if (s.size() < 2) continue;
     const double interval = (s.back().t_s - s.front().t_s) / static_cast<double>(s.size() - 1);
     if (const Status status =
-            bins.add(s, interval, record.specific_force_b, known, record.power_on_temp_c);
+            bins.add(s, interval, record.specific_force_b, known, record.air_temp_c);
         status != Status::ok) {
       AxisFits failed;
       failed.status = status;
@@ -158,22 +214,53 @@ AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationA
   return bins.fit();
 }
 
-Eigen::Vector3d predicted_bias(const AccelCompensation& c, double temp_c, double power_on_temp_c) {
+const char* describe(SlopeUse use) noexcept {
+  switch (use) {
+    case SlopeUse::applied:
+    case SlopeUse::no_set:
+      return "";
+    case SlopeUse::already_warm:
+      return "eq. 16 not applied: the IMU started above the fitted rise over the air (already "
+             "warm)";
+    case SlopeUse::below_range:
+      return "eq. 16 not applied: the IMU started colder than the fitted rise over the air";
+    case SlopeUse::air_outside:
+      return "eq. 16 not applied: the chamber air is outside the air the set was fitted in";
+  }
+  return "";
+}
+
+SlopeUse slope_use(const AccelCompensation& c, double first_temp_c, double air_c) {
+  if (!c.slope) return SlopeUse::no_set;
+  if (!(air_c >= c.slope_air_min_c && air_c <= c.slope_air_max_c)) return SlopeUse::air_outside;
+  const Cubic& any = (*c.slope)[0];
+  const double rise = first_temp_c - air_c;
+  if (rise > any.x_max) return SlopeUse::already_warm;
+  if (!(rise >= any.x_min - slope_argument_margin_c)) return SlopeUse::below_range;
+  return SlopeUse::applied;
+}
+
+Eigen::Vector3d predicted_bias(const AccelCompensation& c, double temp_c, double air_c,
+                               bool slope) {
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (std::size_t axis = 0; axis < 3; ++axis) {
     const auto i = static_cast<Eigen::Index>(axis);
     if (c.temperature) bias(i) += (*c.temperature)[axis](temp_c);
-    if (c.slope) bias(i) += (*c.slope)[axis](temp_c - power_on_temp_c);
+    if (slope && c.slope) bias(i) += (*c.slope)[axis](temp_c - air_c);
   }
   return bias;
 }
 
-void compensate(std::span<ImuSample> samples, const AccelCompensation& c, double power_on_temp_c) {
-  if (samples.size() < 2 || (!c.temperature && !c.slope)) return;
+SlopeUse compensate(std::span<ImuSample> samples, const AccelCompensation& c, double air_c) {
+  if (samples.empty()) return c.slope ? SlopeUse::below_range : SlopeUse::no_set;
+  const SlopeUse use = slope_use(c, samples.front().temp_c, air_c);
+  if (samples.size() < 2 || (!c.temperature && !c.slope)) return use;
   const double interval =
       (samples.back().t_s - samples.front().t_s) / static_cast<double>(samples.size() - 1);
+  const bool slope = use == SlopeUse::applied;
   for (ImuSample& s : samples)
-    s.dv -= predicted_bias(c, s.temp_c, power_on_temp_c) * interval;
+    s.dv -= predicted_bias(c, s.temp_c, air_c, slope) * interval;
+  return use;
 }
 
 }  // namespace alignment

@@ -24,6 +24,7 @@ struct SimImuOptions {
   double rate_hz = 200.0;
   std::string start = "warm";
   double preheat_s = 3600.0;
+  double off_s = 10.0;
   double ambient_c = 20.0;
   std::uint64_t seed = 1;
   bool noise_free = false;
@@ -37,8 +38,17 @@ void run_sim_imu(const SimImuOptions& o) {
       o.noise_free ? devices::sim::ImuErrorModel::ideal() : devices::sim::ImuErrorModel{};
   const alignment::Site site{o.latitude_deg * deg, o.height_m};
   devices::sim::ImuModel imu(model, site, o.rate_hz, o.seed, o.ambient_c);
+  // As a campaign's series starts (docs/campaigns.md): cold after a soak at ambient; warm and
+  // restart from a preheated IMU switched off (10 s for warm, then preheated again; --off for a
+  // restart, then aligned at once). Warm and restart of a seed share their turn-on errors.
   imu.set_power(true);
-  if (o.start == "warm") imu.advance(o.preheat_s, o.ambient_c);
+  if (o.start != "cold") {
+    imu.advance(o.preheat_s, o.ambient_c);
+    imu.set_power(false);
+    imu.advance(o.start == "warm" ? 10.0 : o.off_s, o.ambient_c);
+    imu.set_power(true);
+    if (o.start == "warm") imu.advance(o.preheat_s, o.ambient_c);
+  }
 
   const alignment::Euler truth{o.heading_deg * deg, o.pitch_deg * deg, o.roll_deg * deg};
   const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(truth);
@@ -82,10 +92,16 @@ void add_sim_imu_command(CLI::App& app) {
       ->check(CLI::Range(10.0, 4000.0))
       ->capture_default_str();
   cmd->add_option("--start", options->start,
-                  "cold: powered on at the start after a soak at ambient; warm: preheated")
-      ->check(CLI::IsMember({"cold", "warm"}))
+                  "cold: powered on at the start after a soak at ambient; warm: restarted and "
+                  "preheated; restart: a preheated IMU switched off for --off, then recorded "
+                  "from power-on")
+      ->check(CLI::IsMember({"cold", "warm", "restart"}))
       ->capture_default_str();
-  cmd->add_option("--preheat", options->preheat_s, "Powered time before a warm start [s]")
+  cmd->add_option("--preheat", options->preheat_s,
+                  "Powered time before a warm start, or before a restart's switch-off [s]")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
+  cmd->add_option("--off", options->off_s, "Unpowered time of a restart [s]")
       ->check(CLI::Range(0.0, 86400.0))
       ->capture_default_str();
   cmd->add_option("--ambient", options->ambient_c, "Air temperature [deg C]")

@@ -1,5 +1,6 @@
 #include "procedures/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -12,21 +13,21 @@ namespace procedures {
 namespace {
 
 // Feeds one record's samples into its bins: the error against the specific force the IMU must
-// sense at rest at its attitude, less the `known` compensation (whose slope part, if any, runs
-// from the bench's last power-on).
+// sense at rest at its attitude, less the `known` compensation, with the chamber air of the
+// record's start as eq. 16's reference.
 class RecordBins {
  public:
-  RecordBins(const Bench& bench, alignment::CalibrationArgument argument,
+  RecordBins(Bench& bench, alignment::CalibrationArgument argument,
              const Eigen::Vector3d& specific_force_b, const alignment::AccelCompensation& known)
-      : bench_(bench),
-        bins_(argument),
+      : bins_(argument),
         specific_force_b_(specific_force_b),
         known_(known),
-        interval_s_(1.0 / bench.config().imu.rate_hz) {}
+        interval_s_(1.0 / bench.config().imu.rate_hz),
+        air_c_(bench.chamber_air_c()) {}
 
   Bench::SampleSink sink() {
     return [this](std::span<const alignment::ImuSample> samples) {
-      if (bins_.add(samples, interval_s_, specific_force_b_, known_, bench_.power_on_temp_c()) !=
+      if (bins_.add(samples, interval_s_, specific_force_b_, known_, air_c_) !=
           alignment::Status::ok) {
         ++refused_;
       }
@@ -52,11 +53,11 @@ class RecordBins {
   std::size_t refused() const noexcept { return refused_; }
 
  private:
-  const Bench& bench_;
   alignment::BiasBins bins_;
   Eigen::Vector3d specific_force_b_;
   alignment::AccelCompensation known_;
   double interval_s_;
+  double air_c_;  // the chamber air at the record's start: the chamber holds it
   std::size_t refused_ = 0;
 };
 
@@ -162,7 +163,7 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
     bench.rest_turntable();
     bench.hold(step.cold_soak_s);
     bench.move_to(step.position);
-    RecordBins bins(bench, alignment::CalibrationArgument::temperature_rise,
+    RecordBins bins(bench, alignment::CalibrationArgument::rise_above_air,
                     bench.rest_specific_force_b(), known);
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_imu_power(true);
@@ -171,8 +172,14 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
     commit(records, bins, record);
   }
   const alignment::BiasBins all =
-      restore(alignment::CalibrationArgument::temperature_rise, records.done);
-  return coefficient_set(all.fit(), CoefficientKind::slope, bench.config().imu.serial, step.name);
+      restore(alignment::CalibrationArgument::rise_above_air, records.done);
+  CoefficientSet set =
+      coefficient_set(all.fit(), CoefficientKind::slope, bench.config().imu.serial, step.name);
+  // The set holds in the chamber air it was fitted in.
+  const auto [lo, hi] = std::minmax_element(step.temperatures_c.begin(), step.temperatures_c.end());
+  set.air_min_c = *lo;
+  set.air_max_c = *hi;
+  return set;
 }
 
 }  // namespace procedures

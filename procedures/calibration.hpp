@@ -38,7 +38,8 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
                                      CalibrationRecords& records);
 
 /// Runs the cold starts of an eq. 16 calibration not yet done and fits the cubics of the error
-/// left after `temperature` (eq. 15) against the temperature rise since power-on.
+/// left after `temperature` (eq. 15) against the sensor's rise above the chamber air; the set's
+/// air domain is the step's chamber temperatures.
 /// \throws std::runtime_error when a fit fails.
 CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
                                const alignment::AccelCompensation& temperature,

@@ -38,7 +38,7 @@ constexpr double max_wait_s = 7.0 * 86400.0;
 constexpr double min_align_s = 60.0;
 constexpr double max_align_s = 3600.0;
 
-constexpr std::array<Start, 2> starts{Start::cold, Start::warm};
+constexpr std::array<Start, 3> starts{Start::cold, Start::warm, Start::restart};
 constexpr std::array<CompensationSet, 3> compensation_sets{
     CompensationSet::none, CompensationSet::temperature, CompensationSet::temperature_slope};
 
@@ -311,7 +311,8 @@ Step align_step_of(const YamlNode& n, const BenchConfig& bench) {
 
 Step series_of(const YamlNode& n, const BenchConfig& bench) {
   n.allow_only({"kind", "name", "table", "start", "position", "positions", "full_circle", "repeats",
-                "align", "compensation", "ambient_c", "cold_soak_s", "preheat_s", "restart_off_s"});
+                "align", "compensation", "ambient_c", "cold_soak_s", "preheat_s", "restart_off_s",
+                "off_s"});
   require(n["kind"], "a series", {Device::chamber, Device::turntable, Device::power}, bench);
   SeriesStep s;
   s.name = name_of(n["name"]);
@@ -331,11 +332,18 @@ Step series_of(const YamlNode& n, const BenchConfig& bench) {
   if (s.start == Start::cold) {
     refuse(n, "preheat_s", "a cold start has no preheat (the IMU is off until it aligns)");
     refuse(n, "restart_off_s", "a cold start has no restart (the IMU is off until it aligns)");
+    refuse(n, "off_s", "a cold start is off for its whole soak (cold_soak_s)");
     s.cold_soak_s = seconds_or(n, "cold_soak_s", s.cold_soak_s);
-  } else {
+  } else if (s.start == Start::warm) {
     refuse(n, "cold_soak_s", "a warm start has no unpowered soak");
+    refuse(n, "off_s", "a warm start preheats after its restart (restart_off_s)");
     s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s);
     s.restart_off_s = seconds_or(n, "restart_off_s", s.restart_off_s);
+  } else {
+    refuse(n, "cold_soak_s", "a restart has no unpowered soak (off_s is its time off)");
+    refuse(n, "restart_off_s", "a restart's time off is off_s");
+    s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s);
+    s.off_s = seconds_or(n, "off_s", s.off_s);
   }
   return s;
 }

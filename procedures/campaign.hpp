@@ -13,12 +13,13 @@
 /// to do, in SI units after loading, validated against the bench config before anything moves.
 namespace procedures {
 
-/// How a series' trials start (the paper's two cases).
+/// How a series' trials start: the paper's two cases, and the short restart between them.
 enum class Start {
-  cold,  ///< IMU unpowered and soaked to ambient, then powered and aligned at once
-  warm,  ///< IMU powered for a preheat time, then aligned
+  cold,     ///< IMU unpowered and soaked to ambient, then powered and aligned at once
+  warm,     ///< IMU powered for a preheat time, then aligned
+  restart,  ///< a warm IMU switched off for a while, then powered and aligned at once
 };
-/// "cold" or "warm".
+/// "cold", "warm" or "restart".
 const char* to_string(Start start) noexcept;
 
 /// What a trial's samples are corrected with before alignment (the columns of a report).
@@ -74,8 +75,10 @@ struct SeriesStep {
   std::vector<CompensationSet> compensation{CompensationSet::none};  ///< at least one
   double ambient_c = 20.0;      ///< chamber set point for the whole series [deg C]
   double cold_soak_s = 14400;   ///< cold: unpowered soak once the chamber is stable [s]
-  double preheat_s = 1800.0;    ///< warm: powered time before the alignment starts [s]
+  double preheat_s = 1800.0;    ///< warm, restart: powered time before the alignment, or before
+                                ///< the restart's switch-off [s]
   double restart_off_s = 10.0;  ///< warm: the IMU is switched off this long before each trial [s]
+  double off_s = 10.0;          ///< restart: unpowered time before the aligned power-on [s]
 };
 
 /// `calibrate-temperature`: eq. 15 from a chamber profile, IMU powered and level.

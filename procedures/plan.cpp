@@ -101,9 +101,12 @@ PlannedStep plan_step(const SeriesStep& s, Estimator& e) {
     if (s.start == Start::cold) {
       t += s.cold_soak_s;
       line += "unpowered soak " + format_duration(s.cold_soak_s);
-    } else {
+    } else if (s.start == Start::warm) {
       t += s.restart_off_s + s.preheat_s;
       line += "restart, preheat " + format_duration(s.preheat_s);
+    } else {
+      t += s.preheat_s + s.off_s;
+      line += "preheat " + format_duration(s.preheat_s) + ", off " + format_duration(s.off_s);
     }
     p.estimated_s += t;
     p.details.push_back(line + ", align " + format_duration(s.align.duration_s));

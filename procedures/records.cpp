@@ -1,6 +1,7 @@
 #include "procedures/records.hpp"
 
 #include <array>
+#include <cmath>
 #include <stdexcept>
 #include <variant>
 
@@ -51,6 +52,8 @@ const char* to_string(Start start) noexcept {
       return "cold";
     case Start::warm:
       return "warm";
+    case Start::restart:
+      return "restart";
   }
   return "?";
 }
@@ -112,7 +115,12 @@ alignment::AccelCompensation to_compensation(const std::optional<CoefficientSet>
   if (temperature) {
     compensation.temperature = cubics_by_axis(*temperature, CoefficientKind::temperature);
   }
-  if (slope) compensation.slope = cubics_by_axis(*slope, CoefficientKind::slope);
+  if (slope) {
+    compensation.slope = cubics_by_axis(*slope, CoefficientKind::slope);
+    // A set stored before its domain was recorded holds at any chamber air.
+    if (!std::isnan(slope->air_min_c)) compensation.slope_air_min_c = slope->air_min_c;
+    if (!std::isnan(slope->air_max_c)) compensation.slope_air_max_c = slope->air_max_c;
+  }
   return compensation;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,7 +40,11 @@ struct AlignmentRecord {
   double heading_error_deg = 0.0;  ///< heading - truth, wrapped into (-180, 180]
   double pitch_error_deg = 0.0;
   double roll_error_deg = 0.0;
-  double slope_indicator_deg = 0.0;  ///< fine - analytic heading (docs/alignment.md)
+  double slope_indicator_deg = 0.0;        ///< fine - analytic heading (docs/alignment.md)
+  double slope_indicator_sigma_deg = 0.0;  ///< its 1-sigma from white noise
+  /// What the compensation did not do, for a PASS too: "eq. 16 not applied: ..." (empty when
+  /// every part of the set was applied).
+  std::string note;
 };
 
 /// One trial: a recorded alignment window and its alignments, one per compensation set.
@@ -99,6 +104,10 @@ struct CoefficientSet {
   std::int64_t campaign_id = 0;        ///< 0 when imported
   std::string source;                  ///< "step NAME" (its fitting step), or the imported file
   std::vector<AxisCoefficients> axes;  ///< three, x first
+  /// A slope set's domain in chamber air [deg C] (its argument's is each cubic's x range); NaN
+  /// when not known (a temperature set, or a slope set stored before domains were).
+  double air_min_c = std::numeric_limits<double>::quiet_NaN();
+  double air_max_c = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The compensation that the latest stored sets of an IMU make (absent parts stay absent).

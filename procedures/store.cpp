@@ -44,7 +44,7 @@ constexpr std::int64_t bench_application_id = 0x424E4348;
 // Tables are STRICT, so a column holds only its declared type. Doubles are in ANY columns:
 // SQLite writes an integral value of a REAL column as an integer, which turns -0.0 into 0,
 // whereas ANY keeps the 8 bytes of sqlite3_bind_double as they were bound.
-constexpr std::array<const char*, 3> migrations{R"sql(
+constexpr std::array<const char*, 4> migrations{R"sql(
 PRAGMA application_id = 1112425288;
 
 CREATE TABLE campaigns (
@@ -209,6 +209,48 @@ CREATE TABLE queue (
   campaign_id INTEGER REFERENCES campaigns (id),
   message TEXT NOT NULL
 ) STRICT;
+)sql",
+                                                R"sql(
+-- Restart starts: the trials table is rebuilt for its CHECK (SQLite's documented way); the
+-- alignments' references to it are checked when the migration commits.
+PRAGMA defer_foreign_keys = ON;
+CREATE TABLE trials_v4 (
+  id INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL,
+  step_index INTEGER NOT NULL,
+  trial_index INTEGER NOT NULL CHECK (trial_index >= 0),
+  step_name TEXT NOT NULL,
+  start TEXT NOT NULL CHECK (start IN ('cold', 'warm', 'restart')),
+  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
+  message TEXT NOT NULL,
+  outer_deg ANY,
+  middle_deg ANY,
+  inner_deg ANY,
+  truth_heading_deg ANY,
+  truth_pitch_deg ANY,
+  truth_roll_deg ANY,
+  power_on_temp_c ANY,
+  start_temp_c ANY,
+  end_temp_c ANY,
+  chamber_temp_c ANY,
+  samples INTEGER NOT NULL CHECK (samples >= 0),
+  lost_samples INTEGER NOT NULL CHECK (lost_samples >= 0),
+  crc_errors INTEGER NOT NULL CHECK (crc_errors >= 0),
+  malformed_frames INTEGER NOT NULL CHECK (malformed_frames >= 0),
+  recording TEXT NOT NULL,
+  bench_start_s ANY,
+  UNIQUE (campaign_id, step_index, trial_index),
+  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
+) STRICT;
+INSERT INTO trials_v4 SELECT * FROM trials;
+DROP TABLE trials;
+ALTER TABLE trials_v4 RENAME TO trials;
+-- The slope-bias indicator's 1-sigma and what the compensation did not apply.
+ALTER TABLE alignments ADD COLUMN slope_indicator_sigma_deg ANY;
+ALTER TABLE alignments ADD COLUMN note TEXT NOT NULL DEFAULT '';
+-- A slope set's domain in chamber air (NULL: not known, for sets stored before).
+ALTER TABLE coefficient_sets ADD COLUMN air_min_c ANY;
+ALTER TABLE coefficient_sets ADD COLUMN air_max_c ANY;
 )sql"};
 
 // ---------------------------------------------------------------------------------------------
@@ -402,7 +444,7 @@ std::string utc_now() {
 
 constexpr std::array campaign_states{CampaignState::running, CampaignState::complete,
                                      CampaignState::error, CampaignState::aborted};
-constexpr std::array starts{Start::cold, Start::warm};
+constexpr std::array starts{Start::cold, Start::warm, Start::restart};
 constexpr std::array outcomes{Outcome::pass, Outcome::fail, Outcome::error, Outcome::aborted};
 constexpr std::array compensation_sets{CompensationSet::none, CompensationSet::temperature,
                                        CompensationSet::temperature_slope};
@@ -567,7 +609,7 @@ std::vector<AxisCoefficients> read_axes(sqlite3* db, const fs::path& file, std::
 }
 
 const std::string select_coefficient_set =
-    "SELECT id, imu_serial, kind, campaign_id, source FROM coefficient_sets";
+    "SELECT id, imu_serial, kind, campaign_id, source, air_min_c, air_max_c FROM coefficient_sets";
 
 // Reads the set of the current row and its axes (call inside a read transaction).
 CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
@@ -583,6 +625,8 @@ CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
     set.campaign_id = row.integer<std::int64_t>();
   }
   set.source = row.text();
+  set.air_min_c = row.real();
+  set.air_max_c = row.real();
   set.axes = read_axes(db, statement.file(), id);
   return set;
 }
@@ -591,7 +635,8 @@ CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
 // Coefficient files (docs/store.md)
 
 constexpr std::string_view coefficients_format = "bench-coefficients";
-constexpr int coefficients_version = 1;
+// Version 2 adds a slope set's air domain (air_min_c, air_max_c); version 1 files still read.
+constexpr int coefficients_version = 2;
 
 enum class FileType { yaml, json };
 
@@ -623,6 +668,10 @@ std::string yaml_text(const std::vector<CoefficientSet>& sets) {
     out << YAML::Key << "imu_serial" << YAML::Value << YAML::DoubleQuoted << set.imu_serial;
     out << YAML::Key << "kind" << YAML::Value << to_string(set.kind);
     out << YAML::Key << "source" << YAML::Value << YAML::DoubleQuoted << set.source;
+    if (!std::isnan(set.air_min_c)) {
+      out << YAML::Key << "air_min_c" << YAML::Value << exact_text(set.air_min_c);
+      out << YAML::Key << "air_max_c" << YAML::Value << exact_text(set.air_max_c);
+    }
     out << YAML::Key << "axes" << YAML::Value << YAML::BeginSeq;
     for (const AxisCoefficients& axis : set.axes) {
       const alignment::Cubic& c = axis.cubic;
@@ -657,6 +706,10 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
     item["imu_serial"] = set.imu_serial;
     item["kind"] = to_string(set.kind);
     item["source"] = set.source;
+    if (!std::isnan(set.air_min_c)) {
+      item["air_min_c"] = set.air_min_c;
+      item["air_max_c"] = set.air_max_c;
+    }
     item["axes"] = nlohmann::ordered_json::array();
     for (const AxisCoefficients& axis : set.axes) {
       const alignment::Cubic& c = axis.cubic;
@@ -694,6 +747,13 @@ class JsonNode {
     if (it == value_->end() || it->is_null()) {
       JsonNode(*value_, pointer_ / std::string(key), *file_).fail("missing key");
     }
+    return JsonNode(*it, pointer_ / std::string(key), *file_);
+  }
+
+  std::optional<JsonNode> optional(std::string_view key) const {
+    if (!value_->is_object()) fail("expected an object with the key '" + std::string(key) + "'");
+    const auto it = value_->find(std::string(key));
+    if (it == value_->end() || it->is_null()) return std::nullopt;
     return JsonNode(*it, pointer_ / std::string(key), *file_);
   }
 
@@ -775,7 +835,7 @@ AxisCoefficients read_axis(const Node& node, std::array<bool, 3>& seen) {
 
 template <typename Node>
 CoefficientSet read_set(const Node& node) {
-  node.allow_only({"imu_serial", "kind", "source", "axes"});
+  node.allow_only({"imu_serial", "kind", "source", "air_min_c", "air_max_c", "axes"});
   CoefficientSet set;
   set.imu_serial = node["imu_serial"].as_string();
   const Node kind = node["kind"];
@@ -783,6 +843,11 @@ CoefficientSet read_set(const Node& node) {
   if (!parsed) kind.fail("expected temperature or slope");
   set.kind = *parsed;
   set.source = node["source"].as_string();
+  if (const auto lo = node.optional("air_min_c")) {
+    set.air_min_c = lo->as_double();
+    set.air_max_c = node["air_max_c"].as_double();
+    if (!(set.air_min_c <= set.air_max_c)) lo->fail("is above air_max_c");
+  }
   const Node axes = node["axes"];
   std::array<bool, 3> seen{};
   for (const Node& item : axes.items())
@@ -799,8 +864,8 @@ std::vector<CoefficientSet> read_sets(const Node& root) {
     format.fail("expected '" + std::string(coefficients_format) + "': not a coefficients file");
   }
   const Node version = root["version"];
-  if (version.as_int(1, std::numeric_limits<int>::max()) != coefficients_version) {
-    version.fail("this build reads version " + std::to_string(coefficients_version) + " only");
+  if (version.as_int(1, std::numeric_limits<int>::max()) > coefficients_version) {
+    version.fail("this build reads versions 1 to " + std::to_string(coefficients_version));
   }
   std::vector<CoefficientSet> sets;
   for (const Node& item : root["sets"].items())
@@ -1016,15 +1081,16 @@ void Store::add_trial(const TrialRecord& trial) {
       db_, file_,
       "INSERT INTO alignments (trial_id, alignment_index, compensation, outcome, message, "
       "heading_deg, pitch_deg, roll_deg, heading_sigma_deg, pitch_sigma_deg, roll_sigma_deg, "
-      "heading_error_deg, pitch_error_deg, roll_error_deg, slope_indicator_deg) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
+      "heading_error_deg, pitch_error_deg, roll_error_deg, slope_indicator_deg, "
+      "slope_indicator_sigma_deg, note) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
   for (std::size_t i = 0; i < trial.alignments.size(); ++i) {
     const AlignmentRecord& a = trial.alignments[i];
     insert_alignment
         .bind(trial_id, i, to_string(a.compensation), to_string(a.outcome), a.message,
               a.heading_deg, a.pitch_deg, a.roll_deg, a.heading_sigma_deg, a.pitch_sigma_deg,
               a.roll_sigma_deg, a.heading_error_deg, a.pitch_error_deg, a.roll_error_deg,
-              a.slope_indicator_deg)
+              a.slope_indicator_deg, a.slope_indicator_sigma_deg, a.note)
         .run();
   }
   transaction.commit();
@@ -1045,7 +1111,8 @@ std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
       db_, file_,
       "SELECT compensation, outcome, message, heading_deg, pitch_deg, roll_deg, "
       "heading_sigma_deg, pitch_sigma_deg, roll_sigma_deg, heading_error_deg, pitch_error_deg, "
-      "roll_error_deg, slope_indicator_deg FROM alignments WHERE trial_id = ?1 "
+      "roll_error_deg, slope_indicator_deg, slope_indicator_sigma_deg, note FROM alignments "
+      "WHERE trial_id = ?1 "
       "ORDER BY alignment_index");
   select.bind(campaign_id, step_index);
   std::vector<TrialRecord> out;
@@ -1092,6 +1159,8 @@ std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
       a.pitch_error_deg = a_row.real();
       a.roll_error_deg = a_row.real();
       a.slope_indicator_deg = a_row.real();
+      a.slope_indicator_sigma_deg = a_row.real();
+      a.note = a_row.text();
       t.alignments.push_back(std::move(a));
     }
     out.push_back(std::move(t));
@@ -1157,10 +1226,14 @@ void Store::add_coefficients(const CoefficientSet& set) {
   Transaction transaction(db_, file_, Transaction::Kind::write);
   Statement insert_set(db_, file_,
                        "INSERT INTO coefficient_sets (imu_serial, kind, campaign_id, source, "
-                       "created_utc) VALUES (?1, ?2, ?3, ?4, ?5)");
+                       "created_utc, air_min_c, air_max_c) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
   const std::optional<std::int64_t> campaign_id =
       set.campaign_id == 0 ? std::nullopt : std::optional(set.campaign_id);
-  insert_set.bind(set.imu_serial, to_string(set.kind), campaign_id, set.source, utc_now()).run();
+  // A NaN (unknown) bound as a double is stored as NULL.
+  insert_set
+      .bind(set.imu_serial, to_string(set.kind), campaign_id, set.source, utc_now(), set.air_min_c,
+            set.air_max_c)
+      .run();
   const std::int64_t set_id = sqlite3_last_insert_rowid(db_);
   Statement insert_axis(db_, file_,
                         "INSERT INTO coefficients (set_id, axis, k0, k1, k2, k3, x_min_c, "

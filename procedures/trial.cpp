@@ -47,7 +47,7 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
                                           const AlignSettings& settings,
                                           std::span<const CompensationSet> sets,
                                           const alignment::AccelCompensation& coefficients,
-                                          double power_on_temp_c, const alignment::Euler& truth) {
+                                          double air_c, const alignment::Euler& truth) {
   alignment::FineAlignmentConfig config;
   config.window_s = settings.duration_s;
   config.coarse_s = settings.coarse_s;
@@ -62,7 +62,9 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
       continue;
     }
     std::vector<alignment::ImuSample> data(samples.begin(), samples.end());
-    alignment::compensate(data, coefficients_of(set, coefficients), power_on_temp_c);
+    const alignment::SlopeUse slope =
+        alignment::compensate(data, coefficients_of(set, coefficients), air_c);
+    r.note = alignment::describe(slope);
     const alignment::AlignmentResult a = alignment::align(data, site, config);
     if (a.status != alignment::Status::ok) {
       r.outcome = Outcome::error;
@@ -80,6 +82,7 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
     r.pitch_error_deg = angle_error_deg(a.attitude.pitch, truth.pitch);
     r.roll_error_deg = angle_error_deg(a.attitude.roll, truth.roll);
     r.slope_indicator_deg = degrees(a.slope_indicator);
+    r.slope_indicator_sigma_deg = degrees(a.slope_indicator_sigma);
     records.push_back(r);
   }
   return records;
@@ -141,7 +144,7 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
     return t;
   }
   t.alignments =
-      align_window(window, bench.site(), settings, sets, coefficients, t.power_on_temp_c, truth);
+      align_window(window, bench.site(), settings, sets, coefficients, t.chamber_temp_c, truth);
   return t;
 }
 
@@ -158,7 +161,7 @@ TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t
     bench.rest_turntable();
     bench.hold(series.cold_soak_s);
     bench.move_to(position);
-  } else {
+  } else if (series.start == Start::warm) {
     // Warm: a restart of an IMU that has been running, so every trial has its own turn-on
     // errors, then the preheat that lets its warm-up transient die away.
     bench.set_chamber(series.ambient_c, true);
@@ -167,9 +170,19 @@ TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t
     bench.hold(series.restart_off_s);
     bench.set_imu_power(true);
     bench.hold(series.preheat_s);
+  } else {
+    // Restart: warmed for the preheat, switched off for off_s, then powered and aligned at once
+    // (what an operator does who cycles the power of a running IMU).
+    bench.set_chamber(series.ambient_c, true);
+    bench.move_to(position);
+    bench.set_imu_power(true);
+    bench.hold(series.preheat_s);
+    bench.set_imu_power(false);
+    bench.hold(series.off_s);
+    bench.move_to(position);
   }
   TrialRecord t = record_and_align(bench, series.align, series.compensation, position, recording,
-                                   coefficients, series.start == Start::cold);
+                                   coefficients, series.start != Start::warm);
   t.step_name = series.name;
   t.start = series.start;
   t.trial_index = trial_index;

@@ -22,21 +22,24 @@ alignment::AccelCompensation coefficients_of(CompensationSet set,
                                              const alignment::AccelCompensation& all);
 
 /// Aligns one recorded window once per compensation set, each from its own copy of the raw
-/// samples. A set whose coefficients are missing gives an ERROR record naming them.
+/// samples, with the chamber air at `air_c` (eq. 16's reference). A set whose coefficients are
+/// missing gives an ERROR record naming them; one whose eq. 16 part is outside its domain is
+/// aligned without it, and its record's note says so.
 std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> samples,
                                           const alignment::Site& site,
                                           const AlignSettings& settings,
                                           std::span<const CompensationSet> sets,
                                           const alignment::AccelCompensation& coefficients,
-                                          double power_on_temp_c, const alignment::Euler& truth);
+                                          double air_c, const alignment::Euler& truth);
 
 /// The IMU's attitude on the table (the mounting convention of docs/device-profiles.md) from
 /// the turntable's encoder angles.
 alignment::Euler attitude_of(const devices::TurntableState& table);
 
-/// Brings the IMU to the series' start at trial `trial_index`'s position, records the window
-/// to `recording` (a candump log) and aligns it. Device faults and a stopped IMU stream throw;
-/// a window with losses beyond the bench's limit comes back as outcome ERROR (to be repeated).
+/// Brings the IMU to the series' start (cold, warm or restart) at trial `trial_index`'s position,
+/// records the window to `recording` (a candump log) and aligns it. Device faults and a stopped IMU
+/// stream throw; a window with losses beyond the bench's limit comes back as outcome ERROR (to be
+/// repeated).
 TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t trial_index,
                              const std::filesystem::path& recording,
                              const alignment::AccelCompensation& coefficients);

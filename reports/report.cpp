@@ -208,7 +208,7 @@ std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& s
       trace.trial_index = row.trial_index;
       trace.compensation = s.compensation;
       one_second_means(samples, sources.imu->rate_hz, &trace.time_s, trace.raw_mps2);
-      alignment::compensate(samples, c, trial->power_on_temp_c);
+      alignment::compensate(samples, c, trial->chamber_temp_c);
       one_second_means(samples, sources.imu->rate_hz, nullptr, trace.compensated_mps2);
       traces.push_back(std::move(trace));
     }
@@ -307,7 +307,15 @@ double to_ug(double bias_mps2) {
 // report.md
 
 std::string start_title(procedures::Start start) {
-  return start == procedures::Start::cold ? "Cold" : "Warm";
+  switch (start) {
+    case procedures::Start::cold:
+      return "Cold";
+    case procedures::Start::warm:
+      return "Warm";
+    case procedures::Start::restart:
+      return "Restart";
+  }
+  return "?";
 }
 
 // The series of one table shown with one compensation set: the columns of a paper-style table.
@@ -374,6 +382,7 @@ std::optional<std::pair<const SeriesReport*, const SeriesReport*>> cold_and_warm
   const SeriesReport* cold = nullptr;
   const SeriesReport* warm = nullptr;
   for (const auto* s : columns) {
+    if (s->start == procedures::Start::restart) continue;  // a column of its own
     auto& slot = s->start == procedures::Start::cold ? cold : warm;
     if (slot != nullptr) return std::nullopt;
     slot = s;

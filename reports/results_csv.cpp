@@ -104,6 +104,7 @@ std::optional<double> finite_number(std::string_view text) {
 std::optional<Start> start_of(std::string_view text) {
   if (text == "cold") return Start::cold;
   if (text == "warm") return Start::warm;
+  if (text == "restart") return Start::restart;
   return std::nullopt;
 }
 

@@ -1,5 +1,6 @@
 #include "devices/sim/imu_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -20,16 +21,28 @@ double thermal_shape(int axis, double temp_c) {
   return std::sinh((temp_c - thermal_centre_c[axis]) / thermal_width_c[axis]);
 }
 
+// Nominal amplitude of the warm-up from warmth 0: the bias is -A (1 - warmth), and a fully cold
+// start's warmth 1 - exp(-t / tau) makes A (1 - exp(-300 / tau)) the 5-minute change.
+Eigen::Vector3d nominal_warmup_amplitude(const ImuErrorModel& m) {
+  return m.warmup_change / -std::expm1(-300.0 / m.warmup_tau_s);
+}
+
 }  // namespace
 
 ImuErrorModel ImuErrorModel::ideal() {
   ImuErrorModel m;
   m.gyro_drift_sigma = 0.0;
+  m.gyro_instability_sigma = 0.0;
+  m.gyro_rate_random_walk = 0.0;
   m.angle_random_walk = 0.0;
   m.accel_bias_sigma = 0.0;
+  m.accel_instability_sigma = 0.0;
   m.velocity_random_walk = 0.0;
   m.thermal_bias_range.setZero();
   m.warmup_change.setZero();
+  m.warmup_amplitude_spread = 0.0;
+  m.warmup_tau_spread = 0.0;
+  m.warmup_ambient_coefficient = 0.0;
   m.temperature_noise_c = 0.0;
   return m;
 }
@@ -40,10 +53,14 @@ ImuModel::ImuModel(const ImuErrorModel& model, const alignment::Site& site, doub
       interval_(1.0 / rate_hz),
       gravity_(alignment::normal_gravity(site)),
       omega_ie_n_(alignment::earth_rate_n(site)),
-      rng_(seed),
+      turn_on_rng_(seed),
+      noise_rng_(seed ^ 0x6e6f697365ULL),
+      drift_rng_(seed ^ 0x6472696674ULL),
       case_c_(initial_temp_c),
+      warmup_tau_s_(model.warmup_tau_s),
       case_decay_(std::exp(-interval_ / model.case_tau_s)),
-      heating_decay_(std::exp(-interval_ / model.self_heating_tau_s)) {
+      heating_decay_(std::exp(-interval_ / model.self_heating_tau_s)),
+      warmth_decay_(std::exp(-interval_ / model.warmup_tau_s)) {
   for (int k = 0; k < 3; ++k) {
     const double full = thermal_shape(k, range_high_c) - thermal_shape(k, range_low_c);
     thermal_scale_(k) = model.thermal_bias_range(k) / full;
@@ -55,9 +72,23 @@ void ImuModel::set_power(bool on) {
   if (on && !powered_) {
     counter_ = 0;
     for (int k = 0; k < 3; ++k) {
-      drift_(k) = model_.gyro_drift_mean(k) + model_.gyro_drift_sigma * normal_(rng_);
-      turn_on_bias_(k) = model_.accel_bias_mean(k) + model_.accel_bias_sigma * normal_(rng_);
+      drift_(k) =
+          model_.gyro_drift_mean(k) + model_.gyro_drift_sigma * turn_on_normal_(turn_on_rng_);
+      turn_on_bias_(k) =
+          model_.accel_bias_mean(k) + model_.accel_bias_sigma * turn_on_normal_(turn_on_rng_);
+      gyro_gm_(k) = model_.gyro_instability_sigma * turn_on_normal_(turn_on_rng_);
+      accel_gm_(k) = model_.accel_instability_sigma * turn_on_normal_(turn_on_rng_);
     }
+    gyro_rrw_.setZero();
+    // This turn-on's warm-up: its amplitude (spread, and larger for a colder IMU) and its time
+    // constant; a negative draw beyond -1 sigma / spread is clipped to keep both positive.
+    const double amplitude =
+        std::max(0.0, 1.0 + model_.warmup_amplitude_spread * turn_on_normal_(turn_on_rng_)) *
+        (1.0 + model_.warmup_ambient_coefficient * (model_.warmup_reference_c - case_c_));
+    warmup_amplitude_ = nominal_warmup_amplitude(model_) * std::max(0.0, amplitude);
+    warmup_tau_s_ = model_.warmup_tau_s *
+                    std::max(0.1, 1.0 + model_.warmup_tau_spread * turn_on_normal_(turn_on_rng_));
+    warmth_decay_ = std::exp(-interval_ / warmup_tau_s_);
   }
   powered_ = on;
 }
@@ -67,15 +98,39 @@ void ImuModel::step_thermal(double dt, double ambient_c) {
   const double case_decay = per_sample ? case_decay_ : std::exp(-dt / model_.case_tau_s);
   const double heating_decay =
       per_sample ? heating_decay_ : std::exp(-dt / model_.self_heating_tau_s);
-  // Exact solutions of the two first-order lags for an air temperature constant over dt.
+  // Exact solutions of the first-order lags for an air temperature constant over dt.
   case_c_ = ambient_c + (case_c_ - ambient_c) * case_decay;
   const double heating_target = powered_ ? model_.self_heating_c : 0.0;
   heating_c_ = heating_target + (heating_c_ - heating_target) * heating_decay;
+  // The inner state settles towards 1 while powered and relaxes towards 0 while unpowered.
+  if (powered_) {
+    const double decay = per_sample ? warmth_decay_ : std::exp(-dt / warmup_tau_s_);
+    warmth_ = 1.0 - (1.0 - warmth_) * decay;
+  } else {
+    warmth_ *= std::exp(-dt / model_.warmup_off_tau_s);
+  }
+}
+
+void ImuModel::step_drifts(double dt) {
+  // Exact discrete Gauss-Markov steps and a Wiener step, whatever dt is.
+  const double gyro_phi = std::exp(-dt / model_.gyro_instability_tau_s);
+  const double accel_phi = std::exp(-dt / model_.accel_instability_tau_s);
+  const double gyro_q = model_.gyro_instability_sigma * std::sqrt(1.0 - gyro_phi * gyro_phi);
+  const double accel_q = model_.accel_instability_sigma * std::sqrt(1.0 - accel_phi * accel_phi);
+  const double rrw_q = model_.gyro_rate_random_walk * std::sqrt(dt);
+  for (int k = 0; k < 3; ++k) {
+    gyro_gm_(k) = gyro_gm_(k) * gyro_phi + gyro_q * drift_normal_(drift_rng_);
+    accel_gm_(k) = accel_gm_(k) * accel_phi + accel_q * drift_normal_(drift_rng_);
+    gyro_rrw_(k) += rrw_q * drift_normal_(drift_rng_);
+  }
 }
 
 void ImuModel::advance(double dt, double ambient_c) {
   step_thermal(dt, ambient_c);
-  if (powered_) counter_ += static_cast<std::uint64_t>(std::llround(dt / interval_));
+  if (powered_) {
+    step_drifts(dt);
+    counter_ += static_cast<std::uint64_t>(std::llround(dt / interval_));
+  }
 }
 
 Eigen::Vector3d ImuModel::thermal_bias(double temp_c) const {
@@ -85,14 +140,16 @@ Eigen::Vector3d ImuModel::thermal_bias(double temp_c) const {
   return b;
 }
 
-Eigen::Vector3d ImuModel::warmup_bias(double time_on_s) const {
-  // b(t) = -A exp(-t / tau), with A (1 - exp(-300 / tau)) the 5-minute change.
-  const double tau = model_.warmup_tau_s;
-  return -model_.warmup_change * (std::exp(-time_on_s / tau) / -std::expm1(-300.0 / tau));
+Eigen::Vector3d ImuModel::warmup_bias() const {
+  return -warmup_amplitude_ * (1.0 - warmth_);
+}
+
+Eigen::Vector3d ImuModel::warmup_bias_after(double time_on_s) const {
+  return -warmup_amplitude_ * ((1.0 - warmth_) * std::exp(-time_on_s / warmup_tau_s_));
 }
 
 Eigen::Vector3d ImuModel::accel_bias() const {
-  return turn_on_bias_ + thermal_bias(sensor_temp_c()) + warmup_bias(time_on_s());
+  return turn_on_bias_ + accel_gm_ + thermal_bias(sensor_temp_c()) + warmup_bias();
 }
 
 alignment::ImuSample ImuModel::sample(const Eigen::Matrix3d& c_bn_begin,
@@ -116,14 +173,16 @@ alignment::ImuSample ImuModel::sample(const Eigen::Matrix3d& c_bn_begin,
 
   ++counter_;
   step_thermal(dt, ambient_c);
+  step_drifts(dt);
   s.t_s = time_on_s();
   const Eigen::Vector3d bias = accel_bias();
+  const Eigen::Vector3d drift = drift_ + gyro_slow_drift();
   const double sqrt_dt = std::sqrt(dt);
   for (int k = 0; k < 3; ++k) {
-    s.dtheta(k) += drift_(k) * dt + model_.angle_random_walk * sqrt_dt * normal_(rng_);
-    s.dv(k) += bias(k) * dt + model_.velocity_random_walk * sqrt_dt * normal_(rng_);
+    s.dtheta(k) += drift(k) * dt + model_.angle_random_walk * sqrt_dt * noise_normal_(noise_rng_);
+    s.dv(k) += bias(k) * dt + model_.velocity_random_walk * sqrt_dt * noise_normal_(noise_rng_);
   }
-  s.temp_c = sensor_temp_c() + model_.temperature_noise_c * normal_(rng_);
+  s.temp_c = sensor_temp_c() + model_.temperature_noise_c * noise_normal_(noise_rng_);
   return s;
 }
 

@@ -11,15 +11,25 @@
 namespace devices::sim {
 
 /// Error model and thermal behaviour of the simulated IMU, SI units. The defaults are the
-/// paper's IMU (fibre-optic gyros, quartz flexure accelerometers): see docs/imu-model.md.
+/// paper's IMU (fibre-optic gyros, quartz flexure accelerometers); docs/imu-model.md says where
+/// each comes from.
 struct ImuErrorModel {
   /// Gyro drift, constant per turn-on: mean + sigma * N(0, 1) per axis, body frame [rad/s].
   Eigen::Vector3d gyro_drift_mean = Eigen::Vector3d::Zero();
-  double gyro_drift_sigma = 0.01 * alignment::deg / alignment::hour;
+  double gyro_drift_sigma = 0.0055 * alignment::deg / alignment::hour;
+  /// Gyro bias instability: a first-order Gauss-Markov drift of this 1-sigma [rad/s] and
+  /// correlation time [s], drawn from its stationary spread at every turn-on.
+  double gyro_instability_sigma = 0.0025 * alignment::deg / alignment::hour;
+  double gyro_instability_tau_s = 600.0;
+  /// Gyro rate random walk [rad/s/sqrt(s)]: 0.0005 deg/h/sqrt(h), from zero at every turn-on.
+  double gyro_rate_random_walk = 0.0005 * alignment::deg / alignment::hour / 60.0;
   double angle_random_walk = 0.001 * alignment::deg / 60.0;  ///< 0.001 deg/sqrt(h) [rad/sqrt(s)]
   /// Accelerometer bias, constant per turn-on: mean + sigma * N(0, 1), body frame [m/s^2].
   Eigen::Vector3d accel_bias_mean = Eigen::Vector3d::Zero();
   double accel_bias_sigma = 20e-6 * alignment::g0;
+  /// Accelerometer bias instability: Gauss-Markov, 1-sigma [m/s^2] and correlation time [s].
+  double accel_instability_sigma = 2e-6 * alignment::g0;
+  double accel_instability_tau_s = 900.0;
   double velocity_random_walk = 10e-6 * alignment::g0;  ///< 10 micro-g/sqrt(Hz) [m/s/sqrt(s)]
   /// Thermal bias: signed full-range change over -40..60 deg C per axis (3.7, 8.5, 6.5 mg).
   Eigen::Vector3d thermal_bias_range{3.7e-3 * alignment::g0, -8.5e-3 * alignment::g0,
@@ -27,11 +37,22 @@ struct ImuErrorModel {
   /// Sensor temperature of the factory calibration (a warm IMU in a 20 deg C lab): no thermal
   /// bias there.
   double thermal_reference_c = 21.0;
-  /// Warm-up transient: change over the first 300 s after power-on per axis [m/s^2]. It decays
-  /// exponentially to zero, the warm state the factory calibrated.
+  /// Warm-up transient of a fully cold IMU: change over the first 300 s after power-on per axis
+  /// [m/s^2]. It is carried by the IMU's inner thermal state (the electronics' heat reaching the
+  /// proof mass), which settles while powered and relaxes back while unpowered, so a short
+  /// restart of a warm IMU has almost none of it.
   Eigen::Vector3d warmup_change{1.3e-4 * alignment::g0, -1.0e-4 * alignment::g0,
                                 2.0e-4 * alignment::g0};
-  double warmup_tau_s = 500.0;         ///< time constant of the warm-up transient [s]
+  double warmup_tau_s = 500.0;      ///< time constant of the inner state while powered [s]
+  double warmup_off_tau_s = 600.0;  ///< its relaxation while unpowered [s]
+  /// Turn-on to turn-on spread (1-sigma, relative) of the transient's amplitude and of its time
+  /// constant.
+  double warmup_amplitude_spread = 0.07;
+  double warmup_tau_spread = 0.05;
+  /// Relative change of the amplitude per deg C of case temperature at power-on below
+  /// warmup_reference_c (a colder IMU has more to warm up) [1/deg C].
+  double warmup_ambient_coefficient = 0.003;
+  double warmup_reference_c = 20.0;
   double self_heating_c = 1.0;         ///< sensor rise above the case when powered [deg C]
   double self_heating_tau_s = 600.0;   ///< its time constant [s]
   double case_tau_s = 1800.0;          ///< time constant of the case following the air [s]
@@ -45,8 +66,11 @@ struct ImuErrorModel {
 ///
 /// Pure maths, no I/O and no clock: time advances only through sample() and advance(). The
 /// sample counter restarts at every power-on and is the time base of each sample (t_s is the
-/// time since power-on). Every turn-on draws a fresh gyro drift and accelerometer bias and
-/// starts a fresh warm-up transient. Seeded and deterministic.
+/// time since power-on). Every turn-on draws a fresh gyro drift, accelerometer bias and warm-up
+/// amplitude and time constant; the warm-up itself follows the inner thermal state, not the
+/// time since power-on. Seeded and deterministic: the turn-on draws, the white noise and the
+/// slow drifts come from three streams of the seed, so the n-th turn-on's errors are the same
+/// whatever came before it.
 class ImuModel {
  public:
   /// An unpowered IMU soaked at initial_temp_c, sampling at rate_hz when powered.
@@ -86,29 +110,50 @@ class ImuModel {
   const Eigen::Vector3d& turn_on_bias() const { return turn_on_bias_; }
   /// Truth: thermal bias at a sensor temperature [m/s^2].
   Eigen::Vector3d thermal_bias(double temp_c) const;
-  /// Truth: warm-up bias at a time since power-on [m/s^2].
-  Eigen::Vector3d warmup_bias(double time_on_s) const;
+  /// Truth: the inner thermal state, 0 after a long unpowered soak, 1 when fully warm.
+  double warmth() const { return warmth_; }
+  /// Truth: the warm-up bias now, from the inner state and this turn-on's amplitude [m/s^2].
+  Eigen::Vector3d warmup_bias() const;
+  /// Truth: the warm-up bias of this turn-on after `time_on_s` more seconds powered [m/s^2].
+  Eigen::Vector3d warmup_bias_after(double time_on_s) const;
+  /// Truth: the slow drifts now (Gauss-Markov plus rate random walk of the gyros, Gauss-Markov
+  /// of the accelerometers), body frame [rad/s] and [m/s^2].
+  Eigen::Vector3d gyro_slow_drift() const { return gyro_gm_ + gyro_rrw_; }
+  const Eigen::Vector3d& accel_slow_bias() const { return accel_gm_; }
   /// Truth: the whole accelerometer bias now [m/s^2].
   Eigen::Vector3d accel_bias() const;
 
  private:
   void step_thermal(double dt, double ambient_c);
+  void step_drifts(double dt);
 
   ImuErrorModel model_;
   double interval_;
   double gravity_;
   Eigen::Vector3d omega_ie_n_;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  std::mt19937_64 turn_on_rng_;  // per turn-on draws
+  std::mt19937_64 noise_rng_;    // per-sample white noise
+  std::mt19937_64 drift_rng_;    // increments of the slow drifts
+  // One distribution per stream: a normal distribution keeps the second value of each pair.
+  std::normal_distribution<double> turn_on_normal_{0.0, 1.0};
+  std::normal_distribution<double> noise_normal_{0.0, 1.0};
+  std::normal_distribution<double> drift_normal_{0.0, 1.0};
   bool powered_ = false;
   std::uint64_t counter_ = 0;
   double case_c_;
   double heating_c_ = 0.0;
   Eigen::Vector3d drift_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d turn_on_bias_ = Eigen::Vector3d::Zero();
-  // exp(-interval / tau) of the two thermal lags, for the per-sample step.
+  Eigen::Vector3d gyro_gm_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_rrw_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_gm_ = Eigen::Vector3d::Zero();
+  double warmth_ = 0.0;
+  Eigen::Vector3d warmup_amplitude_ = Eigen::Vector3d::Zero();  // of this turn-on, at warmth 0
+  double warmup_tau_s_;                                         // of this turn-on
+  // exp(-interval / tau) of the thermal lags, for the per-sample step.
   double case_decay_;
   double heating_decay_;
+  double warmth_decay_;
   // Thermal bias = scale * (shape(T) - offset), per axis.
   Eigen::Vector3d thermal_scale_;
   Eigen::Vector3d thermal_offset_;

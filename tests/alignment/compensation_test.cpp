@@ -1,6 +1,8 @@
 #include "alignment/compensation.hpp"
 
+#include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -112,21 +114,90 @@ TEST(Compensation, RemovesThePredictedTemperatureAndSlopeBias) {
                    exact_cubic({-1e-3, 0, 0, 0}, -40, 60)};
   c.slope = {exact_cubic({0, 0, 0, 0}, 0, 3), exact_cubic({0, 2e-4, -3e-5, 0}, 0, 3),
              exact_cubic({0, 0, 0, 0}, 0, 3)};
-  const double power_on_c = 20.0;
+  const double air_c = 20.0;  // the IMU starts at the air's temperature, as after a soak
   const double dt = 0.005;
   std::vector<alignment::ImuSample> samples(400);
   for (std::size_t i = 0; i < samples.size(); ++i) {
     auto& s = samples[i];
     s.t_s = dt * static_cast<double>(i + 1);
-    s.temp_c = power_on_c + 2.0 * static_cast<double>(i) / 400.0;
-    const double rise = s.temp_c - power_on_c;
+    s.temp_c = air_c + 2.0 * static_cast<double>(i) / 400.0;
+    const double rise = s.temp_c - air_c;
     s.dv = Eigen::Vector3d(cubic(known, s.temp_c),
                            1e-4 * s.temp_c + 2e-4 * rise - 3e-5 * rise * rise, -1e-3) *
            dt;
   }
-  alignment::compensate(samples, c, power_on_c);
+  EXPECT_EQ(alignment::compensate(samples, c, air_c), alignment::SlopeUse::applied);
   for (const auto& s : samples)
     EXPECT_LT(s.dv.norm(), 1e-15) << s.t_s;
+}
+
+TEST(Compensation, AppliesEq16OnlyInsideItsDomain) {
+  alignment::AccelCompensation c;
+  c.slope = {exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1), exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1),
+             exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1)};
+  c.slope_air_min_c = 0.0;
+  c.slope_air_max_c = 40.0;
+  using alignment::SlopeUse;
+  // The first sample's rise above the air decides for the whole window.
+  EXPECT_EQ(alignment::slope_use(c, 20.0, 20.0), SlopeUse::applied);
+  EXPECT_EQ(alignment::slope_use(c, 20.0 - 0.5 * alignment::slope_argument_margin_c, 20.0),
+            SlopeUse::applied);
+  EXPECT_EQ(alignment::slope_use(c, 20.9, 20.0), SlopeUse::applied);
+  EXPECT_EQ(alignment::slope_use(c, 21.01, 20.0), SlopeUse::already_warm);
+  EXPECT_EQ(alignment::slope_use(c, 19.9, 20.0), SlopeUse::below_range);
+  EXPECT_EQ(alignment::slope_use(c, -9.0, -10.0), SlopeUse::air_outside);
+  EXPECT_EQ(alignment::slope_use(c, 41.0, 41.0), SlopeUse::air_outside);
+  EXPECT_EQ(alignment::slope_use({}, 20.0, 20.0), SlopeUse::no_set);
+  EXPECT_NE(std::string(alignment::describe(SlopeUse::already_warm)), "");
+
+  // Outside, the slope part corrects nothing (the temperature part would still apply).
+  std::vector<alignment::ImuSample> samples(10);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    samples[i].t_s = 0.005 * static_cast<double>(i + 1);
+    samples[i].temp_c = 21.5;
+    samples[i].dv = {1.0, 2.0, 3.0};
+  }
+  EXPECT_EQ(alignment::compensate(samples, c, 20.0), SlopeUse::already_warm);
+  for (const auto& s : samples)
+    EXPECT_EQ(s.dv, Eigen::Vector3d(1.0, 2.0, 3.0));
+}
+
+TEST(Compensation, Eq16IsFittedRelativeToTheWarmStateWithAndWithoutASharedShape) {
+  // Records whose error against the rise above the air is g_k * s(x) plus a level per axis:
+  // the per-axis fit and the shared-shape fit both find the shape, and both are zero at the
+  // warm end of the range (the level is eq. 15's, not eq. 16's).
+  const Eigen::Vector3d gain(1.3, -1.0, 2.0);
+  const Eigen::Vector3d level(5e-5, -2e-5, 1e-5);
+  const auto shape = [](double x) { return -1e-3 * std::pow(1.0 - x, 1.2); };
+  std::vector<alignment::ImuSample> samples;
+  const double dt = 0.005;
+  // A rise with a 300 s lag over 2000 s, so that every 0.01 deg C bin has its 200 samples.
+  for (int i = 0; i < 400000; ++i) {
+    alignment::ImuSample s;
+    s.t_s = dt * (i + 1);
+    s.temp_c = 10.0 + 0.96 * (1.0 - std::exp(-s.t_s / 300.0));
+    const double x = s.temp_c - 10.0;
+    s.dv = (level + gain * shape(x)) * dt;
+    samples.push_back(s);
+  }
+  alignment::BiasBins bins(alignment::CalibrationArgument::rise_above_air);
+  ASSERT_EQ(bins.add(samples, dt, Eigen::Vector3d::Zero(), {}, 10.0), Status::ok);
+  const alignment::AxisFits fits = bins.fit();
+  ASSERT_EQ(fits.status, Status::ok);
+  const alignment::SharedShapeFit shared = bins.fit_shared_shape();
+  ASSERT_EQ(shared.status, Status::ok);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const alignment::Cubic& c = fits.axes[k].cubic;
+    EXPECT_NEAR(c(c.x_max), 0.0, 1e-18) << k;
+    // A cubic through (1 - x)^1.2 leaves a few 1e-7 of the 1e-3 shape (times the gain).
+    const auto i = static_cast<Eigen::Index>(k);
+    EXPECT_NEAR(c(0.1) - c(0.9), gain(i) * (shape(0.1) - shape(0.9)), 2e-6) << k;
+    EXPECT_NEAR(shared.gain(i) * (shared.shape(0.1) - shared.shape(0.9)),
+                gain(i) * (shape(0.1) - shape(0.9)), 2e-6)
+        << k;
+    EXPECT_LT(shared.rms_residual(i), 2e-6) << k;
+  }
+  EXPECT_NEAR(shared.shape(shared.shape.x_max), 0.0, 1e-18);
 }
 
 TEST(Compensation, LeavesSamplesAloneWithoutModels) {

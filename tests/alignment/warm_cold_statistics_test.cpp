@@ -1,7 +1,10 @@
 // Warm and cold starts of the paper's IMU over many seeds, against the error theory. Labelled
 // "slow" (about ten seconds in a release build), so the sanitizer run leaves it out.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -25,25 +28,54 @@ constexpr double ambient_c = 20.0;
 constexpr double preheat_s = 3600.0;
 constexpr int seed_count = 120;
 
+/// The default model with the nominal warm-up at every turn-on.
+ImuErrorModel fixed_warmup() {
+  ImuErrorModel m;
+  m.warmup_amplitude_spread = 0.0;
+  m.warmup_tau_spread = 0.0;
+  return m;
+}
+
+// A start of the IMU at rest at `truth`: cold (from a soak at ambient), warm (preheated, as a
+// series preheats) or a restart (preheated, then off for `off_s` and recorded from power-on).
+// Warm and restart of a seed share their aligned turn-on's errors and white noise.
+enum class Kind { cold, warm, restart };
+
 std::vector<ImuSample> start(const ImuErrorModel& model, std::uint64_t seed, const Euler& truth,
-                             bool warm, double duration_s = 300.0, double rate = rate_hz) {
+                             Kind kind, double duration_s = 300.0, double rate = rate_hz,
+                             double off_s = 10.0) {
   ImuModel imu(model, site, rate, seed, ambient_c);
   imu.set_power(true);
-  if (warm) imu.advance(preheat_s, ambient_c);
+  if (kind != Kind::cold) {
+    imu.advance(preheat_s, ambient_c);
+    imu.set_power(false);
+    imu.advance(kind == Kind::warm ? 10.0 : off_s, ambient_c);
+    imu.set_power(true);
+    if (kind == Kind::warm) imu.advance(preheat_s, ambient_c);
+  }
   return record_at_rest(imu, truth, duration_s, ambient_c);
+}
+
+alignment::AlignmentResult aligned(const std::vector<ImuSample>& samples) {
+  const auto r = alignment::align(samples, site);
+  EXPECT_EQ(r.status, alignment::Status::ok);
+  return r;
 }
 
 double heading_error(const std::vector<ImuSample>& samples, const Euler& truth,
                      alignment::AlignmentResult* result = nullptr) {
-  const auto r = alignment::align(samples, site);
-  EXPECT_EQ(r.status, alignment::Status::ok);
+  const auto r = aligned(samples);
   if (result != nullptr) *result = r;
   return alignment::wrap_pi(r.attitude.heading - truth.heading);
 }
 
-/// The paper's IMU with only its warm-up and thermal behaviour: no drift, bias or noise.
+/// The paper's IMU with only its warm-up and thermal behaviour, the nominal warm-up at every
+/// turn-on: no drift, bias, slow drifts or noise.
 ImuErrorModel ramp_only() {
-  ImuErrorModel m;
+  ImuErrorModel m = fixed_warmup();
+  m.gyro_instability_sigma = 0.0;
+  m.accel_instability_sigma = 0.0;
+  m.gyro_rate_random_walk = 0.0;
   m.gyro_drift_sigma = 0.0;
   m.accel_bias_sigma = 0.0;
   m.angle_random_walk = 0.0;
@@ -53,33 +85,33 @@ ImuErrorModel ramp_only() {
 }
 
 /// Eq. 16 fitted the way a slope calibration does it: cold starts at rest at a known attitude,
-/// recorded through the whole warm-up; the accelerometer output less the known gravity against
-/// the sensor's temperature rise since power-on. Nothing comes from the simulator's truth model.
-/// A cold start's heading reads the slope of its first 5 minutes, which white noise (VRW)
-/// blurs by 0.006 deg per record (docs/alignment.md), so 60 records bring it to 0.0008 deg,
-/// well inside the 0.003 deg the compensated starts are held to. Every record spans the same
-/// 30 minutes so that each temperature bin averages the same records' turn-on biases. The
+/// recorded through the warm-up for `record_s`; the accelerometer output less the known gravity
+/// against the sensor's rise above the air. Nothing comes from the simulator's truth model.
+/// The cold starts have the default model's turn-on spread of the warm-up, so the fit is of the
+/// mean warm-up; 60 records bring its error to 7 % / sqrt(60) = 1 % of the ramp. Every record
+/// spans the same time so that each bin averages the same records' turn-on biases. The
 /// information is in the bias against time, not in the rate: 50 Hz keeps the test quick.
-alignment::AccelCompensation slope_calibration() {
+alignment::AccelCompensation slope_calibration(double record_s) {
   constexpr int records = 60;
-  constexpr double record_s = 1800.0;
   constexpr double calibration_rate_hz = 50.0;
   const Euler level{0.0, 0.0, 0.0};
   const Eigen::Vector3d f_b =
       alignment::dcm_from_euler(level).transpose() * alignment::static_specific_force_n(site);
   std::vector<std::vector<ImuSample>> runs;
   for (int i = 0; i < records; ++i) {
-    runs.push_back(start(ImuErrorModel{}, 10001 + static_cast<std::uint64_t>(i), level, false,
+    runs.push_back(start(ImuErrorModel{}, 10001 + static_cast<std::uint64_t>(i), level, Kind::cold,
                          record_s, calibration_rate_hz));
   }
   std::vector<alignment::CalibrationRecord> calibration;
   for (const auto& run : runs)
-    calibration.push_back({run, f_b, run.front().temp_c});
+    calibration.push_back({run, f_b, ambient_c});
   const auto fits = alignment::fit_accel_bias(
-      calibration, alignment::CalibrationArgument::temperature_rise, {}, {0.01, 50});
+      calibration, alignment::CalibrationArgument::rise_above_air, {}, {0.01, 50});
   EXPECT_EQ(fits.status, alignment::Status::ok);
   alignment::AccelCompensation c;
   c.slope = {fits.axes[0].cubic, fits.axes[1].cubic, fits.axes[2].cubic};
+  c.slope_air_min_c = ambient_c;
+  c.slope_air_max_c = ambient_c;
   return c;
 }
 
@@ -98,37 +130,53 @@ double sample_std(const std::vector<double>& v) {
   return std::sqrt(s / static_cast<double>(v.size() - 1));
 }
 
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v)
+    s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
 TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
-  // Noise-free response to the cold start's warm-up (and self-heating) at each heading.
+  // Noise-free response to the cold start's nominal warm-up (and self-heating) at each heading.
   std::map<double, double> ramp_response;
   for (double h : bench_test::test_headings_deg()) {
     const Euler truth{h * deg, 0.0, 0.0};
-    ramp_response[h] = heading_error(start(ramp_only(), 1, truth, false), truth) -
-                       heading_error(start(ramp_only(), 1, truth, true), truth);
+    ramp_response[h] = heading_error(start(ramp_only(), 1, truth, Kind::cold), truth) -
+                       heading_error(start(ramp_only(), 1, truth, Kind::warm), truth);
   }
-  const alignment::AccelCompensation compensation = slope_calibration();
-  const double power_on_c = ambient_c;  // soaked at ambient, so the sensor starts there
+  const alignment::AccelCompensation compensation = slope_calibration(1800.0);
 
   std::vector<double> warm_errors;
-  std::vector<double> cold_shift;
   std::vector<double> warm_indicators;
+  std::vector<double> compensated_relative;
   for (int seed = 1; seed <= seed_count; ++seed) {
     const double h = bench_test::test_headings_deg()[static_cast<std::size_t>(seed) % 8];
     const Euler truth{h * deg, 0.0, 0.0};
-    auto warm = start(ImuErrorModel{}, static_cast<std::uint64_t>(seed), truth, true);
-    auto cold = start(ImuErrorModel{}, static_cast<std::uint64_t>(seed), truth, false);
+    const auto id = static_cast<std::uint64_t>(seed);
+    auto warm = start(ImuErrorModel{}, id, truth, Kind::warm);
     alignment::AlignmentResult warm_r;
-    alignment::AlignmentResult cold_r;
     const double warm_error = heading_error(warm, truth, &warm_r);
-    const double cold_error = heading_error(cold, truth, &cold_r);
     warm_errors.push_back(warm_error);
-    cold_shift.push_back(cold_error - warm_error);
     warm_indicators.push_back(warm_r.slope_indicator);
 
-    // The same seed draws the same drift, bias and noise, so cold minus warm is the response to
-    // the warm-up alone, and the filter is linear in it: the cross terms (the ramp times the
-    // misalignment, ~1e-3 relative of 0.3 deg) stay far below 0.003 deg.
-    EXPECT_NEAR(cold_error - warm_error, ramp_response[h], 0.003 * deg) << "seed " << seed;
+    // With a fixed warm-up and without slow drifts, a seed's cold and warm starts share their
+    // turn-on errors and white noise (a cold start is the seed's first turn-on, so here the
+    // warm one is its first too), so cold minus warm is the response to the warm-up alone,
+    // and the filter is linear in it: the cross terms (the ramp times the misalignment, ~1e-3
+    // relative of 0.3 deg) stay far below 0.003 deg.
+    ImuErrorModel fixed = fixed_warmup();
+    fixed.gyro_instability_sigma = 0.0;
+    fixed.accel_instability_sigma = 0.0;
+    fixed.gyro_rate_random_walk = 0.0;
+    ImuModel first(fixed, site, rate_hz, id, ambient_c);
+    first.set_power(true);
+    first.advance(preheat_s, ambient_c);
+    const double fixed_warm = heading_error(record_at_rest(first, truth, 300.0, ambient_c), truth);
+    alignment::AlignmentResult cold_r;
+    auto cold_fixed = start(fixed, id, truth, Kind::cold);
+    const double cold_error = heading_error(cold_fixed, truth, &cold_r);
+    EXPECT_NEAR(cold_error - fixed_warm, ramp_response[h], 0.003 * deg) << "seed " << seed;
 
     // The slope indicator (fine minus analytic heading) is about the ramp response on a cold
     // start and about zero on a warm one, 16 of its sigmas (0.009 deg) apart: the midpoint
@@ -137,25 +185,45 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
     EXPECT_LT(std::abs(warm_r.slope_indicator), std::abs(midpoint)) << "seed " << seed;
     EXPECT_GT(cold_r.slope_indicator / midpoint, 1.0) << "seed " << seed;
 
-    // With the warm-up removed by the fitted eq. 16 cubic, cold and warm agree again.
-    alignment::compensate(warm, compensation, power_on_c);
-    alignment::compensate(cold, compensation, power_on_c);
-    EXPECT_NEAR(heading_error(cold, truth) - heading_error(warm, truth), 0.0, 0.003 * deg)
-        << "seed " << seed;
+    // A cold start of the default model (its warm-up's amplitude and time constant drawn per
+    // turn-on) compensated by the fitted eq. 16: what is left is the turn-on's departure from
+    // the mean warm-up, relative to the ramp response.
+    auto cold = start(ImuErrorModel{}, id, truth, Kind::cold);
+    auto cold_raw = cold;
+    EXPECT_EQ(alignment::compensate(cold, compensation, ambient_c), alignment::SlopeUse::applied);
+    // The warm start of the same turn-on (the seed's first) with the default model.
+    ImuModel same(ImuErrorModel{}, site, rate_hz, id, ambient_c);
+    same.set_power(true);
+    same.advance(preheat_s, ambient_c);
+    const double same_warm = heading_error(record_at_rest(same, truth, 300.0, ambient_c), truth);
+    compensated_relative.push_back((heading_error(cold, truth) - same_warm) / ramp_response[h]);
   }
 
-  // Drift (0.0438 deg from 0.01 deg/h east) and white noise (0.017 deg) give 0.045-0.047 deg;
-  // a sample std of 120 runs is known to about 6.5 %, which makes 0.038-0.053 deg 2.5 sigma.
+  // Drift (0.0055 deg/h turn-on and 0.0025 deg/h Gauss-Markov: 0.0060 deg/h east, 0.0264 deg),
+  // white noise (0.017 deg) and the accelerometers' Gauss-Markov ramp (about 0.005 deg) give
+  // 0.032 deg, the paper's pooled precision; a sample std of 120 runs is known to about 6.5 %,
+  // which makes 0.027-0.037 deg 2.5 sigma.
   const double precision = sample_std(warm_errors);
-  EXPECT_GT(precision, 0.038 * deg);
-  EXPECT_LT(precision, 0.053 * deg);
-  // The mean is zero within 3 sigma / sqrt(120) = 0.012 deg.
-  EXPECT_LT(std::abs(mean(warm_errors)), 0.012 * deg);
+  EXPECT_GT(precision, 0.027 * deg);
+  EXPECT_LT(precision, 0.037 * deg);
+  // The mean is zero within 3 sigma / sqrt(120) = 0.009 deg.
+  EXPECT_LT(std::abs(mean(warm_errors)), 0.009 * deg);
   // The indicator's spread on warm starts is what its 1-sigma says, within the 6.5 % of the
   // estimate and the approximation of the formula (docs/alignment.md): +-25 %.
   const double indicator_sigma =
       alignment::slope_indicator_sigma(alignment::FineAlignmentConfig{}, 300.0, site);
   EXPECT_NEAR(sample_std(warm_indicators), indicator_sigma, 0.25 * indicator_sigma);
+
+  // Compensated cold minus warm, relative to the ramp response: the warm-up's amplitude spread
+  // (7 %) and its time constant's (5 %, which moves the 5-minute change by 0.73 of itself)
+  // give 0.079 of the ramp; the slow drifts of one turn-on over its hour of preheat (the
+  // Gauss-Markov gyro decorrelates: 0.0035 deg/h, 0.015 deg) add 0.05 of a 0.3 deg ramp. An
+  // rms of 120 is known to 6.5 %; 0.5x-1.5x of the 0.094 expected is the tolerance, since
+  // the ramp response changes with the heading by up to 2x and the relative figure with it.
+  const double relative = rms(compensated_relative);
+  EXPECT_GT(relative, 0.5 * 0.094);
+  EXPECT_LT(relative, 1.5 * 0.094);
+  EXPECT_LT(std::abs(mean(compensated_relative)), 3.0 * 0.094 / std::sqrt(120.0) + 0.02);
   RecordProperty("warm_precision_deg", std::to_string(precision / deg));
   RecordProperty("warm_mean_deg", std::to_string(mean(warm_errors) / deg));
   RecordProperty("warm_indicator_std_deg", std::to_string(sample_std(warm_indicators) / deg));
@@ -163,8 +231,72 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
   std::printf("warm precision %.4f deg, mean %+.4f deg, indicator std %.4f deg (sigma %.4f)\n",
               precision / deg, mean(warm_errors) / deg, sample_std(warm_indicators) / deg,
               indicator_sigma / deg);
+  std::printf("compensated cold - warm: rms %.3f, mean %+.3f of the ramp response\n", relative,
+              mean(compensated_relative));
   for (const auto& [h, r] : ramp_response)
     std::printf("ramp response at %.1f deg: %+.4f deg\n", h, r / deg);
+}
+
+TEST(WarmColdStatistics, CompensationNeverHurtsWarmStartsOrRestarts) {
+  // Eq. 15 + 16 against eq. 15 alone is eq. 16 against nothing: the temperature part is the
+  // same on both sides. Two calibrations: the 30-minute records of the shipped campaigns
+  // (warm and 10 s restarts then start above the fitted rise, 0.95 deg C, and are not
+  // corrected) and 70-minute ones, whose range reaches a warm IMU's rise so that the cubic's
+  // warm end acts on warm starts (a 10 s restart, at 0.98 deg C, is then inside the range
+  // and rightly corrected for the 1.65 % of a warm-up it has: not a warm start any more).
+  for (const double record_s : {1800.0, 4200.0}) {
+    const alignment::AccelCompensation compensation = slope_calibration(record_s);
+    double worst_heading = 0.0;
+    double worst_tilt = 0.0;
+    for (int seed = 1; seed <= 40; ++seed) {
+      const double h = bench_test::test_headings_deg()[static_cast<std::size_t>(seed) % 8];
+      const Euler truth{h * deg, 0.0, 0.0};
+      for (const Kind kind : {Kind::warm, Kind::restart}) {
+        if (kind == Kind::restart && record_s > 1800.0) continue;
+        auto raw = start(ImuErrorModel{}, 500 + static_cast<std::uint64_t>(seed), truth, kind);
+        auto compensated = raw;
+        alignment::compensate(compensated, compensation, ambient_c);
+        const auto a = aligned(raw);
+        const auto b = aligned(compensated);
+        worst_heading = std::max(
+            worst_heading, std::abs(alignment::wrap_pi(b.attitude.heading - a.attitude.heading)));
+        worst_tilt = std::max({worst_tilt, std::abs(b.attitude.pitch - a.attitude.pitch),
+                               std::abs(b.attitude.roll - a.attitude.roll)});
+      }
+    }
+    // Heading: after the hour's preheat a warm IMU's rise moves by under 1e-3 deg C over a
+    // window, where the fitted cubic's slope is about 1e-4 g per deg C: under 1e-6 g of north
+    // ramp, 0.003 deg by eq. 14, under 0.005 deg. Tilt: the cubic is zero at its warm end and
+    // within 1e-5 g of it here: 2 arcsec, under 0.002 deg.
+    std::printf(
+        "records of %.0f s: eq. 16 moves warm and restart headings by at most %.4f deg, "
+        "tilts by %.4f deg\n",
+        record_s, worst_heading / deg, worst_tilt / deg);
+    EXPECT_LT(worst_heading, 0.005 * deg) << record_s;
+    EXPECT_LT(worst_tilt, 0.002 * deg) << record_s;
+  }
+}
+
+TEST(WarmColdStatistics, ARestartAfterTenSecondsIsAWarmStartAndAfterASoakACold) {
+  // The same seed's warm start and restart share their turn-on errors and white noise: a 10 s
+  // restart carries 1.65 % of a cold start's warm-up (0.005 deg of heading) and the slow drifts
+  // of the preheat it skipped (0.015 deg at 1 sigma), well within 0.05 deg. A restart after
+  // 4 h off is a cold start: the full ramp response, within that same 0.015 deg of drifts and
+  // the 7 % spread of the warm-up (0.03 deg at 90 deg): 4 sigma, 0.13 deg.
+  for (int seed = 1; seed <= 8; ++seed) {
+    const double h = bench_test::test_headings_deg()[static_cast<std::size_t>(seed) % 8];
+    const Euler truth{h * deg, 0.0, 0.0};
+    const auto id = static_cast<std::uint64_t>(700 + seed);
+    const double warm = heading_error(start(ImuErrorModel{}, id, truth, Kind::warm), truth);
+    const double quick = heading_error(
+        start(ImuErrorModel{}, id, truth, Kind::restart, 300.0, rate_hz, 10.0), truth);
+    const double soaked = heading_error(
+        start(ImuErrorModel{}, id, truth, Kind::restart, 300.0, rate_hz, 14400.0), truth);
+    EXPECT_NEAR(quick, warm, 0.05 * deg) << "seed " << seed;
+    const double cold_shift = heading_error(start(ramp_only(), 1, truth, Kind::cold), truth) -
+                              heading_error(start(ramp_only(), 1, truth, Kind::warm), truth);
+    EXPECT_NEAR(soaked - warm, cold_shift, 0.13 * deg) << "seed " << seed;
+  }
 }
 
 }  // namespace

@@ -117,23 +117,165 @@ TEST(ImuModel, ThermalBiasSpansThePapersFullRangeFigures) {
   EXPECT_NEAR(imu.thermal_bias(model.thermal_reference_c).norm(), 0.0, 1e-18);
 }
 
+// The paper's IMU with the nominal warm-up of every turn-on: no spread of its amplitude or time
+// constant (the ambient dependence stays, and is nil at its 20 deg C reference).
+ImuErrorModel nominal_warmup() {
+  ImuErrorModel m;
+  m.warmup_amplitude_spread = 0.0;
+  m.warmup_tau_spread = 0.0;
+  return m;
+}
+
+// Powered for an hour, the way a warm start is preheated (the warm-up is gone to exp(-7.2)).
+void preheat(ImuModel& imu, double ambient_c) {
+  imu.set_power(true);
+  imu.advance(3600.0, ambient_c);
+}
+
 TEST(ImuModel, ColdStartWarmsUpAndAWarmStartDoesNot) {
-  ImuErrorModel model;
-  model.thermal_bias_range.setZero();  // the warm-up alone
+  const ImuErrorModel model = nominal_warmup();
   ImuModel imu(model, site, rate_hz, 1, 20.0);
   imu.set_power(true);
-  const Vector3d at_power_on = imu.accel_bias();
+  const Vector3d at_power_on = imu.warmup_bias();
   imu.advance(300.0, 20.0);
-  EXPECT_NEAR((imu.accel_bias() - at_power_on - model.warmup_change).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((imu.warmup_bias() - at_power_on - model.warmup_change).norm(), 0.0, 1e-15);
   // Self-heating: a first-order lag towards its rise above the case.
   EXPECT_NEAR(imu.sensor_temp_c() - 20.0,
               model.self_heating_c * (1.0 - std::exp(-300.0 / model.self_heating_tau_s)), 1e-12);
 
   imu.advance(3300.0, 20.0);  // an hour after power-on
-  const Vector3d at_warm = imu.accel_bias();
+  const Vector3d at_warm = imu.warmup_bias();
   imu.advance(300.0, 20.0);
   // exp(-3600 / 500) of the transient is left: under 1e-6 g of change in the next 5 minutes.
-  EXPECT_LT((imu.accel_bias() - at_warm).cwiseAbs().maxCoeff(), 1e-6 * g0);
+  EXPECT_LT((imu.warmup_bias() - at_warm).cwiseAbs().maxCoeff(), 1e-6 * g0);
+}
+
+TEST(ImuModel, TheWarmUpFollowsTheInnerStateNotTheTimeSincePowerOn) {
+  const ImuErrorModel model = nominal_warmup();
+  // The 5-minute change after `off_s` unpowered, from a warm IMU: the inner state relaxes as
+  // exp(-off / warmup_off_tau_s), so that fraction of the cold start's change is left to come.
+  const auto change_after_off = [&](double off_s) {
+    ImuModel imu(model, site, rate_hz, 3, 20.0);
+    preheat(imu, 20.0);
+    imu.set_power(false);
+    imu.advance(off_s, 20.0);
+    imu.set_power(true);
+    const Vector3d start = imu.warmup_bias();
+    imu.advance(300.0, 20.0);
+    return Vector3d(imu.warmup_bias() - start);
+  };
+  // What an hour's preheat leaves of the transient, exp(-3600 / 500) = 7e-4, stays in the
+  // inner state and is the tolerance of each case (relative to the full change).
+  const double left = std::exp(-3600.0 / model.warmup_tau_s);
+  for (const double off_s : {10.0, 300.0, 14400.0}) {
+    const double expected = 1.0 - std::exp(-off_s / model.warmup_off_tau_s);
+    const Vector3d change = change_after_off(off_s);
+    for (Eigen::Index k = 0; k < 3; ++k) {
+      EXPECT_NEAR(change(k) / model.warmup_change(k), expected, left)
+          << "after " << off_s << " s off, axis " << k;
+    }
+  }
+  // A 10 s restart: under 2 % of a cold start's warm-up (a few micro-g, not 1e-4 g).
+  EXPECT_LT(change_after_off(10.0).cwiseAbs().maxCoeff(), 4e-6 * g0);
+}
+
+TEST(ImuModel, TheWarmUpVariesFromTurnOnToTurnOnAndWithTheAmbient) {
+  const ImuErrorModel model;
+  // The amplitude of each turn-on from a full soak, relative to the nominal one: its mean is
+  // 1 + coefficient * (20 - ambient) and its spread the configured one. 3000 turn-ons give
+  // the spread to 1.3 % of itself and the mean to 0.13 %: 4 of those sigmas are the tolerances.
+  const auto amplitudes = [&](double ambient_c) {
+    ImuModel imu(model, site, rate_hz, 11, ambient_c);
+    std::vector<double> a;
+    for (int i = 0; i < 3000; ++i) {
+      imu.set_power(true);
+      a.push_back(imu.warmup_bias()(1) /
+                  -(model.warmup_change(1) / -std::expm1(-300.0 / model.warmup_tau_s)));
+      imu.set_power(false);
+      imu.advance(100.0 * model.warmup_off_tau_s, ambient_c);  // soaked again
+    }
+    return a;
+  };
+  for (const double ambient : {20.0, 0.0, 40.0}) {
+    const std::vector<double> a = amplitudes(ambient);
+    double mean = 0.0;
+    for (const double x : a)
+      mean += x;
+    mean /= static_cast<double>(a.size());
+    double sq = 0.0;
+    for (const double x : a)
+      sq += (x - mean) * (x - mean);
+    const double factor = 1.0 + model.warmup_ambient_coefficient * (20.0 - ambient);
+    const double spread = std::sqrt(sq / static_cast<double>(a.size() - 1)) / factor;
+    EXPECT_NEAR(mean, factor, 4.0 * 0.0013 * factor) << ambient;
+    EXPECT_NEAR(spread, model.warmup_amplitude_spread, 4.0 * 0.013 * spread) << ambient;
+  }
+}
+
+TEST(ImuModel, SlowDriftsAreGaussMarkovAndARateRandomWalk) {
+  ImuErrorModel model;
+  model.gyro_rate_random_walk = 0.0;  // the Gauss-Markov part alone first
+  ImuModel imu(model, site, rate_hz, 21, 20.0);
+  // Over 4000 turn-ons the drawn state has the stationary spread, and one correlation time
+  // later it is correlated with itself by 1/e; a correlation from 4000 pairs is known to
+  // about 1/sqrt(4000) = 0.016, a spread to 1.1 %: 4 of those are the tolerances.
+  constexpr int n = 4000;
+  double s00 = 0.0;
+  double s01 = 0.0;
+  double s11 = 0.0;
+  double a00 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    imu.set_power(true);
+    const double x0 = imu.gyro_slow_drift()(0);
+    a00 += imu.accel_slow_bias()(2) * imu.accel_slow_bias()(2);
+    imu.advance(model.gyro_instability_tau_s, 20.0);
+    const double x1 = imu.gyro_slow_drift()(0);
+    s00 += x0 * x0;
+    s01 += x0 * x1;
+    s11 += x1 * x1;
+    imu.set_power(false);
+  }
+  const double sigma = model.gyro_instability_sigma;
+  EXPECT_NEAR(std::sqrt(s00 / n), sigma, 4.0 * 0.011 * sigma);
+  EXPECT_NEAR(std::sqrt(s11 / n), sigma, 4.0 * 0.011 * sigma);
+  EXPECT_NEAR(s01 / std::sqrt(s00 * s11), std::exp(-1.0), 4.0 * 0.016);
+  EXPECT_NEAR(std::sqrt(a00 / n), model.accel_instability_sigma,
+              4.0 * 0.011 * model.accel_instability_sigma);
+
+  // The rate random walk alone: from zero at every turn-on, a spread of q sqrt(T) after T.
+  ImuErrorModel walk = ImuErrorModel::ideal();
+  walk.gyro_rate_random_walk = ImuErrorModel{}.gyro_rate_random_walk;
+  ImuModel w(walk, site, rate_hz, 22, 20.0);
+  double sq = 0.0;
+  for (int i = 0; i < n; ++i) {
+    w.set_power(true);
+    EXPECT_EQ(w.gyro_slow_drift()(1), 0.0);
+    w.advance(3600.0, 20.0);
+    sq += w.gyro_slow_drift()(1) * w.gyro_slow_drift()(1);
+    w.set_power(false);
+  }
+  const double expected = walk.gyro_rate_random_walk * std::sqrt(3600.0);
+  EXPECT_NEAR(std::sqrt(sq / n), expected, 4.0 * 0.011 * expected);
+}
+
+TEST(ImuModel, TheNthTurnOnDrawsTheSameErrorsWhateverCameBefore) {
+  // Warm and restart starts of one seed share their aligned turn-on (docs/imu-model.md):
+  // however long the IMU was powered or off before, the second turn-on draws the same errors.
+  ImuModel a(ImuErrorModel{}, site, rate_hz, 31, 20.0);
+  ImuModel b(ImuErrorModel{}, site, rate_hz, 31, 20.0);
+  a.set_power(true);
+  b.set_power(true);
+  a.advance(3600.0, 20.0);
+  for (int k = 0; k < 1000; ++k)
+    b.sample(Eigen::Matrix3d::Identity(), 20.0);
+  a.set_power(false);
+  b.set_power(false);
+  a.advance(10.0, 20.0);
+  b.advance(7200.0, 20.0);
+  a.set_power(true);
+  b.set_power(true);
+  EXPECT_EQ(a.gyro_drift(), b.gyro_drift());
+  EXPECT_EQ(a.turn_on_bias(), b.turn_on_bias());
 }
 
 TEST(ImuModel, EmitsNothingUnpoweredAndRestartsItsCounterAtPowerOn) {

@@ -14,6 +14,8 @@ namespace campaign_test {
 /// The bias of the shipped IMU model (docs/imu-model.md) once a second after a cold start in
 /// still air at `ambient_c`: the thermal bias at the sensor's temperature (which self-heating
 /// raises) plus the warm-up transient, without the constant turn-on bias. Body frame [m/s^2].
+/// The warm-up is the nominal one (no turn-on spread of its amplitude or time constant): what a
+/// calibration from several cold starts estimates.
 struct BiasHistory {
   std::vector<double> t_s;
   std::vector<double> temp_c;  ///< the sensor's temperature
@@ -21,14 +23,17 @@ struct BiasHistory {
 };
 
 inline BiasHistory cold_start_bias(double ambient_c, double seconds, const alignment::Site& site) {
-  devices::sim::ImuModel imu(devices::sim::ImuErrorModel{}, site, 200.0, 1, ambient_c);
+  devices::sim::ImuErrorModel model;
+  model.warmup_amplitude_spread = 0.0;
+  model.warmup_tau_spread = 0.0;
+  devices::sim::ImuModel imu(model, site, 200.0, 1, ambient_c);
   imu.set_power(true);
   BiasHistory h;
   for (int k = 0; k <= static_cast<int>(seconds); ++k) {
     if (k > 0) imu.advance(1.0, ambient_c);
     h.t_s.push_back(imu.time_on_s());
     h.temp_c.push_back(imu.sensor_temp_c());
-    h.bias.push_back(imu.thermal_bias(imu.sensor_temp_c()) + imu.warmup_bias(imu.time_on_s()));
+    h.bias.push_back(imu.thermal_bias(imu.sensor_temp_c()) + imu.warmup_bias());
   }
   return h;
 }
