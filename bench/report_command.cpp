@@ -77,6 +77,7 @@ void report(const ReportOptions& o) {
     if (bench) {
       sources.dir = directory_of(o.store);
       sources.imu = &bench->imu;
+      sources.site = alignment::Site{bench->latitude_rad, bench->height_m};
     }
     sources.accuracy_deg =
         o.accuracy_deg.value_or(bench ? bench->imu.heading_accuracy_deg : sources.accuracy_deg);

@@ -177,7 +177,8 @@ void run(const RunOptions& o) {
   if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
   const reports::CampaignReport report = reports::build_report(
       store, id,
-      reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg});
+      reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg,
+                             alignment::Site{bench.latitude_rad, bench.height_m}});
   reports::write_report(report, out);
   const procedures::CampaignRecord& c = report.campaign;
   if (o.json) {

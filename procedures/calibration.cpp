@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -27,6 +28,7 @@ class RecordBins {
 
   Bench::SampleSink sink() {
     return [this](std::span<const alignment::ImuSample> samples) {
+      if (!first_rise_c_ && !samples.empty()) first_rise_c_ = samples.front().temp_c - air_c_;
       if (bins_.add(samples, interval_s_, specific_force_b_, known_, air_c_) !=
           alignment::Status::ok) {
         ++refused_;
@@ -51,6 +53,8 @@ class RecordBins {
   }
 
   std::size_t refused() const noexcept { return refused_; }
+  /// The first sample's rise above the chamber air [deg C], once a sample came.
+  std::optional<double> first_rise_c() const noexcept { return first_rise_c_; }
 
  private:
   alignment::BiasBins bins_;
@@ -59,19 +63,14 @@ class RecordBins {
   double interval_s_;
   double air_c_;  // the chamber air at the record's start: the chamber holds it
   std::size_t refused_ = 0;
+  std::optional<double> first_rise_c_;
 };
 
 alignment::BiasBins restore(alignment::CalibrationArgument argument,
                             const std::vector<CalibrationPoint>& points) {
   alignment::BiasBins bins(argument);
-  for (const CalibrationPoint& p : points) {
-    alignment::BiasBins::Bin b;
-    b.count = p.samples;
-    const auto n = static_cast<double>(p.samples);
-    b.argument_sum = p.argument_c * n;
-    b.error_sum = Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]) * n;
-    bins.add_bin(b);
-  }
+  for (const CalibrationPoint& p : points)
+    bins.add_bin(to_bin(p));
   return bins;
 }
 
@@ -89,6 +88,15 @@ void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t rec
 }
 
 }  // namespace
+
+alignment::BiasBins::Bin to_bin(const CalibrationPoint& point) {
+  alignment::BiasBins::Bin b;
+  b.count = point.samples;
+  const auto n = static_cast<double>(point.samples);
+  b.argument_sum = point.argument_c * n;
+  b.error_sum = Eigen::Vector3d(point.bias[0], point.bias[1], point.bias[2]) * n;
+  return b;
+}
 
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept {
   return step.profile_c.size();
@@ -169,6 +177,16 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
     bench.set_imu_power(true);
     bench.collect(window_samples(step.record_s, bench.config().imu.rate_hz));
     rec.finish();
+    // Eq. 16 is fitted against the rise above the air from a soaked start: an IMU not yet at
+    // the air's temperature would put its case's lag into the fit. A soaked start is at the air
+    // within the reading's noise and the chamber's band; a tenth of the self-heating the fit
+    // spans is far outside those and far inside a short soak's error.
+    if (const auto rise = bins.first_rise_c(); !rise || std::abs(*rise) > max_soaked_rise_c) {
+      throw std::runtime_error(
+          step.name + ": cold start " + std::to_string(record + 1) + " was " +
+          (rise ? std::to_string(*rise) + " deg C from the chamber air" : "without samples") +
+          " at power-on: not soaked (lengthen cold_soak_s)");
+    }
     commit(records, bins, record);
   }
   const alignment::BiasBins all =

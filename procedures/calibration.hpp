@@ -28,6 +28,12 @@ struct CalibrationRecords {
   std::function<void(std::size_t record, const std::vector<CalibrationPoint>& points)> commit;
 };
 
+/// How far from the chamber air a slope calibration's cold start may be at power-on [deg C].
+inline constexpr double max_soaked_rise_c = 0.1;
+
+/// A stored bin mean as the sums a BiasBins holds (to refit stored points).
+alignment::BiasBins::Bin to_bin(const CalibrationPoint& point);
+
 /// Records in a calibration step: one per profile set point, or one per cold start.
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;
 std::size_t record_count(const SlopeCalibrationStep& step) noexcept;

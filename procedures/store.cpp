@@ -211,9 +211,8 @@ CREATE TABLE queue (
 ) STRICT;
 )sql",
                                                 R"sql(
--- Restart starts: the trials table is rebuilt for its CHECK (SQLite's documented way); the
--- alignments' references to it are checked when the migration commits.
-PRAGMA defer_foreign_keys = ON;
+-- Restart starts: the trials table is rebuilt for its CHECK (SQLite's documented way, with
+-- foreign keys off: migrate()).
 CREATE TABLE trials_v4 (
   id INTEGER PRIMARY KEY,
   campaign_id INTEGER NOT NULL,
@@ -540,14 +539,29 @@ int checked_version(sqlite3* db, const fs::path& file) {
   return version;
 }
 
-// Runs the migrations after `version`, each in its own transaction.
+// Runs the migrations after `version`, each in its own transaction. A migration may rebuild a
+// table (SQLite's procedure, lang_altertable "other kinds of table schema changes"): foreign
+// keys are off while it runs, and it commits only if none is broken.
 void migrate(sqlite3* db, const fs::path& file, int version) {
+  if (version == Store::schema_version()) return;
+  exec(db, file, "PRAGMA foreign_keys = OFF");
+  // Back on however the migrations end (a failed one leaves the store as it was).
+  struct ForeignKeysOn {
+    sqlite3* db;
+    ~ForeignKeysOn() { sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr); }
+  } on{db};
   while (version < Store::schema_version()) {
     Transaction transaction(db, file, Transaction::Kind::write);
     // Another process may have migrated since the check: look again under the write lock.
     version = checked_version(db, file);
     if (version == Store::schema_version()) break;
     exec(db, file, migrations[static_cast<std::size_t>(version)]);
+    Statement broken(db, file, "PRAGMA foreign_key_check");
+    if (broken.next()) {
+      throw std::runtime_error(file.string() + ": migration to version " +
+                               std::to_string(version + 1) + " would break a reference of table " +
+                               broken.text(0));
+    }
     // PRAGMA takes no bound parameters; the number is this build's own constant.
     exec(db, file, "PRAGMA user_version = " + std::to_string(version + 1));
     transaction.commit();

@@ -1,10 +1,12 @@
 #include "reports/report.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string_view>
@@ -13,6 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "alignment/attitude.hpp"
+#include "alignment/error_theory.hpp"
 #include "alignment/units.hpp"
 #include "devices/atomic_file.hpp"
 #include "devices/can/imu_log.hpp"
@@ -84,6 +88,12 @@ TrialRow make_row(const procedures::TrialRecord& trial, CompensationSet set) {
   row.heading_deg = alignment->heading_deg;
   row.error_deg = alignment->heading_error_deg;
   row.slope_indicator_deg = alignment->slope_indicator_deg;
+  row.slope_indicator_sigma_deg = alignment->slope_indicator_sigma_deg;
+  // Beyond 3 sigma of white noise, a compensated start's indicator says a ramp is left; a
+  // store from before the sigma was kept has none to judge by.
+  row.ramp_left = set != CompensationSet::none && row.slope_indicator_sigma_deg > 0.0 &&
+                  std::abs(row.slope_indicator_deg) > 3.0 * row.slope_indicator_sigma_deg;
+  row.note = alignment->note;
   row.outcome = trial_void ? trial.outcome : alignment->outcome;
   return row;
 }
@@ -163,6 +173,135 @@ std::optional<CalibrationSpread> calibration_spread(
   }
   spread.points = points.size();
   return spread;
+}
+
+// Bias [m/s^2 per deg C^i] in micro-g per deg C^i, the unit of accelerometer specifications.
+double to_ug(double bias_mps2) {
+  return bias_mps2 / (1e-6 * alignment::g0);
+}
+
+// The slope calibration step of the loaded campaign that fitted `set`, if it holds it.
+const procedures::SlopeCalibrationStep* slope_step(const procedures::Campaign* campaign,
+                                                   const procedures::CoefficientSet& set) {
+  if (campaign == nullptr) return nullptr;
+  for (const auto& step : campaign->steps) {
+    const auto* slope = std::get_if<procedures::SlopeCalibrationStep>(&step);
+    if (slope != nullptr && set.source == procedures::step_source(slope->name)) return slope;
+  }
+  return nullptr;
+}
+
+// The weighted least-squares slope of y against t.
+double weighted_slope(const std::vector<double>& t, const std::vector<double>& y,
+                      const std::vector<double>& w) {
+  double sw = 0.0;
+  double st = 0.0;
+  double sy = 0.0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    sw += w[i];
+    st += w[i] * t[i];
+    sy += w[i] * y[i];
+  }
+  const double mt = st / sw;
+  const double my = sy / sw;
+  double stt = 0.0;
+  double sty = 0.0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    stt += w[i] * (t[i] - mt) * (t[i] - mt);
+    sty += w[i] * (t[i] - mt) * (y[i] - my);
+  }
+  return stt > 0.0 ? sty / stt : nan;
+}
+
+// Leave-one-out check of the slope set a campaign fitted (docs/report-format.md): each cold start
+// left out of the fit in turn, compensated by the fit of the others, and its residual ramp over
+// the first window_s. A record's bins are in the order of its rise above the air, which a cold
+// start climbs monotonically; their sample counts give each bin's time since power-on over the
+// step's record_s.
+std::optional<CrossValidation> cross_validation(const procedures::Store& store,
+                                                std::int64_t campaign_id,
+                                                const std::vector<procedures::StepRecord>& steps,
+                                                const procedures::CoefficientSet& set,
+                                                const ReportSources& sources) {
+  const procedures::SlopeCalibrationStep* step = slope_step(sources.campaign, set);
+  if (set.kind != procedures::CoefficientKind::slope || step == nullptr || !sources.site) {
+    return std::nullopt;
+  }
+  const auto stored =
+      std::find_if(steps.begin(), steps.end(), [&](const auto& s) { return s.name == step->name; });
+  if (stored == steps.end()) return std::nullopt;
+  const auto points = store.calibration_points(campaign_id, stored->index);
+  std::map<std::size_t, std::vector<procedures::CalibrationPoint>> by_record;
+  for (const auto& p : points)
+    by_record[p.record].push_back(p);
+
+  CrossValidation cv;
+  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(
+      {step->position.outer_rad, step->position.middle_rad, step->position.inner_rad});
+  const auto heading_of = [&](const Eigen::Vector3d& rate_n) {
+    alignment::EquivalentErrors e;
+    e.accel_bias_rate_n = rate_n;
+    return alignment::heading_error_terms(e, *sources.site).north_ramp / alignment::deg;
+  };
+  alignment::BiasBins all(alignment::CalibrationArgument::rise_above_air);
+  for (auto& [record, own] : by_record) {
+    alignment::BiasBins others(alignment::CalibrationArgument::rise_above_air);
+    for (const auto& [other, theirs] : by_record) {
+      if (other == record) continue;
+      for (const auto& p : theirs)
+        others.add_bin(procedures::to_bin(p));
+    }
+    for (const auto& p : own)
+      all.add_bin(procedures::to_bin(p));
+    const alignment::AxisFits fits = others.fit();
+    if (fits.status != alignment::Status::ok) continue;
+    std::sort(own.begin(), own.end(),
+              [](const auto& a, const auto& b) { return a.argument_c < b.argument_c; });
+    double total = 0.0;
+    for (const auto& p : own)
+      total += static_cast<double>(p.samples);
+    std::vector<double> t;
+    std::vector<double> w;
+    std::array<std::vector<double>, 3> residual;
+    double before = 0.0;
+    for (const auto& p : own) {
+      const double mid = (before + 0.5 * static_cast<double>(p.samples)) / total * step->record_s;
+      before += static_cast<double>(p.samples);
+      if (mid > cv.window_s) break;
+      t.push_back(mid);
+      w.push_back(static_cast<double>(p.samples));
+      for (std::size_t axis = 0; axis < 3; ++axis)
+        residual[axis].push_back(p.bias[axis] - fits.axes[axis].cubic(p.argument_c));
+    }
+    if (t.size() < 2) continue;
+    CrossValidationRow row;
+    row.record = record;
+    row.air_c = step->temperatures_c[std::min(record / step->starts_per_temperature,
+                                              step->temperatures_c.size() - 1)];
+    Eigen::Vector3d rate_b;
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      rate_b(static_cast<Eigen::Index>(axis)) = weighted_slope(t, residual[axis], w);
+      row.ramp_ug[axis] = to_ug(rate_b(static_cast<Eigen::Index>(axis)) * cv.window_s);
+    }
+    const Eigen::Vector3d rate_n = c_bn * rate_b;
+    row.heading_deg = heading_of(rate_n);
+    row.worst_heading_deg = heading_of({0.0, rate_n.head<2>().norm(), 0.0});
+    if (!(std::abs(row.worst_heading_deg) <= sources.accuracy_deg)) {
+      cv.verdict = procedures::Outcome::fail;
+    }
+    cv.rows.push_back(row);
+  }
+  if (cv.rows.empty()) return std::nullopt;
+  for (const auto& axis : set.axes) {
+    if (axis.axis < 3) cv.per_axis_rms_ug[axis.axis] = to_ug(axis.cubic.rms_residual);
+  }
+  const alignment::SharedShapeFit shared = all.fit_shared_shape();
+  if (shared.status == alignment::Status::ok) {
+    cv.shared_fitted = true;
+    for (std::size_t axis = 0; axis < 3; ++axis)
+      cv.shared_rms_ug[axis] = to_ug(shared.rms_residual(static_cast<Eigen::Index>(axis)));
+  }
+  return cv;
 }
 
 // One-second means of the specific force less the first second's mean, per axis.
@@ -296,11 +435,6 @@ std::string csv_field(std::string_view text) {
 std::string axis_name(std::size_t axis) {
   constexpr const char* names[3] = {"x", "y", "z"};
   return axis < 3 ? names[axis] : "axis " + std::to_string(axis);
-}
-
-// Bias [m/s^2 per deg C^i] in micro-g per deg C^i, the unit of accelerometer specifications.
-double to_ug(double bias_mps2) {
-  return bias_mps2 / (1e-6 * alignment::g0);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -498,6 +632,25 @@ void write_table_group(std::string& md, const TableGroup& group, double accuracy
   }
   if (pair) append_cell(line, "");
   md += line + "\n\n";
+
+  // What the compensation did not do, and compensated starts whose indicator still says ramp.
+  bool flagged = false;
+  for (const auto* series : group.columns) {
+    for (const auto& row : series->trials) {
+      std::string flags;
+      if (row.ramp_left) {
+        flags += "slope-bias indicator " + fixed3(row.slope_indicator_deg) + " deg, beyond 3σ (" +
+                 fixed3(3.0 * row.slope_indicator_sigma_deg) + " deg): a ramp is left";
+      }
+      if (!row.note.empty()) flags += (flags.empty() ? "" : "; ") + md_cell(row.note);
+      if (!flags.empty()) {
+        md += "- " + md_cell(series->name) + " trial " + std::to_string(row.trial_index + 1) +
+              ": " + flags + "\n";
+        flagged = true;
+      }
+    }
+  }
+  if (flagged) md += "\n";
 }
 
 // One table's series with every compensation set side by side: mean ± precision and verdict.
@@ -557,14 +710,47 @@ void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::
   md += "\n";
 }
 
+void write_cross_validation(std::string& md, const CrossValidation& cv, double accuracy_deg) {
+  md +=
+      "Leave-one-out cross-validation: each cold start left out of the fit, compensated by "
+      "the fit of the others; its residual ramp over the first " +
+      duration_text(cv.window_s) + " and the heading error eq. 14 gives it:\n\n";
+  md +=
+      "| Start | Chamber (°C) | Ramp x (µg) | Ramp y (µg) | Ramp z (µg) | Heading here (deg) "
+      "| Worst heading (deg) |\n|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& row : cv.rows) {
+    md += "| " + std::to_string(row.record + 1) + " | " + fixed3(row.air_c);
+    for (const double r : row.ramp_ug)
+      md += " | " + significant4(r);
+    md += " | " + fixed3(row.heading_deg) + " | " + fixed3(row.worst_heading_deg) + " |\n";
+  }
+  md += std::string("\nVerdict against the heading accuracy (±") + fixed3(accuracy_deg) +
+        " deg, worst heading of every start): " + procedures::to_string(cv.verdict) + ".\n\n";
+  md +=
+      "RMS residual of the bin means (µg), one cubic per axis and one shared shape with a gain "
+      "per axis (the paper's fit):\n\n| Axis | Per axis | Shared shape |\n|---|---:|---:|\n";
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    md += "| " + axis_name(axis) + " | " + significant4(cv.per_axis_rms_ug[axis]) + " | " +
+          (cv.shared_fitted ? significant4(cv.shared_rms_ug[axis]) : std::string("—")) + " |\n";
+  }
+  md += "\n";
+}
+
 void write_calibration(std::string& md, const procedures::CoefficientSet& set,
-                       const std::optional<CalibrationSpread>& spread) {
+                       const std::optional<CalibrationSpread>& spread,
+                       const std::optional<CrossValidation>& cv, double accuracy_deg) {
   const bool slope = set.kind == procedures::CoefficientKind::slope;
   md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
         "\n\n";
   md += "Source: " + md_cell(set.source) + ". Bias against the sensor " +
-        (slope ? "temperature rise since power-on (eq. 16)" : "temperature (eq. 15)") +
+        (slope ? "rise above the chamber air (eq. 16, zero at the warm end of its range)"
+               : "temperature (eq. 15)") +
         ": B = k0 + k1 T + k2 T^2 + k3 T^3.\n\n";
+  if (slope && !std::isnan(set.air_min_c)) {
+    md += "Fitted in chamber air from " + fixed3(set.air_min_c) + " to " + fixed3(set.air_max_c) +
+          " °C; outside that, or for a start already above the fitted rise, it corrects "
+          "nothing.\n\n";
+  }
   md +=
       "| Axis | k0 (m/s^2) | k1 (m/s^2/°C) | k2 (m/s^2/°C^2) | k3 (m/s^2/°C^3) | k0 (µg) "
       "| k1 (µg/°C) | k2 (µg/°C^2) | k3 (µg/°C^3) | Fitted range (°C) | RMS residual (µg) "
@@ -595,6 +781,7 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
           " | " + fixed3(to_ug(spread->after_mps2[axis]) / 1000.0) + " |\n";
   }
   md += "\n";
+  if (cv) write_cross_validation(md, *cv, accuracy_deg);
 }
 
 std::string markdown(const CampaignReport& report) {
@@ -634,8 +821,10 @@ std::string markdown(const CampaignReport& report) {
   md += "## Calibrations\n\n";
   if (report.calibrations.empty()) md += "None.\n\n";
   for (std::size_t i = 0; i < report.calibrations.size(); ++i) {
-    write_calibration(md, report.calibrations[i],
-                      i < report.spreads.size() ? report.spreads[i] : std::nullopt);
+    write_calibration(
+        md, report.calibrations[i], i < report.spreads.size() ? report.spreads[i] : std::nullopt,
+        i < report.cross_validations.size() ? report.cross_validations[i] : std::nullopt,
+        report.accuracy_deg);
   }
 
   md += "## Events\n\n";
@@ -722,6 +911,9 @@ Json json(const CampaignReport& report) {
                         {"heading_deg", number(row.heading_deg)},
                         {"error_deg", number(row.error_deg)},
                         {"slope_indicator_deg", number(row.slope_indicator_deg)},
+                        {"slope_indicator_sigma_deg", number(row.slope_indicator_sigma_deg)},
+                        {"ramp_left", row.ramp_left},
+                        {"note", row.note},
                         {"outcome", procedures::to_string(row.outcome)}});
     }
     series_list.push_back({{"name", series.name},
@@ -759,6 +951,24 @@ Json json(const CampaignReport& report) {
       const auto& s = *report.spreads[i];
       entry["spread_before_mps2"] = s.before_mps2;
       entry["spread_after_mps2"] = s.after_mps2;
+    }
+    if (!std::isnan(set.air_min_c)) entry["air_c"] = {set.air_min_c, set.air_max_c};
+    if (i < report.cross_validations.size() && report.cross_validations[i]) {
+      const auto& cv = *report.cross_validations[i];
+      Json rows = Json::array();
+      for (const auto& row : cv.rows) {
+        rows.push_back({{"start", row.record + 1},
+                        {"chamber_c", row.air_c},
+                        {"ramp_ug", row.ramp_ug},
+                        {"heading_deg", number(row.heading_deg)},
+                        {"worst_heading_deg", number(row.worst_heading_deg)}});
+      }
+      entry["cross_validation"] = {
+          {"window_s", cv.window_s},
+          {"starts", std::move(rows)},
+          {"verdict", procedures::to_string(cv.verdict)},
+          {"per_axis_rms_ug", cv.per_axis_rms_ug},
+          {"shared_shape_rms_ug", cv.shared_fitted ? Json(cv.shared_rms_ug) : Json(nullptr)}};
     }
     calibrations.push_back(std::move(entry));
   }
@@ -823,6 +1033,7 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
   report.calibrations = store.campaign_coefficients(campaign_id);
   for (const auto& set : report.calibrations) {
     report.spreads.push_back(calibration_spread(store, campaign_id, steps, set));
+    report.cross_validations.push_back(cross_validation(store, campaign_id, steps, set, sources));
   }
   report.events = store.events(campaign_id);
   report.monitor = store.monitor(campaign_id);

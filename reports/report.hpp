@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
@@ -40,6 +41,10 @@ struct TrialRow {
   double heading_deg = 0.0;
   double error_deg = 0.0;  ///< heading - truth, wrapped into (-180, 180]
   double slope_indicator_deg = 0.0;
+  double slope_indicator_sigma_deg = 0.0;  ///< its 1-sigma; 0 when not stored (older stores)
+  /// Flagged: a compensated start whose indicator is still beyond 3 sigma (a ramp left).
+  bool ramp_left = false;
+  std::string note;  ///< what the compensation did not apply (AlignmentRecord::note)
   /// The alignment's outcome; the trial's when the trial is ERROR or ABORTED (a data fault
   /// voids every alignment of its window); ERROR for a PASS or FAIL trial with no alignment
   /// with this set (it was not made).
@@ -70,6 +75,29 @@ struct CalibrationSpread {
   std::size_t points = 0;  ///< bin means over all axes' range
 };
 
+/// One cold start of a slope calibration left out of the eq. 16 fit and compensated by the fit
+/// of the others: what is left of its warm-up over the alignment window (docs/report-format.md).
+struct CrossValidationRow {
+  std::size_t record = 0;               ///< the record's index in its step
+  double air_c = 0.0;                   ///< the step's chamber set point for the record [deg C]
+  double ramp_ug[3] = {0.0, 0.0, 0.0};  ///< residual change over the first 300 s [micro-g]
+  double heading_deg = 0.0;             ///< eq. 14 of that ramp at the calibration's position
+  double worst_heading_deg = 0.0;       ///< eq. 14 with the horizontal ramp on north (any heading)
+};
+
+/// The leave-one-out check of an eq. 16 fit, and the paper's shared-shape fit beside it.
+struct CrossValidation {
+  std::vector<CrossValidationRow> rows;
+  double window_s = 300.0;  ///< the alignment window the ramps are over [s]
+  /// RMS residual of the bin means per axis: the stored per-axis cubics, and one shared cubic
+  /// shape with a gain per axis (the paper's "three axes follow basically the same trend").
+  double per_axis_rms_ug[3] = {0.0, 0.0, 0.0};
+  double shared_rms_ug[3] = {0.0, 0.0, 0.0};
+  bool shared_fitted = false;
+  /// PASS when every left-out start's worst heading is within the IMU's heading accuracy.
+  procedures::Outcome verdict = procedures::Outcome::pass;
+};
+
 /// The accelerometer error through one cold-start alignment window, one-second means since the
 /// window's start: raw and with the series' compensation set (docs/report-format.md).
 struct ColdStartTrace {
@@ -89,6 +117,9 @@ struct CampaignReport {
   std::vector<procedures::CoefficientSet> calibrations;
   /// calibrations[i]'s spread, when the campaign fitted it (its points are in the store).
   std::vector<std::optional<CalibrationSpread>> spreads;
+  /// calibrations[i]'s leave-one-out check, for a slope set the campaign fitted when the report
+  /// had the campaign file and the site.
+  std::vector<std::optional<CrossValidation>> cross_validations;
   std::vector<procedures::EventRecord> events;
   std::vector<procedures::MonitorRecord> monitor;
   /// The steps' names by index (monitor records name their step by index).
@@ -106,6 +137,8 @@ struct ReportSources {
   std::filesystem::path dir{};
   const devices::config::ImuConfig* imu = nullptr;
   double accuracy_deg = 0.05;  ///< CampaignReport::accuracy_deg
+  /// The bench's site, for eq. 14 in the slope calibration's cross-validation.
+  std::optional<alignment::Site> site{};
 };
 
 /// Builds the report of a stored campaign. Each `series` and `align` step (an align step is a

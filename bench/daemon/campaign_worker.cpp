@@ -230,10 +230,11 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   }
   const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
   try {
-    const reports::CampaignReport report =
-        reports::build_report(store, id,
-                              reports::ReportSources{&runner.campaign(), config_.data_dir,
-                                                     &bench_.imu, bench_.imu.heading_accuracy_deg});
+    const reports::CampaignReport report = reports::build_report(
+        store, id,
+        reports::ReportSources{&runner.campaign(), config_.data_dir, &bench_.imu,
+                               bench_.imu.heading_accuracy_deg,
+                               alignment::Site{bench_.latitude_rad, bench_.height_m}});
     reports::write_report(report, report_dir);
   } catch (const std::exception& e) {
     spdlog::error("the report of campaign {} could not be written: {}", id, e.what());

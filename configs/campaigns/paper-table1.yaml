@@ -1,11 +1,16 @@
-# Table 1 of the paper: the problem. Six cold and six warm starts, level at turntable 0 deg, no
-# compensation. The paper's cold headings are ~0.27 deg off the warm ones: the north
-# accelerometer ramps ~1e-4 g in the 5 min alignment after power-on, and eq. 14 turns that into
-# 0.26 deg * sec(L) of heading. Each cold start needs its own 4 h soak: this runs about a day.
-# Keys: docs/campaigns.md.
+# Table 1 of the paper: the problem. Six cold and six warm starts, level at turntable 0 deg,
+# with the temperature compensation (eq. 15) as the paper ran them: its section 3 opens "after
+# temperature compensation, ... there is still a slope bias after power-on". The raw alignment
+# of the same recordings is kept beside it. The paper's cold headings are ~0.27 deg off the warm
+# ones: the north accelerometer ramps ~1e-4 g in the 5 min alignment after power-on, and eq. 14
+# turns that into 0.26 deg * sec(L) of heading. Each cold start needs its own 4 h soak: this
+# runs about a day. Keys: docs/campaigns.md.
 name: paper-table1
 description: >-
-  Table 1: 6 cold and 6 warm starts at turntable 0 deg, uncompensated.
+  Table 1: 6 cold and 6 warm starts at turntable 0 deg, with eq. 15 (and raw).
+# Run first when neither the store, an earlier step nor a coefficients file has them.
+calibrations:
+  temperature: temperature-calibration.yaml
 steps:
   - kind: series
     name: table1-cold
@@ -14,7 +19,7 @@ steps:
     position: {outer_deg: 0}
     repeats: 6
     align: {duration_s: 300, coarse_s: 60}  # the paper's 5 min alignment
-    compensation: [none]
+    compensation: [none, temperature]
     ambient_c: 20
     cold_soak_s: 14400  # unpowered until the IMU's inside has reached the air
   - kind: series
@@ -24,7 +29,7 @@ steps:
     position: {outer_deg: 0}
     repeats: 6
     align: {duration_s: 300, coarse_s: 60}
-    compensation: [none]
+    compensation: [none, temperature]
     ambient_c: 20
     preheat_s: 1800  # powered 30 min first: the power-on ramp is over
     # Off for 10 s before each trial: the IMU's software starts afresh, its sensors stay warm.

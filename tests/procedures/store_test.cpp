@@ -305,9 +305,16 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   {
     Store store(file_);
     id = create_campaign(store);
+    store.add_trial(make_trial(id, 0, 0));
   }
-  // A store as version 1 left it: no monitor log and no queue yet.
-  Sqlite(file_).exec("DROP TABLE monitor; DROP TABLE queue; PRAGMA user_version = 1");
+  // A store as version 1 left it: no monitor log and no queue yet, and (migration 4) no
+  // indicator sigma, notes or slope domains.
+  Sqlite(file_).exec(
+      "DROP TABLE monitor; DROP TABLE queue; "
+      "ALTER TABLE alignments DROP COLUMN slope_indicator_sigma_deg; "
+      "ALTER TABLE alignments DROP COLUMN note; "
+      "ALTER TABLE coefficient_sets DROP COLUMN air_min_c; "
+      "ALTER TABLE coefficient_sets DROP COLUMN air_max_c; PRAGMA user_version = 1");
   Store store(file_);
   EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
   ASSERT_TRUE(store.campaign(id));
@@ -317,6 +324,19 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   store.add_monitor(id, std::span(&record, 1));
   EXPECT_EQ(store.monitor(id).size(), 1U);
   EXPECT_TRUE(store.queue().empty());
+  // Migration 4 rebuilt the trials table: the trial and its alignments are kept, a restart
+  // start can be stored, and the new alignment columns read back.
+  ASSERT_EQ(store.trials(id).size(), 1U);
+  EXPECT_EQ(store.trials(id)[0].alignments.size(), make_trial(id, 0, 0).alignments.size());
+  TrialRecord restart = make_trial(id, 0, 1);
+  restart.start = procedures::Start::restart;
+  restart.alignments.at(0).note = "eq. 16 not applied";
+  restart.alignments.at(0).slope_indicator_sigma_deg = 0.009;
+  store.add_trial(restart);
+  const TrialRecord back = store.trials(id).at(1);
+  EXPECT_EQ(back.start, procedures::Start::restart);
+  EXPECT_EQ(back.alignments.at(0).note, "eq. 16 not applied");
+  EXPECT_EQ(back.alignments.at(0).slope_indicator_sigma_deg, 0.009);
 }
 
 TEST_F(StoreTest, KeepsTheDaemonsQueueInSubmissionOrder) {

@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include "alignment/units.hpp"
+#include "procedures/calibration.hpp"
 #include "tests/text.hpp"
 
 namespace {
@@ -615,3 +616,159 @@ TEST_F(StoreReport, MarkdownShowsPaperStyleTables) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The slope calibration's leave-one-out check, and what compensated starts are flagged for.
+
+class SlopeCalibrationReport : public ScratchDir {
+ protected:
+  static constexpr double ug = 1e-6 * alignment::g0;
+  static constexpr double rate_hz = 200.0;
+  static constexpr double extra_ug = 30.0;  // the odd start's own ramp over 5 minutes
+
+  void SetUp() override {
+    ScratchDir::SetUp();
+    store_ = std::make_unique<procedures::Store>(dir_ / "bench.sqlite");
+    procedures::CampaignRecord record;
+    record.name = "slope";
+    record.imu_serial = "IMU-7";
+    id_ = store_->create_campaign(record, {{0, "slope-cal", "calibrate-slope", 4, 0, false},
+                                           {1, "cold", "series", 1, 0, false}});
+    // Four cold starts' bin means against the rise above the air, x(t) = 0.96 (1 - exp(-t/600)):
+    // a cubic warm-up (so the others' fit is exact) and, on start 4 only, an extra ramp on y
+    // of extra_ug per 5 minutes. Each bin holds the samples the rise spends in it.
+    for (std::size_t r = 0; r < 4; ++r) {
+      std::vector<procedures::CalibrationPoint> points;
+      for (int k = 0; k < 95; ++k) {
+        const double x = 0.01 * k + 0.005;
+        const auto time_at = [](double rise) { return -600.0 * std::log(1.0 - rise / 0.96); };
+        const double t = time_at(x);
+        procedures::CalibrationPoint p;
+        p.record = r;
+        p.argument_c = x;
+        p.samples = static_cast<std::uint64_t>(
+            std::llround((time_at(x + 0.005) - time_at(x - 0.005)) * rate_hz));
+        const double shape = std::pow(1.0 - x / 0.96, 3);
+        p.bias[0] = 130.0 * ug * shape + 5.0 * ug * static_cast<double>(r);
+        p.bias[1] = -100.0 * ug * shape + (r == 3 ? extra_ug * ug * t / 300.0 : 0.0);
+        p.bias[2] = 200.0 * ug * shape;
+        points.push_back(p);
+      }
+      store_->add_calibration_points(id_, 0, r, points);
+    }
+    procedures::CoefficientSet set;
+    set.imu_serial = "IMU-7";
+    set.kind = procedures::CoefficientKind::slope;
+    set.campaign_id = id_;
+    set.source = procedures::step_source("slope-cal");
+    set.air_min_c = 0.0;
+    set.air_max_c = 20.0;
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      procedures::AxisCoefficients a;
+      a.axis = axis;
+      a.cubic.x_min = 0.005;
+      a.cubic.x_max = 0.945;
+      a.cubic.points = 95;
+      set.axes.push_back(a);
+    }
+    store_->add_coefficients(set);
+
+    // A compensated cold start whose indicator is still beyond 3 sigma, and a warm one whose
+    // eq. 16 was not applied.
+    procedures::TrialRecord trial;
+    trial.campaign_id = id_;
+    trial.step_index = 1;
+    trial.step_name = "cold";
+    trial.start = Start::cold;
+    procedures::AlignmentRecord a;
+    a.compensation = CompensationSet::temperature_slope;
+    a.slope_indicator_deg = 0.05;
+    a.slope_indicator_sigma_deg = 0.009;
+    a.note = "eq. 16 not applied: the IMU started above the fitted rise over the air";
+    trial.alignments = {a};
+    store_->add_trial(trial);
+    store_->finish_campaign(id_, procedures::CampaignState::complete, "", 3600.0, 1.0);
+
+    procedures::SlopeCalibrationStep step;
+    step.name = "slope-cal";
+    step.temperatures_c = {0.0, 20.0};
+    step.starts_per_temperature = 2;
+    // The record's length is the time its bins span (up to a rise of 0.95 deg C).
+    step.record_s = -600.0 * std::log(1.0 - 0.95 / 0.96);
+    plan_.name = "slope";
+    plan_.steps.emplace_back(step);
+    procedures::SeriesStep cold;
+    cold.name = "cold";
+    cold.start = Start::cold;
+    cold.compensation = {CompensationSet::temperature_slope};
+    plan_.steps.emplace_back(cold);
+  }
+
+  reports::CampaignReport build() const {
+    reports::ReportSources sources;
+    sources.campaign = &plan_;
+    sources.site = alignment::Site{29.5 * alignment::deg, 0.0};
+    return reports::build_report(*store_, id_, sources);
+  }
+
+  std::unique_ptr<procedures::Store> store_;
+  std::int64_t id_ = 0;
+  procedures::Campaign plan_;
+};
+
+TEST_F(SlopeCalibrationReport, LeavesEachColdStartOutAndGivesItsRampAndHeading) {
+  const reports::CampaignReport report = build();
+  ASSERT_EQ(report.cross_validations.size(), 1U);
+  ASSERT_TRUE(report.cross_validations[0]);
+  const reports::CrossValidation& cv = *report.cross_validations[0];
+  ASSERT_EQ(cv.rows.size(), 4U);
+  // Start 4 left out: the others' fit is the exact warm-up, so its own ramp is what is left
+  // (the bins' times come from their sample counts: a bin's width in time, 0.5 % of the ramp).
+  const reports::CrossValidationRow& odd = cv.rows[3];
+  EXPECT_EQ(odd.record, 3U);
+  EXPECT_EQ(odd.air_c, 20.0);
+  EXPECT_NEAR(odd.ramp_ug[1], extra_ug, 0.02 * extra_ug);
+  EXPECT_NEAR(odd.ramp_ug[0], 0.0, 0.5);  // x's levels differ by start, its shape does not
+  EXPECT_NEAR(odd.ramp_ug[2], 0.0, 0.5);
+  // Level, heading 0: y points north, so eq. 14's ramp term of 30 micro-g per 5 minutes
+  // (0.30092 deg per 1e-4 g at g = 9.8: docs) is the heading here and the worst heading.
+  EXPECT_NEAR(odd.heading_deg, 0.3009 * extra_ug / 100.0, 0.003);
+  EXPECT_NEAR(std::abs(odd.worst_heading_deg), std::abs(odd.heading_deg), 1e-6);
+  // The others see a third of start 4's ramp in their fit, of the other sign.
+  for (std::size_t r = 0; r < 3; ++r) {
+    EXPECT_LT(std::abs(cv.rows[r].ramp_ug[1]), 0.5 * extra_ug) << r;
+    EXPECT_GT(std::abs(cv.rows[r].ramp_ug[1]), 0.2 * extra_ug) << r;
+  }
+  // 0.09 deg is beyond the default 0.05 deg accuracy.
+  EXPECT_EQ(cv.verdict, Outcome::fail);
+  EXPECT_TRUE(cv.shared_fitted);
+}
+
+TEST_F(SlopeCalibrationReport, WritesTheCrossValidationAndTheFlags) {
+  const reports::CampaignReport report = build();
+  reports::write_report(report, dir_);
+  const std::string md = read_text(dir_ / "report.md");
+  EXPECT_THAT(md, HasSubstr("Leave-one-out cross-validation"));
+  EXPECT_THAT(md, HasSubstr("Shared shape"));
+  EXPECT_THAT(md, HasSubstr("Fitted in chamber air from 0.000 to 20.000"));
+  EXPECT_THAT(md, HasSubstr("beyond 3σ"));
+  EXPECT_THAT(md, HasSubstr("eq. 16 not applied"));
+  const nlohmann::json j = nlohmann::json::parse(read_text(dir_ / "report.json"));
+  const nlohmann::json& cv = j["calibrations"][0]["cross_validation"];
+  ASSERT_EQ(cv["starts"].size(), 4U);
+  EXPECT_EQ(cv["verdict"], "FAIL");
+  EXPECT_NEAR(cv["starts"][3]["ramp_ug"][1].get<double>(), extra_ug, 0.02 * extra_ug);
+  EXPECT_EQ(j["calibrations"][0]["air_c"], nlohmann::json::array({0.0, 20.0}));
+  const nlohmann::json& row = j["series"][0]["trials"][0];
+  EXPECT_EQ(row["ramp_left"], true);
+  EXPECT_EQ(row["slope_indicator_sigma_deg"], 0.009);
+  EXPECT_THAT(row["note"].get<std::string>(), HasSubstr("eq. 16 not applied"));
+}
+
+TEST_F(SlopeCalibrationReport, WithoutTheSiteThereIsNoCrossValidation) {
+  reports::ReportSources sources;
+  sources.campaign = &plan_;
+  const reports::CampaignReport report = reports::build_report(*store_, id_, sources);
+  ASSERT_EQ(report.cross_validations.size(), 1U);
+  EXPECT_FALSE(report.cross_validations[0]);
+}

@@ -21,7 +21,7 @@ steps:
     name: slope
     temperatures_c: [20]
     starts_per_temperature: 2
-    cold_soak_s: 3600
+    cold_soak_s: 14400  # the case reaches the air (30 min lag) to 0.03 %
     record_s: 600
   - kind: series
     name: cold
@@ -29,7 +29,7 @@ steps:
     positions: [{outer_deg: 30}, {outer_deg: 210}]
     align: {duration_s: 120, coarse_s: 30}
     compensation: [none, temperature, temperature+slope]
-    cold_soak_s: 3600
+    cold_soak_s: 14400  # the case reaches the air (30 min lag) to 0.03 %
   - kind: series
     name: warm
     start: warm
