@@ -463,9 +463,20 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
   ASSERT_EQ(json["series"].size(), 9U);
   const Keys series_keys{"name", "table",          "start",         "compensation",      "trials",
                          "n",    "mean_error_deg", "precision_deg", "max_abs_error_deg", "verdict"};
-  const Keys trial_keys{"trial",     "position_deg",        "middle_deg",
-                        "inner_deg", "truth_heading_deg",   "heading_deg",
-                        "error_deg", "slope_indicator_deg", "outcome"};
+  // Keys are only ever added (readers of older reports keep working): the indicator's sigma,
+  // its ramp flag and the compensation's note came with the slope-bias work.
+  const Keys trial_keys{"trial",
+                        "position_deg",
+                        "middle_deg",
+                        "inner_deg",
+                        "truth_heading_deg",
+                        "heading_deg",
+                        "error_deg",
+                        "slope_indicator_deg",
+                        "slope_indicator_sigma_deg",
+                        "ramp_left",
+                        "note",
+                        "outcome"};
   for (auto& series : json["series"]) {
     ASSERT_EQ(keys(series), series_keys);
     for (auto& trial : series["trials"]) {
