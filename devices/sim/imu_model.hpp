@@ -47,8 +47,8 @@ struct ImuErrorModel {
   double warmup_off_tau_s = 600.0;  ///< its relaxation while unpowered [s]
   /// Turn-on to turn-on spread (1-sigma, relative) of the transient's amplitude and of its time
   /// constant.
-  double warmup_amplitude_spread = 0.07;
-  double warmup_tau_spread = 0.05;
+  double warmup_amplitude_spread = 0.04;
+  double warmup_tau_spread = 0.03;
   /// Relative change of the amplitude per deg C of case temperature at power-on below
   /// warmup_reference_c (a colder IMU has more to warm up) [1/deg C].
   double warmup_ambient_coefficient = 0.003;
