@@ -3,7 +3,8 @@ add_library(bench_devices
   atomic_file.cpp
   clock.cpp
   recording/sample_csv.cpp
-  sim/imu_model.cpp)
+  sim/imu_model.cpp
+  text.cpp)
 add_library(bench::devices ALIAS bench_devices)
 target_include_directories(bench_devices PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_devices PUBLIC bench::alignment PRIVATE bench_options)

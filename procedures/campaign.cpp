@@ -16,6 +16,7 @@
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 #include "devices/limits.hpp"
+#include "devices/text.hpp"
 
 // The file format is docs/campaigns.md; every fault names the file, line and key through
 // YamlNode::fail().
@@ -67,15 +68,22 @@ Enum enum_of(const YamlNode& n, const std::array<Enum, count>& values) {
   n.fail("'" + text + "' is not one of " + known);
 }
 
-/// A campaign or step name: it keys the stored records and is typed on command lines, so it is
-/// kept to characters that need no quoting.
+/// A campaign or step name: it keys the stored records, is typed on command lines and is part of
+/// recording file names, so it is kept to characters that need no quoting and to a length that
+/// leaves a file name far below the 255 bytes a file system allows.
 std::string name_of(const YamlNode& n) {
+  constexpr std::size_t max_length = 64;
   std::string name = n.as_string();
   const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
            c == '_' || c == '.';
   });
-  if (!plain) n.fail("'" + name + "' is not a name (letters, digits, '-', '_' and '.' only)");
+  // Quoted only once known to be printable ASCII: the message must be valid text itself.
+  if (!plain) n.fail("not a name (1 to 64 letters, digits, '-', '_' and '.')");
+  if (name.size() > max_length) {
+    n.fail("a name of " + std::to_string(name.size()) + " characters, longer than " +
+           std::to_string(max_length));
+  }
   return name;
 }
 
@@ -318,7 +326,7 @@ Step series_of(const YamlNode& n, const BenchConfig& bench) {
   s.table = s.name;
   if (const auto t = n.optional("table")) {
     s.table = t->as_string();
-    if (s.table.empty()) t->fail("a table needs a title");
+    if (const auto fault = devices::title_fault(s.table)) t->fail("the table's title " + *fault);
   }
   s.start = enum_of(n["start"], starts);
   s.positions = positions_of(n, bench);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 
 namespace reports {
 namespace {
@@ -47,6 +48,11 @@ constexpr std::array<ColumnSpec, column_count> column_specs{{{"series", true},
                                                              {"table", false}}};
 
 constexpr std::size_t absent = std::numeric_limits<std::size_t>::max();
+
+// The largest |angle| a row may give [deg]: two turns either way holds every way of writing a
+// heading (0..360, -180..180, 359.9 beside 0.1); beyond it a value is a typo or garbage, and
+// statistics over 1e308 would overflow to no value at all.
+constexpr double max_angle_deg = 720.0;
 
 const char* column_name(Column column) {
   return column_specs[static_cast<std::size_t>(column)].name;
@@ -133,14 +139,11 @@ class Reader {
     std::size_t line_number = 0;
     bool header_read = false;
     // Spreadsheets often start their CSV with a UTF-8 byte-order mark: not part of the header.
-    std::size_t begin = text.starts_with("\xEF\xBB\xBF") ? 3 : 0;
-    while (begin < text.size()) {
-      auto end = text.find('\n', begin);
-      if (end == std::string::npos) end = text.size();
-      std::string_view line(text.data() + begin, end - begin);
-      begin = end + 1;
+    std::string_view rest = text;
+    if (rest.starts_with("\xEF\xBB\xBF")) rest.remove_prefix(3);
+    while (const auto next = devices::take_line(rest)) {
+      const std::string_view line = *next;
       ++line_number;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
       if (trim(line).empty()) continue;
       if (!header_read) {
         read_header(line, line_number);
@@ -214,6 +217,10 @@ class Reader {
       fail(at(line_number, column_name(column)),
            "'" + std::string(text) + "' is not a finite number");
     }
+    if (std::abs(*value) > max_angle_deg) {
+      fail(at(line_number, column_name(column)),
+           "'" + std::string(text) + "' deg is outside -720..720 deg (two turns either way)");
+    }
     return *value;
   }
 
@@ -225,6 +232,9 @@ class Reader {
                                        " (fields are split on every comma, without quoting)");
     }
     const std::string series_name(required_text(fields, Column::series, line_number));
+    if (const auto fault = devices::title_fault(series_name)) {
+      fail(at(line_number, column_name(Column::series)), "the series' name " + *fault);
+    }
 
     const std::string_view start_text = required_text(fields, Column::start, line_number);
     const auto start = start_of(start_text);
@@ -246,6 +256,9 @@ class Reader {
     }
     std::string table(field(fields, Column::table));
     if (table.empty()) table = series_name;
+    if (const auto fault = devices::title_fault(table)) {
+      fail(at(line_number, column_name(Column::table)), "the table's title " + *fault);
+    }
 
     TrialRow row;
     row.position_deg =
@@ -304,6 +317,8 @@ CampaignReport read_results_csv(const std::filesystem::path& file) {
   if (!in) throw devices::InputError(file.string(), "", "cannot be read");
   const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   if (in.bad()) throw devices::InputError(file.string(), "", "read error");
+  // Checked first, so that no message below can quote bytes that are not text.
+  devices::check_text_file(text, file.string());
 
   CampaignReport report = Reader(file).read(text);
   report.campaign.name = file.stem().string();

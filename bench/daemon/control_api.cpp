@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 #include "procedures/campaign.hpp"
 
 namespace bench::daemon {
@@ -95,6 +96,11 @@ std::string ControlApi::handle(std::string_view request, bool over_tcp) {
   json reply;
   try {
     if (request.size() > config_.max_request_bytes) return too_long();
+    // Checked before parsing, so no error message quotes the bad bytes back.
+    if (const auto fault = devices::find_text_fault(request)) {
+      throw Refused("the request holds " + fault->what + " at byte offset " +
+                    std::to_string(fault->offset) + ": a request is one line of UTF-8 JSON");
+    }
     json parsed;
     try {
       parsed = json::parse(request);
@@ -118,8 +124,13 @@ std::string ControlApi::handle(std::string_view request, bool over_tcp) {
     // An input error (a campaign file) or a store error: named, and nothing was changed.
     reply = {{"ok", false}, {"error", e.what()}};
   }
-  if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", reply["error"].dump());
-  return reply.dump();
+  // Text stored before it was checked may still hold invalid UTF-8: replaced (U+FFFD) rather than
+  // thrown, since a throw here would end the daemon.
+  constexpr auto replace = json::error_handler_t::replace;
+  if (!reply["ok"].get<bool>()) {
+    spdlog::warn("API request refused: {}", reply["error"].dump(-1, ' ', false, replace));
+  }
+  return reply.dump(-1, ' ', false, replace);
 }
 
 std::string ControlApi::too_long() const {
@@ -166,7 +177,13 @@ json ControlApi::submit(const json& request) {
   if (file == request.end() || !file->is_string()) {
     throw Refused("submit needs \"file\": the campaign file's absolute path");
   }
-  const fs::path path = file->get<std::string>();
+  const std::string name = file->get<std::string>();
+  // A "\u0000" would cut the path short where the system reads it: another file.
+  if (const auto fault = devices::find_text_fault(name)) {
+    throw Refused("submit: \"file\" holds " + fault->what + " at byte offset " +
+                  std::to_string(fault->offset));
+  }
+  const fs::path path = name;
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night.
   const procedures::Campaign campaign = procedures::load_campaign(path, bench_);

@@ -3,11 +3,14 @@
 #include <cerrno>
 #include <charconv>
 #include <fstream>
+#include <iterator>
+#include <string_view>
 #include <system_error>
 
 #include <unistd.h>
 
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 
 namespace devices::can {
 namespace {
@@ -164,17 +167,20 @@ bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason
 }
 
 std::vector<Frame> read_candump(const std::filesystem::path& file) {
-  std::ifstream in(file);
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string(), "", "cannot open the CAN log");
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  // Checked first, so that no reason below can quote bytes that are not text.
+  check_text_file(text, file.string());
   std::vector<Frame> frames;
-  std::string line;
   std::string reason;
   std::size_t number = 0;
-  while (std::getline(in, line)) {
+  std::string_view rest = text;
+  while (const auto line = take_line(rest)) {
     ++number;
-    if (line.empty() || line == "\r") continue;
+    if (line->empty()) continue;
     Frame f;
-    if (!parse_candump_line(line, f, reason)) {
+    if (!parse_candump_line(*line, f, reason)) {
       throw InputError(file.string(), "line " + std::to_string(number), reason);
     }
     frames.push_back(f);

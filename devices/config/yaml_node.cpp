@@ -5,9 +5,14 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
+
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 
 namespace devices::config {
 
@@ -84,6 +89,12 @@ std::vector<std::pair<std::string, YamlNode>> YamlNode::entries() const {
 
 std::string YamlNode::as_string() const {
   if (!node_.IsScalar()) fail("expected a single value");
+  // The file was checked as UTF-8, but an escape such as \0 or \ud800 can still put a NUL or a
+  // lone surrogate into a value; a NUL would cut a path short where it is used.
+  if (const auto fault = find_text_fault(node_.Scalar())) {
+    fail("the value holds " + fault->what + " at byte offset " + std::to_string(fault->offset) +
+         " of it");
+  }
   return node_.Scalar();
 }
 
@@ -129,15 +140,125 @@ bool YamlNode::as_bool() const {
   fail("'" + text + "' is neither true nor false");
 }
 
+namespace {
+
+// Checks the events of a YAML text for what yaml-cpp accepts silently: a key given twice in one
+// map (YAML::Node's lookup finds the first, so the second is lost without a word), a map key that
+// is not a single value (no loader could name it), and a second document (never read). It sees
+// each node once, aliases unexpanded, so an alias cannot multiply the work.
+class StructureCheck : public YAML::EventHandler {
+ public:
+  explicit StructureCheck(const std::string& file) : file_(file) {}
+
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents_ > 1) {
+      fail(mark, "", "a second YAML document ('---'): the file must hold one document");
+    }
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t /*anchor*/) override { node(mark, ""); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t /*anchor*/) override {
+    if (key_expected()) fail(mark, top().path, "an alias as a map key");
+    node(mark, "");
+  }
+  void OnScalar(const YAML::Mark& mark, const std::string& /*tag*/, YAML::anchor_t /*anchor*/,
+                const std::string& value) override {
+    node(mark, value);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string& /*tag*/,
+                       YAML::anchor_t /*anchor*/, YAML::EmitterStyle::value /*style*/) override {
+    open(mark, false);
+  }
+  void OnSequenceEnd() override { stack_.pop_back(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string& /*tag*/, YAML::anchor_t /*anchor*/,
+                  YAML::EmitterStyle::value /*style*/) override {
+    open(mark, true);
+  }
+  void OnMapEnd() override { stack_.pop_back(); }
+
+ private:
+  // A map or a sequence being read.
+  struct Collection {
+    bool map = false;
+    std::string path;                 // its key path ("" at the top)
+    std::map<std::string, int> keys;  // key -> its 1-based line
+    bool at_key = true;               // a map's next node is a key
+    std::string key;                  // a map's current key
+    std::size_t index = 0;            // a sequence's next item
+  };
+
+  Collection& top() { return stack_.back(); }
+  bool key_expected() const { return !stack_.empty() && stack_.back().map && stack_.back().at_key; }
+
+  [[noreturn]] void fail(const YAML::Mark& mark, const std::string& path,
+                         const std::string& reason) const {
+    std::string location = std::to_string(mark.line + 1);
+    if (!path.empty()) location += ":" + path;
+    throw InputError(file_, location, reason);
+  }
+
+  // A scalar or null: a key of the map being read, or a value (of a map or a sequence).
+  void node(const YAML::Mark& mark, const std::string& value) {
+    if (!key_expected()) {
+      child_path();
+      return;
+    }
+    Collection& map = top();
+    const std::string path = map.path.empty() ? value : map.path + "." + value;
+    const auto [first, fresh] = map.keys.try_emplace(value, mark.line + 1);
+    if (!fresh) {
+      fail(mark, path,
+           "key given twice in one map (first at line " + std::to_string(first->second) +
+               "): say it once");
+    }
+    map.key = value;
+    map.at_key = false;
+  }
+
+  // The path of the value that comes next in the collection being read (and moves past it).
+  std::string child_path() {
+    if (stack_.empty()) return "";
+    Collection& c = top();
+    if (!c.map) return c.path + "[" + std::to_string(c.index++) + "]";
+    c.at_key = true;
+    return c.path.empty() ? c.key : c.path + "." + c.key;
+  }
+
+  void open(const YAML::Mark& mark, bool map) {
+    if (key_expected()) fail(mark, top().path, "a map key must be a single value");
+    Collection c;
+    c.map = map;
+    c.path = child_path();
+    stack_.push_back(std::move(c));
+  }
+
+  const std::string& file_;
+  int documents_ = 0;
+  std::vector<Collection> stack_;
+};
+
+}  // namespace
+
 YamlNode load_yaml_file(const std::filesystem::path& file) {
   auto name = std::make_shared<const std::string>(file.string());
-  std::ifstream in(file);
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(*name, "", "cannot be read");
   std::stringstream text;
   text << in.rdbuf();
+  const std::string contents = text.str();
+  check_text_file(contents, *name);
   YAML::Node root;
   try {
-    root = YAML::Load(text.str());
+    std::istringstream events(contents);
+    YAML::Parser parser(events);
+    StructureCheck check(*name);
+    while (parser.HandleNextDocument(check)) {
+    }
+    root = YAML::Load(contents);
+  } catch (const YAML::DeepRecursion& e) {
+    throw InputError(*name, std::to_string(e.mark.line + 1),
+                     "YAML nested too deep (column " + std::to_string(e.mark.column + 1) +
+                         "): more levels of lists and maps than the reader allows");
   } catch (const YAML::ParserException& e) {
     throw InputError(*name, std::to_string(e.mark.line + 1), "YAML syntax error: " + e.msg);
   }

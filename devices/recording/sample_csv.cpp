@@ -14,6 +14,7 @@
 
 #include "devices/atomic_file.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 
 namespace devices::recording {
 namespace {
@@ -162,13 +163,11 @@ class Parser {
     throw InputError(file_, "line " + std::to_string(line), reason);
   }
 
-  // Takes the next line without its '\n' or "\r\n"; false at the end of the text.
+  // Takes the next line without its end (LF, CRLF or a bare CR); false at the end of the text.
   bool next_line(std::string_view& line) {
-    if (rest_.empty()) return false;
-    const auto end = rest_.find('\n');
-    line = rest_.substr(0, end);
-    rest_.remove_prefix(end == std::string_view::npos ? rest_.size() : end + 1);
-    if (line.ends_with('\r')) line.remove_suffix(1);
+    const auto next = take_line(rest_);
+    if (!next) return false;
+    line = *next;
     ++line_;
     return true;
   }
@@ -282,6 +281,8 @@ void write_samples_csv(const std::filesystem::path& file,
 
 std::vector<alignment::ImuSample> read_samples_csv(const std::filesystem::path& file) {
   const std::string text = read_whole_file(file);
+  // Checked first, so that no message below can quote bytes that are not text (a NUL among them).
+  check_text_file(text, file.string());
   return Parser(file, text).parse();
 }
 

@@ -1,0 +1,43 @@
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+
+/// The one check of text where it enters (files, API requests, names) and the one repair of text
+/// on its way out (replies, reports): well-formed UTF-8 (RFC 3629) and no NUL byte.
+namespace devices {
+
+/// The first fault of a text: where it is and what it is.
+struct TextFault {
+  std::size_t offset = 0;  ///< byte offset of the first bad byte, from 0
+  std::string what;        ///< e.g. "an invalid UTF-8 byte 0xe9" or "a NUL byte"
+};
+
+/// The first byte of `text` that is not part of well-formed UTF-8, or a NUL byte; none for good
+/// text. Overlong forms, surrogates (U+D800..U+DFFF) and code points above U+10FFFF are faults.
+std::optional<TextFault> find_text_fault(std::string_view text);
+
+/// `text` with each ill-formed UTF-8 sequence replaced by U+FFFD: what a reply or a report shows
+/// of text that was stored before it was checked. NUL bytes are kept (JSON escapes them).
+std::string valid_utf8(std::string_view text);
+
+/// The longest title (a report table's, a results CSV's series) [characters, i.e. code points]:
+/// a heading that fits a printed page's width.
+inline constexpr std::size_t max_title_length = 100;
+
+/// Why `text` is not a title, or none: a title is 1 to max_title_length characters of UTF-8 with
+/// no control character (C0, DEL or C1: a tab or a line end would break the report's tables).
+std::optional<std::string> title_fault(std::string_view text);
+
+/// Takes the next line off the front of `rest`, without its end: LF, CRLF or a bare CR (the line
+/// ends of every system a spreadsheet may have saved on). None when `rest` is empty.
+std::optional<std::string_view> take_line(std::string_view& rest);
+
+/// Refuses the contents of a text file with a fault.
+/// \throws InputError(file, "line N", "WHAT at byte offset K ...") naming the fault's line, with
+/// lines counted as take_line() splits them.
+void check_text_file(std::string_view text, const std::string& file);
+
+}  // namespace devices
