@@ -190,11 +190,19 @@ void run(const RunOptions& o) {
                      .dump()
               << '\n';
   } else {
-    std::cout << "campaign " << id << " " << procedures::to_string(c.state) << ": "
-              << procedures::format_duration(c.bench_duration_s) << " on the bench in "
-              << procedures::format_duration(c.wall_duration_s) << " ("
-              << (c.wall_duration_s > 0 ? std::llround(c.bench_duration_s / c.wall_duration_s) : 0)
-              << "x)\nreport: " << (out / "report.html").string()
+    if (c.state == procedures::CampaignState::running) {
+      // Interrupted: no durations are stored until the campaign ends, so say what happened.
+      std::cout << "campaign " << id << " interrupted after " << store.trials(id).size()
+                << " trials: the bench was stopped safely, and the same command resumes it";
+    } else {
+      std::cout << "campaign " << id << " " << procedures::to_string(c.state) << ": "
+                << procedures::format_duration(c.bench_duration_s) << " on the bench in "
+                << procedures::format_duration(c.wall_duration_s);
+      if (c.wall_duration_s > 0) {
+        std::cout << " (" << std::llround(c.bench_duration_s / c.wall_duration_s) << "x)";
+      }
+    }
+    std::cout << "\nreport: " << (out / "report.html").string()
               << ", report.md, report.csv, report.json, figures/\n";
   }
   if (failure) std::rethrow_exception(failure);

@@ -25,6 +25,7 @@
 #include "devices/atomic_file.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 
 namespace procedures {
 namespace {
@@ -673,7 +674,8 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
     root["sets"].push_back(std::move(item));
   }
   // nlohmann writes the shortest text that reads back as the same double.
-  return root.dump(2) + "\n";
+  // Text stored before it was checked may hold invalid UTF-8: replaced, never thrown.
+  return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 // A JSON value that knows its JSON pointer, with the accessors of devices::config::YamlNode,
@@ -814,6 +816,8 @@ std::vector<CoefficientSet> read_json(const fs::path& file) {
   if (!in) throw devices::InputError(name, "", "cannot be read");
   std::stringstream text;
   text << in.rdbuf();
+  // Checked first, so that the parser's message cannot quote bytes that are not text.
+  devices::check_text_file(text.str(), name);
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(text.str());

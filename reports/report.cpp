@@ -16,6 +16,7 @@
 #include "alignment/units.hpp"
 #include "devices/atomic_file.hpp"
 #include "devices/can/imu_log.hpp"
+#include "devices/text.hpp"
 #include "procedures/calibration.hpp"
 #include "procedures/trial.hpp"
 #include "reports/figures.hpp"
@@ -257,12 +258,16 @@ std::string duration_text(double seconds) {
   return buffer;
 }
 
-// A Markdown table cell: a '|' would end the cell and a line end the row; a '<' could start
-// raw HTML, which the HTML report leaves out, so it is escaped to show as itself.
+// Text from the store as Markdown that shows as itself: a '|' would end a table cell and a line
+// end the row; '<' could start raw HTML, '[', ']' and '!' a link or an image that loads from the
+// network, '&' an entity, and '\\', '`', '*', '_' and '~' would change how the rest reads. Each
+// is backslash-escaped (CommonMark escapes any ASCII punctuation). Bytes that are not UTF-8
+// (text stored before it was checked) show as U+FFFD, so the report is valid UTF-8 whatever
+// the store holds.
 std::string md_cell(std::string_view text) {
   std::string cell;
-  for (const char c : text) {
-    if (c == '|' || c == '<') {
+  for (const char c : devices::valid_utf8(text)) {
+    if (std::string_view("|<>[]!&\\`*_~").find(c) != std::string_view::npos) {
       cell += '\\';
       cell += c;
     } else if (c == '\n' || c == '\r') {
@@ -874,7 +879,9 @@ std::vector<std::filesystem::path> write_report(const CampaignReport& report,
   }
   if (files.json) {
     written.push_back(dir / "report.json");
-    devices::write_file_atomically(written.back(), json(report).dump(2) + "\n", "write_report");
+    devices::write_file_atomically(
+        written.back(), json(report).dump(2, ' ', false, Json::error_handler_t::replace) + "\n",
+        "write_report");
   }
   return written;
 }

@@ -10,6 +10,8 @@
 #include <string_view>
 #include <utility>
 
+#include "devices/text.hpp"
+
 namespace reports {
 namespace {
 
@@ -61,7 +63,9 @@ bool plottable(double v) {
 std::string escape_xml(std::string_view text) {
   std::string out;
   out.reserve(text.size());
-  for (const char c : text) {
+  // Bytes that are not UTF-8 (text stored before it was checked) show as U+FFFD: an XML parser
+  // refuses the whole figure for one of them.
+  for (const char c : devices::valid_utf8(text)) {
     switch (c) {
       case '&':
         out += "&amp;";

@@ -28,7 +28,7 @@ struct Plot {
 
 /// `text` escaped for XML (and HTML) content and attribute values: &, <, >, " and ' as
 /// entities; the C0 control characters XML 1.0 cannot hold (all but tab, newline and carriage
-/// return) dropped.
+/// return) dropped; bytes that are not UTF-8 replaced by U+FFFD.
 std::string escape_xml(std::string_view text);
 
 /// A standalone, well-formed SVG 1.1 document (with xmlns, width/height and a viewBox, so it

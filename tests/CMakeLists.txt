@@ -60,7 +60,9 @@ bench_test(devices_tests
     devices/clock_test.cpp
     devices/imu_model_test.cpp
     devices/sample_csv_test.cpp
-  LIBS bench::devices)
+    devices/text_test.cpp
+  LIBS bench::devices
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 bench_test(can_protocol_tests
   SOURCES

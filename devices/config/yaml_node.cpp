@@ -258,7 +258,7 @@ YamlNode load_yaml_file(const std::filesystem::path& file) {
   } catch (const YAML::DeepRecursion& e) {
     throw InputError(*name, std::to_string(e.mark.line + 1),
                      "YAML nested too deep (column " + std::to_string(e.mark.column + 1) +
-                         "): more levels of lists and maps than the reader allows");
+                         "): more levels of lists and maps than the reader allows (about 500)");
   } catch (const YAML::ParserException& e) {
     throw InputError(*name, std::to_string(e.mark.line + 1), "YAML syntax error: " + e.msg);
   }

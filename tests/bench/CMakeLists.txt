@@ -8,7 +8,7 @@ add_dependencies(bench_cli_tests bench)
 
 # benchd as a process, against bench devsim as a process and against its in-process simulation.
 bench_test(benchd_tests
-  SOURCES daemon_test.cpp
+  SOURCES daemon_test.cpp text_input_test.cpp
   LIBS bench::cli bench::procedures PkgConfig::MODBUS
   LABELS daemon
   DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""

@@ -1,5 +1,6 @@
 #include "devices/recording/sample_csv.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -192,6 +193,28 @@ TEST_F(SampleCsv, AcceptsCrlfLineEnds) {
   ASSERT_EQ(samples.size(), 3u);
   EXPECT_EQ(samples[2].t_s, 0.03);
   EXPECT_EQ(samples[2].temp_c, 25.0);
+}
+
+// A spreadsheet on an old Mac writes a byte-order mark and bare CR line ends: the header then
+// read as one column "temp_c\r0.010000,...".
+TEST_F(SampleCsv, AcceptsAByteOrderMarkWithBareCrLineEnds) {
+  std::string text = "\xEF\xBB\xBF" + std::string(header) + row(1) + row(2) + row(3);
+  std::replace(text.begin(), text.end(), '\n', '\r');
+  const auto samples = read_samples_csv(write_text("cr.csv", text));
+  ASSERT_EQ(samples.size(), 3u);
+  EXPECT_EQ(samples[2].t_s, 0.03);
+}
+
+// A NUL byte (a file cut by a crash, or not text at all): its line and byte offset, and nothing
+// of the bytes quoted.
+TEST_F(SampleCsv, RefusesANulByteNamingItsLineAndOffset) {
+  const std::string rows = std::string(header) + row(1) + row(2);
+  expect_refused(rows + "0.03,1e-7," + std::string(2, '\0') + ",3e-7,0.0001,-0.0002,0.098,25\n", 4,
+                 "a NUL byte at byte offset " + std::to_string(rows.size() + 10));
+}
+
+TEST_F(SampleCsv, RefusesInvalidUtf8NamingItsLineAndOffset) {
+  expect_refused(std::string(header) + row(1) + "# caf\xe9\n", 3, "invalid UTF-8 byte 0xe9");
 }
 
 TEST_F(SampleCsv, AcceptsEmptyTrailingLineOrNoFinalNewline) {

@@ -335,6 +335,10 @@ TEST(CampaignRun, SigintStopsSafelyWritesTheReportAndLeavesTheCampaignResumable)
   const test_process::RunResult r = run.finish();
   EXPECT_EQ(r.exit_code, 130) << r.err;
   EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;
+  // What happened, not the durations a campaign stores only when it ends ("0 s in 0 s (0x)").
+  EXPECT_NE(r.out.find("interrupted after"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the same command resumes it"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("(0x)"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir.path() / "out" / "report.md"));  // what was done, reported
   procedures::Store store(store_file);
   const std::int64_t id = store.campaigns().at(0).id;

@@ -574,4 +574,74 @@ TEST_F(CampaignFiles, MissingNameIsRefused) {
   EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":3:steps[0].name: missing key"));
 }
 
+// A lab editor's Latin-1 default ("étape" as 0xe9): refused at load with the file's line and the
+// byte's offset, before anything is stored or run.
+TEST_F(CampaignFiles, Latin1StepNameIsRefusedWithItsLineAndOffset) {
+  const fs::path p = write("c.yaml", "name: c\nsteps:\n  - kind: soak\n    name: \xE9tape\n");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":line 4: an invalid UTF-8 byte 0xe9 at byte offset 40"));
+}
+
+TEST_F(CampaignFiles, Latin1TableTitleIsRefusedAtLoad) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    table: "Tabla 2, posici)"
+                                     "\xF3"
+                                     R"(n 90"
+    start: warm
+    position: {outer_deg: 90}
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":line 5: an invalid UTF-8 byte 0xf3"));
+}
+
+TEST_F(CampaignFiles, TableTitleWithAControlCharacterIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: series
+    name: s
+    table: "Table\t2"
+    start: warm
+    position: {outer_deg: 90}
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":5:steps[0].table: the table's title holds a control "
+                                     "character at byte offset 5"));
+}
+
+// A 300-character name used to pass and then fail at the first recording ("File name too long").
+TEST_F(CampaignFiles, StepNameLongerThan64CharactersIsRefused) {
+  const fs::path p =
+      write("c.yaml", "name: c\nsteps:\n  - kind: soak\n    name: " + std::string(300, 'x') + "\n");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":4:steps[0].name: a name of 300 characters, longer "
+                                     "than 64"));
+  const fs::path ok =
+      write("ok.yaml", "name: c\nsteps:\n  - kind: soak\n    name: " + std::string(64, 'x') + "\n");
+  EXPECT_EQ(load_campaign(ok, sim_bench()).steps.size(), 1U);
+}
+
+TEST_F(CampaignFiles, KeyGivenTwiceInAFlowMapIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - kind: align
+    name: a
+    position: {outer_deg: 0, outer_deg: 5}
+)");
+  EXPECT_THAT(error_of(p),
+              HasSubstr(p.string() + ":5:steps[0].position.outer_deg: key given twice in one "
+                                     "map (first at line 5)"));
+}
+
+TEST_F(CampaignFiles, SecondDocumentIsRefused) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: soak, name: wait}
+---
+name: other
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":4: a second YAML document"));
+}
+
 }  // namespace

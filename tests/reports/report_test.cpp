@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include "alignment/units.hpp"
+#include "devices/text.hpp"
 #include "tests/text.hpp"
 
 namespace {
@@ -219,6 +220,60 @@ TEST_F(WriteReport, JudgesEachSeriesAgainstTheAccuracy) {
   EXPECT_EQ(json["series"][1]["verdict"], "PASS");
   EXPECT_EQ(reports::series_verdict(reports::ErrorStatistics{}, 1.0), Outcome::fail)
       << "a series without a PASS trial never passes";
+}
+
+// Names from the store are shown as text in every report: Markdown in a series name must not
+// become an image that loads from the network (report.html opens offline), nor raw HTML; bytes
+// stored before text was checked do not stop report.json (it is written with U+FFFD instead).
+TEST_F(WriteReport, ShowsHostileNamesAsTextAndLoadsNothingFromTheNetwork) {
+  const std::string image = "![x](http://evil.example/x.png)";
+  const std::string link = "[click](http://evil.example/)";
+  const std::string script = "<script>alert(1)</script>";
+  reports::CampaignReport report;
+  report.campaign.name = "c *bold* _em_ `code` ~~del~~";
+  report.campaign.state = procedures::CampaignState::error;
+  report.campaign.message = link + " &amp; caf\xE9";
+  report.series = {table3_series(Start::cold, table3_cold),
+                   table3_series(Start::warm, table3_warm)};
+  report.series[0].name = image;
+  report.series[0].table = script;
+  report.series[1].table = script;
+  procedures::EventRecord event;
+  event.kind = "fault";
+  event.message = "<img src=http://evil.example/y.png> \xFF";
+  report.events.push_back(event);
+  reports::write_report(report, dir_);
+
+  const std::string html = read_text(dir_ / "report.html");
+  EXPECT_THAT(html, Not(HasSubstr("<img")));
+  EXPECT_THAT(html, Not(HasSubstr("<script")));
+  EXPECT_THAT(html, Not(HasSubstr("<a ")));
+  EXPECT_THAT(html, Not(HasSubstr("<em>")));
+  EXPECT_THAT(html, Not(HasSubstr("<strong>")));
+  EXPECT_THAT(html, Not(HasSubstr("<code>")));
+  // Each name as it was written, as text.
+  EXPECT_THAT(html, HasSubstr(image + " (cold)"));
+  EXPECT_THAT(html, HasSubstr("&lt;script&gt;alert(1)&lt;/script&gt;"));
+  EXPECT_THAT(html, HasSubstr(link + " &amp;amp; caf\xEF\xBF\xBD"));
+  EXPECT_THAT(html, HasSubstr("c *bold* _em_ `code` ~~del~~"));
+  // The only URLs left are the SVG namespace the report writes itself, never loaded.
+  std::string rest = html;
+  for (const std::string shown :
+       {"http://evil.example/x.png", "http://evil.example/)", "http://evil.example/y.png"}) {
+    for (auto at = rest.find(shown); at != std::string::npos; at = rest.find(shown))
+      rest.erase(at, shown.size());
+  }
+  for (auto at = rest.find("http"); at != std::string::npos; at = rest.find("http", at + 1))
+    EXPECT_EQ(rest.compare(at, 26, "http://www.w3.org/2000/svg"), 0) << rest.substr(at, 60);
+  EXPECT_THAT(html, Not(HasSubstr("src=\"http")));
+  EXPECT_THAT(html, Not(HasSubstr("href=\"http")));
+  EXPECT_FALSE(devices::find_text_fault(html)) << "report.html is not valid UTF-8";
+
+  const std::string md = read_text(dir_ / "report.md");
+  EXPECT_FALSE(devices::find_text_fault(md)) << "report.md is not valid UTF-8";
+  const auto json = nlohmann::json::parse(read_text(dir_ / "report.json"));
+  EXPECT_EQ(json["events"][0]["message"], "<img src=http://evil.example/y.png> \xEF\xBF\xBD");
+  EXPECT_EQ(json["series"][0]["name"], image);
 }
 
 TEST_F(WriteReport, CreatesItsDirectory) {

@@ -184,6 +184,44 @@ TEST_F(ResultsCsvFile, RefusesABadNumber) {
                  "line 2, column truth_deg", "'north' is not a finite number");
 }
 
+// A byte-order mark with bare CR line ends (an old Mac spreadsheet) used to read as one line:
+// "unknown column 'heading_deg\rx'".
+TEST_F(ResultsCsvFile, AcceptsAByteOrderMarkWithBareCrLineEnds) {
+  const auto report = reports::read_results_csv(write(
+      "\xEF\xBB\xBFseries,start,position_deg,heading_deg\rx,cold,90,90.04\rx,cold,90,89.94\r"));
+  ASSERT_EQ(report.series.size(), 1U);
+  ASSERT_EQ(report.series[0].trials.size(), 2U);
+  EXPECT_EQ(report.series[0].trials[1].heading_deg, 89.94);
+}
+
+// 1e308 used to pass as a PASS row with no error (the statistics overflowed) and a "Max |error|"
+// of 5e-324.
+TEST_F(ResultsCsvFile, RefusesAnAngleBeyondTwoTurns) {
+  const std::string header = "series,start,position_deg,heading_deg,truth_deg\n";
+  expect_refused(header + "x,cold,0,1e308,0\n", "line 2, column heading_deg",
+                 "'1e308' deg is outside -720..720 deg");
+  expect_refused(header + "x,cold,-1e308,0,0\n", "line 2, column position_deg", "outside");
+  expect_refused(header + "x,cold,0,0,720.5\n", "line 2, column truth_deg", "outside");
+  const auto report = reports::read_results_csv(write(header + "x,cold,-720,720,0\n"));
+  EXPECT_EQ(report.series.at(0).trials.at(0).error_deg, 0.0);
+}
+
+TEST_F(ResultsCsvFile, RefusesInvalidUtf8WithItsLineAndOffset) {
+  expect_refused("series,start,position_deg,heading_deg\nposici\xF3n,cold,0,0\n", "line 2",
+                 "an invalid UTF-8 byte 0xf3 at byte offset 44");
+}
+
+TEST_F(ResultsCsvFile, RefusesASeriesOrTableThatIsNoTitle) {
+  const std::string header = "series,start,position_deg,heading_deg,table\n";
+  expect_refused(header + std::string(101, 's') + ",cold,0,0,\n", "line 2, column series",
+                 "the series' name is 101 characters long, longer than 100");
+  expect_refused(header +
+                     "x,cold,0,0,a\x7F"
+                     "b\n",
+                 "line 2, column table",
+                 "the table's title holds a control character at byte offset 1");
+}
+
 TEST_F(ResultsCsvFile, RefusesAnUnknownStartOrCompensation) {
   expect_refused("series,start,position_deg,heading_deg\nx,cold,0,0\nx,hot,0,0\n",
                  "line 3, column start", "unknown start 'hot' (cold or warm)");
