@@ -180,8 +180,10 @@ json ControlApi::submit(const json& request) {
   const std::string name = file->get<std::string>();
   // A "\u0000" would cut the path short where the system reads it: another file.
   if (const auto fault = devices::find_text_fault(name)) {
-    throw Refused("submit: \"file\" holds " + fault->what + " at byte offset " +
-                  std::to_string(fault->offset));
+    // Named as JSON, where the NUL shows as \u0000.
+    throw Refused("submit: \"file\" " +
+                  json(name).dump(-1, ' ', false, json::error_handler_t::replace) + " holds " +
+                  fault->what + " at byte offset " + std::to_string(fault->offset));
   }
   const fs::path path = name;
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");

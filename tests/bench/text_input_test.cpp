@@ -66,7 +66,8 @@ TEST_F(BenchdText, SubmitRefusesAPathWithANulInIt) {
   const json r = call({{"call", "submit"}, {"file", file + std::string(1, '\0') + ".txt"}});
   EXPECT_FALSE(r["ok"]);
   EXPECT_THAT(r["error"].get<std::string>(),
-              HasSubstr("\"file\" holds a NUL byte at byte offset " + std::to_string(file.size())));
+              HasSubstr("\"file\" \"" + file + "\\u0000.txt\" holds a NUL byte at byte offset " +
+                        std::to_string(file.size())));
   EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
 }
 

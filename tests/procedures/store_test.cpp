@@ -907,6 +907,20 @@ TEST_F(CoefficientsFile, JsonErrorsNameFileAndKeyPath) {
   expect_input_error(write_text("syntax.json", "{\"format\": "), "", "syntax error");
 }
 
+// A coefficient file saved by an editor in Latin-1, as YAML or JSON: refused with its line and
+// the byte's offset, and no message quotes the byte (the JSON parser's would have).
+TEST_F(CoefficientsFile, RefusesBytesThatAreNotUtf8WithLineAndOffset) {
+  std::string yaml = yaml_text();
+  yaml.replace(yaml.find("step cal"), 8, "\xE9tape cal");
+  expect_input_error(write_text("latin1.yaml", yaml),
+                     "line " + std::to_string(line_of(yaml, "    source")),
+                     "invalid UTF-8 byte 0xe9 at byte offset " + std::to_string(yaml.find('\xE9')));
+  std::string json = json_text();
+  json.replace(json.find("\"source\": \"\""), 12, "\"source\": \"\xE9\"");
+  expect_input_error(write_text("latin1.json", json), "line 2",
+                     "invalid UTF-8 byte 0xe9 at byte offset " + std::to_string(json.find('\xE9')));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Records
 

@@ -144,6 +144,21 @@ TEST_F(CandumpLog, RefusesMalformedLinesNamingThem) {
   EXPECT_THROW(devices::can::read_candump(dir_ / "missing.log"), devices::InputError);
 }
 
+// A log that is not text: the byte's line and offset, before any reason could quote it.
+TEST_F(CandumpLog, RefusesANulOrInvalidByteWithItsLineAndOffset) {
+  const std::string first = "(1.000000) can0 100#00\n";
+  for (const std::string& garbage : {std::string("(1.0\xFF"), std::string("(1.0\0", 5)}) {
+    const auto file = write_text("bad.log", first + garbage + "00000) can0 100#00\n");
+    try {
+      devices::can::read_candump(file);
+      ADD_FAILURE() << "accepted a byte that is not text";
+    } catch (const devices::InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("bad.log:line 2: ")) << e.what();
+      EXPECT_THAT(e.what(), HasSubstr("at byte offset " + std::to_string(first.size() + 4)));
+    }
+  }
+}
+
 /// Runs a command and returns its standard output; empty when it fails.
 std::string run(const std::string& command) {
   std::string out;
