@@ -285,9 +285,11 @@ void append_cell(std::string& row, std::string_view text) {
   row += " |";
 }
 
-// A CSV field quoted as RFC 4180 asks when it holds a separator, a quote or a line end.
-std::string csv_field(std::string_view text) {
-  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
+// A CSV field quoted as RFC 4180 asks when it holds a separator, a quote or a line end; bytes
+// that are not UTF-8 (stored before input was checked) as U+FFFD.
+std::string csv_field(std::string_view raw) {
+  std::string text = devices::valid_utf8(raw);
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
   std::string field = "\"";
   for (const char c : text) {
     if (c == '"') field += '"';

@@ -204,6 +204,12 @@ class StructureCheck : public YAML::EventHandler {
       return;
     }
     Collection& map = top();
+    // A key is quoted in messages and compared with known names: an escape must not have put a
+    // NUL or a lone surrogate into it.
+    if (const auto fault = find_text_fault(value)) {
+      fail(mark, map.path,
+           "a key holds " + fault->what + " at byte offset " + std::to_string(fault->offset));
+    }
     const std::string path = map.path.empty() ? value : map.path + "." + value;
     const auto [first, fresh] = map.keys.try_emplace(value, mark.line + 1);
     if (!fresh) {

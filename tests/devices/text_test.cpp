@@ -168,6 +168,7 @@ TEST_F(YamlLoader, RefusesANulOrASurrogateFromAnEscape) {
                 HasSubstr("f.yaml:1:include: the value holds a NUL byte at byte offset 6"));
   }
   EXPECT_THAT(refusal("a: \"\\ud800\"\n"), HasSubstr("f.yaml:1"));
+  EXPECT_THAT(refusal("b:\n  \"k\\0\": 1\n"), HasSubstr("f.yaml:2:b: a key holds a NUL byte"));
 }
 
 // The bench config of the finding: the second max_set_point_c used to be silently dropped, and

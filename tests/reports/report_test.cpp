@@ -271,6 +271,9 @@ TEST_F(WriteReport, ShowsHostileNamesAsTextAndLoadsNothingFromTheNetwork) {
 
   const std::string md = read_text(dir_ / "report.md");
   EXPECT_FALSE(devices::find_text_fault(md)) << "report.md is not valid UTF-8";
+  report.series[1].name = "warm \xFF";
+  reports::write_report(report, dir_, reports::ReportFiles{false, false, true, false});
+  EXPECT_THAT(read_text(dir_ / "report.csv"), HasSubstr(",warm \xEF\xBF\xBD,"));
   const auto json = nlohmann::json::parse(read_text(dir_ / "report.json"));
   EXPECT_EQ(json["events"][0]["message"], "<img src=http://evil.example/y.png> \xEF\xBF\xBD");
   EXPECT_EQ(json["series"][0]["name"], image);
