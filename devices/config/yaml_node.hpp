@@ -49,7 +49,7 @@ class YamlNode {
   /// The entries of a map, in file order. \throws if not a map.
   std::vector<std::pair<std::string, YamlNode>> entries() const;
 
-  /// The scalar as text. \throws if it is not a scalar.
+  /// The scalar as text. \throws if it is not a scalar, or holds a NUL or a lone surrogate.
   std::string as_string() const;
   /// The scalar as a finite number. \throws if it is not one.
   double as_double() const;
@@ -72,8 +72,11 @@ class YamlNode {
   int fallback_line_;
 };
 
-/// Parses a YAML file into its root node (path ""). \throws InputError for a file that cannot
-/// be read, a YAML syntax error (with its line) or an empty document.
+/// Parses a YAML file into its root node (path ""): the one door of every YAML file the project
+/// reads. \throws InputError for a file that cannot be read, bytes that are not UTF-8 or a NUL
+/// (line and byte offset), a YAML syntax error or nesting too deep (with its line), a key given
+/// twice in one map or a map key that is not a single value (line and key), a second document,
+/// or an empty document.
 YamlNode load_yaml_file(const std::filesystem::path& file);
 
 }  // namespace devices::config
