@@ -16,6 +16,7 @@
 
 #include "bench/commands.hpp"
 #include "bench/daemon/api_client.hpp"
+#include "procedures/campaign.hpp"
 #include "procedures/plan.hpp"
 
 namespace bench {
@@ -96,8 +97,12 @@ std::string status_text(const json& s) {
 }
 
 void submit(const ClientOptions& o) {
-  const json r =
-      call(o, {{"call", "submit"}, {"file", std::filesystem::absolute(o.file).string()}});
+  // The daemon gets the texts, read here with the caller's own rights (docs/daemon.md).
+  const std::string file = std::filesystem::absolute(o.file).string();
+  json files = json::object();
+  for (const auto& [path, text] : procedures::read_campaign_files(file))
+    files[path] = text;
+  const json r = call(o, {{"call", "submit"}, {"file", file}, {"files", files}});
   if (o.json) {
     std::cout << r.dump() << '\n';
   } else {

@@ -156,8 +156,7 @@ void run(const RunOptions& o) {
   procedures::Store store(out / "bench.sqlite");
   BenchDevices devices(bench, o.time_scale);
   ProgressPrinter printer(o.json);
-  procedures::CampaignRunner runner(devices.bench(), store, campaign,
-                                    procedures::campaign_text(o.campaign), out,
+  procedures::CampaignRunner runner(devices.bench(), store, campaign, out,
                                     [&printer](const procedures::Progress& p) { printer(p); });
   running = &runner;
   std::signal(SIGINT, on_stop_signal);

@@ -1,6 +1,7 @@
 # Device interfaces, drivers, recordings and the simulated world (see README.md).
 add_library(bench_devices
   atomic_file.cpp
+  text_file.cpp
   clock.cpp
   recording/sample_csv.cpp
   sim/imu_model.cpp)

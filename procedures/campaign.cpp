@@ -4,18 +4,19 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <initializer_list>
 #include <map>
 #include <numbers>
-#include <sstream>
 #include <string_view>
 #include <system_error>
 #include <utility>
 
+#include <nlohmann/json.hpp>
+
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 #include "devices/limits.hpp"
+#include "devices/text_file.hpp"
 
 // The file format is docs/campaigns.md; every fault names the file, line and key through
 // YamlNode::fail().
@@ -64,7 +65,7 @@ Enum enum_of(const YamlNode& n, const std::array<Enum, count>& values) {
     if (text == to_string(v)) return v;
     known += (known.empty() ? "" : ", ") + std::string(to_string(v));
   }
-  n.fail("'" + text + "' is not one of " + known);
+  n.fail(n.shown(text) + " is not one of " + known);
 }
 
 /// A campaign or step name: it keys the stored records and is typed on command lines, so it is
@@ -389,17 +390,20 @@ Step step_of(const YamlNode& n, const BenchConfig& bench) {
     if (text == step_kind(prototype)) return parse(n, bench);
     known += std::string(step_kind(prototype)) + ", ";
   }
-  kind.fail("unknown step kind '" + text + "' (known: " + known + "or a step `include: FILE`)");
+  kind.fail("unknown step kind " + kind.shown(text) + " (known: " + known +
+            "or a step `include: FILE`)");
 }
 
 /// Reads campaign files: one per campaign, plus the files it includes and its calibrations.
 class Reader {
  public:
-  explicit Reader(const BenchConfig& bench) : bench_(bench) {}
+  /// Checks steps against `bench`, or only follows the file references when it is null; reads
+  /// from `given` alone when it is set, else from the disk.
+  Reader(const BenchConfig* bench, const SourceTexts* given) : bench_(bench), given_(given) {}
 
   /// `file` as a campaign of its own, includes expanded and calibration files checked.
   Campaign campaign(const fs::path& file) {
-    const YamlNode root = devices::config::load_yaml_file(file);
+    const YamlNode root = devices::config::parse_yaml(file.string(), text_of(file));
     // No pop on a throw: the first fault ends the whole load.
     chain_.push_back(file);
     Campaign c;
@@ -411,12 +415,48 @@ class Reader {
     return c;
   }
 
+  /// Every file read so far, with its text.
+  SourceTexts& files() noexcept { return read_; }
+
  private:
   /// Step name -> "FILE:LINE" where it was first used.
   using Names = std::map<std::string, std::string>;
 
   static fs::path dir_of(const fs::path& file) {
     return file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  }
+
+  /// Whether `file` can be read: among the given texts, or a regular file on the disk.
+  bool exists(const fs::path& file) const {
+    return given_ != nullptr ? given_->count(file.string()) != 0 : is_file(file);
+  }
+
+  /// The text of `file`, read once and kept; the files of one campaign share one size limit.
+  const std::string& text_of(const fs::path& file) {
+    const std::string name = file.string();
+    if (const auto known = read_.find(name); known != read_.end()) return known->second;
+    std::string text;
+    if (given_ != nullptr) {
+      const auto sent = given_->find(name);
+      if (sent == given_->end())
+        throw devices::InputError(name, "", "was not sent with the campaign");
+      text = sent->second;
+      if (text.size() > devices::max_text_file_bytes) {
+        throw devices::InputError(name, "",
+                                  "is " + std::to_string(text.size()) +
+                                      " bytes, over the limit of " +
+                                      std::to_string(devices::max_text_file_bytes) + " bytes");
+      }
+    } else {
+      text = devices::read_text_file(file);
+    }
+    total_ += text.size();
+    if (total_ > max_campaign_bytes) {
+      throw devices::InputError(name, "",
+                                "takes the campaign's files over their limit of " +
+                                    std::to_string(max_campaign_bytes) + " bytes together");
+    }
+    return read_.emplace(name, std::move(text)).first->second;
   }
 
   /// Everything but the steps. An included file goes through here too, so it must be a valid
@@ -427,7 +467,9 @@ class Reader {
     if (const auto d = root.optional("description")) c.description = d->as_string();
     if (const auto k = root.optional("coefficients")) {
       const fs::path file = (dir / k->as_string()).lexically_normal();
-      if (!is_file(file)) k->fail("no coefficients file " + file.string());
+      if (!exists(file)) k->fail("no coefficients file " + file.string());
+      // Read now: the run imports this text, not whatever the file holds by then.
+      text_of(file);
       c.coefficients_file = file;
     }
     if (const auto cal = root.optional("calibrations")) {
@@ -449,7 +491,7 @@ class Reader {
     const bool found = std::any_of(c.steps.begin(), c.steps.end(), [](const Step& s) {
       return std::holds_alternative<Calibration>(s);
     });
-    if (!found) {
+    if (!found && bench_ != nullptr) {
       n->fail(file.string() + " has no " + step_kind(Step(Calibration{})) + " step");
     }
     return file;
@@ -459,8 +501,14 @@ class Reader {
   /// files being read (`what` names the kind of reference in the cycle's message).
   fs::path next_file(const YamlNode& n, const fs::path& dir, const std::string& what) const {
     fs::path file = (dir / n.as_string()).lexically_normal();
-    if (!is_file(file)) n.fail("no campaign file " + file.string());
+    if (!exists(file)) {
+      n.fail("no campaign file " + file.string() +
+             (given_ != nullptr ? " among the files sent with the campaign" : ""));
+    }
     const auto open = std::find_if(chain_.begin(), chain_.end(), [&](const fs::path& f) {
+      // Sent texts are named by normal paths only: the same file is the same name. On the disk
+      // a symbolic link can give one file two names.
+      if (given_ != nullptr) return f == file;
       std::error_code ec;
       return fs::equivalent(f, file, ec);
     });
@@ -484,7 +532,7 @@ class Reader {
       if (item.has("include")) {
         item.allow_only({"include"});
         const fs::path file = next_file(item["include"], dir, "include");
-        const YamlNode included = devices::config::load_yaml_file(file);
+        const YamlNode included = devices::config::parse_yaml(file.string(), text_of(file));
         chain_.push_back(file);
         Campaign ignored;
         header(included, dir_of(file), ignored);
@@ -492,7 +540,8 @@ class Reader {
         chain_.pop_back();
         continue;
       }
-      Step step = step_of(item, bench_);
+      if (bench_ == nullptr) continue;  // only the files are wanted
+      Step step = step_of(item, *bench_);
       const YamlNode name = item["name"];
       const auto [first, fresh] =
           names.try_emplace(step_name(step), name.file() + ":" + std::to_string(name.line()));
@@ -504,23 +553,77 @@ class Reader {
     }
   }
 
-  const BenchConfig& bench_;
+  const BenchConfig* bench_;
+  const SourceTexts* given_;
   std::vector<fs::path> chain_;  ///< the files being read, outermost first
+  SourceTexts read_;
+  std::size_t total_ = 0;  ///< bytes of read_
 };
 
 }  // namespace
 
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench) {
-  return Reader(bench).campaign(file);
+  Reader reader(&bench, nullptr);
+  Campaign c = reader.campaign(file);
+  c.files = std::move(reader.files());
+  return c;
 }
 
-std::string campaign_text(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+Campaign load_campaign(const std::filesystem::path& file, const devices::config::BenchConfig& bench,
+                       const SourceTexts& texts) {
+  Reader reader(&bench, &texts);
+  Campaign c = reader.campaign(file);
+  c.files = std::move(reader.files());
+  return c;
+}
+
+SourceTexts read_campaign_files(const std::filesystem::path& file) {
+  Reader reader(nullptr, nullptr);
+  reader.campaign(file);
+  return std::move(reader.files());
+}
+
+std::string texts_json(const SourceTexts& texts) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [path, text] : texts)
+    j[path] = text;
+  // Texts are checked as UTF-8 where they are read; a stray byte must not stop a run here.
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::optional<SourceTexts> texts_from_json(const std::string& json) {
+  const nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
+  if (!j.is_object()) return std::nullopt;
+  SourceTexts out;
+  for (const auto& [path, text] : j.items()) {
+    if (!text.is_string()) return std::nullopt;
+    out.emplace(path, text.get<std::string>());
+  }
+  return out;
+}
+
+std::string stored_text(const Campaign& campaign, const devices::config::BenchConfig& bench) {
+  SourceTexts all = campaign.files;
+  all.insert(bench.sources.begin(), bench.sources.end());
+  return texts_json(all);
+}
+
+std::optional<std::string> changed_file(const std::string& stored, const std::string& current,
+                                        const std::string& campaign_file) {
+  const std::optional<SourceTexts> a = texts_from_json(stored);
+  const std::optional<SourceTexts> b = texts_from_json(current);
+  if (!a || !b) return campaign_file;
+  auto i = a->begin();
+  auto k = b->begin();
+  // Both maps are in path order: the first path where they part is the changed file.
+  for (; i != a->end() && k != b->end(); ++i, ++k) {
+    if (i->first != k->first) return std::min(i->first, k->first);
+    if (i->second != k->second) return i->first;
+  }
+  if (i != a->end()) return i->first;
+  if (k != b->end()) return k->first;
+  return std::nullopt;
 }
 
 }  // namespace procedures

@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <variant>
@@ -113,6 +114,14 @@ enum class CoefficientKind { temperature, slope };
 /// "temperature" or "slope".
 const char* to_string(CoefficientKind kind) noexcept;
 
+/// The texts of the files a campaign reads, by path as the campaign names them (the file as
+/// given, the others relative to it and lexically normal).
+using SourceTexts = std::map<std::string, std::string>;
+
+/// The most all the files of one campaign may hold together [bytes] (each file is limited to
+/// devices::max_text_file_bytes too).
+constexpr std::size_t max_campaign_bytes = std::size_t{2} << 20;
+
 /// A loaded campaign. `include:` steps are expanded in place (relative to the including
 /// file), so `steps` holds only the five kinds above.
 struct Campaign {
@@ -127,17 +136,45 @@ struct Campaign {
   /// the coefficients file provides them.
   std::optional<std::filesystem::path> temperature_calibration;
   std::optional<std::filesystem::path> slope_calibration;
+  /// Every file it read, with its text: the campaign file, its includes, its calibration
+  /// campaigns (and theirs) and its coefficients file. A run uses these texts, never the disk
+  /// again, and stores them (docs/store.md, `campaigns.text`).
+  SourceTexts files;
 };
 
 /// Loads and validates a campaign for a bench: every key known, of its type and unit, and
 /// every set point, angle and duration inside the bench's limits (chamber set point range,
 /// turntable axis ranges), step names unique. \throws devices::InputError naming the file,
 /// line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
+/// The files are read by devices::read_text_file() (regular files up to its limit), at most
+/// max_campaign_bytes together.
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench);
 
-/// A campaign file's text, as a run stores it (a later run of the same text resumes it).
-/// \throws devices::InputError when the file cannot be read.
-std::string campaign_text(const std::filesystem::path& file);
+/// The same from `texts` alone, never the disk (a campaign sent to the daemon): a file the
+/// campaign names that is not among them is refused like a missing one.
+Campaign load_campaign(const std::filesystem::path& file, const devices::config::BenchConfig& bench,
+                       const SourceTexts& texts);
+
+/// Reads the files `file` names as a campaign (includes, calibration campaigns, coefficients
+/// file) without checking its steps against a bench: what `bench submit` sends to the daemon.
+/// \throws devices::InputError for a file that cannot be read, a cycle or a file beyond the
+/// limits.
+SourceTexts read_campaign_files(const std::filesystem::path& file);
+
+/// `texts` as one JSON object from path to text: how they are sent to the daemon and stored.
+std::string texts_json(const SourceTexts& texts);
+/// The texts of a texts_json() value; nothing when `json` is not one.
+std::optional<SourceTexts> texts_from_json(const std::string& json);
+
+/// What a run stores as its text and compares when it resumes: the campaign's files and the
+/// bench config's (config and profiles), as one JSON object from path to text.
+std::string stored_text(const Campaign& campaign, const devices::config::BenchConfig& bench);
+
+/// The first file whose text differs between two stored_text() values (one missing on a side
+/// counts), or nothing when they are the same; a text that is not stored_text()'s form (a store
+/// of an older build) differs in `campaign_file`.
+std::optional<std::string> changed_file(const std::string& stored, const std::string& current,
+                                        const std::string& campaign_file);
 
 }  // namespace procedures

@@ -201,7 +201,8 @@ Campaign with_calibrations(const Campaign& campaign, const devices::config::Benc
                   "neither `coefficients` nor `calibrations." +
                   to_string(kind) + "`");
         }
-        const Campaign calibration = load_campaign(*file, bench);
+        // From the texts read with the campaign: what was validated is what runs.
+        const Campaign calibration = load_campaign(*file, bench, campaign.files);
         for (const Step& s : calibration.steps) {
           for (const CoefficientKind k : needs(s)) {
             if (have.count(k) == 0) provide(k, step_name(s));

@@ -84,19 +84,34 @@ void RunControl::wait(std::chrono::milliseconds timeout) {
   changed_.wait_for(lock, timeout, [&] { return pause_ != pause || abort_ != abort; });
 }
 
-CampaignRunner::CampaignRunner(Bench& bench, Store& store, Campaign campaign, std::string text,
-                               fs::path dir, ProgressFn progress)
+CampaignRunner::CampaignRunner(Bench& bench, Store& store, Campaign campaign, fs::path dir,
+                               ProgressFn progress)
     : bench_(bench),
       store_(store),
       campaign_(std::move(campaign)),
-      text_(std::move(text)),
+      text_(stored_text(campaign_, bench_.config())),
       dir_(std::move(dir)),
       progress_(std::move(progress)) {}
 
 std::int64_t CampaignRunner::open_campaign() {
   const std::string& serial = bench_.config().imu.serial;
-  const std::optional<CampaignRecord> unfinished = store_.unfinished(text_, bench_.config().file);
+  const std::optional<CampaignRecord> unfinished =
+      store_.unfinished(campaign_.file.string(), bench_.config().file);
+  // The unfinished run cannot go on: it ends in error (so it is not left running for ever), and
+  // the refusal names why.
+  const auto refuse_resume = [&](const std::string& file, const std::string& why) {
+    id_ = unfinished->id;
+    const std::string message = file + ": " + why;
+    event("campaign", "not resumed: " + message);
+    store_.finish_campaign(id_, CampaignState::error, "not resumed: " + message, 0.0, 0.0);
+    throw devices::InputError(file, "", why);
+  };
   if (unfinished) {
+    if (const auto changed = changed_file(unfinished->text, text_, campaign_.file.string())) {
+      refuse_resume(*changed,
+                    "changed since its unfinished run (campaign " + std::to_string(unfinished->id) +
+                        ") started; that run ends in error, and the next run starts afresh");
+    }
     // Expand the calibrations as the interrupted run did: a kind it calibrated first (a stored
     // step of that kind that the file does not have) is taken as missing again.
     const std::vector<StepRecord> stored = store_.steps(unfinished->id);
@@ -120,9 +135,9 @@ std::int64_t CampaignRunner::open_campaign() {
     for (std::size_t i = 0; same && i < stored.size(); ++i)
       same = stored[i].name == step_name(campaign_.steps[i]);
     if (!same) {
-      throw devices::InputError(campaign_.file.string(), "",
-                                "its unfinished run (campaign " + std::to_string(unfinished->id) +
-                                    ") has other steps; it cannot be resumed");
+      refuse_resume(campaign_.file.string(), "its unfinished run (campaign " +
+                                                 std::to_string(unfinished->id) +
+                                                 ") has other steps; it cannot be resumed");
     }
     id_ = unfinished->id;
     for (const StepRecord& r : stored)
@@ -140,7 +155,8 @@ std::int64_t CampaignRunner::open_campaign() {
 
   if (campaign_.coefficients_file) {
     std::size_t imported = 0;
-    for (CoefficientSet set : import_coefficients(*campaign_.coefficients_file)) {
+    const fs::path& file = *campaign_.coefficients_file;
+    for (CoefficientSet set : import_coefficients(file, campaign_.files.at(file.string()))) {
       if (set.imu_serial != serial) continue;
       set.campaign_id = 0;
       store_.add_coefficients(set);

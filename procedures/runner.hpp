@@ -106,11 +106,12 @@ class CampaignRunner {
  public:
   using ProgressFn = std::function<void(const Progress&)>;
 
-  /// \param text  the campaign file's text: a later run of the same text on the same bench
-  ///              config resumes this one if it did not finish
+  /// A later run of the same campaign file on the same bench config resumes this one if it did
+  /// not finish, and only if every file either read is as it was (stored_text()); else the
+  /// unfinished run ends in error, naming the file that changed.
   /// \param dir   where the recordings go (DIR/recordings/)
-  CampaignRunner(Bench& bench, Store& store, Campaign campaign, std::string text,
-                 std::filesystem::path dir, ProgressFn progress = {});
+  CampaignRunner(Bench& bench, Store& store, Campaign campaign, std::filesystem::path dir,
+                 ProgressFn progress = {});
 
   /// Stops the run at the bench's next wait (from a signal handler's thread: atomic).
   void request_stop() noexcept { stop_ = true; }

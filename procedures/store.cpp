@@ -8,11 +8,9 @@
 #include <concepts>
 #include <cstdio>
 #include <ctime>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -25,6 +23,7 @@
 #include "devices/atomic_file.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text_file.hpp"
 
 namespace procedures {
 namespace {
@@ -808,15 +807,11 @@ std::vector<CoefficientSet> read_sets(const Node& root) {
   return sets;
 }
 
-std::vector<CoefficientSet> read_json(const fs::path& file) {
+std::vector<CoefficientSet> read_json(const fs::path& file, const std::string& text) {
   const std::string name = file.string();
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw devices::InputError(name, "", "cannot be read");
-  std::stringstream text;
-  text << in.rdbuf();
   nlohmann::json root;
   try {
-    root = nlohmann::json::parse(text.str());
+    root = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     // what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
     const std::string what = e.what();
@@ -909,13 +904,13 @@ std::vector<CampaignRecord> Store::campaigns() const {
   return read_campaigns(select);
 }
 
-std::optional<CampaignRecord> Store::unfinished(const std::string& text,
+std::optional<CampaignRecord> Store::unfinished(const std::string& file,
                                                 const std::string& bench_file) const {
   Statement select(db_, file_,
                    select_campaign +
-                       " WHERE state = ?1 AND text = ?2 AND bench_file = ?3 "
+                       " WHERE state = ?1 AND file = ?2 AND bench_file = ?3 "
                        "ORDER BY id DESC LIMIT 1");
-  if (!select.bind(to_string(CampaignState::running), text, bench_file).next()) {
+  if (!select.bind(to_string(CampaignState::running), file, bench_file).next()) {
     return std::nullopt;
   }
   return read_campaign(select);
@@ -1293,13 +1288,18 @@ void export_coefficients(const std::vector<CoefficientSet>& sets, const fs::path
 }
 
 std::vector<CoefficientSet> import_coefficients(const fs::path& file) {
+  return import_coefficients(file, devices::read_text_file(file));
+}
+
+std::vector<CoefficientSet> import_coefficients(const fs::path& file, const std::string& text) {
   const std::optional<FileType> type = file_type(file);
   if (!type) {
     throw devices::InputError(file.string(), "",
                               "unknown extension (expected .yaml, .yml or .json)");
   }
   std::vector<CoefficientSet> sets =
-      *type == FileType::yaml ? read_sets(devices::config::load_yaml_file(file)) : read_json(file);
+      *type == FileType::yaml ? read_sets(devices::config::parse_yaml(file.string(), text))
+                              : read_json(file, text);
   for (CoefficientSet& set : sets) {
     // The fit's own provenance stays beside the file it came in.
     set.source = set.source.empty() ? file.string() : file.string() + " (" + set.source + ")";

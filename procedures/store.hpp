@@ -28,7 +28,7 @@ struct CampaignRecord {
   std::int64_t id = 0;
   std::string name;
   std::string file;  ///< the campaign file as given
-  std::string text;  ///< its YAML text (with includes expanded as loaded)
+  std::string text;  ///< the texts of every file it read, by path (procedures::stored_text())
   std::string bench_file;
   std::string imu_serial;
   CampaignState state = CampaignState::running;
@@ -75,7 +75,7 @@ const char* to_string(QueueState state) noexcept;
 struct QueueEntry {
   std::int64_t id = 0;
   std::string file;  ///< the campaign file (absolute)
-  std::string text;  ///< its text when submitted: a file changed since is refused
+  std::string text;  ///< the campaign's files as submitted, by path (JSON): what it runs
   std::string name;  ///< the campaign's name
   std::string submitted_utc;
   QueueState state = QueueState::queued;
@@ -104,9 +104,9 @@ class Store {
   std::optional<CampaignRecord> campaign(std::int64_t id) const;
   /// All campaigns, oldest first.
   std::vector<CampaignRecord> campaigns() const;
-  /// The latest campaign in state running with exactly this text and bench file, if any
-  /// (what `bench run` resumes).
-  std::optional<CampaignRecord> unfinished(const std::string& text,
+  /// The latest campaign in state running of this campaign file (as given) and bench file, if
+  /// any: what a run of it resumes, when its stored text is still the files' (docs/store.md).
+  std::optional<CampaignRecord> unfinished(const std::string& file,
                                            const std::string& bench_file) const;
   /// Ends a campaign: its state, message and durations.
   void finish_campaign(std::int64_t id, CampaignState state, const std::string& message,
@@ -176,6 +176,10 @@ void export_coefficients(const std::vector<CoefficientSet>& sets,
                          const std::filesystem::path& file);
 /// Reads a file written by export_coefficients(). \throws devices::InputError naming the
 /// file, line (YAML) or JSON pointer and key for anything missing, unknown or malformed.
+/// Read by devices::read_text_file() (a regular file up to its limit).
 std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file);
+/// The same from `text`, the content of `file` as already read (named in errors).
+std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file,
+                                                const std::string& text);
 
 }  // namespace procedures

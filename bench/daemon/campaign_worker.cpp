@@ -147,11 +147,14 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   };
   std::optional<procedures::Campaign> campaign;
   try {
-    if (procedures::campaign_text(entry.file) != entry.text) {
-      refuse("the campaign file changed since it was submitted; submit it again");
+    // The texts sent with the submission, never the disk: the daemon reads no file for its
+    // callers, and an edit after the submission cannot change what runs (docs/daemon.md).
+    const std::optional<procedures::SourceTexts> files = procedures::texts_from_json(entry.text);
+    if (!files) {
+      refuse("the entry was queued by an older benchd, without its files' texts; submit it again");
       return;
     }
-    campaign = procedures::load_campaign(entry.file, bench_);
+    campaign = procedures::load_campaign(entry.file, bench_, *files);
   } catch (const std::exception& e) {
     refuse(e.what());
     return;
@@ -175,7 +178,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   procedures::Bench& bench = devices->bench();
   std::int64_t linked = entry.campaign_id;
   procedures::CampaignRunner runner(
-      bench, store, *campaign, entry.text, config_.data_dir, [&](const procedures::Progress& p) {
+      bench, store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
         if (linked == 0 && p.campaign_id != 0) {
           linked = p.campaign_id;
           store.set_queue_state(entry.id, procedures::QueueState::running, linked, "");

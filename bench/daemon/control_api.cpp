@@ -25,7 +25,7 @@ class Refused : public std::runtime_error {
 // Each call and the keys it takes besides "call" and "token".
 const std::map<std::string, std::set<std::string>, std::less<>>& calls() {
   static const std::map<std::string, std::set<std::string>, std::less<>> known{
-      {"submit", {"file"}},
+      {"submit", {"file", "files"}},
       {"list", {}},
       {"status", {}},
       {"pause", {}},
@@ -168,9 +168,22 @@ json ControlApi::submit(const json& request) {
   }
   const fs::path path = file->get<std::string>();
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
+  // The caller sends the texts it read itself: the daemon never opens a file for a caller, who
+  // might not be allowed to read it (docs/daemon.md, "Submitting").
+  const auto files = request.find("files");
+  if (files == request.end() || !files->is_object()) {
+    throw Refused(
+        "submit needs \"files\": the texts of the campaign file and of every file it names, by "
+        "path (bench submit sends them)");
+  }
+  procedures::SourceTexts texts;
+  for (const auto& [name, text] : files->items()) {
+    if (!text.is_string()) throw Refused("submit: \"files\" holds texts (strings) only");
+    texts.emplace(name, text.get<std::string>());
+  }
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night.
-  const procedures::Campaign campaign = procedures::load_campaign(path, bench_);
-  const std::string text = procedures::campaign_text(path);
+  const procedures::Campaign campaign = procedures::load_campaign(path, bench_, texts);
+  const std::string text = procedures::texts_json(campaign.files);
   std::size_t ahead = 0;
   for (const procedures::QueueEntry& e : store_.queue())
     ahead += e.state == procedures::QueueState::finished ? 0 : 1;

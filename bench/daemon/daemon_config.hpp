@@ -37,7 +37,9 @@ struct DaemonConfig {
   double time_scale = 0.0;
   procedures::SuspendPolicy suspend;  ///< enabled
   std::string notify;                 ///< shell command run at every campaign's end; empty: none
-  std::size_t max_request_bytes = 64 << 10;  ///< a longer request line is refused
+  /// A longer request line is refused; it holds a submitted campaign's texts (at most
+  /// procedures::max_campaign_bytes, a little longer as JSON).
+  std::size_t max_request_bytes = std::size_t{4} << 20;
 };
 
 /// Loads and validates a benchd config. \throws devices::InputError naming file:line:key, also

@@ -8,6 +8,7 @@
 
 #include "devices/config/yaml_node.hpp"
 #include "devices/modbus/profile_loader.hpp"
+#include "devices/text_file.hpp"
 
 namespace devices::config {
 namespace {
@@ -20,7 +21,8 @@ Clock::duration seconds(double s) {
 
 DeviceConfig load_device(const YamlNode& n, const std::string& name, const std::string& kind,
                          const std::filesystem::path& dir,
-                         std::initializer_list<std::string_view> extra_keys) {
+                         std::initializer_list<std::string_view> extra_keys,
+                         std::map<std::string, std::string>& sources) {
   std::vector<std::string_view> keys{
       "profile",          "endpoint",   "unit",          "retries", "response_timeout_ms",
       "poll_interval_ms", "backoff_ms", "backoff_max_ms"};
@@ -43,7 +45,9 @@ DeviceConfig load_device(const YamlNode& n, const std::string& name, const std::
   if (!std::filesystem::exists(d.profile_file)) {
     profile.fail("no profile file " + d.profile_file.string());
   }
-  d.profile = modbus::load_profile(d.profile_file);
+  std::string text = read_text_file(d.profile_file);
+  d.profile = modbus::load_profile(d.profile_file, text);
+  sources[d.profile_file.string()] = std::move(text);
   if (d.profile.kind != kind) {
     profile.fail("profile " + d.profile.name + " is for a " + d.profile.kind + ", not a " + kind);
   }
@@ -181,11 +185,12 @@ SimulationConfig load_simulation(const YamlNode& n) {
 }  // namespace
 
 BenchConfig load_bench_config(const std::filesystem::path& file) {
-  const YamlNode root = load_yaml_file(file);
-  root.allow_only({"site", "devices", "limits", "imu", "simulation"});
-  const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
   BenchConfig b;
   b.file = file.string();
+  const std::string& text = b.sources[b.file] = read_text_file(file);
+  const YamlNode root = parse_yaml(b.file, text);
+  root.allow_only({"site", "devices", "limits", "imu", "simulation"});
+  const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
   const YamlNode site = root["site"];
   site.allow_only({"latitude_deg", "height_m"});
   b.latitude_rad = site["latitude_deg"].as_double(-89.0, 89.0) * deg;
@@ -196,19 +201,19 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
   const std::optional<YamlNode> limits = root.optional("limits");
   if (limits) limits->allow_only({"turntable", "chamber"});
   if (const auto t = devices.optional("turntable")) {
-    b.turntable = load_device(*t, "turntable", "turntable", dir, {});
+    b.turntable = load_device(*t, "turntable", "turntable", dir, {}, b.sources);
     if (!limits || !limits->has("turntable")) t->fail("a turntable needs limits.turntable");
     b.turntable_limits = load_turntable_limits((*limits)["turntable"]);
   }
   if (const auto c = devices.optional("chamber")) {
-    b.chamber = load_device(*c, "chamber", "chamber", dir, {});
+    b.chamber = load_device(*c, "chamber", "chamber", dir, {}, b.sources);
     if (!limits || !limits->has("chamber")) c->fail("a chamber needs limits.chamber");
     b.chamber_limits = load_chamber_limits((*limits)["chamber"]);
   }
   if (const auto p = devices.optional("power")) {
     PowerConfig pc;
-    pc.device =
-        load_device(*p, "power", "power_switch", dir, {"imu_output", "imu_feedback", "safe_state"});
+    pc.device = load_device(*p, "power", "power_switch", dir,
+                            {"imu_output", "imu_feedback", "safe_state"}, b.sources);
     const YamlNode out = (*p)["imu_output"];
     pc.imu_output = out.as_string();
     const modbus::Register* coil = pc.device.profile.find(pc.imu_output);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -63,6 +64,9 @@ struct BenchConfig {
   ChamberLimits chamber_limits;      ///< required with a chamber
   ImuConfig imu;
   std::optional<SimulationConfig> simulation;
+  /// The texts it was loaded from, by path as read: the config itself and every profile. A
+  /// campaign stores them with its own files, so a resume on an edited bench is refused.
+  std::map<std::string, std::string> sources;
 };
 
 /// Loads and validates a bench config and every profile it names.

@@ -4,10 +4,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include "devices/input_error.hpp"
+#include "devices/text_file.hpp"
 
 namespace devices::config {
 
@@ -24,6 +23,21 @@ void YamlNode::fail(const std::string& reason) const {
   std::string location = std::to_string(line());
   if (!path_.empty()) location += ":" + path_;
   throw InputError(*file_, location, reason);
+}
+
+std::string YamlNode::shown(const std::string& text) const {
+  // A typo ('seriess', 'half an hour') is worth showing; a line of a file that was never meant
+  // for this reader (a key file, /etc/shadow) must not be: such lines hold ':', '$', '/' or are
+  // long, so only a short word of plain characters is quoted.
+  constexpr std::size_t max_shown = 32;
+  const bool plain = !text.empty() && text.size() <= max_shown &&
+                     std::all_of(text.begin(), text.end(), [](char c) {
+                       return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                              (c >= '0' && c <= '9') || c == ' ' || c == '-' || c == '_' ||
+                              c == '.' || c == '+';
+                     });
+  if (plain) return "'" + text + "'";
+  return "the text at column " + std::to_string(node_.Mark().column + 1);
 }
 
 YamlNode YamlNode::child(const YAML::Node& node, std::string path) const {
@@ -57,8 +71,15 @@ void YamlNode::allow_only(std::initializer_list<std::string_view> keys) const {
       std::string known;
       for (const std::string_view k : keys)
         known += (known.empty() ? "" : ", ") + std::string(k);
-      const std::string path = path_.empty() ? key : path_ + "." + key;
-      YamlNode(kv.first, path, file_, line()).fail("unknown key (known: " + known + ")");
+      const YamlNode at(kv.first, path_, file_, line());
+      const std::string shown_key = at.shown(key);
+      // A key shown by name is the path's last part, as a known key would be.
+      const std::string path = shown_key.front() != '\'' ? path_
+                               : path_.empty()           ? key
+                                                         : path_ + "." + key;
+      YamlNode(kv.first, path, file_, line())
+          .fail((shown_key.front() != '\'' ? shown_key + ": " : std::string()) +
+                "unknown key (known: " + known + ")");
     }
   }
 }
@@ -92,7 +113,7 @@ double YamlNode::as_double() const {
   double value = 0.0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value)) {
-    fail("'" + text + "' is not a number");
+    fail(shown(text) + " is not a number");
   }
   return value;
 }
@@ -114,7 +135,7 @@ std::int64_t YamlNode::as_int(std::int64_t lo, std::int64_t hi) const {
   const char* begin = text.data() + (hex ? 2 : 0);
   const auto [end, ec] = std::from_chars(begin, text.data() + text.size(), value, hex ? 16 : 10);
   if (ec != std::errc() || end != text.data() + text.size()) {
-    fail("'" + text + "' is not an integer");
+    fail(shown(text) + " is not an integer");
   }
   if (value < lo || value > hi) {
     fail(text + " is out of range " + std::to_string(lo) + ".." + std::to_string(hi));
@@ -126,20 +147,22 @@ bool YamlNode::as_bool() const {
   const std::string text = as_string();
   if (text == "true") return true;
   if (text == "false") return false;
-  fail("'" + text + "' is neither true nor false");
+  fail(shown(text) + " is neither true nor false");
 }
 
 YamlNode load_yaml_file(const std::filesystem::path& file) {
-  auto name = std::make_shared<const std::string>(file.string());
-  std::ifstream in(file);
-  if (!in) throw InputError(*name, "", "cannot be read");
-  std::stringstream text;
-  text << in.rdbuf();
+  return parse_yaml(file.string(), read_text_file(file));
+}
+
+YamlNode parse_yaml(const std::string& file, const std::string& text) {
+  auto name = std::make_shared<const std::string>(file);
   YAML::Node root;
   try {
-    root = YAML::Load(text.str());
+    root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
-    throw InputError(*name, std::to_string(e.mark.line + 1), "YAML syntax error: " + e.msg);
+    throw InputError(*name,
+                     std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1),
+                     "YAML syntax error: " + e.msg);
   }
   if (!root.IsMap()) throw InputError(*name, "", "expected a YAML map at the top level");
   return YamlNode(root, "", name, 1);

@@ -60,6 +60,11 @@ class YamlNode {
   /// The scalar as true/false. \throws if it is neither.
   bool as_bool() const;
 
+  /// `text` (this node's, or a key of it) quoted for an error when it is a short plain word
+  /// (a typo worth showing), else "the text at column N": an error never repeats a line of a
+  /// file that was not meant to be read as this one (docs/bench-config.md, "Errors").
+  std::string shown(const std::string& text) const;
+
   /// Throws InputError(file, "LINE:PATH", reason).
   [[noreturn]] void fail(const std::string& reason) const;
 
@@ -72,8 +77,12 @@ class YamlNode {
   int fallback_line_;
 };
 
-/// Parses a YAML file into its root node (path ""). \throws InputError for a file that cannot
-/// be read, a YAML syntax error (with its line) or an empty document.
+/// Parses a YAML file into its root node (path ""), read by devices::read_text_file() (regular
+/// files up to its size limit only). \throws InputError for a file that cannot be read, a YAML
+/// syntax error (with its line and column) or an empty document.
 YamlNode load_yaml_file(const std::filesystem::path& file);
+
+/// Parses `text`, the content of `file` (named in errors), as load_yaml_file() does.
+YamlNode parse_yaml(const std::string& file, const std::string& text);
 
 }  // namespace devices::config

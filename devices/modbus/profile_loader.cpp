@@ -10,6 +10,7 @@
 
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text_file.hpp"
 
 namespace devices::modbus {
 namespace {
@@ -236,14 +237,19 @@ std::span<const std::string_view> turntable_axes() {
 }
 
 RegisterMap load_profile(const std::filesystem::path& file) {
-  const YamlNode root = config::load_yaml_file(file);
+  return load_profile(file, read_text_file(file));
+}
+
+RegisterMap load_profile(const std::filesystem::path& file, const std::string& text) {
+  const YamlNode root = config::parse_yaml(file.string(), text);
   root.allow_only({"profile", "kind", "description", "word_order", "byte_order", "registers"});
   RegisterMap map;
   map.file = file.string();
   map.name = root["profile"].as_string();
   map.kind = root["kind"].as_string();
   if (map.kind != "turntable" && map.kind != "chamber" && map.kind != "power_switch") {
-    root["kind"].fail("unknown kind '" + map.kind + "' (known: turntable, chamber, power_switch)");
+    root["kind"].fail("unknown kind " + root["kind"].shown(map.kind) +
+                      " (known: turntable, chamber, power_switch)");
   }
   if (const auto d = root.optional("description")) map.description = d->as_string();
   WordOrder word_order = WordOrder::high_first;

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <span>
+#include <string>
 #include <string_view>
 
 #include "devices/modbus/register_map.hpp"
@@ -17,6 +18,8 @@ namespace devices::modbus {
 /// names, `decimals_from` naming no integer register, bits outside the word, and a profile that
 /// lacks a register, bit or value its kind's driver needs (docs/device-profiles.md).
 RegisterMap load_profile(const std::filesystem::path& file);
+/// The same from `text`, the content of `file` as already read (named in errors).
+RegisterMap load_profile(const std::filesystem::path& file, const std::string& text);
 
 /// The axis prefixes of the turntable profile: "outer", "middle", "inner".
 std::span<const std::string_view> turntable_axes();

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/daemon/api_client.hpp"
+#include "procedures/campaign.hpp"
 #include "tests/process.hpp"
 #include "tests/text.hpp"
 
@@ -109,6 +110,15 @@ class BenchdFixture : public testing::Test {
   }
 
   json call(const json& request) { return bench::daemon::call_daemon(address_, request); }
+
+  // The submit request `bench submit FILE` sends: the file's path and the texts of the files it
+  // reads (FILE is absolute).
+  static json submit_request(const std::string& file) {
+    json files = json::object();
+    for (const auto& [path, text] : procedures::read_campaign_files(file))
+      files[path] = text;
+    return {{"call", "submit"}, {"file", file}, {"files", files}};
+  }
 
   // Polls the status until `done` holds; fails the test after `timeout`.
   json wait_status(const std::function<bool(const json&)>& done, std::chrono::seconds timeout) {

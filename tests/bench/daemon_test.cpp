@@ -76,7 +76,7 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
 TEST_F(Benchd, RidesThroughAChamberThatStopsAnswering) {
   start_devsim();
   start_benchd(devsim_daemon_config());
-  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  const json submitted = call(submit_request(campaign));
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
   modbus_fault("chamber", fault_silent);
@@ -112,7 +112,7 @@ TEST_F(Benchd, RidesThroughAChamberThatStopsAnswering) {
 TEST_F(Benchd, RepeatsATrialWhoseImuFramesWereLost) {
   start_devsim();
   start_benchd(devsim_daemon_config());
-  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  const json submitted = call(submit_request(campaign));
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   const json s = wait_status([](const json& st) { return at_trial(st, 1); }, 60s);
   devsim_->write_line("imu-drop 0.05");
@@ -139,7 +139,7 @@ TEST_F(Benchd, ResumesAfterKill9) {
   start_devsim();
   const fs::path config = devsim_daemon_config();
   start_benchd(config);
-  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  const json submitted = call(submit_request(campaign));
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
   std::this_thread::sleep_for(1500ms);  // into the next trial's window
@@ -165,7 +165,7 @@ TEST_F(Benchd, ResumesAfterKill9) {
 TEST_F(Benchd, PausesResumesAndAborts) {
   start_devsim();
   start_benchd(devsim_daemon_config());
-  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  const json submitted = call(submit_request(campaign));
   wait_status([](const json& s) { return at_trial(s, 0) && s["campaign_id"] != nullptr; }, 60s);
   EXPECT_FALSE(call({{"call", "resume"}})["ok"]) << "nothing is paused yet";
   ASSERT_TRUE(call({{"call", "pause"}})["ok"]);
@@ -201,8 +201,7 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   EXPECT_FALSE(no_token["ok"]);
   EXPECT_THAT(no_token["error"].get<std::string>(), HasSubstr("token"));
   over_tcp.token = "wrong-token-wrong-token";
-  EXPECT_FALSE(
-      bench::daemon::call_daemon(over_tcp, {{"call", "submit"}, {"file", campaign}})["ok"]);
+  EXPECT_FALSE(bench::daemon::call_daemon(over_tcp, submit_request(campaign))["ok"]);
   over_tcp.token = token;
   EXPECT_TRUE(bench::daemon::call_daemon(over_tcp, {{"call", "list"}})["ok"]);
 
@@ -231,11 +230,13 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   EXPECT_THAT(error({{"verb", "list"}}), HasSubstr("no \"call\""));
   EXPECT_THAT(error({{"call", "list"}, {"all", true}}), HasSubstr("takes no key 'all'"));
   EXPECT_THAT(error({{"call", "submit"}, {"file", "campaign.yaml"}}), HasSubstr("absolute"));
-  EXPECT_THAT(error({{"call", "submit"}, {"file", (dir_ / "none.yaml").string()}}),
-              HasSubstr("none.yaml"));
+  EXPECT_THAT(error({{"call", "submit"}, {"file", campaign}}), HasSubstr("needs \"files\""));
+  EXPECT_THAT(
+      error(
+          {{"call", "submit"}, {"file", (dir_ / "none.yaml").string()}, {"files", json::object()}}),
+      HasSubstr("none.yaml: was not sent"));
   test_text::write_text(dir_ / "bad.yaml", "name: bad\nsteps:\n  - kind: dance\n");
-  EXPECT_THAT(error({{"call", "submit"}, {"file", (dir_ / "bad.yaml").string()}}),
-              HasSubstr("bad.yaml"));
+  EXPECT_THAT(error(submit_request((dir_ / "bad.yaml").string())), HasSubstr("bad.yaml"));
   EXPECT_THAT(error({{"call", "results"}, {"campaign_id", "one"}}), HasSubstr("integer"));
   EXPECT_THAT(error({{"call", "results"}, {"campaign_id", 99}}), HasSubstr("no campaign 99"));
   EXPECT_THAT(error({{"call", "pause"}}), HasSubstr("no campaign is running"));

@@ -60,7 +60,7 @@ TEST_F(BenchdSoak, RunsALongCampaignThroughRandomFaultsAndLosesNothing) {
                             "    compensation: [none]\n    preheat_s: 60\n");
   start_devsim();
   start_benchd(devsim_daemon_config());
-  const json submitted = call({{"call", "submit"}, {"file", campaign.string()}});
+  const json submitted = call(submit_request(campaign.string()));
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return s["state"] == "running"; }, 60s);
   const long rss_start = resident_kb(benchd_->pid());

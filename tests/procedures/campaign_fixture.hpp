@@ -65,7 +65,7 @@ inline std::int64_t run_in_process(const fs::path& campaign, const fs::path& dir
   fs::create_directories(dir);
   procedures::Store store(dir / "bench.sqlite");
   bench::BenchDevices devices(bench, time_scale);
-  procedures::CampaignRunner runner(devices.bench(), store, std::move(c), read_text(campaign), dir);
+  procedures::CampaignRunner runner(devices.bench(), store, std::move(c), dir);
   return runner.run();
 }
 

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <signal.h>
@@ -258,30 +259,34 @@ TEST(CampaignRun, ReportReadsTheMonitorLogAndTheRecordings) {
   EXPECT_EQ(files[0].filename(), "cold-001.csv");
 }
 
+// `bench run CAMPAIGN --out OUT` killed by SIGKILL once `trials` trials are committed, in the
+// middle of the campaign.
+void run_and_kill(const std::string& campaign, const std::string& out, std::size_t trials) {
+  const fs::path store_file = fs::path(out) / "bench.sqlite";
+  test_process::Child first(
+      {BENCH_EXECUTABLE, "run", campaign, "--bench", bench_config, "--out", out});
+  // Bounded polling of the real store (another process writes it).
+  bool killed = false;
+  for (int i = 0; i < 3000 && !killed; ++i) {
+    std::this_thread::sleep_for(10ms);
+    if (!fs::exists(store_file)) continue;
+    procedures::Store store(store_file);
+    const auto campaigns = store.campaigns();
+    if (!campaigns.empty() && store.trials(campaigns[0].id).size() >= trials) {
+      ::kill(first.pid(), SIGKILL);
+      killed = true;
+    }
+  }
+  ASSERT_TRUE(killed);
+  EXPECT_EQ(first.finish().exit_code, 128 + SIGKILL);
+}
+
 TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
   TempDir dir;
   const std::string campaign = source("tests/procedures/campaigns/series.yaml").string();
   const std::string out = (dir.path() / "out").string();
   const fs::path store_file = dir.path() / "out" / "bench.sqlite";
-  {
-    test_process::Child first(
-        {BENCH_EXECUTABLE, "run", campaign, "--bench", bench_config, "--out", out});
-    // Bounded polling of the real store (another process writes it): killed once two trials
-    // are committed, in the middle of the campaign.
-    bool killed = false;
-    for (int i = 0; i < 3000 && !killed; ++i) {
-      std::this_thread::sleep_for(10ms);
-      if (!fs::exists(store_file)) continue;
-      procedures::Store store(store_file);
-      const auto campaigns = store.campaigns();
-      if (!campaigns.empty() && store.trials(campaigns[0].id).size() >= 2) {
-        ::kill(first.pid(), SIGKILL);
-        killed = true;
-      }
-    }
-    ASSERT_TRUE(killed);
-    EXPECT_EQ(first.finish().exit_code, 128 + SIGKILL);
-  }
+  run_and_kill(campaign, out, 2);
   {
     procedures::Store store(store_file);
     ASSERT_EQ(store.campaigns().size(), 1U);
@@ -311,6 +316,39 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
   // under another name (attempt numbers are never reused).
   for (const TrialRecord& t : store.trials(id))
     EXPECT_TRUE(fs::exists(dir.path() / "out" / "recordings" / t.recording)) << t.recording;
+}
+
+// A campaign is its whole text: an include edited between the kill and the restart would merge
+// two setups into one "complete" series. The resume is refused naming the edited file, and the
+// unfinished run ends in error instead of staying running.
+TEST(CampaignRun, RefusesToResumeWhenAnIncludedFileChanged) {
+  TempDir dir;
+  std::string steps = read_text(source("tests/procedures/campaigns/series.yaml"));
+  steps.replace(steps.find("name: series"), 12, "name: included");
+  test_text::write_text(dir.path() / "inc.yaml", steps);
+  test_text::write_text(dir.path() / "top.yaml", "name: top\nsteps:\n  - include: inc.yaml\n");
+  const std::string top = (dir.path() / "top.yaml").string();
+  const std::string out = (dir.path() / "out").string();
+  run_and_kill(top, out, 1);
+
+  std::string edited = steps;
+  for (std::size_t at = edited.find("outer_deg: 90"); at != std::string::npos;
+       at = edited.find("outer_deg: 90", at))
+    edited.replace(at, 13, "outer_deg: 45");
+  test_text::write_text(dir.path() / "inc.yaml", edited);
+  const test_process::RunResult second =
+      test_process::run({BENCH_EXECUTABLE, "run", top, "--bench", bench_config, "--out", out});
+  EXPECT_NE(second.exit_code, 0);
+  EXPECT_THAT(second.err, testing::HasSubstr((dir.path() / "inc.yaml").string() + ": changed"));
+
+  procedures::Store store(dir.path() / "out" / "bench.sqlite");
+  ASSERT_EQ(store.campaigns().size(), 1U);  // refused, not started again beside it
+  const procedures::CampaignRecord c = store.campaigns()[0];
+  EXPECT_EQ(c.state, CampaignState::error);
+  EXPECT_THAT(c.message, testing::HasSubstr("inc.yaml"));
+  for (const TrialRecord& t : store.trials(c.id))
+    // Within the table's in-position band (bench.sim.yaml: 0.001 deg); the edit would give 45.
+    EXPECT_NEAR(t.truth_heading_deg, 90.0, 1e-3) << "no trial ran with the edited include";
 }
 
 TEST(CampaignRun, SigintStopsSafelyWritesTheReportAndLeavesTheCampaignResumable) {
@@ -428,7 +466,7 @@ TEST(CampaignRun, SuspendsOnADeviceFaultAndRepeatsTheTrial) {
   bool injected = false;
   std::vector<procedures::RunState> states;
   procedures::CampaignRunner runner(
-      devices.bench(), store, procedures::load_campaign(file, bench), read_text(file), dir.path(),
+      devices.bench(), store, procedures::load_campaign(file, bench), dir.path(),
       [&](const procedures::Progress& p) {
         states.push_back(p.state);
         if (p.units_done == 1 && !injected) {

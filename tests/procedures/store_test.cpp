@@ -600,27 +600,32 @@ TEST_F(StoreTest, CalibrationPointsRoundTripAndARecordIsStoredOnce) {
   EXPECT_TRUE(store.calibration_points(id, 0).empty());
 }
 
-TEST_F(StoreTest, UnfinishedIsTheLatestRunningCampaignOfThatTextAndBench) {
-  const std::string text = "name: overnight\nsteps: []\n";
+// The runner then compares the stored text with the files' (a changed one refuses the resume),
+// so the lookup is by the campaign file as given, whatever its stored text.
+TEST_F(StoreTest, UnfinishedIsTheLatestRunningCampaignOfThatFileAndBench) {
   const std::string bench = "configs/bench.sim.yaml";
   Store store(file_);
-  const std::int64_t older = store.create_campaign(campaign_record("a", text, bench), {});
-  const std::int64_t newer = store.create_campaign(campaign_record("b", text, bench), {});
-  store.create_campaign(campaign_record("c", text, "configs/bench.lab.yaml"), {});
-  store.create_campaign(campaign_record("d", text + " ", bench), {});
-  const std::int64_t finished = store.create_campaign(campaign_record("e", text, bench), {});
+  const auto add = [&](const std::string& text, const std::string& bench_file) {
+    return store.create_campaign(campaign_record("overnight", text, bench_file), {});
+  };
+  const std::int64_t older = add("name: overnight\n", bench);
+  const std::int64_t newer = add("name: overnight\nsteps: []\n", bench);
+  add("name: overnight\n", "configs/bench.lab.yaml");
+  store.create_campaign(campaign_record("other", "name: overnight\n", bench), {});
+  const std::int64_t finished = add("name: overnight\n", bench);
   store.finish_campaign(finished, CampaignState::complete, "", 1.0, 1.0);
+  const std::string file = campaign_record("overnight").file;
 
-  std::optional<CampaignRecord> found = store.unfinished(text, bench);
+  std::optional<CampaignRecord> found = store.unfinished(file, bench);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->id, newer);
 
   store.finish_campaign(newer, CampaignState::error, "turntable fault", 1.0, 1.0);
-  found = store.unfinished(text, bench);
+  found = store.unfinished(file, bench);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->id, older);
 
-  EXPECT_FALSE(store.unfinished("name: other\n", bench).has_value());
+  EXPECT_FALSE(store.unfinished("configs/campaigns/none.yaml", bench).has_value());
 }
 
 TEST_F(StoreTest, LatestCoefficientsAreTheNewestOfThatImuAndKind) {
