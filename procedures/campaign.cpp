@@ -43,12 +43,6 @@ constexpr std::array<Start, 2> starts{Start::cold, Start::warm};
 constexpr std::array<CompensationSet, 3> compensation_sets{
     CompensationSet::none, CompensationSet::temperature, CompensationSet::temperature_slope};
 
-/// Whether `file` is a regular file; a path that cannot be examined is none.
-bool is_file(const fs::path& file) {
-  std::error_code ec;
-  return fs::is_regular_file(file, ec);
-}
-
 std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
@@ -426,9 +420,11 @@ class Reader {
     return file.parent_path().empty() ? fs::path(".") : file.parent_path();
   }
 
-  /// Whether `file` can be read: among the given texts, or a regular file on the disk.
+  /// Whether `file` is there: among the given texts, or on the disk (where text_of() refuses
+  /// what is not a regular file, saying what it is).
   bool exists(const fs::path& file) const {
-    return given_ != nullptr ? given_->count(file.string()) != 0 : is_file(file);
+    std::error_code ec;
+    return given_ != nullptr ? given_->count(file.string()) != 0 : fs::exists(file, ec);
   }
 
   /// The text of `file`, read once and kept; the files of one campaign share one size limit.

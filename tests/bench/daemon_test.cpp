@@ -161,6 +161,49 @@ TEST_F(Benchd, ResumesAfterKill9) {
   }
 }
 
+// A campaign is its whole text, as submitted: `bench submit` sends the campaign and the file it
+// includes, so an include edited after a kill -9 changes nothing that runs (no series of two
+// setups). The bench config is the daemon's own file: edited before a restart, the resume is
+// refused naming it, and the campaign ends in error instead of staying running.
+TEST_F(Benchd, ResumesTheTextsSubmittedAndRefusesAnEditedBench) {
+  std::string steps = test_text::read_text(campaign);
+  steps.replace(steps.find("name: daemon-warm"), 17, "name: included");
+  test_text::write_text(dir_ / "inc.yaml", steps);
+  test_text::write_text(dir_ / "top.yaml", "name: top\nsteps:\n  - include: inc.yaml\n");
+  start_devsim();
+  const fs::path config = devsim_daemon_config();
+  start_benchd(config);
+  const test_process::RunResult submitted = test_process::run(
+      {BENCH_EXECUTABLE, "submit", "--socket", address_.socket, (dir_ / "top.yaml").string()});
+  ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
+  const auto kill_at = [&](int trials) {
+    wait_status([&](const json& s) { return at_trial(s, trials); }, 60s);
+    EXPECT_EQ(benchd_->finish(SIGKILL).exit_code, 128 + SIGKILL);
+  };
+  kill_at(1);
+  std::string edited = steps;
+  for (std::size_t at = edited.find("outer_deg: "); at != std::string::npos;
+       at = edited.find("outer_deg: ", at + 1))
+    edited.replace(at, 11, "outer_deg: 4");  // 0, 90, 180 become 40, 490, 4180
+  test_text::write_text(dir_ / "inc.yaml", edited);
+  start_benchd(config);
+  kill_at(2);
+  const fs::path bench_file = dir_ / "bench.yaml";
+  test_text::write_text(bench_file, test_text::read_text(bench_file) + "# edited\n");
+  start_benchd(config);
+
+  const json entry = wait_finished(1, 120s);
+  EXPECT_EQ(entry["outcome"], "error");
+  EXPECT_THAT(entry["message"].get<std::string>(), HasSubstr(bench_file.string() + ": changed"));
+  const json results = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
+  EXPECT_EQ(results["state"], "error");
+  ASSERT_EQ(results["trials"].size(), 2U) << results.dump();
+  // The submitted headings, within the table's in-position band (0.001 deg, bench.devsim.yaml);
+  // the edited include would have asked for 40 and 490 deg.
+  EXPECT_NEAR(results["trials"][0]["truth_heading_deg"].get<double>(), 0.0, 1e-3);
+  EXPECT_NEAR(results["trials"][1]["truth_heading_deg"].get<double>(), 90.0, 1e-3);
+}
+
 // Pause holds the campaign with the bench safe, resume repeats the trial, abort ends it.
 TEST_F(Benchd, PausesResumesAndAborts) {
   start_devsim();
@@ -187,8 +230,9 @@ TEST_F(Benchd, PausesResumesAndAborts) {
 // request needs the token; the socket is the lab group's (0660).
 TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   const std::string token = "0123456789abcdef-token";
-  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
-                             "tcp: {address: 127.0.0.1, port: 0, token: " + token + "}\n"));
+  start_benchd(daemon_config(
+      source_dir + "/configs/bench.sim.yaml",
+      "tcp: {address: 127.0.0.1, port: 0, token: " + token + "}\nmax_request_bytes: 65536\n"));
   const std::optional<std::string> tcp = benchd_->read_line(10s);
   ASSERT_TRUE(tcp);
   ASSERT_THAT(*tcp, testing::StartsWith("tcp "));
@@ -242,6 +286,42 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   EXPECT_THAT(error({{"call", "pause"}}), HasSubstr("no campaign is running"));
   EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
   EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+}
+
+// The daemon opens no file for its caller: `bench submit` reads the files with the caller's own
+// rights and sends their texts, so a path alone (a secret only root can read, a FIFO) is refused
+// at once without a byte of it, and the API goes on answering. What the client cannot use is
+// refused by the client: a FIFO or a device at once, naming it; and a file that is no campaign
+// without a line of it in the message.
+TEST_F(Benchd, SubmitReadsNoFileForItsCaller) {
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
+  const fs::path secret = dir_ / "secret.yaml";
+  test_text::write_text(secret, "root:$6$salt$secrethash:20228:0:99999:7:::\n");
+  ASSERT_EQ(::chmod(secret.c_str(), 0600), 0);
+  const fs::path fifo = dir_ / "fifo.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+
+  for (const fs::path& file : {secret, fifo, fs::path("/dev/zero")}) {
+    const json r = call({{"call", "submit"}, {"file", file.string()}, {"files", json::object()}});
+    EXPECT_FALSE(r["ok"]) << r.dump();
+    EXPECT_EQ(r["error"], file.string() + ": was not sent with the campaign") << r.dump();
+  }
+  const auto submit = [&](const fs::path& file) {
+    const auto start = std::chrono::steady_clock::now();
+    const test_process::RunResult r =
+        test_process::run({BENCH_EXECUTABLE, "submit", "--socket", address_.socket, file.string()});
+    EXPECT_NE(r.exit_code, 0) << r.out;
+    EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << file;
+    EXPECT_THAT(r.err, HasSubstr(file.string() + ":"));
+    return r.err;
+  };
+  const std::string secret_error = submit(secret);
+  EXPECT_THAT(secret_error, testing::Not(HasSubstr("secrethash")));
+  EXPECT_THAT(secret_error, testing::Not(HasSubstr("root:")));
+  EXPECT_THAT(submit(fifo), HasSubstr("is a FIFO (named pipe), not a file"));
+  EXPECT_THAT(submit("/dev/zero"), HasSubstr("is a character device, not a file"));
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+  EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
 }
 
 // A TCP listener off loopback without a token: benchd does not start, and says why.

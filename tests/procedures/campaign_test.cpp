@@ -7,13 +7,18 @@
 #include <fstream>
 #include <numbers>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text_file.hpp"
+#include "tests/text.hpp"
 
 namespace {
 
@@ -572,6 +577,89 @@ steps:
 TEST_F(CampaignFiles, MissingNameIsRefused) {
   const fs::path p = write("c.yaml", "name: c\nsteps:\n  - kind: soak\n    duration_s: 5\n");
   EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":3:steps[0].name: missing key"));
+}
+
+// What `bench submit` sends is what the daemon loads: the texts alone, with the files gone.
+TEST_F(CampaignFiles, LoadsFromTheTextsItReadWithoutTheDisk) {
+  write("coefficients.yaml", "format: bench-coefficients\n");
+  write("inc.yaml", "name: inc\nsteps:\n  - kind: soak\n    name: settle\n    duration_s: 60\n");
+  const fs::path top = write("top.yaml",
+                             "name: top\ncoefficients: coefficients.yaml\nsteps:\n"
+                             "  - include: inc.yaml\n");
+  const procedures::SourceTexts texts = procedures::read_campaign_files(top);
+  EXPECT_EQ(texts.size(), 3U);
+  EXPECT_EQ(texts.at((dir_ / "inc.yaml").string()),
+            "name: inc\nsteps:\n  - kind: soak\n    name: settle\n    duration_s: 60\n");
+  EXPECT_EQ(load_campaign(top, sim_bench()).files, texts);
+  fs::remove_all(dir_);
+  const Campaign c = load_campaign(top, sim_bench(), texts);
+  ASSERT_EQ(c.steps.size(), 1U);
+  EXPECT_EQ(procedures::step_name(c.steps[0]), "settle");
+  EXPECT_EQ(c.files, texts);
+
+  procedures::SourceTexts missing = texts;
+  missing.erase((dir_ / "inc.yaml").string());
+  try {
+    load_campaign(top, sim_bench(), missing);
+    ADD_FAILURE() << "loaded without its include";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("no campaign file " + (dir_ / "inc.yaml").string() +
+                                    " among the files sent"));
+  }
+}
+
+TEST_F(CampaignFiles, AnIncludeThatIsNoFileOrTooLongIsRefused) {
+  const fs::path fifo = dir_ / "fifo.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THAT(error_of(write("a.yaml", "name: a\nsteps:\n  - include: fifo.yaml\n")),
+              HasSubstr(fifo.string() + ": is a FIFO"));
+  // Each file under its own limit, the first two together over the campaign's.
+  const std::string padding(devices::max_text_file_bytes - 100, '#');
+  std::string steps = "name: big\nsteps:\n";
+  for (const char* name : {"b1.yaml", "b2.yaml", "b3.yaml"}) {
+    write(name, padding + "\nname: part\nsteps:\n  - kind: soak\n    name: " + name +
+                    "\n    wait_stable: false\n");
+    steps += std::string("  - include: ") + name + "\n";
+  }
+  EXPECT_THAT(error_of(write("big.yaml", steps)),
+              HasSubstr("b2.yaml: takes the campaign's files over their limit of 2097152 bytes"));
+}
+
+// A file that is no campaign (a password file, a key) is refused without a line of it in the
+// message: the message names the place and what was expected. The same for a device profile.
+TEST_F(CampaignFiles, ErrorsQuoteNoLineOfAFileThatIsNoCampaign) {
+  const std::vector<std::pair<std::string, std::string>> secrets{
+      {"root:$6$salt$secrethash1:20228:0:99999:7:::\ndaemon:*:20228:0:99999:7:::\n", "secrethash1"},
+      {"root: $6$salt$secrethash2:20228:0:99999:7:::\n", "secrethash2"},
+      {"api_key: 9f8e7d6c5b4a39281706\n", "9f8e7d6c5b4a39281706"},
+      {"-----BEGIN OPENSSH PRIVATE KEY-----\nb3BlbnNzaC1rZXktdjEAAAAA\n",
+       "b3BlbnNzaC1rZXktdjEAAAAA"},
+      {"name: top\nsteps:\n  - kind: 'root:$6$salt$secrethash3'\n", "secrethash3"},
+  };
+  std::string bench = test_text::read_text(source_dir / "configs" / "bench.sim.yaml");
+  const auto at = bench.find("profile: turntable-3axis");
+  ASSERT_NE(at, std::string::npos);
+  fs::create_directory_symlink(source_dir / "configs" / "devices", dir_ / "devices");
+  for (std::size_t i = 0; i < secrets.size(); ++i) {
+    const auto& [text, secret] = secrets[i];
+    const fs::path file = write("secret" + std::to_string(i) + ".yaml", text);
+    ::chmod(file.c_str(), 0600);
+    const std::string campaign_error = error_of(file);
+    EXPECT_THAT(campaign_error, HasSubstr(file.string() + ":"));
+    EXPECT_THAT(campaign_error, testing::Not(HasSubstr(secret))) << campaign_error;
+    EXPECT_THAT(campaign_error, testing::Not(HasSubstr("root:"))) << campaign_error;
+
+    std::string with_profile = bench;
+    with_profile.replace(at, 24, "profile: " + file.string());
+    const fs::path bench_file = write("bench" + std::to_string(i) + ".yaml", with_profile);
+    try {
+      devices::config::load_bench_config(bench_file);
+      ADD_FAILURE() << "a profile of " << text;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(file.string() + ":"));
+      EXPECT_THAT(e.what(), testing::Not(HasSubstr(secret))) << e.what();
+    }
+  }
 }
 
 }  // namespace
