@@ -11,6 +11,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "tests/process.hpp"
@@ -205,6 +206,25 @@ TEST_F(BenchCli, RefusesAMissingFileNamingIt) {
   expect_one_line_refusal(r);
   EXPECT_THAT(r.err, HasSubstr(file.string()));
   EXPECT_THAT(r.err, HasSubstr("cannot open"));
+}
+
+// A config-like file is a regular file of at most 1 MiB: a FIFO (which would hold the command
+// until something writes to it), a device or an oversized file is refused at once, named.
+TEST_F(BenchCli, RunRefusesWhatIsNoRegularFileAtOnce) {
+  const fs::path fifo = path("bench.yaml");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  test_text::write_text(path("campaign.yaml"), "name: x\nsteps: []\n");
+  test_text::write_text(path("big.yaml"), std::string((1 << 20) + 1, '#'));
+  const auto refusal = [&](const fs::path& bench) {
+    const RunResult r =
+        run({"run", path("campaign.yaml").string(), "--bench", bench.string(), "--dry-run"});
+    expect_one_line_refusal(r);
+    EXPECT_THAT(r.err, HasSubstr(bench.string() + ": is "));
+    return r.err;
+  };
+  EXPECT_THAT(refusal(fifo), HasSubstr("a FIFO (named pipe), not a file"));
+  EXPECT_THAT(refusal("/dev/zero"), HasSubstr("a character device, not a file"));
+  EXPECT_THAT(refusal(path("big.yaml")), HasSubstr("over the limit of 1048576 bytes"));
 }
 
 TEST_F(BenchCli, RefusesABadRecordingNamingTheLine) {
