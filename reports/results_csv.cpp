@@ -4,8 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <optional>
 #include <string>
@@ -15,6 +13,7 @@
 #include <vector>
 
 #include "devices/input_error.hpp"
+#include "devices/text_file.hpp"
 
 namespace reports {
 namespace {
@@ -300,10 +299,9 @@ class Reader {
 }  // namespace
 
 CampaignReport read_results_csv(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
-  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (in.bad()) throw devices::InputError(file.string(), "", "read error");
+  // One row per alignment, about 150 bytes: 16 MiB is some 100,000 alignments, years of nights.
+  constexpr std::size_t max_results_bytes = std::size_t{16} << 20;
+  const std::string text = devices::read_text_file(file, max_results_bytes);
 
   CampaignReport report = Reader(file).read(text);
   report.campaign.name = file.stem().string();
