@@ -73,13 +73,15 @@ void YamlNode::allow_only(std::initializer_list<std::string_view> keys) const {
         known += (known.empty() ? "" : ", ") + std::string(k);
       const YamlNode at(kv.first, path_, file_, line());
       const std::string shown_key = at.shown(key);
-      // A key shown by name is the path's last part, as a known key would be.
-      const std::string path = shown_key.front() != '\'' ? path_
-                               : path_.empty()           ? key
-                                                         : path_ + "." + key;
-      YamlNode(kv.first, path, file_, line())
-          .fail((shown_key.front() != '\'' ? shown_key + ": " : std::string()) +
-                "unknown key (known: " + known + ")");
+      // A key shown by name is the path's last part, as a known key would be; another is
+      // named by its column only.
+      const bool by_name = shown_key.front() == '\'';
+      const std::string path = !by_name ? path_ : path_.empty() ? key : path_ + "." + key;
+      std::string reason = by_name ? std::string() : shown_key + ": ";
+      reason += "unknown key (known: ";
+      reason += known;
+      reason += ')';
+      YamlNode(kv.first, path, file_, line()).fail(reason);
     }
   }
 }
