@@ -324,6 +324,25 @@ TEST_F(Benchd, SubmitReadsNoFileForItsCaller) {
   EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
 }
 
+// A device profile path that names a file which is no profile (here a password file): benchd
+// does not start, and its message names the file without a line of it.
+TEST_F(Benchd, RefusesAProfileThatIsNoProfileWithoutItsContent) {
+  const fs::path secret = dir_ / "shadow";
+  test_text::write_text(secret, "root:$6$salt$secrethash:20228:0:99999:7:::\n");
+  ASSERT_EQ(::chmod(secret.c_str(), 0600), 0);
+  std::string bench = test_text::read_text(source_dir + "/configs/bench.sim.yaml");
+  const auto at = bench.find("profile: turntable-3axis");
+  ASSERT_NE(at, std::string::npos);
+  bench.replace(at, 24, "profile: " + secret.string());
+  test_text::write_text(dir_ / "bench.yaml", bench);
+  const test_process::RunResult r = test_process::run(
+      {BENCHD_EXECUTABLE, "--config", daemon_config((dir_ / "bench.yaml").string()).string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.err, HasSubstr(secret.string() + ":1:"));
+  EXPECT_THAT(r.err, testing::Not(HasSubstr("secrethash")));
+  EXPECT_THAT(r.err, testing::Not(HasSubstr("root:")));
+}
+
 // A TCP listener off loopback without a token: benchd does not start, and says why.
 TEST_F(Benchd, RefusesANetworkListenerWithoutAToken) {
   const test_process::RunResult r = test_process::run(
