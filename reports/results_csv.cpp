@@ -4,8 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <optional>
 #include <string>
@@ -16,6 +14,7 @@
 
 #include "devices/input_error.hpp"
 #include "devices/text.hpp"
+#include "devices/text_file.hpp"
 
 namespace reports {
 namespace {
@@ -314,10 +313,9 @@ class Reader {
 }  // namespace
 
 CampaignReport read_results_csv(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw devices::InputError(file.string(), "", "cannot be read");
-  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (in.bad()) throw devices::InputError(file.string(), "", "read error");
+  // One row per alignment, about 150 bytes: 16 MiB is some 100,000 alignments, years of nights.
+  constexpr std::size_t max_results_bytes = std::size_t{16} << 20;
+  const std::string text = devices::read_text_file(file, max_results_bytes);
   // Checked first, so that no message below can quote bytes that are not text.
   devices::check_text_file(text, file.string());
 
