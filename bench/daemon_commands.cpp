@@ -63,6 +63,10 @@ std::string fixed(const json& v, int decimals) {
 // The status as a few lines for people.
 std::string status_text(const json& s) {
   const std::string state = s.value("state", "idle");
+  if (state == "stopped") {
+    return "benchd: the campaign queue stopped: " + text(s["queue_stopped"]) +
+           "\n  no campaign runs and submissions are refused until benchd is restarted\n";
+  }
   if (state == "idle" || state == "starting" || state == "error") {
     return "benchd: " + state + (s.contains("message") ? ": " + text(s["message"]) : "") + "\n";
   }

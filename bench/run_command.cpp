@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -175,11 +176,20 @@ void run(const RunOptions& o) {
   std::signal(SIGTERM, SIG_DFL);
   const std::int64_t id = runner.campaign_id();
   if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
-  const reports::CampaignReport report = reports::build_report(
-      store, id,
-      reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg});
-  reports::write_report(report, out);
-  const procedures::CampaignRecord& c = report.campaign;
+  std::optional<reports::CampaignReport> report;
+  try {
+    report = reports::build_report(store, id,
+                                   reports::ReportSources{&runner.campaign(), out, &bench.imu,
+                                                          bench.imu.heading_accuracy_deg});
+    reports::write_report(*report, out);
+  } catch (const std::exception& e) {
+    // What stopped the run (a full disk, say) is the error to show; the report failing too is
+    // its consequence, said first.
+    if (!failure) throw;
+    std::cerr << "bench: no report: " << e.what() << '\n';
+    std::rethrow_exception(failure);
+  }
+  const procedures::CampaignRecord& c = report->campaign;
   if (o.json) {
     std::cout << nlohmann::json{{"campaign_id", id},
                                 {"state", procedures::to_string(c.state)},

@@ -1,11 +1,13 @@
 #include "procedures/runner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <set>
 #include <utility>
 
+#include "devices/can/imu_protocol.hpp"
 #include "devices/input_error.hpp"
 #include "devices/status.hpp"
 #include "procedures/trial.hpp"
@@ -30,12 +32,63 @@ constexpr auto pause_probe_period = std::chrono::milliseconds(200);
 // std::exception: nothing between the monitor and the runner may take it for a fault.
 struct PauseRequest {};
 
+// A running unit checks the free space at most this often (bench time): a cheap statvfs, but
+// waits call the monitor every 0.5 s.
+constexpr double space_check_period_s = 10.0;
+
+// A sample's bytes in a candump log, at most: per frame one line of 19 (the time stamp, ten
+// digits of seconds) + 1 + 16 (the interface, IFNAMSIZ) + 1 + 8 (an extended id) + 3 ("##" and
+// the FD flags) + 1 (the newline) = 49 bytes, plus two hex digits per data byte. FD framing (one
+// 32-byte frame): 113 bytes; classic (four 8-byte frames): 260. The simulator's FD logs measure
+// 97 bytes a sample.
+std::uint64_t sample_log_bytes(const devices::can::ImuFraming& framing) {
+  constexpr std::uint64_t line = 49;
+  const std::uint64_t frames = framing.fd ? 1 : devices::can::sample_bytes / 8;
+  return frames * line + 2 * devices::can::sample_bytes;
+}
+
+// The longest window one unit of a step records [s] (bench time).
+double recorded_s(const Step& step, const devices::config::BenchConfig& bench) {
+  if (const auto* a = std::get_if<AlignStep>(&step)) return a->align.duration_s;
+  if (const auto* s = std::get_if<SeriesStep>(&step)) return s->align.duration_s;
+  if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) return s->record_s;
+  if (const auto* t = std::get_if<TemperatureCalibrationStep>(&step)) {
+    // A record is the ramp from the last set point, the wait until stable, and the dwell.
+    const devices::ChamberLimits& l = bench.chamber_limits;
+    const double stable_s = std::chrono::duration<double>(l.stable_time).count();
+    double longest = 0.0;
+    double from = t->ambient_c;
+    for (const double to : t->profile_c) {
+      const double ramp_s =
+          l.max_ramp_c_per_min > 0.0 ? std::abs(to - from) / (l.max_ramp_c_per_min / 60.0) : 0.0;
+      longest = std::max(longest, ramp_s + stable_s + t->dwell_s);
+      from = to;
+    }
+    return longest;
+  }
+  return 0.0;  // a soak records nothing
+}
+
+// "12.3 MB".
+std::string megabytes(std::uint64_t bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f MB", static_cast<double>(bytes) / 1e6);
+  return text;
+}
+
 // A recording kept after its unit was interrupted: NAME.interrupted.log.
 fs::path interrupted_name(const fs::path& file) {
   return file.parent_path() / (file.stem().string() + ".interrupted.log");
 }
 
 }  // namespace
+
+std::uint64_t recording_bytes(const Step& step, const devices::config::BenchConfig& bench) {
+  const double seconds = recorded_s(step, bench);
+  if (!(seconds > 0.0)) return 0;
+  const double samples = std::ceil(seconds * bench.imu.rate_hz) + 1.0;
+  return static_cast<std::uint64_t>(samples) * sample_log_bytes(bench.imu.framing);
+}
 
 const char* to_string(RunState state) noexcept {
   switch (state) {
@@ -183,6 +236,10 @@ std::int64_t CampaignRunner::run() {
     if (stop_) throw Interrupted();
     check_abort();
     if (control_ != nullptr && control_->pause_requested()) throw PauseRequest{};
+    if (bench_.now_s() - space_checked_s_ >= space_check_period_s) {
+      space_checked_s_ = bench_.now_s();
+      check_space(step_, false);
+    }
     report_progress(false);
   });
   bench_.set_log([this](const MonitorRecord& record) {
@@ -190,17 +247,25 @@ std::int64_t CampaignRunner::run() {
     log_.back().step_index = step_;
     if (log_.size() >= log_batch) flush_log();
   });
-  // Every way out: the monitor log committed, the bench safe, an interrupted unit's recording
-  // marked; the campaign's end stored unless it stays resumable.
-  const auto stop_safely = [this] {
-    detach();
-    bench_.safe_stop();
-    mark_interrupted(step_);
-  };
+  // The campaign's end stored, unless it stays resumable. A store that cannot take it (full,
+  // read-only, corrupt) is the error then, with the cause it was ending on.
   const auto end = [this](CampaignState state, const std::string& message) {
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
-    store_.finish_campaign(id_, state, message, bench_.now_s() - bench_start_s_, wall_s);
+    try {
+      store_.finish_campaign(id_, state, message, bench_.now_s() - bench_start_s_, wall_s);
+    } catch (const StoreError& e) {
+      throw StoreError(std::string(e.what()) + ", so the campaign's end is not stored: " + message,
+                       e.code());
+    }
+  };
+  // An event on a way out: one the store cannot take is left out (the end says why).
+  const auto last_event = [this](const std::string& kind, const std::string& message) {
+    try {
+      event(kind, message);
+    } catch (const std::exception&) {
+      log_.clear();
+    }
   };
   try {
     const std::vector<StepRecord> stored = store_.steps(id_);
@@ -213,35 +278,76 @@ std::int64_t CampaignRunner::run() {
       event("step", "finished " + step_name(campaign_.steps[step_]));
     }
   } catch (const Aborted& e) {
-    stop_safely();
-    event("campaign", e.what());
-    end(CampaignState::aborted, e.what());
+    const std::string message = e.what() + stop_safely();
+    last_event("campaign", message);
+    end(CampaignState::aborted, message);
     throw;
   } catch (const Interrupted& e) {
-    stop_safely();
-    event("campaign", e.what());
+    last_event("campaign", e.what() + stop_safely());
     throw;
   } catch (const std::exception& e) {
-    stop_safely();
-    event("fault", e.what());
-    end(CampaignState::error, e.what());
+    const std::string message = e.what() + stop_safely();
+    last_event("fault", message);
+    end(CampaignState::error, message);
+    throw;
+  } catch (...) {
+    // Nothing else is thrown on purpose; whatever it is, the campaign still ends.
+    const std::string message = "an unknown error" + stop_safely();
+    last_event("fault", message);
+    end(CampaignState::error, message);
     throw;
   }
-  stop_safely();
+  const std::string failures = stop_safely();
+  if (!failures.empty()) {
+    const std::string message = "the campaign ran to its end, but" + failures;
+    last_event("fault", message);
+    end(CampaignState::error, message);
+    throw std::runtime_error(message);
+  }
   report_progress(true);
   event("campaign", "complete");
   end(CampaignState::complete, "");
   return id_;
 }
 
+std::string CampaignRunner::stop_safely() noexcept {
+  std::string failures;
+  const auto part = [&failures](const char* what, const auto& f) noexcept {
+    try {
+      f();
+    } catch (const std::exception& e) {
+      failures += std::string("; ") + what + ": " + e.what();
+    } catch (...) {
+      failures += std::string("; ") + what + ": an unknown error";
+    }
+  };
+  part("the monitor log could not be stored", [this] {
+    bench_.set_monitor({});
+    bench_.set_log({});
+    try {
+      flush_log();
+    } catch (...) {
+      log_.clear();  // not offered to the store again
+      throw;
+    }
+  });
+  bench_.safe_stop();
+  part("the interrupted recording could not be marked", [this] { mark_interrupted(step_); });
+  return failures;
+}
+
 void CampaignRunner::run_step_held(std::size_t index) {
   for (;;) {
     try {
+      check_space(index, true);
       bench_.start();
       run_step(index);
       return;
     } catch (const PauseRequest&) {
       hold_paused(index);
+    } catch (const DiskSpaceError& e) {
+      if (!policy_.enabled) throw;
+      suspend(index, e.what());
     } catch (const devices::DeviceError& e) {
       if (!policy_.enabled) throw;
       suspend(index, e.what());
@@ -321,7 +427,11 @@ void CampaignRunner::suspend(std::size_t index, const std::string& cause) {
         clear = false;
         last = "the IMU sends no samples";
       }
+      check_space(index, true);
     } catch (const devices::DeviceError& e) {
+      clear = false;
+      last = e.what();
+    } catch (const DiskSpaceError& e) {
       clear = false;
       last = e.what();
     }
@@ -349,21 +459,41 @@ void CampaignRunner::check_abort() const {
   if (control_ != nullptr && control_->abort_requested()) throw Aborted();
 }
 
+void CampaignRunner::check_space(std::size_t index, bool whole) {
+  if (index >= campaign_.steps.size()) return;
+  const std::uint64_t recording = recording_bytes(campaign_.steps[index], bench_.config());
+  if (recording == 0 && whole) return;  // nothing recorded: a soak fills no disk
+  std::error_code ec;
+  const fs::space_info space = fs::space(dir_, ec);  // statvfs: f_bavail x f_frsize
+  if (ec) return;                                    // not known: the writes themselves fail then
+  const std::uint64_t needed = reserve_bytes_ + (whole ? recording + recording / 2 : 0);
+  if (space.available >= needed) return;
+  throw DiskSpaceError("too little free space in " + dir_.string() + ": " +
+                       megabytes(space.available) + " available, " +
+                       (whole ? unit_name(index) + " needs " + megabytes(needed) +
+                                    " (its recording " + megabytes(recording) +
+                                    " and half again, and " + megabytes(reserve_bytes_) +
+                                    " for the store and the report)"
+                              : megabytes(reserve_bytes_) + " kept for the store and the report"));
+}
+
 void CampaignRunner::mark_interrupted(std::size_t index) {
   if (id_ == 0 || index >= campaign_.steps.size()) return;
   const std::size_t unit = store_.steps(id_).at(index).done_trials;
   // The unit's last attempt that has a recording not yet marked.
+  // A path that cannot be looked at (too long, a symlink loop) counts as absent: this runs on
+  // the ways out, where nothing may throw for it.
   fs::path last;
+  std::error_code ec;
   for (std::size_t attempt = 1;; ++attempt) {
     const fs::path file = recording_name(index, unit, attempt);
-    if (fs::exists(file)) {
+    if (fs::exists(file, ec)) {
       last = file;
-    } else if (!fs::exists(interrupted_name(file))) {
+    } else if (!fs::exists(interrupted_name(file), ec)) {
       break;
     }
   }
   if (last.empty()) return;
-  std::error_code ec;
   fs::rename(last, interrupted_name(last), ec);
   event("recording",
         last.filename().string() +
@@ -413,6 +543,7 @@ void CampaignRunner::run_series(std::size_t index, const SeriesStep& series) {
   const std::size_t n = series.positions.size() * series.repeats;
   for (std::size_t trial = 0; trial < n; ++trial) {
     if (done.count(trial) != 0) continue;
+    check_space(index, true);
     for (std::size_t attempt = 1;; ++attempt) {
       TrialRecord t =
           run_series_trial(bench_, series, trial, recording(index, trial), coefficients());
@@ -431,7 +562,10 @@ CalibrationRecords CampaignRunner::calibration_records(std::size_t index) {
   CalibrationRecords r;
   r.committed = store_.steps(id_).at(index).done_trials;
   r.done = store_.calibration_points(id_, index);
-  r.recording = [this, index](std::size_t record) { return recording(index, record); };
+  r.recording = [this, index](std::size_t record) {
+    check_space(index, true);
+    return recording(index, record);
+  };
   r.commit = [this, index](std::size_t record, const std::vector<CalibrationPoint>& points) {
     store_.add_calibration_points(id_, index, record, points);
     ++units_done_;
@@ -459,12 +593,6 @@ void CampaignRunner::event(const std::string& kind, const std::string& message) 
 void CampaignRunner::flush_log() {
   store_.add_monitor(id_, log_);
   log_.clear();
-}
-
-void CampaignRunner::detach() {
-  bench_.set_monitor({});
-  bench_.set_log({});
-  flush_log();
 }
 
 alignment::AccelCompensation CampaignRunner::coefficients() const {

@@ -62,6 +62,20 @@ class Aborted : public std::runtime_error {
   Aborted() : std::runtime_error("aborted by the operator") {}
 };
 
+/// The data folder has too little free space for what the campaign records next (the estimate
+/// of free_space_needed()): a cause to suspend, like a device fault, that clears when space
+/// returns.
+class DiskSpaceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The most one unit (trial, record) of a step writes to its recording [bytes]: the IMU's rate x
+/// the bytes a sample takes in a candump log x the recorded window; 0 for a step that records
+/// nothing. Before a unit starts the runner wants half again this, plus its reserve, free in
+/// the data folder (docs/running-campaigns.md "Free space").
+std::uint64_t recording_bytes(const Step& step, const devices::config::BenchConfig& bench);
+
 /// The operator's requests to a running campaign, from any thread (the daemon's control API).
 class RunControl {
  public:
@@ -118,6 +132,10 @@ class CampaignRunner {
   void set_control(RunControl* control) noexcept { control_ = control; }
   /// Rides through faults by this policy instead of ending in error.
   void set_suspend_policy(const SuspendPolicy& policy) { policy_ = policy; }
+  /// Free space kept in the data folder beyond every recording's needs, for the store, its
+  /// log and the report (default 64 MiB); a trial does not start, and a running one suspends,
+  /// with less.
+  void set_free_space_reserve(std::uint64_t bytes) noexcept { reserve_bytes_ = bytes; }
   /// Called with every event as it is stored (a daemon's log), on the runner's thread.
   void set_event_observer(
       std::function<void(const std::string& kind, const std::string& message)> observer) {
@@ -146,6 +164,13 @@ class CampaignRunner {
   // *.interrupted.log and an event says so.
   void mark_interrupted(std::size_t index);
   void check_abort() const;
+  // Throws DiskSpaceError when the data folder has less free space than the next unit of the
+  // step needs (whole: true) or than the reserve alone (a unit already recording).
+  void check_space(std::size_t index, bool whole);
+  // The parts of every way out (the log committed, the bench safe, an interrupted recording
+  // marked), each tried on its own: what fails is returned ("; ..."), never thrown, so that no
+  // failure keeps a campaign from its end.
+  std::string stop_safely() noexcept;
   void run_series(std::size_t index, const SeriesStep& series);
   void run_align(std::size_t index, const AlignStep& step);
   CalibrationRecords calibration_records(std::size_t index);
@@ -153,8 +178,6 @@ class CampaignRunner {
   // Commits the buffered monitor log (then each event follows the log before it).
   void event(const std::string& kind, const std::string& message);
   void flush_log();
-  // Stops the bench's calls into the runner, the log committed.
-  void detach();
   void report_progress(bool force);
   alignment::AccelCompensation coefficients() const;
   std::filesystem::path recording(std::size_t step, std::size_t unit) const;
@@ -172,6 +195,8 @@ class CampaignRunner {
   std::atomic<bool> stop_{false};
   RunControl* control_ = nullptr;
   SuspendPolicy policy_;
+  std::uint64_t reserve_bytes_ = std::uint64_t{64} << 20;
+  double space_checked_s_ = -1e300;  // bench time of the last check during a wait
   std::function<void(const std::string&, const std::string&)> observer_;
   RunState state_ = RunState::running;
   std::string suspension_;

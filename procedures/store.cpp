@@ -214,20 +214,58 @@ CREATE TABLE queue (
 // ---------------------------------------------------------------------------------------------
 // SQLite access
 
-// The statement's first line, to say which one failed without quoting a whole script.
-std::string brief(std::string_view sql) {
-  const auto first = sql.find_first_not_of(" \n");
-  if (first == std::string_view::npos) return {};
-  sql.remove_prefix(first);
-  return std::string(sql.substr(0, std::min(sql.find('\n'), std::size_t{60})));
+// What a statement does, named whole: its verb and the table or pragma it works on ("INSERT
+// INTO trials", "SELECT FROM campaigns", "PRAGMA quick_check", "COMMIT"). A message quotes
+// this instead of the SQL, which a cut would leave mid-statement.
+std::string statement_name(std::string_view sql) {
+  std::vector<std::string_view> words;
+  for (std::size_t i = 0; i < sql.size() && words.size() < 64;) {
+    const std::size_t start = sql.find_first_not_of(" \n\t(,;", i);
+    if (start == std::string_view::npos) break;
+    const std::size_t end = std::min(sql.find_first_of(" \n\t(),;=", start), sql.size());
+    words.push_back(sql.substr(start, end - start));
+    i = end;
+  }
+  if (words.empty()) return "an empty statement";
+  const auto upper = [](std::string_view w) {
+    std::string u(w);
+    for (char& c : u)
+      c = static_cast<char>(c >= 'a' && c <= 'z' ? c - 'a' + 'A' : c);
+    return u;
+  };
+  const std::string verb = upper(words[0]);
+  // The word after the first `keyword` (the table), if any.
+  const auto after = [&](std::string_view keyword) -> std::string {
+    for (std::size_t i = 1; i + 1 < words.size(); ++i) {
+      if (upper(words[i]) == keyword) return std::string(words[i + 1]);
+    }
+    return {};
+  };
+  std::string object;
+  if (verb == "SELECT" || verb == "DELETE") {
+    object = after("FROM");
+    if (!object.empty()) object = "FROM " + object;
+  } else if (verb == "INSERT") {
+    object = after("INTO");
+    if (!object.empty()) object = "INTO " + object;
+  } else if ((verb == "UPDATE" || verb == "PRAGMA") && words.size() > 1) {
+    object = words[1];
+  } else if (verb == "CREATE" && words.size() > 2) {
+    object = upper(words[1]) + " " + std::string(words[2]);
+  } else if (verb == "BEGIN" && words.size() > 1) {
+    object = upper(words[1]);
+  }
+  return object.empty() ? verb : verb + " " + object;
 }
 
 [[noreturn]] void fail_sqlite(sqlite3* db, const fs::path& file, std::string_view sql) {
+  const int code = sqlite3_errcode(db);
   // Opening any file succeeds; one that is not SQLite shows up on the first read.
-  if (sqlite3_errcode(db) == SQLITE_NOTADB) {
-    throw std::runtime_error(file.string() + ": not an SQLite database, so not a bench store");
+  if (code == SQLITE_NOTADB) {
+    throw StoreError(file.string() + ": not an SQLite database, so not a bench store", code);
   }
-  throw std::runtime_error(file.string() + ": " + sqlite3_errmsg(db) + " (" + brief(sql) + ")");
+  throw StoreError(file.string() + ": " + sqlite3_errmsg(db) + " (in " + statement_name(sql) + ")",
+                   code);
 }
 
 // For statements without parameters: transaction control, pragmas and migration scripts.
@@ -269,7 +307,7 @@ class Statement {
   // Runs a statement that returns no rows.
   void run() {
     if (next()) {
-      throw std::runtime_error(file_.string() + ": unexpected row from " + brief(sql()));
+      throw std::runtime_error(file_.string() + ": unexpected row from " + statement_name(sql()));
     }
   }
 
@@ -865,6 +903,49 @@ Store::Store(const fs::path& file) : file_(file) {
   } catch (...) {
     sqlite3_close_v2(db_);
     throw;
+  }
+}
+
+void Store::check() {
+  {
+    // quick_check reads every page (O(N), no index cross-checks): seconds for a store of years.
+    Statement check(db_, file_, "PRAGMA quick_check");
+    std::string first;
+    std::size_t problems = 0;
+    while (check.next()) {
+      if (problems++ == 0) first = check.text(0);
+    }
+    if (first != "ok") {
+      throw StoreError(file_.string() + ": the store is corrupt (PRAGMA quick_check: " + first +
+                           (problems > 1 ? "; and " + std::to_string(problems - 1) + " more" : "") +
+                           ")",
+                       SQLITE_CORRUPT);
+    }
+  }
+  // SQLite opens a file it may not write read-only without a word: say so before any write.
+  if (sqlite3_db_readonly(db_, "main") == 1) {
+    throw StoreError(file_.string() +
+                         ": the store is read-only (its file or folder cannot be "
+                         "written)",
+                     SQLITE_READONLY);
+  }
+  // A real write, rolled back: a schema change dirties the store's first page.
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  exec(db_, file_, "CREATE TABLE store_write_check (x INTEGER) STRICT");
+}
+
+bool StoreError::unwritable() const noexcept {
+  switch (code_ & 0xFF) {
+    case SQLITE_FULL:
+    case SQLITE_READONLY:
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+    case SQLITE_IOERR:
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM:
+      return true;
+    default:
+      return false;
   }
 }
 

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,21 @@ struct sqlite3;
 /// recordings are files beside it, referenced by path. Every write is one transaction, so a
 /// crash leaves the store as it was after the last completed write.
 namespace procedures {
+
+/// An SQLite error of the store, with its result code; the message names the file and the
+/// statement (its verb and table), never a cut of its SQL.
+class StoreError : public std::runtime_error {
+ public:
+  StoreError(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
+  /// The SQLite primary result code (SQLITE_FULL, SQLITE_READONLY, SQLITE_CORRUPT, ...).
+  int code() const noexcept { return code_; }
+  /// Whether the store cannot take writes until someone repairs it: full, read-only, corrupt,
+  /// not a database, or an I/O error (not a busy lock or a refused value).
+  bool unwritable() const noexcept;
+
+ private:
+  int code_;
+};
 
 /// State of a campaign in the store.
 enum class CampaignState { running, complete, error, aborted };
@@ -93,6 +109,11 @@ class Store {
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
+
+  /// Checks that the store is whole and takes writes, as benchd does before it starts:
+  /// PRAGMA quick_check, then a write rolled back.
+  /// \throws StoreError naming the file and what is wrong (read-only, corrupt, full).
+  void check();
 
   /// The schema version of this build (PRAGMA user_version after migration).
   static int schema_version() noexcept;

@@ -26,9 +26,13 @@ void serve(const std::filesystem::path& config_file) {
   const devices::config::BenchConfig bench = devices::config::load_bench_config(config.bench);
   std::filesystem::create_directories(config.data_dir);
   bench::daemon::start_logging(config.log);
-  // Opened once here, so that a store this build cannot use stops the daemon at once, and
-  // migrated before the threads open their own connections.
-  { procedures::Store store(config.data_dir / "bench.sqlite"); }
+  // Opened once here, so that a store this build cannot use, a read-only or a corrupt one stops
+  // the daemon at once (not every submission later), and migrated before the threads open
+  // their own connections.
+  {
+    procedures::Store store(config.data_dir / "bench.sqlite");
+    store.check();
+  }
 
   asio::io_context io;
   bench::daemon::CampaignWorker worker(config, bench);

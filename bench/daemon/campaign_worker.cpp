@@ -86,6 +86,11 @@ json CampaignWorker::status() const {
   return status_;
 }
 
+std::string CampaignWorker::stopped() const {
+  const std::lock_guard lock(mutex_);
+  return stopped_;
+}
+
 bool CampaignWorker::pause() {
   const std::lock_guard lock(mutex_);
   if (!control_) return false;
@@ -132,10 +137,12 @@ void CampaignWorker::run() {
       if (stopping_) return;
     }
   } catch (const std::exception& e) {
-    // The queue cannot be read: nothing more can run, but the API still answers.
+    // The queue cannot be read or written: nothing more can run, but the API still answers,
+    // says why in its status and refuses submissions that would never run.
     spdlog::critical("the campaign queue stopped: {}", e.what());
     const std::lock_guard lock(mutex_);
-    status_ = {{"state", "error"}, {"message", e.what()}};
+    stopped_ = e.what();
+    status_ = {{"state", "stopped"}, {"queue_stopped", stopped_}, {"message", stopped_}};
   }
 }
 
@@ -201,6 +208,9 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   spdlog::info("queue entry {}: campaign {} from {}", entry.id, entry.name, entry.file);
   std::string outcome = "complete";
   std::string message;
+  // A store that can no longer be written stops the queue once this entry is closed as far as
+  // it can be: every later campaign would fail the same way.
+  std::optional<procedures::StoreError> store_failure;
   try {
     runner.run();
   } catch (const procedures::Interrupted&) {
@@ -208,6 +218,10 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   } catch (const procedures::Aborted& e) {
     outcome = "aborted";
     message = e.what();
+  } catch (const procedures::StoreError& e) {
+    outcome = "error";
+    message = e.what();
+    if (e.unwritable()) store_failure = e;
   } catch (const std::exception& e) {
     outcome = "error";
     message = e.what();
@@ -238,6 +252,16 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   } catch (const std::exception& e) {
     spdlog::error("the report of campaign {} could not be written: {}", id, e.what());
     message += (message.empty() ? "" : "; ") + std::string("no report: ") + e.what();
+  }
+  if (store_failure) {
+    try {
+      store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
+    } catch (const std::exception& e) {
+      spdlog::error("queue entry {} could not be closed: {}", entry.id, e.what());
+    }
+    notify(id, entry.name, outcome, message, report_dir / "report.html");
+    set_log_ids(0, 0, 0);
+    throw *store_failure;
   }
   store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
   spdlog::info("campaign {} {}{}{}; report {}", id, outcome, message.empty() ? "" : ": ", message,

@@ -38,8 +38,12 @@ class CampaignWorker {
   /// Tells the thread that the queue has a new entry.
   void wake();
 
-  /// What is running now: {"state": "idle"} or the campaign's status (docs/daemon.md).
+  /// What is running now: {"state": "idle"} or the campaign's status (docs/daemon.md); a
+  /// stopped queue: {"state": "stopped", "queue_stopped": why}.
   nlohmann::json status() const;
+  /// Why the queue stopped (a store it cannot read or write), or empty while it runs: no new
+  /// campaign is taken then until benchd is restarted.
+  std::string stopped() const;
   /// The operator's requests to the running campaign. \return false when none runs (or, for
   /// resume, when it is not paused).
   bool pause();
@@ -64,6 +68,7 @@ class CampaignWorker {
   procedures::CampaignRunner* runner_ = nullptr;
   std::unique_ptr<procedures::RunControl> control_;
   nlohmann::json status_ = {{"state", "idle"}};
+  std::string stopped_;
   // The previous snapshot's frame count and bench time, for the IMU's frame rate.
   std::uint64_t last_frames_ = 0;
   double last_bench_s_ = 0.0;

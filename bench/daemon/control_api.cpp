@@ -168,6 +168,10 @@ json ControlApi::submit(const json& request) {
   }
   const fs::path path = file->get<std::string>();
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
+  if (const std::string why = worker_.stopped(); !why.empty()) {
+    throw Refused("the campaign queue stopped, so nothing submitted would run: " + why +
+                  "; restart benchd once its store can be written");
+  }
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night.
   const procedures::Campaign campaign = procedures::load_campaign(path, bench_);
   const std::string text = procedures::campaign_text(path);
