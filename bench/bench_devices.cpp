@@ -1,5 +1,7 @@
 #include "bench/bench_devices.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <stdexcept>
 #include <string>
 
@@ -12,6 +14,26 @@ namespace {
 // The IMU source's queue: ten seconds of samples, far more than a monitor interval of the
 // bench (0.5 s) plus a simulation slice brings.
 constexpr double queue_seconds = 10.0;
+
+// The Modbus drivers' response timeout is real time (libmodbus waits in select()), but on the
+// in-process simulation's virtual clock no bench time passes while a request waits: the
+// configured 200 ms measure only how long the host left the simulator's thread unscheduled, and
+// on a loaded machine that once exceeded the three tries of a read, so a busy host passed for a
+// turntable that stopped answering. In-process the timeout is at least this long: no host
+// stalls a runnable thread for 2 s three times in a row, while a simulator silenced on purpose
+// still times out (a suspender test waits 2 s a request instead of 0.2 s).
+constexpr std::chrono::milliseconds simulated_response_floor{2000};
+
+// The response timeouts of an in-process simulation's devices, raised to the floor.
+void floor_response_timeouts(devices::config::BenchConfig& c) {
+  for (devices::config::DeviceConfig* d :
+       {c.turntable ? &*c.turntable : nullptr, c.chamber ? &*c.chamber : nullptr,
+        c.power ? &c.power->device : nullptr}) {
+    if (d == nullptr) continue;
+    std::chrono::milliseconds& timeout = d->options.transport.response_timeout;
+    timeout = std::max(timeout, simulated_response_floor);
+  }
+}
 
 // "socketcan:IFACE" or "socketcand:HOST:PORT:BUS" (validated by the config loader).
 std::unique_ptr<devices::can::Transport> open_link(asio::io_context& io,
@@ -50,6 +72,7 @@ BenchDevices::BenchDevices(const devices::config::BenchConfig& config, double ti
     imu.seed = config.simulation->seed;
     simulation_ = std::make_unique<devices::sim::SimulatedBench>(config, imu, time_scale);
     c = simulation_->config();  // the simulators' real addresses
+    floor_response_timeouts(c);
     clock = &simulation_->clock();
     link = &simulation_->imu_link();
   } else {

@@ -465,4 +465,130 @@ TEST(CampaignRun, SuspendsOnADeviceFaultAndRepeatsTheTrial) {
   EXPECT_NE(std::find(states.begin(), states.end(), procedures::RunState::suspended), states.end());
 }
 
+// Every way out of a run still ends the campaign, even when the way out fails too: here the
+// recordings folder is a symlink to itself, so creating it fails ("Too many levels of symbolic
+// links") and so does every look at a recording in it while the interrupted one is marked.
+// (A failure that passes the campaign's validation, as a 300-character step name once did.)
+TEST(CampaignRun, EndsInErrorWhenItsWayOutFailsToo) {
+  TempDir dir;
+  fs::create_symlink("recordings", dir.path() / "recordings");
+  const fs::path campaign = source("tests/bench/campaigns/daemon-warm.yaml");
+  EXPECT_THROW(run_in_process(campaign, dir.path()), std::exception);
+  const procedures::Store store(dir.path() / "bench.sqlite");
+  ASSERT_EQ(store.campaigns().size(), 1U);
+  const procedures::CampaignRecord c = store.campaigns()[0];
+  EXPECT_EQ(c.state, CampaignState::error);
+  EXPECT_NE(c.message.find("symbolic links"), std::string::npos) << c.message;
+  const std::vector<procedures::EventRecord> events = store.events(c.id);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().kind, "fault");
+  EXPECT_TRUE(store.trials(c.id).empty());
+}
+
+// Free space is a suspender. The seam is the runner's own reserve (what it keeps free beyond
+// the recordings), set above what the data folder really has: the first trial does not start,
+// the campaign suspends with that cause, and once space "returns" (the reserve lowered, as a
+// technician's clean-up would) it goes on and completes with every trial once.
+TEST(CampaignRun, SuspendsWhileTheDataFolderIsShortOfSpaceAndResumesWhenItReturns) {
+  TempDir dir;
+  const fs::path file = source("tests/bench/campaigns/daemon-warm.yaml");
+  const devices::config::BenchConfig bench = sim_bench();
+  procedures::Store store(dir.path() / "bench.sqlite");
+  bench::BenchDevices devices(bench, 0.0);
+  std::string cause;
+  procedures::CampaignRunner* self = nullptr;
+  procedures::CampaignRunner runner(
+      devices.bench(), store, procedures::load_campaign(file, bench), read_text(file), dir.path(),
+      [&](const procedures::Progress& p) {
+        if (p.state == procedures::RunState::suspended && cause.empty()) {
+          cause = p.suspension;
+          self->set_free_space_reserve(0);
+        }
+      });
+  self = &runner;
+  runner.set_free_space_reserve(fs::space(dir.path()).available + (std::uint64_t{1} << 30));
+  procedures::SuspendPolicy policy;
+  policy.enabled = true;
+  policy.clear_s = 20.0;
+  policy.probe_s = 2.0;
+  runner.set_suspend_policy(policy);
+  const std::int64_t id = runner.run();
+
+  EXPECT_NE(cause.find("too little free space in " + dir.path().string()), std::string::npos)
+      << cause;
+  EXPECT_NE(cause.find("warm trial 1 of 3 needs"), std::string::npos) << cause;
+  EXPECT_EQ(store.campaign(id)->state, CampaignState::complete);
+  ASSERT_EQ(store.trials(id).size(), 3U);
+  for (const TrialRecord& t : store.trials(id))
+    EXPECT_EQ(t.outcome, Outcome::pass) << t.message;
+  std::vector<std::string> kinds;
+  for (const procedures::EventRecord& e : store.events(id)) {
+    if (e.kind == "suspend" || e.kind == "resume") kinds.push_back(e.kind);
+  }
+  EXPECT_EQ(kinds, (std::vector<std::string>{"suspend", "resume"}));
+}
+
+// Without suspenders (bench run) too little free space ends the campaign in error before the
+// trial starts, with the cause stored: never a recording cut short by a full disk.
+TEST(CampaignRun, EndsInErrorBeforeATrialWhenTheDataFolderIsShortOfSpace) {
+  TempDir dir;
+  const fs::path file = source("tests/bench/campaigns/daemon-warm.yaml");
+  const devices::config::BenchConfig bench = sim_bench();
+  procedures::Store store(dir.path() / "bench.sqlite");
+  bench::BenchDevices devices(bench, 0.0);
+  procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
+                                    read_text(file), dir.path());
+  runner.set_free_space_reserve(fs::space(dir.path()).available + (std::uint64_t{1} << 30));
+  EXPECT_THROW(runner.run(), procedures::DiskSpaceError);
+  const procedures::CampaignRecord c = *store.campaign(runner.campaign_id());
+  EXPECT_EQ(c.state, CampaignState::error);
+  EXPECT_NE(c.message.find("too little free space"), std::string::npos) << c.message;
+  EXPECT_FALSE(fs::exists(dir.path() / "recordings"));
+}
+
+// The estimate: a 60 s warm window at 200 Hz in FD framing is 12001 samples of at most 113
+// bytes (docs/running-campaigns.md "Free space"); the simulator's own log of it is smaller.
+TEST(CampaignRun, EstimatesARecordingFromTheRateTheFramingAndTheWindow) {
+  const devices::config::BenchConfig bench = sim_bench();
+  const procedures::Campaign c =
+      procedures::load_campaign(source("tests/bench/campaigns/daemon-warm.yaml"), bench);
+  EXPECT_EQ(procedures::recording_bytes(c.steps.at(0), bench), 12001U * 113U);
+  TempDir dir;
+  run_in_process(source("tests/bench/campaigns/daemon-warm.yaml"), dir.path());
+  const std::uintmax_t written = fs::file_size(dir.path() / "recordings" / "c1-warm-001-a1.log");
+  EXPECT_LE(written, procedures::recording_bytes(c.steps.at(0), bench));
+  EXPECT_GT(written, procedures::recording_bytes(c.steps.at(0), bench) / 2);
+}
+
+// On the in-process simulation's virtual clock a device never times out because the host is
+// busy. Here the turntable's simulator thread stalls 1 s (real time) on each of three requests
+// in a row, five times its configured 200 ms response timeout, while the bench clock stands
+// still: a host that leaves the thread unscheduled that long. The campaign completes, no fault.
+TEST(CampaignRun, ASimulatedDeviceNeverTimesOutBecauseTheHostIsBusy) {
+  TempDir dir;
+  const fs::path file = source("tests/bench/campaigns/daemon-warm.yaml");
+  const devices::config::BenchConfig bench = sim_bench();
+  ASSERT_EQ(bench.turntable->options.transport.response_timeout, 200ms);
+  procedures::Store store(dir.path() / "bench.sqlite");
+  bench::BenchDevices devices(bench, 0.0);
+  bool injected = false;
+  procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
+                                    read_text(file), dir.path(),
+                                    [&](const procedures::Progress& p) {
+                                      if (p.units_done == 1 && !injected) {
+                                        devices::sim::Fault stall;
+                                        stall.kind = devices::sim::FaultKind::late;
+                                        stall.delay = 1000ms;
+                                        stall.count = 3;  // every try of one read
+                                        devices.simulation()->server("turntable")->inject(stall);
+                                        injected = true;
+                                      }
+                                    });
+  const std::int64_t id = runner.run();
+  ASSERT_TRUE(injected);
+  EXPECT_EQ(devices.simulation()->server("turntable")->fault().kind, devices::sim::FaultKind::none);
+  EXPECT_EQ(store.campaign(id)->state, CampaignState::complete) << store.campaign(id)->message;
+  EXPECT_EQ(store.trials(id).size(), 3U);
+}
+
 }  // namespace
