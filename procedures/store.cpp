@@ -907,20 +907,25 @@ Store::Store(const fs::path& file) : file_(file) {
 }
 
 void Store::check() {
-  {
+  std::string problem;
+  std::size_t problems = 0;
+  try {
     // quick_check reads every page (O(N), no index cross-checks): seconds for a store of years.
     Statement check(db_, file_, "PRAGMA quick_check");
-    std::string first;
-    std::size_t problems = 0;
     while (check.next()) {
-      if (problems++ == 0) first = check.text(0);
+      if (problems++ == 0) problem = check.text(0);
     }
-    if (first != "ok") {
-      throw StoreError(file_.string() + ": the store is corrupt (PRAGMA quick_check: " + first +
-                           (problems > 1 ? "; and " + std::to_string(problems - 1) + " more" : "") +
-                           ")",
-                       SQLITE_CORRUPT);
-    }
+  } catch (const StoreError& e) {
+    // A page too broken to check fails the check itself.
+    if ((e.code() & 0xFF) != SQLITE_CORRUPT) throw;
+    problem = sqlite3_errstr(SQLITE_CORRUPT);
+    problems = 1;
+  }
+  if (problem != "ok") {
+    throw StoreError(file_.string() + ": the store is corrupt (PRAGMA quick_check: " + problem +
+                         (problems > 1 ? "; and " + std::to_string(problems - 1) + " more" : "") +
+                         ")",
+                     SQLITE_CORRUPT);
   }
   // SQLite opens a file it may not write read-only without a word: say so before any write.
   if (sqlite3_db_readonly(db_, "main") == 1) {

@@ -27,6 +27,7 @@
 
 #include "devices/input_error.hpp"
 #include "procedures/records.hpp"
+#include "tests/store_files.hpp"
 
 namespace {
 
@@ -412,6 +413,64 @@ TEST_F(StoreTest, RefusesAFileThatIsNotSqliteAndLeavesItAlone) {
   }
   std::ifstream in(file, std::ios::binary);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), text);
+}
+
+// A page gone bad: the store still opens (its schema page is whole), its check says it is
+// corrupt, and a read of the bad table fails with a message that names the file and the
+// statement whole (its verb and table), never a cut of the SQL.
+TEST_F(StoreTest, ChecksFindACorruptPageAndErrorsNameTheStatementWhole) {
+  {
+    Store store(file_);
+    for (int i = 0; i < 20; ++i)
+      create_campaign(store, "campaign " + std::to_string(i));
+  }
+  test_store::corrupt_table_page(file_, "campaigns");
+  Store store(file_);
+  try {
+    store.check();
+    ADD_FAILURE() << "the check passed a corrupt store";
+  } catch (const procedures::StoreError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string() + ": the store is corrupt"));
+    EXPECT_TRUE(e.unwritable());
+  }
+  try {
+    store.campaigns();
+    ADD_FAILURE() << "read a corrupt table";
+  } catch (const procedures::StoreError& e) {
+    EXPECT_THAT(e.what(), testing::EndsWith("(in SELECT FROM campaigns)"));
+    EXPECT_THAT(e.what(), HasSubstr("malformed"));
+    EXPECT_EQ(e.code(), SQLITE_CORRUPT);
+  }
+}
+
+// A store that cannot be written is found by the check, before any write is tried.
+TEST_F(StoreTest, ChecksFindAReadOnlyStore) {
+  {
+    Store store(file_);
+    create_campaign(store);
+  }
+  const test_store::ReadOnlyFile read_only(file_);
+  if (!read_only.ok()) GTEST_SKIP() << "this filesystem cannot make a file read-only for root";
+  try {
+    Store store(file_);
+    store.check();
+    ADD_FAILURE() << "the check passed a read-only store";
+  } catch (const procedures::StoreError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string()));
+    EXPECT_THAT(e.what(), HasSubstr("read-only"));
+    EXPECT_TRUE(e.unwritable());
+  }
+}
+
+// A whole, writable store passes its check, and the check leaves nothing behind.
+TEST_F(StoreTest, ChecksPassAGoodStoreAndChangeNothing) {
+  Store store(file_);
+  create_campaign(store);
+  store.check();
+  store.check();
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM sqlite_master WHERE name LIKE '%check%'"),
+            "0");
+  EXPECT_EQ(store.campaigns().size(), 1U);
 }
 
 TEST_F(StoreTest, RefusesTheDatabaseOfAnotherProgram) {
