@@ -19,18 +19,20 @@
 namespace test_store {
 
 /// Makes a file read-only for as long as it lives: mode 0444, and for root (whom no mode stops,
-/// as CI runs) the immutable attribute too. ok() is false where neither holds (a filesystem
-/// without the attribute), and the test should skip then.
+/// as CI runs) the immutable attribute too, which also fails writes through descriptors already
+/// open. ok() is false where neither holds (a filesystem without the attribute), and the test
+/// should skip then; immutable() says whether the attribute is set.
 class ReadOnlyFile {
  public:
   explicit ReadOnlyFile(std::filesystem::path file) : file_(std::move(file)) {
     std::filesystem::permissions(file_, std::filesystem::perms::owner_read |
                                             std::filesystem::perms::group_read |
                                             std::filesystem::perms::others_read);
-    ok_ = ::geteuid() != 0 || set_immutable(true);
+    immutable_ = ::geteuid() == 0 && set_immutable(true);
+    ok_ = ::geteuid() != 0 || immutable_;
   }
   ~ReadOnlyFile() {
-    if (::geteuid() == 0) set_immutable(false);
+    if (immutable_) set_immutable(false);
     std::error_code ec;
     std::filesystem::permissions(file_, std::filesystem::perms::owner_write,
                                  std::filesystem::perm_options::add, ec);
@@ -38,6 +40,7 @@ class ReadOnlyFile {
   ReadOnlyFile(const ReadOnlyFile&) = delete;
   ReadOnlyFile& operator=(const ReadOnlyFile&) = delete;
   bool ok() const { return ok_; }
+  bool immutable() const { return immutable_; }
 
  private:
   bool set_immutable(bool on) const {
@@ -55,6 +58,7 @@ class ReadOnlyFile {
 
   std::filesystem::path file_;
   bool ok_ = false;
+  bool immutable_ = false;
 };
 
 /// Overwrites the root page of `table` in a closed SQLite file with garbage, as a failing disk

@@ -8,8 +8,8 @@ add_dependencies(bench_cli_tests bench)
 
 # benchd as a process, against bench devsim as a process and against its in-process simulation.
 bench_test(benchd_tests
-  SOURCES daemon_test.cpp
-  LIBS bench::cli bench::procedures PkgConfig::MODBUS
+  SOURCES daemon_test.cpp daemon_store_test.cpp
+  LIBS bench::cli bench::procedures PkgConfig::MODBUS SQLite::SQLite3
   LABELS daemon
   DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
