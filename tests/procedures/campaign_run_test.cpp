@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <signal.h>
+#include <sys/mount.h>
 
 #include "alignment/units.hpp"
 #include "devices/can/candump_log.hpp"
@@ -544,6 +545,32 @@ TEST(CampaignRun, EndsInErrorBeforeATrialWhenTheDataFolderIsShortOfSpace) {
   EXPECT_EQ(c.state, CampaignState::error);
   EXPECT_NE(c.message.find("too little free space"), std::string::npos) << c.message;
   EXPECT_FALSE(fs::exists(dir.path() / "recordings"));
+}
+
+// `bench run` into a 20 MB data folder (a tmpfs of its own; skipped where mounts are not
+// permitted): the campaign ends in error before a recording is cut short, and the command says
+// why, as the store does.
+TEST(CampaignRun, BenchRunOnASmallDiskPrintsTheRealCause) {
+  TempDir dir;
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  if (::mount("tmpfs", out.c_str(), "tmpfs", 0, "size=20m") != 0) {
+    GTEST_SKIP() << "mounting a tmpfs is not permitted here";
+  }
+  const test_process::RunResult r =
+      test_process::run({BENCH_EXECUTABLE, "run", source("tests/bench/campaigns/daemon-warm.yaml"),
+                         "--bench", bench_config, "--out", out.string()});
+  std::string message;
+  {
+    const procedures::Store store(out / "bench.sqlite");
+    message = store.campaigns().at(0).message;
+    EXPECT_EQ(store.campaigns().at(0).state, CampaignState::error);
+  }
+  ::umount2(out.c_str(), MNT_DETACH);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("bench: too little free space in " + out.string()), std::string::npos)
+      << r.err;
+  EXPECT_NE(message.find("too little free space in " + out.string()), std::string::npos) << message;
 }
 
 // The estimate: a 60 s warm window at 200 Hz in FD framing is 12001 samples of at most 113
