@@ -299,7 +299,7 @@ std::int64_t CampaignRunner::run() {
   }
   const std::string failures = stop_safely();
   if (!failures.empty()) {
-    const std::string message = "the campaign ran to its end, but" + failures;
+    const std::string message = "the campaign ran to its end, but" + failures.substr(1);
     last_event("fault", message);
     end(CampaignState::error, message);
     throw std::runtime_error(message);
@@ -480,9 +480,8 @@ void CampaignRunner::check_space(std::size_t index, bool whole) {
 void CampaignRunner::mark_interrupted(std::size_t index) {
   if (id_ == 0 || index >= campaign_.steps.size()) return;
   const std::size_t unit = store_.steps(id_).at(index).done_trials;
-  // The unit's last attempt that has a recording not yet marked.
-  // A path that cannot be looked at (too long, a symlink loop) counts as absent: this runs on
-  // the ways out, where nothing may throw for it.
+  // The unit's last attempt that has a recording not yet marked. A path that cannot be looked
+  // at (too long, a symlink loop) counts as absent: this runs on the ways out.
   fs::path last;
   std::error_code ec;
   for (std::size_t attempt = 1;; ++attempt) {

@@ -143,8 +143,10 @@ class CampaignRunner {
   }
 
   /// Runs the campaign, or resumes its unfinished run; returns the campaign id. A fault ends
-  /// the campaign in state error (stored, with the event) and is rethrown; Interrupted leaves
-  /// it running, to be resumed.
+  /// the campaign in state error (stored, with the event) and is rethrown, whatever else fails
+  /// on the way out (added to the message); Interrupted leaves it running, to be resumed.
+  /// \throws StoreError when the store cannot take the campaign's end (its message has the
+  /// cause the campaign was ending on).
   std::int64_t run();
 
   /// The campaign as it runs: with the calibrations it needs put first.
