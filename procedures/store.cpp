@@ -922,6 +922,8 @@ void Store::check() {
     problems = 1;
   }
   if (problem != "ok") {
+    // Its rows may span lines ("*** in database main ***\nPage 5: ..."): the message is one.
+    std::replace(problem.begin(), problem.end(), '\n', ' ');
     throw StoreError(file_.string() + ": the store is corrupt (PRAGMA quick_check: " + problem +
                          (problems > 1 ? "; and " + std::to_string(problems - 1) + " more" : "") +
                          ")",
@@ -929,9 +931,7 @@ void Store::check() {
   }
   // SQLite opens a file it may not write read-only without a word: say so before any write.
   if (sqlite3_db_readonly(db_, "main") == 1) {
-    throw StoreError(file_.string() +
-                         ": the store is read-only (its file or folder cannot be "
-                         "written)",
+    throw StoreError(file_.string() + ": the store is read-only (it cannot be written)",
                      SQLITE_READONLY);
   }
   // A real write, rolled back: a schema change dirties the store's first page.
