@@ -255,7 +255,10 @@ std::int64_t CampaignRunner::run() {
     try {
       store_.finish_campaign(id_, state, message, bench_.now_s() - bench_start_s_, wall_s);
     } catch (const StoreError& e) {
-      throw StoreError(std::string(e.what()) + ", so the campaign's end is not stored: " + message,
+      const std::string what = e.what();
+      throw StoreError(message.starts_with(what)
+                           ? message + ", so the campaign's end is not stored"
+                           : what + ", so the campaign's end is not stored: " + message,
                        e.code());
     }
   };
@@ -278,26 +281,26 @@ std::int64_t CampaignRunner::run() {
       event("step", "finished " + step_name(campaign_.steps[step_]));
     }
   } catch (const Aborted& e) {
-    const std::string message = e.what() + stop_safely();
+    const std::string message = e.what() + stop_safely(e.what());
     last_event("campaign", message);
     end(CampaignState::aborted, message);
     throw;
   } catch (const Interrupted& e) {
-    last_event("campaign", e.what() + stop_safely());
+    last_event("campaign", e.what() + stop_safely(e.what()));
     throw;
   } catch (const std::exception& e) {
-    const std::string message = e.what() + stop_safely();
+    const std::string message = e.what() + stop_safely(e.what());
     last_event("fault", message);
     end(CampaignState::error, message);
     throw;
   } catch (...) {
     // Nothing else is thrown on purpose; whatever it is, the campaign still ends.
-    const std::string message = "an unknown error" + stop_safely();
+    const std::string message = "an unknown error" + stop_safely("");
     last_event("fault", message);
     end(CampaignState::error, message);
     throw;
   }
-  const std::string failures = stop_safely();
+  const std::string failures = stop_safely("");
   if (!failures.empty()) {
     const std::string message = "the campaign ran to its end, but" + failures.substr(1);
     last_event("fault", message);
@@ -310,13 +313,14 @@ std::int64_t CampaignRunner::run() {
   return id_;
 }
 
-std::string CampaignRunner::stop_safely() noexcept {
+std::string CampaignRunner::stop_safely(const std::string& cause) noexcept {
   std::string failures;
-  const auto part = [&failures](const char* what, const auto& f) noexcept {
+  const auto part = [&](const char* what, const auto& f) noexcept {
     try {
       f();
     } catch (const std::exception& e) {
-      failures += std::string("; ") + what + ": " + e.what();
+      // The cause failing again (a store that takes no writes) says nothing new.
+      if (e.what() != cause) failures += std::string("; ") + what + ": " + e.what();
     } catch (...) {
       failures += std::string("; ") + what + ": an unknown error";
     }

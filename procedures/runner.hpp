@@ -171,8 +171,8 @@ class CampaignRunner {
   void check_space(std::size_t index, bool whole);
   // The parts of every way out (the log committed, the bench safe, an interrupted recording
   // marked), each tried on its own: what fails is returned ("; ..."), never thrown, so that no
-  // failure keeps a campaign from its end.
-  std::string stop_safely() noexcept;
+  // failure keeps a campaign from its end. A failure that is `cause` again is left out.
+  std::string stop_safely(const std::string& cause) noexcept;
   void run_series(std::size_t index, const SeriesStep& series);
   void run_align(std::size_t index, const AlignStep& step);
   CalibrationRecords calibration_records(std::size_t index);
