@@ -470,15 +470,15 @@ void CampaignRunner::check_space(std::size_t index, bool whole) {
   std::error_code ec;
   const fs::space_info space = fs::space(dir_, ec);  // statvfs: f_bavail x f_frsize
   if (ec) return;                                    // not known: the writes themselves fail then
-  const std::uint64_t needed = reserve_bytes_ + (whole ? recording + recording / 2 : 0);
+  const std::uint64_t needed = policy_.min_free_bytes + (whole ? recording + recording / 2 : 0);
   if (space.available >= needed) return;
-  throw DiskSpaceError("too little free space in " + dir_.string() + ": " +
-                       megabytes(space.available) + " available, " +
-                       (whole ? unit_name(index) + " needs " + megabytes(needed) +
-                                    " (its recording " + megabytes(recording) +
-                                    " and half again, and " + megabytes(reserve_bytes_) +
-                                    " for the store and the report)"
-                              : megabytes(reserve_bytes_) + " kept for the store and the report"));
+  throw DiskSpaceError(
+      "too little free space in " + dir_.string() + ": " + megabytes(space.available) +
+      " available, " +
+      (whole ? unit_name(index) + " needs " + megabytes(needed) + " (its recording " +
+                   megabytes(recording) + " and half again, and " +
+                   megabytes(policy_.min_free_bytes) + " for the store and the report)"
+             : megabytes(policy_.min_free_bytes) + " kept for the store and the report"));
 }
 
 void CampaignRunner::mark_interrupted(std::size_t index) {

@@ -73,7 +73,8 @@ class DiskSpaceError : public std::runtime_error {
 /// The most one unit (trial, record) of a step writes to its recording [bytes]: the IMU's rate x
 /// the bytes a sample takes in a candump log x the recorded window; 0 for a step that records
 /// nothing. Before a unit starts the runner wants half again this, plus its reserve, free in
-/// the data folder (docs/running-campaigns.md "Free space").
+/// the data folder (docs/running-campaigns.md "Free space"), the reserve being
+/// SuspendPolicy::min_free_bytes.
 std::uint64_t recording_bytes(const Step& step, const devices::config::BenchConfig& bench);
 
 /// The operator's requests to a running campaign, from any thread (the daemon's control API).
@@ -110,6 +111,10 @@ struct SuspendPolicy {
   /// campaign in error, whatever else the night brings.
   std::size_t max_retries = 3;
   double max_suspended_s = 4.0 * 3600.0;  ///< one suspension longer than this: error
+  /// Free space kept in the data folder beyond every recording's needs, for the store, its log
+  /// and the report: a unit does not start, and a running one is interrupted, with less
+  /// (suspended, or the campaign ends in error when disabled).
+  std::uint64_t min_free_bytes = std::uint64_t{64} << 20;
 };
 
 /// Runs a campaign on a bench, committing every trial, calibration record and step to the
@@ -132,10 +137,6 @@ class CampaignRunner {
   void set_control(RunControl* control) noexcept { control_ = control; }
   /// Rides through faults by this policy instead of ending in error.
   void set_suspend_policy(const SuspendPolicy& policy) { policy_ = policy; }
-  /// Free space kept in the data folder beyond every recording's needs, for the store, its
-  /// log and the report (default 64 MiB); a trial does not start, and a running one suspends,
-  /// with less.
-  void set_free_space_reserve(std::uint64_t bytes) noexcept { reserve_bytes_ = bytes; }
   /// Called with every event as it is stored (a daemon's log), on the runner's thread.
   void set_event_observer(
       std::function<void(const std::string& kind, const std::string& message)> observer) {
@@ -197,7 +198,6 @@ class CampaignRunner {
   std::atomic<bool> stop_{false};
   RunControl* control_ = nullptr;
   SuspendPolicy policy_;
-  std::uint64_t reserve_bytes_ = std::uint64_t{64} << 20;
   double space_checked_s_ = -1e300;  // bench time of the last check during a wait
   std::function<void(const std::string&, const std::string&)> observer_;
   RunState state_ = RunState::running;

@@ -73,7 +73,7 @@ DaemonConfig load_daemon_config(const fs::path& file) {
   if (root.has("time_scale")) c.time_scale = root["time_scale"].as_double(0.0, 1e5);
   c.suspend.enabled = true;
   if (const auto s = root.optional("suspend")) {
-    s->allow_only({"clear_s", "probe_s", "max_retries", "max_suspended_h"});
+    s->allow_only({"clear_s", "probe_s", "max_retries", "max_suspended_h", "min_free_mb"});
     if (s->has("clear_s")) c.suspend.clear_s = (*s)["clear_s"].as_double(0.0, 86400.0);
     if (s->has("probe_s")) c.suspend.probe_s = (*s)["probe_s"].as_double(0.1, 3600.0);
     if (s->has("max_retries")) {
@@ -81,6 +81,10 @@ DaemonConfig load_daemon_config(const fs::path& file) {
     }
     if (s->has("max_suspended_h")) {
       c.suspend.max_suspended_s = 3600.0 * (*s)["max_suspended_h"].as_double(0.01, 168.0);
+    }
+    if (s->has("min_free_mb")) {
+      c.suspend.min_free_bytes = static_cast<std::uint64_t>((*s)["min_free_mb"].as_int(0, 1 << 20))
+                                 << 20;
     }
   }
   if (root.has("notify")) c.notify = root["notify"].as_string();

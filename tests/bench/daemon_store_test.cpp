@@ -88,15 +88,18 @@ TEST_F(BenchdStore, RefusesToStartOnAReadOnlyStore) {
 // cause before a recording is cut short; once the file is gone the campaign resumes by itself
 // and ends with every trial once.
 TEST_F(BenchdStore, SuspendsOnAFullDataFolderAndResumesWhenSpaceReturns) {
-  // 100 MB: the 64 MiB reserve and a trial's 1.4 MB recording fit with room to spare.
-  if (!mount_data(100)) GTEST_SKIP() << "mounting a tmpfs is not permitted here";
+  // 40 MB: a 16 MiB reserve (suspend.min_free_mb) and a trial's 1.4 MB recording fit with room
+  // to spare.
+  if (!mount_data(40)) GTEST_SKIP() << "mounting a tmpfs is not permitted here";
   start_devsim();
-  start_benchd(devsim_daemon_config());
+  start_benchd(daemon_config(devsim_bench().string(),
+                             "time_scale: " + std::to_string(time_scale_) +
+                                 "\nsuspend: {clear_s: 20, probe_s: 2, min_free_mb: 16}\n"));
   const json submitted = call({{"call", "submit"}, {"file", campaign}});
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
-  // Leave 10 MB: less than the reserve.
-  const std::uintmax_t fill = fs::space(data()).available - 10'000'000;
+  // Leave 8 MB: less than the reserve.
+  const std::uintmax_t fill = fs::space(data()).available - 8'000'000;
   {
     std::ofstream filler(data() / "filler", std::ios::binary);
     const std::string block(1 << 20, '\0');

@@ -486,16 +486,21 @@ TEST(CampaignRun, EndsInErrorWhenItsWayOutFailsToo) {
   EXPECT_TRUE(store.trials(c.id).empty());
 }
 
-// Free space is a suspender. The seam is the runner's own reserve (what it keeps free beyond
-// the recordings), set above what the data folder really has: the first trial does not start,
-// the campaign suspends with that cause, and once space "returns" (the reserve lowered, as a
-// technician's clean-up would) it goes on and completes with every trial once.
+// Free space is a suspender. The seam is the suspenders' own reserve (min_free_bytes: what is
+// kept free beyond the recordings), set above what the data folder really has: the first trial does
+// not start, the campaign suspends with that cause, and once space "returns" (the reserve lowered,
+// as a technician's clean-up would) it goes on and completes with every trial once.
 TEST(CampaignRun, SuspendsWhileTheDataFolderIsShortOfSpaceAndResumesWhenItReturns) {
   TempDir dir;
   const fs::path file = source("tests/bench/campaigns/daemon-warm.yaml");
   const devices::config::BenchConfig bench = sim_bench();
   procedures::Store store(dir.path() / "bench.sqlite");
   bench::BenchDevices devices(bench, 0.0);
+  procedures::SuspendPolicy policy;
+  policy.enabled = true;
+  policy.clear_s = 20.0;
+  policy.probe_s = 2.0;
+  policy.min_free_bytes = fs::space(dir.path()).available + (std::uint64_t{1} << 30);
   std::string cause;
   procedures::CampaignRunner* self = nullptr;
   procedures::CampaignRunner runner(
@@ -503,15 +508,11 @@ TEST(CampaignRun, SuspendsWhileTheDataFolderIsShortOfSpaceAndResumesWhenItReturn
       [&](const procedures::Progress& p) {
         if (p.state == procedures::RunState::suspended && cause.empty()) {
           cause = p.suspension;
-          self->set_free_space_reserve(0);
+          policy.min_free_bytes = 0;
+          self->set_suspend_policy(policy);
         }
       });
   self = &runner;
-  runner.set_free_space_reserve(fs::space(dir.path()).available + (std::uint64_t{1} << 30));
-  procedures::SuspendPolicy policy;
-  policy.enabled = true;
-  policy.clear_s = 20.0;
-  policy.probe_s = 2.0;
   runner.set_suspend_policy(policy);
   const std::int64_t id = runner.run();
 
@@ -539,7 +540,9 @@ TEST(CampaignRun, EndsInErrorBeforeATrialWhenTheDataFolderIsShortOfSpace) {
   bench::BenchDevices devices(bench, 0.0);
   procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
                                     read_text(file), dir.path());
-  runner.set_free_space_reserve(fs::space(dir.path()).available + (std::uint64_t{1} << 30));
+  procedures::SuspendPolicy policy;  // disabled, as bench run has it
+  policy.min_free_bytes = fs::space(dir.path()).available + (std::uint64_t{1} << 30);
+  runner.set_suspend_policy(policy);
   EXPECT_THROW(runner.run(), procedures::DiskSpaceError);
   const procedures::CampaignRecord c = *store.campaign(runner.campaign_id());
   EXPECT_EQ(c.state, CampaignState::error);
