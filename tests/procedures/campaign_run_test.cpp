@@ -576,6 +576,25 @@ TEST(CampaignRun, BenchRunOnASmallDiskPrintsTheRealCause) {
   EXPECT_NE(message.find("too little free space in " + out.string()), std::string::npos) << message;
 }
 
+// A run that fails and then cannot write its report either: `bench run` says the report could
+// not be written, then prints the cause that ended the run (the last line, as the store has it),
+// not only the report's error.
+TEST(CampaignRun, BenchRunPrintsTheRealCauseWhenTheReportFailsToo) {
+  TempDir dir;
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out / "report.json");  // a folder where the report's file goes
+  fs::create_symlink("recordings", out / "recordings");
+  const test_process::RunResult r =
+      test_process::run({BENCH_EXECUTABLE, "run", source("tests/bench/campaigns/daemon-warm.yaml"),
+                         "--bench", bench_config, "--out", out.string()});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("bench: no report: "), std::string::npos) << r.err;
+  const std::string last = r.err.substr(r.err.rfind('\n', r.err.size() - 2) + 1);
+  EXPECT_NE(last.find("symbolic links"), std::string::npos) << r.err;
+  const procedures::Store store(out / "bench.sqlite");
+  EXPECT_EQ(store.campaigns().at(0).state, CampaignState::error);
+}
+
 // The estimate: a 60 s warm window at 200 Hz in FD framing is 12001 samples of at most 113
 // bytes (docs/running-campaigns.md "Free space"); the simulator's own log of it is smaller.
 TEST(CampaignRun, EstimatesARecordingFromTheRateTheFramingAndTheWindow) {
