@@ -62,6 +62,21 @@ class Aborted : public std::runtime_error {
   Aborted() : std::runtime_error("aborted by the operator") {}
 };
 
+/// The data folder has too little free space for what the campaign records next (the estimate
+/// of free_space_needed()): a cause to suspend, like a device fault, that clears when space
+/// returns.
+class DiskSpaceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The most one unit (trial, record) of a step writes to its recording [bytes]: the IMU's rate x
+/// the bytes a sample takes in a candump log x the recorded window; 0 for a step that records
+/// nothing. Before a unit starts the runner wants half again this, plus its reserve, free in
+/// the data folder (docs/running-campaigns.md "Free space"), the reserve being
+/// SuspendPolicy::min_free_bytes.
+std::uint64_t recording_bytes(const Step& step, const devices::config::BenchConfig& bench);
+
 /// The operator's requests to a running campaign, from any thread (the daemon's control API).
 class RunControl {
  public:
@@ -96,6 +111,10 @@ struct SuspendPolicy {
   /// campaign in error, whatever else the night brings.
   std::size_t max_retries = 3;
   double max_suspended_s = 4.0 * 3600.0;  ///< one suspension longer than this: error
+  /// Free space kept in the data folder beyond every recording's needs, for the store, its log
+  /// and the report: a unit does not start, and a running one is interrupted, with less
+  /// (suspended, or the campaign ends in error when disabled).
+  std::uint64_t min_free_bytes = std::uint64_t{64} << 20;
 };
 
 /// Runs a campaign on a bench, committing every trial, calibration record and step to the
@@ -126,8 +145,10 @@ class CampaignRunner {
   }
 
   /// Runs the campaign, or resumes its unfinished run; returns the campaign id. A fault ends
-  /// the campaign in state error (stored, with the event) and is rethrown; Interrupted leaves
-  /// it running, to be resumed.
+  /// the campaign in state error (stored, with the event) and is rethrown, whatever else fails
+  /// on the way out (added to the message); Interrupted leaves it running, to be resumed.
+  /// \throws StoreError when the store cannot take the campaign's end (its message has the
+  /// cause the campaign was ending on).
   std::int64_t run();
 
   /// The campaign as it runs: with the calibrations it needs put first.
@@ -147,6 +168,13 @@ class CampaignRunner {
   // *.interrupted.log and an event says so.
   void mark_interrupted(std::size_t index);
   void check_abort() const;
+  // Throws DiskSpaceError when the data folder has less free space than the next unit of the
+  // step needs (whole: true) or than the reserve alone (a unit already recording).
+  void check_space(std::size_t index, bool whole);
+  // The parts of every way out (the log committed, the bench safe, an interrupted recording
+  // marked), each tried on its own: what fails is returned ("; ..."), never thrown, so that no
+  // failure keeps a campaign from its end. A failure that is `cause` again is left out.
+  std::string stop_safely(const std::string& cause) noexcept;
   void run_series(std::size_t index, const SeriesStep& series);
   void run_align(std::size_t index, const AlignStep& step);
   CalibrationRecords calibration_records(std::size_t index);
@@ -154,8 +182,6 @@ class CampaignRunner {
   // Commits the buffered monitor log (then each event follows the log before it).
   void event(const std::string& kind, const std::string& message);
   void flush_log();
-  // Stops the bench's calls into the runner, the log committed.
-  void detach();
   void report_progress(bool force);
   alignment::AccelCompensation coefficients() const;
   std::filesystem::path recording(std::size_t step, std::size_t unit) const;
@@ -173,6 +199,7 @@ class CampaignRunner {
   std::atomic<bool> stop_{false};
   RunControl* control_ = nullptr;
   SuspendPolicy policy_;
+  double space_checked_s_ = -1e300;  // bench time of the last check during a wait
   std::function<void(const std::string&, const std::string&)> observer_;
   RunState state_ = RunState::running;
   std::string suspension_;

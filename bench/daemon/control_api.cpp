@@ -187,6 +187,10 @@ json ControlApi::submit(const json& request) {
   }
   const fs::path path = name;
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
+  if (const std::string why = worker_.stopped(); !why.empty()) {
+    throw Refused("the campaign queue stopped, so nothing submitted would run: " + why +
+                  "; restart benchd once its store can be written");
+  }
   // The caller sends the texts it read itself: the daemon never opens a file for a caller, who
   // might not be allowed to read it (docs/daemon.md, "Submitting").
   const auto files = request.find("files");
