@@ -16,6 +16,7 @@
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 #include "devices/limits.hpp"
+#include "procedures/plan.hpp"
 
 // The file format is docs/campaigns.md; every fault names the file, line and key through
 // YamlNode::fail().
@@ -196,7 +197,12 @@ std::vector<Position> positions_of(const YamlNode& step, const BenchConfig& benc
   if (given[0]) return {position_of(given[0], step, bench)};
   std::vector<Position> out;
   if (given[1]) {
-    for (const YamlNode& item : given[1]->items())
+    const std::vector<YamlNode> items = given[1]->items();
+    if (items.size() > max_series_positions) {
+      given[1]->fail(std::to_string(items.size()) + " positions; a series has at most " +
+                     std::to_string(max_series_positions));
+    }
+    for (const YamlNode& item : items)
       out.push_back(position_of(item, step, bench));
     if (out.empty()) given[1]->fail("needs at least one position");
     return out;
@@ -206,8 +212,10 @@ std::vector<Position> positions_of(const YamlNode& step, const BenchConfig& benc
   circle.allow_only({"step_deg"});
   const YamlNode step_deg = circle["step_deg"];
   const double step_size = step_deg.as_double();
-  if (!(step_size > 0.0 && step_size <= 180.0)) {
-    step_deg.fail(fmt(step_size) + " deg is outside (0, 180] deg");
+  // Checked before the circle is expanded: 1e-9 deg would be 3.6e11 positions.
+  if (!(step_size >= min_full_circle_step_deg && step_size <= 180.0)) {
+    step_deg.fail(fmt(step_size) + " deg is outside [" + fmt(min_full_circle_step_deg) +
+                  ", 180] deg");
   }
   const double count_exact = 360.0 / step_size;
   const auto n = static_cast<std::size_t>(std::lround(count_exact));
@@ -406,7 +414,11 @@ class Reader {
     c.file = file;
     header(root, dir_of(file), c);
     Names names;
+    // A calibration file read from here is a campaign of its own, with its own count.
+    const std::size_t outer_units = units_;
+    units_ = 0;
     expand(root, dir_of(file), c.steps, names);
+    units_ = outer_units;
     chain_.pop_back();
     return c;
   }
@@ -493,6 +505,13 @@ class Reader {
         continue;
       }
       Step step = step_of(item, bench_);
+      // Each step is bounded (repeats, positions), so the count cannot overflow.
+      units_ += units_of(step);
+      if (units_ > max_campaign_units) {
+        item.fail("the campaign would have " + std::to_string(units_) +
+                  " trials and calibration records with this step; at most " +
+                  std::to_string(max_campaign_units) + " in one campaign");
+      }
       const YamlNode name = item["name"];
       const auto [first, fresh] =
           names.try_emplace(step_name(step), name.file() + ":" + std::to_string(name.line()));
@@ -506,6 +525,7 @@ class Reader {
 
   const BenchConfig& bench_;
   std::vector<fs::path> chain_;  ///< the files being read, outermost first
+  std::size_t units_ = 0;        ///< trials and records of the campaign being read so far
 };
 
 }  // namespace

@@ -129,10 +129,21 @@ struct Campaign {
   std::optional<std::filesystem::path> slope_calibration;
 };
 
+/// The bounds of one campaign (docs/campaigns.md), checked while it is read, before anything is
+/// expanded: a campaign of more trials than a bench runs in a year is a slip (a step of 1e-9 deg,
+/// a missing decimal point), and expanding it would take the memory and the time of the caller.
+/// Trials and calibration records of one campaign file, includes expanded.
+inline constexpr std::size_t max_campaign_units = 10000;
+/// Positions of one series (`positions` or `full_circle`).
+inline constexpr std::size_t max_series_positions = 1000;
+/// The smallest `full_circle.step_deg`: 360 headings, finer than any heading error the paper
+/// resolves over the circle.
+inline constexpr double min_full_circle_step_deg = 1.0;
+
 /// Loads and validates a campaign for a bench: every key known, of its type and unit, and
 /// every set point, angle and duration inside the bench's limits (chamber set point range,
-/// turntable axis ranges), step names unique. \throws devices::InputError naming the file,
-/// line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
+/// turntable axis ranges), step names unique, the bounds above kept. \throws devices::InputError
+/// naming the file, line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench);
 

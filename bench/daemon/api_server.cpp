@@ -1,12 +1,13 @@
 #include "bench/daemon/api_server.hpp"
 
+#include <algorithm>
+#include <array>
 #include <memory>
 #include <stdexcept>
 #include <utility>
 
-#include <asio/read_until.hpp>
-#include <asio/streambuf.hpp>
 #include <asio/write.hpp>
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 
@@ -14,47 +15,114 @@ namespace bench::daemon {
 namespace {
 
 namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
 
-// One connection: request lines in, reply lines out, until the client closes it.
+// After an accept error, the listener waits this long before it tries again: long enough that
+// a daemon out of descriptors does not spin a core, short enough that a freed one is soon used.
+constexpr auto accept_backoff = std::chrono::milliseconds(200);
+
+// One connection: request lines in, reply lines out, until the client closes it or a limit
+// does. At most one request is in hand at a time (the next line is read after the reply), so a
+// connection holds at most max_request_bytes and one chunk of input.
 template <class Socket>
 class Session : public std::enable_shared_from_this<Session<Socket>> {
  public:
-  Session(Socket socket, ControlApi& api, std::size_t max_bytes, bool over_tcp)
-      : socket_(std::move(socket)), api_(api), buffer_(max_bytes + 1), over_tcp_(over_tcp) {}
+  Session(Socket socket, ControlApi& api, std::shared_ptr<ApiServer::Limits> limits, bool over_tcp)
+      : socket_(std::move(socket)),
+        timer_(socket_.get_executor()),
+        api_(api),
+        limits_(std::move(limits)),
+        over_tcp_(over_tcp) {
+    ++limits_->open;
+  }
+  ~Session() { --limits_->open; }
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
 
+  // The next request: one already received (pipelined), or more input.
   void read() {
-    asio::async_read_until(
-        socket_, buffer_, '\n',
-        [self = this->shared_from_this()](const asio::error_code& ec, std::size_t n) {
-          if (ec == asio::error::not_found) {
-            // The buffer filled without a line's end: refused, and the rest is not read.
-            self->reply(self->api_.too_long(), false);
-            return;
-          }
-          if (ec) return;  // closed by the client
-          const auto data = self->buffer_.data();
-          std::string line(asio::buffers_begin(data),
-                           asio::buffers_begin(data) + static_cast<std::ptrdiff_t>(n - 1));
-          self->buffer_.consume(n);
-          if (!line.empty() && line.back() == '\r') line.pop_back();
-          self->reply(self->api_.handle(line, self->over_tcp_), true);
-        });
+    const auto end = std::find(buffer_.begin(), buffer_.end(), '\n');
+    if (end != buffer_.end()) {
+      std::string line(buffer_.begin(), end);
+      buffer_.erase(buffer_.begin(), end + 1);
+      line_started_ = Clock::now();  // for what follows the line, if anything
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      timer_.cancel();  // no deadline while the daemon works on the request
+      reading_ = false;
+      api_.handle(line, over_tcp_, [self = this->shared_from_this()](std::string reply) {
+        self->reply(std::move(reply), true);
+      });
+      return;
+    }
+    if (buffer_.size() > limits_->max_bytes) {
+      // Refused, and the rest is not read.
+      reply(api_.too_long(), false);
+      return;
+    }
+    // Between requests the idle timeout runs; a line once started must end in its own time.
+    reading_ = true;
+    arm(buffer_.empty() ? Clock::now() + limits_->idle : line_started_ + limits_->line);
+    socket_.async_read_some(asio::buffer(chunk_), [self = this->shared_from_this()](
+                                                      const asio::error_code& ec, std::size_t n) {
+      if (ec) return;  // closed by the client, or by a timeout
+      if (self->buffer_.empty()) self->line_started_ = Clock::now();
+      self->buffer_.append(self->chunk_.data(), n);
+      self->read();
+    });
   }
 
  private:
   void reply(std::string text, bool more) {
     reply_ = std::move(text) + "\n";
+    reading_ = false;
+    arm(Clock::now() + limits_->idle);  // a client that does not read its reply is idle too
     asio::async_write(
         socket_, asio::buffer(reply_),
         [self = this->shared_from_this(), more](const asio::error_code& ec, std::size_t /*n*/) {
-          if (!ec && more) self->read();
+          if (!ec && more) {
+            self->read();
+          } else {
+            self->timer_.cancel();  // nothing holds the session: it ends and closes
+          }
         });
   }
 
+  // The deadline of the pending read or write. The timer holds the session weakly: the
+  // connection ends when its I/O does.
+  void arm(Clock::time_point deadline) {
+    timer_.expires_at(deadline);
+    timer_.async_wait([weak = this->weak_from_this()](const asio::error_code& ec) {
+      const auto self = weak.lock();
+      // A deadline moved since this wait began belongs to a newer wait.
+      if (!self || ec || self->timer_.expiry() > Clock::now()) return;
+      self->expired();
+    });
+  }
+
+  void expired() {
+    asio::error_code ec;
+    if (reading_ && !buffer_.empty()) {
+      // Half a line: the client is told, then closed.
+      socket_.cancel(ec);
+      reply(ControlApi::error_reply(
+                fmt::format("the request line did not end within {:g} s (line_timeout_s)",
+                            std::chrono::duration<double>(limits_->line).count())),
+            false);
+      return;
+    }
+    // Idle, or a reply the client does not read: closed; the pending operation ends with it.
+    socket_.close(ec);
+  }
+
   Socket socket_;
+  asio::steady_timer timer_;
   ControlApi& api_;
-  asio::streambuf buffer_;
+  std::shared_ptr<ApiServer::Limits> limits_;
   bool over_tcp_;
+  bool reading_ = false;
+  std::string buffer_;  // input not yet handled
+  Clock::time_point line_started_{};
+  std::array<char, 4096> chunk_{};
   std::string reply_;
 };
 
@@ -82,10 +150,22 @@ asio::local::stream_protocol::acceptor bind_unix(asio::io_context& io, const fs:
   return acceptor;
 }
 
+// A duration of the config's seconds.
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
 }  // namespace
 
 ApiServer::ApiServer(asio::io_context& io, const DaemonConfig& config, ControlApi& api)
-    : config_(config), api_(api), unix_(bind_unix(io, config.socket)) {
+    : config_(config),
+      api_(api),
+      limits_(
+          std::make_shared<Limits>(Limits{config.max_request_bytes, seconds(config.idle_timeout_s),
+                                          seconds(config.line_timeout_s), 0})),
+      unix_(bind_unix(io, config.socket)),
+      unix_backoff_(io),
+      tcp_backoff_(io) {
   if (config.tcp) {
     const asio::ip::tcp::endpoint endpoint(
         asio::ip::make_address(config.tcp->address == "localhost" ? "127.0.0.1"
@@ -101,9 +181,9 @@ ApiServer::ApiServer(asio::io_context& io, const DaemonConfig& config, ControlAp
       throw std::system_error(
           ec, "tcp " + config.tcp->address + ":" + std::to_string(config.tcp->port));
     }
-    accept_tcp();
+    accept(*tcp_, tcp_backoff_, true);
   }
-  accept_unix();
+  accept(unix_, unix_backoff_, false);
 }
 
 ApiServer::~ApiServer() {
@@ -119,28 +199,59 @@ std::string ApiServer::tcp_address() const {
   return e.address().to_string() + ":" + std::to_string(e.port());
 }
 
-void ApiServer::accept_unix() {
-  unix_.async_accept([this](const asio::error_code& ec, asio::local::stream_protocol::socket s) {
+template <class Acceptor>
+void ApiServer::accept(Acceptor& acceptor, asio::steady_timer& backoff, bool over_tcp) {
+  acceptor.async_accept([this, &acceptor, &backoff, over_tcp](
+                            const asio::error_code& ec,
+                            typename Acceptor::protocol_type::socket s) {
     if (ec == asio::error::operation_aborted) return;
-    if (!ec) {
-      std::make_shared<Session<asio::local::stream_protocol::socket>>(
-          std::move(s), api_, config_.max_request_bytes, false)
-          ->read();
+    if (ec) {
+      // EMFILE, ENFILE, ENOBUFS...: the connection waits in the backlog, and accepting again at
+      // once would fail again at once.
+      if (!accept_failing_) {
+        spdlog::warn("the control API cannot accept a connection ({}); trying again every {} ms",
+                     ec.message(), accept_backoff.count());
+      }
+      accept_failing_ = true;
+      backoff.expires_after(accept_backoff);
+      backoff.async_wait([this, &acceptor, &backoff, over_tcp](const asio::error_code& wait) {
+        if (!wait) accept(acceptor, backoff, over_tcp);
+      });
+      return;
     }
-    accept_unix();
+    if (accept_failing_) spdlog::info("the control API accepts connections again");
+    accept_failing_ = false;
+    admit(std::move(s), over_tcp);
+    accept(acceptor, backoff, over_tcp);
   });
 }
 
-void ApiServer::accept_tcp() {
-  tcp_->async_accept([this](const asio::error_code& ec, asio::ip::tcp::socket s) {
-    if (ec == asio::error::operation_aborted) return;
-    if (!ec) {
-      std::make_shared<Session<asio::ip::tcp::socket>>(std::move(s), api_,
-                                                       config_.max_request_bytes, true)
-          ->read();
-    }
-    accept_tcp();
-  });
+template <class Socket>
+void ApiServer::admit(Socket socket, bool over_tcp) {
+  if (limits_->open < config_.max_connections) {
+    std::make_shared<Session<Socket>>(std::move(socket), api_, limits_, over_tcp)->read();
+    return;
+  }
+  // Over the cap: told why in one line, and closed. The write cannot block: it goes into the
+  // new connection's empty send buffer (non-blocking, so it could not hold the loop anyway).
+  asio::error_code ec;
+  socket.non_blocking(true, ec);
+  const std::string line =
+      ControlApi::error_reply("refused: benchd serves at most " +
+                              std::to_string(config_.max_connections) +
+                              " connections at once (max_connections); try again later") +
+      "\n";
+  socket.write_some(asio::buffer(line), ec);
+  socket.shutdown(asio::socket_base::shutdown_both, ec);
+  socket.close(ec);
+  ++refused_;
+  const auto now = Clock::now();
+  if (now - refusal_logged_ >= std::chrono::minutes(1)) {
+    spdlog::warn("the control API refused {} connection(s) over max_connections {}", refused_,
+                 config_.max_connections);
+    refused_ = 0;
+    refusal_logged_ = now;
+  }
 }
 
 }  // namespace bench::daemon

@@ -22,7 +22,10 @@
 namespace {
 
 void serve(const std::filesystem::path& config_file) {
-  const bench::daemon::DaemonConfig config = bench::daemon::load_daemon_config(config_file);
+  // First, so that the config's max_connections is checked against the limit in force.
+  const std::size_t descriptors = bench::daemon::raise_descriptor_limit();
+  const bench::daemon::DaemonConfig config =
+      bench::daemon::load_daemon_config(config_file, descriptors);
   const devices::config::BenchConfig bench = devices::config::load_bench_config(config.bench);
   std::filesystem::create_directories(config.data_dir);
   bench::daemon::start_logging(config.log);
@@ -32,7 +35,7 @@ void serve(const std::filesystem::path& config_file) {
 
   asio::io_context io;
   bench::daemon::CampaignWorker worker(config, bench);
-  bench::daemon::ControlApi api(config, bench, worker);
+  bench::daemon::ControlApi api(io, config, bench, worker);
   bench::daemon::ApiServer server(io, config, api);
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&io](const asio::error_code& ec, int signal) {
@@ -48,10 +51,12 @@ void serve(const std::filesystem::path& config_file) {
   // What started, on standard output for scripts and tests (the log has it too).
   std::cout << "socket " << config.socket.string() << std::endl;
   if (config.tcp) std::cout << "tcp " << server.tcp_address() << std::endl;
-  spdlog::info("benchd on {} with bench {}, store {}, control API at {}{}", config.file.string(),
-               config.bench.string(), (config.data_dir / "bench.sqlite").string(),
-               config.socket.string(),
-               config.tcp ? " and tcp " + server.tcp_address() : std::string());
+  spdlog::info(
+      "benchd on {} with bench {}, store {}, control API at {}{} (at most {} connections; "
+      "{} descriptors)",
+      config.file.string(), config.bench.string(), (config.data_dir / "bench.sqlite").string(),
+      config.socket.string(), config.tcp ? " and tcp " + server.tcp_address() : std::string(),
+      config.max_connections, descriptors);
   worker.start();
   io.run();
   spdlog::info("stopped");

@@ -5,6 +5,7 @@
 #include <set>
 #include <stdexcept>
 
+#include <asio/post.hpp>
 #include <spdlog/spdlog.h>
 
 #include "devices/input_error.hpp"
@@ -40,6 +41,34 @@ std::string known_calls() {
   for (const auto& [name, keys] : calls())
     names += (names.empty() ? "" : ", ") + name;
   return names;
+}
+
+// The call a request names, checked with the keys it takes. \throws Refused
+std::string call_of(const json& request) {
+  const auto call = request.find("call");
+  if (call == request.end() || !call->is_string()) {
+    throw Refused("the request has no \"call\" (known: " + known_calls() + ")");
+  }
+  const std::string name = call->get<std::string>();
+  const auto entry = calls().find(name);
+  if (entry == calls().end()) {
+    throw Refused("unknown call '" + name + "' (known: " + known_calls() + ")");
+  }
+  for (const auto& [key, value] : request.items()) {
+    if (key != "call" && key != "token" && entry->second.count(key) == 0) {
+      std::string why = "call '" + name + "' takes no key '";
+      why += key;
+      why += '\'';
+      throw Refused(why);
+    }
+  }
+  return name;
+}
+
+// The reply line of an answer or a refusal; a refusal is logged.
+std::string reply_text(const json& reply) {
+  if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", reply["error"].dump());
+  return reply.dump();
 }
 
 json number(double v) {
@@ -87,14 +116,25 @@ bool same_token(std::string_view a, std::string_view b) noexcept {
   return diff == 0U;
 }
 
-ControlApi::ControlApi(const DaemonConfig& config, const devices::config::BenchConfig& bench,
-                       CampaignWorker& worker)
-    : config_(config), bench_(bench), worker_(worker), store_(config.data_dir / "bench.sqlite") {}
+ControlApi::ControlApi(asio::io_context& io, const DaemonConfig& config,
+                       const devices::config::BenchConfig& bench, CampaignWorker& worker)
+    : io_(io),
+      config_(config),
+      bench_(bench),
+      worker_(worker),
+      store_(config.data_dir / "bench.sqlite") {}
 
-std::string ControlApi::handle(std::string_view request, bool over_tcp) {
-  json reply;
+ControlApi::~ControlApi() {
+  validator_.join();
+}
+
+void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
+  json answered;
   try {
-    if (request.size() > config_.max_request_bytes) return too_long();
+    if (request.size() > config_.max_request_bytes) {
+      reply(too_long());
+      return;
+    }
     json parsed;
     try {
       parsed = json::parse(request);
@@ -102,82 +142,98 @@ std::string ControlApi::handle(std::string_view request, bool over_tcp) {
       throw Refused(std::string("the request is not JSON: ") + e.what());
     }
     if (!parsed.is_object()) throw Refused("the request must be a JSON object");
-    // Over TCP with a token configured (always, off loopback), every request carries it.
-    if (over_tcp && config_.tcp && !config_.tcp->token.empty()) {
+    // Over TCP (which always has a token), every request carries it.
+    if (over_tcp) {
       const auto token = parsed.find("token");
-      if (token == parsed.end() || !token->is_string() ||
+      if (token == parsed.end() || !token->is_string() || !config_.tcp ||
           !same_token(token->get<std::string>(), config_.tcp->token)) {
         throw Refused("refused: a request over TCP needs the daemon's token");
       }
     }
-    reply = answer(parsed);
-    reply["ok"] = true;
-  } catch (const Refused& e) {
-    reply = {{"ok", false}, {"error", e.what()}};
+    const std::string call = call_of(parsed);
+    if (call == "submit") {
+      submit(parsed, std::move(reply));
+      return;
+    }
+    answered = answer(call, parsed);
+    answered["ok"] = true;
   } catch (const std::exception& e) {
-    // An input error (a campaign file) or a store error: named, and nothing was changed.
-    reply = {{"ok", false}, {"error", e.what()}};
+    // Refused, an input error (a campaign file) or a store error: named, and nothing was changed.
+    answered = {{"ok", false}, {"error", e.what()}};
   }
-  if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", reply["error"].dump());
-  return reply.dump();
+  reply(reply_text(answered));
 }
 
 std::string ControlApi::too_long() const {
-  return json{{"ok", false},
-              {"error", "the request is longer than " + std::to_string(config_.max_request_bytes) +
-                            " bytes"}}
-      .dump();
+  return error_reply("the request is longer than " + std::to_string(config_.max_request_bytes) +
+                     " bytes");
 }
 
-json ControlApi::answer(const json& request) {
-  const auto call = request.find("call");
-  if (call == request.end() || !call->is_string()) {
-    throw Refused("the request has no \"call\" (known: " + known_calls() + ")");
-  }
-  const std::string name = call->get<std::string>();
-  const auto entry = calls().find(name);
-  if (entry == calls().end()) {
-    throw Refused("unknown call '" + name + "' (known: " + known_calls() + ")");
-  }
-  for (const auto& [key, value] : request.items()) {
-    if (key != "call" && key != "token" && entry->second.count(key) == 0) {
-      std::string why = "call '" + name + "' takes no key '";
-      why += key;
-      why += '\'';
-      throw Refused(why);
-    }
-  }
-  if (name == "submit") return submit(request);
-  if (name == "list") return list();
-  if (name == "results") return results(request);
-  if (name == "status") return worker_.status();
-  const bool done = name == "pause"    ? worker_.pause()
-                    : name == "resume" ? worker_.resume()
+std::string ControlApi::error_reply(const std::string& why) {
+  return json{{"ok", false}, {"error", why}}.dump();
+}
+
+json ControlApi::answer(const std::string& call, const json& request) {
+  if (call == "list") return list();
+  if (call == "results") return results(request);
+  if (call == "status") return worker_.status();
+  const bool done = call == "pause"    ? worker_.pause()
+                    : call == "resume" ? worker_.resume()
                                        : worker_.abort();
   if (!done) {
-    throw Refused(name == "resume" ? "nothing is paused" : "no campaign is running");
+    throw Refused(call == "resume" ? "nothing is paused" : "no campaign is running");
   }
-  spdlog::info("{} requested through the API", name);
-  return {{"requested", name}};
+  spdlog::info("{} requested through the API", call);
+  return {{"requested", call}};
 }
 
-json ControlApi::submit(const json& request) {
+void ControlApi::submit(const json& request, Reply reply) {
   const auto file = request.find("file");
   if (file == request.end() || !file->is_string()) {
     throw Refused("submit needs \"file\": the campaign file's absolute path");
   }
   const fs::path path = file->get<std::string>();
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
-  // Validated now against the daemon's bench, so a bad file is refused at once, not at night.
-  const procedures::Campaign campaign = procedures::load_campaign(path, bench_);
-  const std::string text = procedures::campaign_text(path);
+  // Validated now against the daemon's bench, so a bad file is refused at once, not at night;
+  // on the validator's thread, while the event loop answers the other calls. The plan's bounds
+  // (procedures::max_campaign_units) keep even a hostile file's validation short.
+  asio::post(validator_, [this, path, reply = std::move(reply)]() mutable {
+    std::string name;
+    std::string text;
+    std::string error;
+    try {
+      name = procedures::load_campaign(path, bench_).name;
+      text = procedures::campaign_text(path);
+    } catch (const std::exception& e) {
+      error = e.what();
+    } catch (...) {
+      error = path.string() + ": the campaign could not be read";
+    }
+    // The store is the event loop's: the entry is written there.
+    asio::post(io_, [this, path, name = std::move(name), text = std::move(text),
+                     error = std::move(error), reply = std::move(reply)] {
+      json answered;
+      try {
+        if (!error.empty()) throw Refused(error);
+        answered = enqueue(path.string(), name, text);
+        answered["ok"] = true;
+      } catch (const std::exception& e) {
+        answered = {{"ok", false}, {"error", e.what()}};
+      }
+      reply(reply_text(answered));
+    });
+  });
+}
+
+json ControlApi::enqueue(const std::string& file, const std::string& name,
+                         const std::string& text) {
   std::size_t ahead = 0;
   for (const procedures::QueueEntry& e : store_.queue())
     ahead += e.state == procedures::QueueState::finished ? 0 : 1;
-  const std::int64_t id = store_.enqueue(path.string(), text, campaign.name);
+  const std::int64_t id = store_.enqueue(file, text, name);
   worker_.wake();
-  spdlog::info("queued {} from {} as entry {}", campaign.name, path.string(), id);
-  return {{"queue_id", id}, {"campaign", campaign.name}, {"ahead", ahead}};
+  spdlog::info("queued {} from {} as entry {}", name, file, id);
+  return {{"queue_id", id}, {"campaign", name}, {"ahead", ahead}};
 }
 
 json ControlApi::list() const {

@@ -1,9 +1,12 @@
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <string_view>
 
+#include <asio/io_context.hpp>
+#include <asio/thread_pool.hpp>
 #include <nlohmann/json.hpp>
 
 #include "bench/daemon/campaign_worker.hpp"
@@ -16,29 +19,47 @@ namespace bench::daemon {
 /// The control API's calls (docs/daemon.md), transport aside: one request line of JSON in, one
 /// reply out. {"call": "submit" | "list" | "status" | "pause" | "resume" | "abort" | "results",
 /// ...} gives {"ok": true, ...} or {"ok": false, "error": "..."}. A request that is malformed,
-/// unknown, too long or without the token (where one is needed) changes nothing.
+/// unknown, too long or without the token (over TCP) changes nothing.
+///
+/// A submission's campaign is validated on a thread of its own, so that a large or slow one
+/// never holds up the other calls; everything else, the store included, is the event loop's.
 class ControlApi {
  public:
-  /// Opens its own connection to the daemon's store (call from the thread that serves it).
-  ControlApi(const DaemonConfig& config, const devices::config::BenchConfig& bench,
-             CampaignWorker& worker);
+  /// Where a reply goes: called once, on the event loop's thread.
+  using Reply = std::function<void(std::string)>;
 
-  /// Answers one request. \param over_tcp  it came over TCP: it must carry the configured
-  /// token, if there is one. Never throws: every fault is an error reply.
-  std::string handle(std::string_view request, bool over_tcp);
+  /// Opens its own connection to the daemon's store (call from the thread that serves it).
+  /// \param io  the event loop the calls are served on
+  ControlApi(asio::io_context& io, const DaemonConfig& config,
+             const devices::config::BenchConfig& bench, CampaignWorker& worker);
+  /// Waits for a submission being validated.
+  ~ControlApi();
+  ControlApi(const ControlApi&) = delete;
+  ControlApi& operator=(const ControlApi&) = delete;
+
+  /// Answers one request, now or (a submission) once it is validated. \param over_tcp  it came
+  /// over TCP: it must carry the configured token. Never throws: every fault is an error reply.
+  void handle(std::string_view request, bool over_tcp, Reply reply);
   /// The reply to a request line longer than the config's max_request_bytes.
   std::string too_long() const;
+  /// A refusal: {"ok": false, "error": why}.
+  static std::string error_reply(const std::string& why);
 
  private:
-  nlohmann::json answer(const nlohmann::json& request);
-  nlohmann::json submit(const nlohmann::json& request);
+  nlohmann::json answer(const std::string& call, const nlohmann::json& request);
+  void submit(const nlohmann::json& request, Reply reply);
+  nlohmann::json enqueue(const std::string& file, const std::string& name, const std::string& text);
   nlohmann::json list() const;
   nlohmann::json results(const nlohmann::json& request) const;
 
+  asio::io_context& io_;
   const DaemonConfig& config_;
   const devices::config::BenchConfig& bench_;
   CampaignWorker& worker_;
   procedures::Store store_;
+  /// Validates submissions one at a time (queued behind each other: each connection has at
+  /// most one request in hand, so the queue is bounded by max_connections). Last: joined first.
+  asio::thread_pool validator_{1};
 };
 
 /// Whether two tokens are equal, in time that does not depend on where they differ.

@@ -1,6 +1,11 @@
 #include "bench/daemon/daemon_config.hpp"
 
+#include <algorithm>
+#include <cctype>
+
 #include <arpa/inet.h>
+#include <sys/resource.h>
+#include <sys/select.h>
 
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
@@ -11,6 +16,9 @@ namespace {
 namespace fs = std::filesystem;
 using devices::config::YamlNode;
 
+// A token shorter than this is guessed in reach of a local attacker's loop.
+constexpr std::size_t min_token_characters = 16;
+
 fs::path path_of(const YamlNode& n, const fs::path& dir) {
   const std::string text = n.as_string();
   if (text.empty()) n.fail("an empty path");
@@ -19,16 +27,22 @@ fs::path path_of(const YamlNode& n, const fs::path& dir) {
 
 }  // namespace
 
-bool is_loopback(const std::string& address) {
-  if (address == "localhost" || address == "::1") return true;
-  in_addr v4{};
-  return ::inet_pton(AF_INET, address.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
+std::size_t raise_descriptor_limit() {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0) return FD_SETSIZE;
+  const rlim_t wanted = std::min<rlim_t>(limit.rlim_max, FD_SETSIZE);
+  if (limit.rlim_cur != wanted) {
+    rlimit raised = limit;
+    raised.rlim_cur = wanted;
+    if (::setrlimit(RLIMIT_NOFILE, &raised) == 0) limit = raised;
+  }
+  return static_cast<std::size_t>(std::min<rlim_t>(limit.rlim_cur, FD_SETSIZE));
 }
 
-DaemonConfig load_daemon_config(const fs::path& file) {
+DaemonConfig load_daemon_config(const fs::path& file, std::size_t descriptor_limit) {
   const YamlNode root = devices::config::load_yaml_file(file);
   root.allow_only({"bench", "data_dir", "socket", "tcp", "log", "time_scale", "suspend", "notify",
-                   "max_request_bytes"});
+                   "max_request_bytes", "max_connections", "idle_timeout_s", "line_timeout_s"});
   const fs::path dir = fs::absolute(file).parent_path();
   DaemonConfig c;
   c.file = file;
@@ -51,13 +65,25 @@ DaemonConfig load_daemon_config(const fs::path& file) {
       (*tcp)["address"].fail("'" + t.address + "' is not an IP address");
     }
     t.port = static_cast<std::uint16_t>((*tcp)["port"].as_int(0, 65535));
-    if (tcp->has("token")) t.token = (*tcp)["token"].as_string();
-    if (!t.token.empty() && t.token.size() < 16) {
-      (*tcp)["token"].fail("a token of fewer than 16 characters is too easy to guess");
+    // Loopback too: any local user can reach a loopback port, which would bypass the Unix
+    // socket's 0660.
+    if (!tcp->has("token")) {
+      tcp->fail(
+          "a TCP listener needs a token (loopback too: any local user could steer the "
+          "bench)");
     }
-    if (t.token.empty() && !is_loopback(t.address)) {
-      tcp->fail("a TCP listener on " + t.address +
-                " (not loopback) needs a token: anyone on the network could steer the bench");
+    t.token = (*tcp)["token"].as_string();
+    // Bytes of 0x80 and above are UTF-8 letters; the rest must be printable ASCII.
+    const auto blank = std::count_if(t.token.begin(), t.token.end(), [](char ch) {
+      const auto byte = static_cast<unsigned char>(ch);
+      return byte < 0x80 && std::isgraph(byte) == 0;
+    });
+    if (blank > 0 || t.token.size() < min_token_characters) {
+      (*tcp)["token"].fail("a token needs " + std::to_string(min_token_characters) +
+                           " characters at least and no blank or control character (this one "
+                           "has " +
+                           std::to_string(t.token.size()) + ", " + std::to_string(blank) +
+                           " of them blank or control)");
     }
     c.tcp = t;
   }
@@ -88,6 +114,20 @@ DaemonConfig load_daemon_config(const fs::path& file) {
     c.max_request_bytes =
         static_cast<std::size_t>(root["max_request_bytes"].as_int(1024, 16 << 20));
   }
+  if (root.has("max_connections")) {
+    c.max_connections = static_cast<std::size_t>(root["max_connections"].as_int(1, FD_SETSIZE));
+  }
+  if (c.max_connections + reserved_descriptors > descriptor_limit) {
+    (root.has("max_connections") ? root["max_connections"] : root)
+        .fail(std::to_string(c.max_connections) + " connections and the " +
+              std::to_string(reserved_descriptors) +
+              " descriptors the bench keeps for itself exceed the open-file limit " +
+              std::to_string(descriptor_limit) +
+              " (RLIMIT_NOFILE, LimitNOFILE= in the unit; at most FD_SETSIZE " +
+              std::to_string(FD_SETSIZE) + ")");
+  }
+  if (root.has("idle_timeout_s")) c.idle_timeout_s = root["idle_timeout_s"].as_double(1.0, 86400.0);
+  if (root.has("line_timeout_s")) c.line_timeout_s = root["line_timeout_s"].as_double(0.5, 3600.0);
   return c;
 }
 

@@ -14,7 +14,7 @@ namespace bench::daemon {
 struct TcpConfig {
   std::string address = "127.0.0.1";
   std::uint16_t port = 0;  ///< 0: a free port (printed at start)
-  std::string token;       ///< every request must carry it; required off loopback
+  std::string token;       ///< every request must carry it (required, loopback included)
 };
 
 /// The daemon's log (benchd config `log`): the console and a rotating file.
@@ -38,13 +38,28 @@ struct DaemonConfig {
   procedures::SuspendPolicy suspend;  ///< enabled
   std::string notify;                 ///< shell command run at every campaign's end; empty: none
   std::size_t max_request_bytes = 64 << 10;  ///< a longer request line is refused
+  /// Control API connections open at once, both listeners together; one more is refused.
+  std::size_t max_connections = 64;
+  /// A connection that sends nothing (or reads no reply) this long is closed [s].
+  double idle_timeout_s = 60.0;
+  /// A request line once started must end within this [s], or it is refused and closed.
+  double line_timeout_s = 10.0;
 };
 
-/// Loads and validates a benchd config. \throws devices::InputError naming file:line:key, also
-/// for a TCP listener off loopback without a token.
-DaemonConfig load_daemon_config(const std::filesystem::path& file);
+/// Descriptors benchd keeps for everything but the control API's connections: its store
+/// connections, log, listeners and event loops, and a campaign's device links, simulators,
+/// recordings and report (about 60 on the in-process simulation: twice that, for a bench
+/// with more links).
+inline constexpr std::size_t reserved_descriptors = 128;
 
-/// Whether `address` is a loopback address (127.0.0.0/8, ::1, "localhost").
-bool is_loopback(const std::string& address);
+/// Loads and validates a benchd config. \param descriptor_limit  the open-file limit benchd
+/// runs with: max_connections and reserved_descriptors must fit in it. \throws
+/// devices::InputError naming file:line:key, also for a TCP listener without a token.
+DaemonConfig load_daemon_config(const std::filesystem::path& file, std::size_t descriptor_limit);
+
+/// Raises the soft limit of open descriptors (RLIMIT_NOFILE) to the hard one, but not above
+/// FD_SETSIZE: libmodbus and the simulators wait with select(), which cannot watch a higher
+/// descriptor. \return the soft limit now in force.
+std::size_t raise_descriptor_limit();
 
 }  // namespace bench::daemon
