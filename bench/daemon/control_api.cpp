@@ -65,6 +65,17 @@ std::string call_of(const json& request) {
   return name;
 }
 
+// The campaign file a submission names. \throws Refused
+fs::path submitted_file(const json& request) {
+  const auto file = request.find("file");
+  if (file == request.end() || !file->is_string()) {
+    throw Refused("submit needs \"file\": the campaign file's absolute path");
+  }
+  fs::path path = file->get<std::string>();
+  if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
+  return path;
+}
+
 // The reply line of an answer or a refusal; a refusal is logged.
 std::string reply_text(const json& reply) {
   if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", reply["error"].dump());
@@ -152,7 +163,9 @@ void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
     }
     const std::string call = call_of(parsed);
     if (call == "submit") {
-      submit(parsed, std::move(reply));
+      // Its file checked first: a refusal here still has the reply to go to.
+      const fs::path file = submitted_file(parsed);
+      submit(file, std::move(reply));
       return;
     }
     answered = answer(call, parsed);
@@ -187,13 +200,7 @@ json ControlApi::answer(const std::string& call, const json& request) {
   return {{"requested", call}};
 }
 
-void ControlApi::submit(const json& request, Reply reply) {
-  const auto file = request.find("file");
-  if (file == request.end() || !file->is_string()) {
-    throw Refused("submit needs \"file\": the campaign file's absolute path");
-  }
-  const fs::path path = file->get<std::string>();
-  if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
+void ControlApi::submit(const fs::path& path, Reply reply) {
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night;
   // on the validator's thread, while the event loop answers the other calls. The plan's bounds
   // (procedures::max_campaign_units) keep even a hostile file's validation short.

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <string>
@@ -47,7 +48,7 @@ class ControlApi {
 
  private:
   nlohmann::json answer(const std::string& call, const nlohmann::json& request);
-  void submit(const nlohmann::json& request, Reply reply);
+  void submit(const std::filesystem::path& file, Reply reply);
   nlohmann::json enqueue(const std::string& file, const std::string& name, const std::string& text);
   nlohmann::json list() const;
   nlohmann::json results(const nlohmann::json& request) const;

@@ -12,11 +12,17 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <modbus.h>
+#include <netinet/in.h>
 #include <nlohmann/json.hpp>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include "bench/daemon/api_client.hpp"
 #include "tests/process.hpp"
@@ -33,6 +39,86 @@ const std::string source_dir = BENCH_SOURCE_DIR;
 // The simulators' fault block (docs/device-profiles.md "Simulator control").
 constexpr int fault_kind_register = 0xFF00;
 constexpr int fault_silent = 1;
+
+// A connection to benchd's control API as any client could open one, bytes in and lines out,
+// every wait bounded: for the connection limits and the soak's idle clients.
+class RawClient {
+ public:
+  /// Connects to the Unix socket `path`, or to TCP 127.0.0.1:`port` when `port` is not empty.
+  explicit RawClient(const std::string& path, const std::string& port = "") {
+    if (port.empty()) {
+      fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+      sockaddr_un a{};
+      a.sun_family = AF_UNIX;
+      path.copy(a.sun_path, sizeof a.sun_path - 1);
+      connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+    } else {
+      fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+      sockaddr_in a{};
+      a.sin_family = AF_INET;
+      a.sin_port = htons(static_cast<std::uint16_t>(std::stoi(port)));
+      a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+    }
+  }
+  ~RawClient() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  RawClient(RawClient&& o) noexcept : fd_(std::exchange(o.fd_, -1)), connected_(o.connected_) {}
+  RawClient(const RawClient&) = delete;
+  RawClient& operator=(const RawClient&) = delete;
+  RawClient& operator=(RawClient&&) = delete;
+
+  bool connected() const noexcept { return connected_; }
+
+  void send(const std::string& bytes) const {
+    ASSERT_EQ(::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL),
+              static_cast<ssize_t>(bytes.size()));
+  }
+
+  /// The next line, without its '\n'; none when the connection ends first (closed) or after
+  /// `timeout` (closed() tells them apart).
+  std::optional<std::string> line(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const auto end = input_.find('\n');
+      if (end != std::string::npos) {
+        std::string text = input_.substr(0, end);
+        input_.erase(0, end + 1);
+        return text;
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      pollfd p{fd_, POLLIN, 0};
+      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) {
+        return std::nullopt;
+      }
+      char chunk[4096];
+      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+      if (n <= 0) {
+        closed_ = true;
+        return std::nullopt;
+      }
+      input_.append(chunk, static_cast<std::size_t>(n));
+    }
+  }
+
+  /// Whether the daemon has closed the connection (seen by line()).
+  bool closed() const noexcept { return closed_; }
+
+  /// One request and its reply, within `timeout`; null when none came.
+  json request(const json& r, std::chrono::milliseconds timeout) {
+    send(r.dump() + "\n");
+    const std::optional<std::string> reply = line(timeout);
+    return reply ? json::parse(*reply) : json();
+  }
+
+ private:
+  int fd_ = -1;
+  bool connected_ = false;
+  bool closed_ = false;
+  std::string input_;
+};
 
 class BenchdFixture : public testing::Test {
  protected:

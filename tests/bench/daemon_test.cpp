@@ -1,15 +1,19 @@
 // benchd as a process, as a lab runs it: against `bench devsim` (another process) over loopback
 // Modbus TCP and socketcand at accelerated time, or against its in-process simulation, steered
 // through its control API and `bench submit`.
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <asio/io_context.hpp>
 #include <asio/local/stream_protocol.hpp>
 #include <asio/read_until.hpp>
 #include <asio/streambuf.hpp>
 #include <asio/write.hpp>
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -243,15 +247,184 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
 }
 
-// A TCP listener off loopback without a token: benchd does not start, and says why.
-TEST_F(Benchd, RefusesANetworkListenerWithoutAToken) {
-  const test_process::RunResult r = test_process::run(
-      {BENCHD_EXECUTABLE, "--config",
-       daemon_config(source_dir + "/configs/bench.sim.yaml", "tcp: {address: 0.0.0.0, port: 0}\n")
-           .string()});
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_THAT(r.err, HasSubstr("needs a token"));
+// A TCP listener without a real token, loopback included: benchd does not start, and says why
+// (a local user could otherwise bypass the Unix socket's 0660).
+TEST_F(Benchd, RefusesATcpListenerWithoutARealToken) {
+  const auto start = [this](const std::string& tcp) {
+    return test_process::run(
+        {BENCHD_EXECUTABLE, "--config",
+         daemon_config(source_dir + "/configs/bench.sim.yaml", "tcp: " + tcp + "\n").string()});
+  };
+  for (const std::string address : {"0.0.0.0", "127.0.0.1"}) {
+    const test_process::RunResult r = start("{address: " + address + ", port: 0}");
+    EXPECT_EQ(r.exit_code, 2) << address;
+    EXPECT_THAT(r.err, HasSubstr("needs a token")) << address;
+  }
+  for (const std::string token :
+       {"'                '", "'short-token'", "'0123456789 abcdef'", "\"0123456789abcdef\\t\""}) {
+    const test_process::RunResult r = start("{address: 127.0.0.1, port: 0, token: " + token + "}");
+    EXPECT_EQ(r.exit_code, 2) << token;
+    EXPECT_THAT(r.err, HasSubstr("tcp.token: a token needs 16 characters at least")) << token;
+  }
   EXPECT_FALSE(fs::exists(dir_ / "data" / "benchd.sock"));
+}
+
+// More connections than max_connections, over both listeners together: the extra one is told
+// why in one line and closed, the others are served, and a freed place is taken again.
+TEST_F(Benchd, RefusesAConnectionOverTheCap) {
+  const std::string token = "0123456789abcdef-token";
+  start_benchd(daemon_config(
+      source_dir + "/configs/bench.sim.yaml",
+      "max_connections: 4\ntcp: {address: 127.0.0.1, port: 0, token: " + token + "}\n"));
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  const std::string port = tcp->substr(tcp->rfind(':') + 1);
+  std::vector<RawClient> held;
+  held.emplace_back(address_.socket);
+  held.emplace_back(address_.socket);
+  held.emplace_back("", port);
+  held.emplace_back("", port);
+  const json status = {{"call", "status"}, {"token", token}};
+  for (RawClient& c : held) {
+    ASSERT_TRUE(c.connected());
+    EXPECT_TRUE(c.request(status, 5s)["ok"]);  // admitted and served
+  }
+  for (const std::string via : {"unix", "tcp"}) {
+    RawClient extra = via == "unix" ? RawClient(address_.socket) : RawClient("", port);
+    const std::optional<std::string> refusal = extra.line(5s);
+    ASSERT_TRUE(refusal);
+    const json r = json::parse(*refusal);
+    EXPECT_FALSE(r["ok"]);
+    EXPECT_THAT(r["error"].get<std::string>(), HasSubstr("at most 4 connections"));
+    EXPECT_FALSE(extra.line(5s));
+    EXPECT_TRUE(extra.closed());
+  }
+  held.pop_back();
+  // The daemon sees the close on its next read; until then the place is still taken.
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  json reply;
+  while (std::chrono::steady_clock::now() < deadline) {
+    RawClient again(address_.socket);
+    reply = again.request(status, 5s);
+    if (!reply.is_null() && reply["ok"] == true) break;
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_TRUE(reply["ok"]) << reply.dump();
+}
+
+// A client that starts a line and never ends it is refused and closed after line_timeout_s
+// (over TCP and the Unix socket), one that sends nothing after idle_timeout_s; status answers
+// all the while.
+TEST_F(Benchd, ClosesConnectionsThatHoldHalfALineOrNothing) {
+  const std::string token = "0123456789abcdef-token";
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
+                             "line_timeout_s: 1\nidle_timeout_s: 3\n"
+                             "tcp: {address: 127.0.0.1, port: 0, token: " +
+                                 token + "}\n"));
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  const auto began = std::chrono::steady_clock::now();
+  RawClient half_tcp("", tcp->substr(tcp->rfind(':') + 1));
+  RawClient half_unix(address_.socket);
+  RawClient idle(address_.socket);
+  half_tcp.send("{\"call\": \"sta");
+  half_unix.send("{\"call\": \"sta");
+  for (int i = 0; i < 5; ++i) {
+    const auto asked = std::chrono::steady_clock::now();
+    EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+    // Served at once, not behind the half lines (a reply takes milliseconds; 0.5 s is slack for
+    // a loaded machine, and still half the line timeout).
+    EXPECT_LT(std::chrono::steady_clock::now() - asked, 500ms);
+    std::this_thread::sleep_for(100ms);
+  }
+  for (RawClient* half : {&half_tcp, &half_unix}) {
+    const std::optional<std::string> refusal = half->line(5s);
+    ASSERT_TRUE(refusal);
+    EXPECT_THAT(json::parse(*refusal)["error"].get<std::string>(),
+                HasSubstr("did not end within 1 s (line_timeout_s)"));
+    EXPECT_FALSE(half->line(2s));
+    EXPECT_TRUE(half->closed());
+  }
+  // The line timeout counts from the line's first byte: 1 s, give or take the loop's latency.
+  EXPECT_GE(std::chrono::steady_clock::now() - began, 900ms);
+  EXPECT_FALSE(idle.line(5s));
+  EXPECT_TRUE(idle.closed());
+  const auto idle_for = std::chrono::steady_clock::now() - began;
+  EXPECT_GE(idle_for, 2900ms);
+  EXPECT_LT(idle_for, 5s);
+}
+
+// A submission whose campaign is slow to read (a FIFO nobody writes yet) is validated off the
+// event loop: status answers meanwhile, and the submission answers once the file is read.
+TEST_F(Benchd, StatusAnswersWhileASubmissionIsValidated) {
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
+  const fs::path fifo = dir_ / "slow.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  RawClient submitter(address_.socket);
+  submitter.send(json{{"call", "submit"}, {"file", fifo.string()}}.dump() + "\n");
+  std::this_thread::sleep_for(200ms);  // the daemon is reading the FIFO now
+  RawClient other(address_.socket);
+  const json status = other.request({{"call", "status"}}, 2s);
+  EXPECT_EQ(status["state"], "idle") << "status did not answer during the submission";
+  EXPECT_TRUE(other.request({{"call", "list"}}, 2s)["queue"].empty());
+  // The FIFO given its text each time the daemon opens it (the campaign, then its text).
+  std::atomic<bool> answered{false};
+  std::thread writer([&] {
+    const std::string text = "name: slow\nsteps:\n  - {kind: soak, name: s, duration_s: 1}\n";
+    while (!answered) {
+      const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);  // ENXIO: no reader
+      if (fd >= 0) {
+        EXPECT_EQ(::write(fd, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+        ::close(fd);
+        std::this_thread::sleep_for(200ms);  // until that reader has seen the end and closed
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+  });
+  const std::optional<std::string> reply = submitter.line(10s);
+  answered = true;
+  writer.join();
+  ASSERT_TRUE(reply) << "the submission never answered";
+  EXPECT_TRUE(json::parse(*reply).contains("ok")) << *reply;
+}
+
+// A full circle in steps too fine to run (1e-9 deg would be 3.6e11 trials) is refused before it
+// is expanded, by `bench run --dry-run` and by a submission alike, naming the key; the daemon
+// answers at once and stays up.
+TEST_F(Benchd, RefusesAFullCircleStepTooFineToRun) {
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
+  for (const std::string step : {"1e-9", "0.0001"}) {
+    const fs::path file = dir_ / "fine.yaml";
+    test_text::write_text(file,
+                          "name: fine\nsteps:\n  - kind: series\n    name: s\n"
+                          "    start: warm\n    full_circle: {step_deg: " +
+                              step + "}\n");
+    const std::string where = file.string() + ":6:steps[0].full_circle.step_deg";
+    const auto asked = std::chrono::steady_clock::now();
+    const test_process::RunResult dry =
+        test_process::run({BENCH_EXECUTABLE, "run", file.string(), "--bench",
+                           source_dir + "/configs/bench.sim.yaml", "--dry-run"});
+    EXPECT_NE(dry.exit_code, 0) << step;
+    EXPECT_THAT(dry.err, HasSubstr(where)) << step;
+    EXPECT_THAT(dry.err, HasSubstr("is outside [1, 180] deg")) << step;
+    const json submitted = call({{"call", "submit"}, {"file", file.string()}});
+    EXPECT_FALSE(submitted["ok"]) << step;
+    EXPECT_THAT(submitted["error"].get<std::string>(), HasSubstr(where)) << step;
+    // Refused by reading, not by expanding: seconds would mean the plan was built.
+    EXPECT_LT(std::chrono::steady_clock::now() - asked, 5s) << step;
+  }
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+}
+
+// The connection cap must leave the bench its own descriptors: a cap that does not fit in the
+// open-file limit is refused at start, naming the limit.
+TEST_F(Benchd, RefusesACapThatLeavesTheBenchNoDescriptors) {
+  const test_process::RunResult r = test_process::run(
+      {"/usr/bin/prlimit", "--nofile=150:150", BENCHD_EXECUTABLE, "--config",
+       daemon_config(source_dir + "/configs/bench.sim.yaml", "max_connections: 64\n").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("max_connections: 64 connections and the 128 descriptors"));
+  EXPECT_THAT(r.err, HasSubstr("exceed the open-file limit 150"));
 }
 
 }  // namespace

@@ -515,6 +515,47 @@ steps:
                                                   "not divide 360 deg"));
 }
 
+// The plan's bounds are checked as the campaign is read, before anything is expanded: a step of
+// 1e-9 deg (3.6e11 positions) is refused in no time, naming the key.
+TEST_F(CampaignFiles, FullCircleStepFinerThanADegreeIsRefused) {
+  for (const auto& [step, shown] :
+       {std::pair{"1e-9", "1e-09"}, {"0.0001", "0.0001"}, {"0.5", "0.5"}}) {
+    const fs::path p = write("c.yaml",
+                             "name: c\nsteps:\n  - {kind: series, name: s, start: warm, "
+                             "full_circle: {step_deg: " +
+                                 std::string(step) + "}}\n");
+    EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":3:steps[0].full_circle.step_deg: " + shown +
+                                       " deg is outside [1, 180] deg"))
+        << step;
+  }
+  const fs::path finest = write("finest.yaml", R"(name: c
+steps:
+  - {kind: series, name: s, start: warm, full_circle: {step_deg: 1}}
+)");
+  const Campaign c = load_campaign(finest, sim_bench());
+  EXPECT_EQ(std::get<SeriesStep>(c.steps.at(0)).positions.size(), 360U);
+}
+
+TEST_F(CampaignFiles, MoreTrialsThanACampaignHoldsAreRefusedAtTheStepThatPassesTheCap) {
+  // 360 x 27 = 9,720 trials fit; 280 more in the next step do not (10,000 at most).
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: series, name: circle, start: warm, full_circle: {step_deg: 1}, repeats: 27}
+  - {kind: series, name: more, start: warm, position: {outer_deg: 0}, repeats: 281}
+)");
+  EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":4:steps[1]: the campaign would have 10001 "
+                                                  "trials and calibration records with this "
+                                                  "step; at most 10000 in one campaign"));
+  std::string list =
+      "name: c\nsteps:\n  - kind: series\n    name: s\n    start: warm\n"
+      "    positions:\n";
+  for (int i = 0; i <= 1000; ++i)
+    list += "      - {outer_deg: 0}\n";
+  const fs::path many = write("many.yaml", list);
+  EXPECT_THAT(error_of(many), HasSubstr(many.string() + ":7:steps[0].positions: 1001 positions; a "
+                                                        "series has at most 1000"));
+}
+
 TEST_F(CampaignFiles, KeyOfTheOtherStartIsRefused) {
   const fs::path p = write("c.yaml", R"(name: c
 steps:
