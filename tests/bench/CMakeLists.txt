@@ -6,10 +6,11 @@ bench_test(bench_cli_tests
 target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 add_dependencies(bench_cli_tests bench)
 
-# benchd as a process, against bench devsim as a process and against its in-process simulation.
+# benchd as a process, against bench devsim as a process and against its in-process simulation;
+# its API server in the test's process.
 bench_test(benchd_tests
-  SOURCES daemon_test.cpp
-  LIBS bench::cli bench::procedures PkgConfig::MODBUS
+  SOURCES daemon_test.cpp api_server_test.cpp
+  LIBS bench_daemon bench::cli bench::procedures PkgConfig::MODBUS
   LABELS daemon
   DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

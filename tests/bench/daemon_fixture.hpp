@@ -185,9 +185,16 @@ class BenchdFixture : public testing::Test {
                                                       "\nsuspend: {clear_s: 20, probe_s: 2}\n");
   }
 
-  void start_benchd(const fs::path& config) {
-    benchd_ = std::make_unique<test_process::Child>(
-        std::vector<std::string>{BENCHD_EXECUTABLE, "--config", config.string()});
+  /// \param quiet  its standard error discarded: benchd logs there too, and a long run logs more
+  /// than a pipe holds (64 KiB) while nobody reads it, which would block the daemon at its next
+  /// log line; DATA_DIR/benchd.log keeps every line.
+  void start_benchd(const fs::path& config, bool quiet = false) {
+    std::vector<std::string> args{BENCHD_EXECUTABLE, "--config", config.string()};
+    if (quiet) {
+      args = {"/bin/sh", "-c", "exec \"$0\" --config \"$1\" 2>/dev/null", BENCHD_EXECUTABLE,
+              config.string()};
+    }
+    benchd_ = std::make_unique<test_process::Child>(std::move(args));
     const std::optional<std::string> line = benchd_->read_line(20s);
     ASSERT_TRUE(line) << "benchd printed no socket line";
     ASSERT_THAT(*line, testing::StartsWith("socket "));

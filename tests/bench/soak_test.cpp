@@ -1,15 +1,23 @@
-// The soak: benchd against bench devsim through a long campaign at a high time scale, with faults
-// injected at random (chambers, turntables and relays that stop answering, IMU frames lost, an
-// IMU gone silent). Not part of the CI run (docs/daemon.md "Soak"); run it as
-//   BENCH_SOAK_HOURS=8 build/release/bin/benchd_soak_tests
-// It prints the simulated hours, the faults injected, the trials repeated and the suspensions,
-// checks that every trial is stored exactly once, and prints benchd's memory at start and end.
+// The soaks: benchd against bench devsim through a long campaign at a high time scale. Not part
+// of the CI run (docs/daemon.md "Tests and soak"); run them as
+//   BENCH_SOAK_HOURS=8 build/release/bin/benchd_soak_tests --gtest_filter='*RandomFaults*'
+//   build/release/bin/benchd_soak_tests --gtest_filter='*ManyClients*'
+// The first injects faults at random (chambers, turntables and relays that stop answering, IMU
+// frames lost, an IMU gone silent); it prints the simulated hours, the faults injected, the
+// trials repeated and the suspensions, checks that every trial is stored exactly once, and
+// prints benchd's memory at start and end. The second holds 500 idle and 50 busy API clients on
+// benchd through a campaign and prints the status latency and benchd's memory.
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <mutex>
+#include <numeric>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "tests/bench/daemon_fixture.hpp"
 
@@ -59,7 +67,7 @@ TEST_F(BenchdSoak, RunsALongCampaignThroughRandomFaultsAndLosesNothing) {
                             "\n    align: {duration_s: 60, coarse_s: 20}\n"
                             "    compensation: [none]\n    preheat_s: 60\n");
   start_devsim();
-  start_benchd(devsim_daemon_config());
+  start_benchd(devsim_daemon_config(), true);
   const json submitted = call({{"call", "submit"}, {"file", campaign.string()}});
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return s["state"] == "running"; }, 60s);
@@ -120,6 +128,174 @@ TEST_F(BenchdSoak, RunsALongCampaignThroughRandomFaultsAndLosesNothing) {
   std::cout << "\nsuspensions " << suspensions << ", trials repeated for lost data " << repeated
             << "\nbenchd memory (VmRSS): " << rss_start << " kB at start, " << rss_end
             << " kB at the end\n";
+}
+
+// The given quantile of `values` (sorted in place), by the nearest rank.
+double quantile(std::vector<double>& values, double q) {
+  if (values.empty()) return std::nan("");
+  std::sort(values.begin(), values.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size())));
+  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
+}
+
+// 500 API clients that hold their connections and send nothing, and 50 that send requests
+// without pause (status mostly; list, results and a refused one too), over TCP on loopback and
+// the Unix socket, through a whole campaign: the campaign completes, every request is answered,
+// status answers within 100 ms at the 99th percentile, and benchd's memory stays flat. The
+// clients are bounded in number; the soak ends with the campaign, or fails after 15 minutes.
+TEST_F(BenchdSoak, ServesManyClientsThroughACampaign) {
+  const auto idle_count = static_cast<std::size_t>(env_number("BENCH_SOAK_IDLE", 500.0));
+  const auto busy_count = static_cast<std::size_t>(env_number("BENCH_SOAK_BUSY", 50.0));
+  // About 2 s of wall time a warm trial at the default scale 100 (195 s of bench time).
+  const int trials = static_cast<int>(env_number("BENCH_SOAK_TRIALS", 40.0));
+  const fs::path campaign = dir_ / "clients.yaml";
+  test_text::write_text(campaign,
+                        "name: clients\nsteps:\n  - kind: series\n    name: warm\n"
+                        "    start: warm\n    position: {outer_deg: 0}\n    repeats: " +
+                            std::to_string(trials) +
+                            "\n    align: {duration_s: 60, coarse_s: 20}\n"
+                            "    compensation: [none]\n    preheat_s: 60\n");
+  const std::string token = "soak-token-0123456789";
+  start_devsim();
+  // Above the default cap of 64: every client, and the probe's connection, must be admitted.
+  // The idle clients stay for the whole soak, so the idle timeout is longer than the soak.
+  const std::size_t cap = idle_count + busy_count + 8;
+  const fs::path config = daemon_config(
+      devsim_bench().string(),
+      "time_scale: " + std::to_string(time_scale_) +
+          "\nsuspend: {clear_s: 20, probe_s: 2}\nmax_connections: " + std::to_string(cap) +
+          "\nidle_timeout_s: 3600\n"
+          "tcp: {address: 127.0.0.1, port: 0, token: " +
+          token + "}\n");
+  start_benchd(config, true);
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  const std::string port = tcp->substr(tcp->rfind(':') + 1);
+
+  std::vector<RawClient> idle;
+  for (std::size_t i = 0; i < idle_count; ++i) {
+    idle.emplace_back(address_.socket, i % 2 == 0 ? port : "");
+    ASSERT_TRUE(idle.back().connected()) << "idle client " << i;
+  }
+  const json submitted = call({{"call", "submit"}, {"file", campaign.string()}});
+  ASSERT_TRUE(submitted["ok"]) << submitted.dump();
+  const json running = wait_status(
+      [](const json& s) { return s["state"] == "running" && s["campaign_id"].is_number(); }, 60s);
+  const std::int64_t campaign_id = running["campaign_id"];
+
+  std::atomic<bool> done{false};
+  std::mutex mutex;  // the three below
+  std::vector<double> status_ms;
+  std::size_t requests = 0;
+  std::vector<std::string> faults;
+  std::vector<std::thread> busy;
+  for (std::size_t i = 0; i < busy_count; ++i) {
+    busy.emplace_back([&, i] {
+      RawClient client(address_.socket, i % 2 == 0 ? port : "");
+      std::vector<double> mine;
+      std::size_t sent = 0;
+      std::vector<std::string> wrong;
+      const json calls[] = {{{"call", "status"}},
+                            {{"call", "status"}},
+                            {{"call", "status"}},
+                            {{"call", "list"}},
+                            {{"call", "results"}, {"campaign_id", campaign_id}},
+                            {{"call", "launch"}}};
+      for (std::size_t n = 0; !done && wrong.size() < 10; ++n) {
+        json request = calls[(n + i) % std::size(calls)];
+        if (i % 2 == 0) request["token"] = token;
+        const auto asked = std::chrono::steady_clock::now();
+        const json reply = client.request(request, 10s);
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked)
+                .count();
+        ++sent;
+        const bool refused_on_purpose = request["call"] == "launch";
+        if (reply.is_null() || reply["ok"] != !refused_on_purpose) {
+          wrong.push_back(request.dump() + " -> " + (reply.is_null() ? "no reply" : reply.dump()));
+          if (reply.is_null()) break;  // the connection is gone
+        }
+        if (request["call"] == "status") mine.push_back(ms);
+      }
+      const std::lock_guard lock(mutex);
+      status_ms.insert(status_ms.end(), mine.begin(), mine.end());
+      requests += sent;
+      faults.insert(faults.end(), wrong.begin(), wrong.end());
+    });
+  }
+  // The probe: a new connection a call, as `bench status` makes; and benchd's memory.
+  std::vector<double> probe_ms;
+  std::vector<long> rss;
+  const auto began = std::chrono::steady_clock::now();
+  json entry;
+  while (std::chrono::steady_clock::now() - began < 15min) {
+    const auto asked = std::chrono::steady_clock::now();
+    const json s = call({{"call", "status"}});
+    probe_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked)
+            .count());
+    rss.push_back(resident_kb(benchd_->pid()));
+    const json list = call({{"call", "list"}});
+    if (list["queue"][0]["state"] == "finished") {
+      entry = list["queue"][0];
+      break;
+    }
+    std::this_thread::sleep_for(500ms);
+  }
+  done = true;
+  for (std::thread& t : busy)
+    t.join();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+  ASSERT_TRUE(entry.is_object()) << "the campaign did not finish in 15 min";
+  EXPECT_EQ(entry["outcome"], "complete") << entry.dump();
+  const json results = call({{"call", "results"}, {"campaign_id", campaign_id}});
+  expect_every_trial_once(results, static_cast<std::size_t>(trials));
+  EXPECT_TRUE(faults.empty()) << faults.size() << " requests went wrong, the first: "
+                              << (faults.empty() ? "" : faults.front());
+  // Every idle client still holds its connection: it answers a request now.
+  std::size_t idle_served = 0;
+  for (std::size_t i = 0; i < idle.size(); ++i) {
+    json request = {{"call", "status"}};
+    if (i % 2 == 0) request["token"] = token;
+    idle_served += idle[i].request(request, 10s).value("ok", false) ? 1 : 0;
+  }
+  EXPECT_EQ(idle_served, idle.size());
+
+  // Flat memory: the first and last quarter's mean resident size. Each connection holds at most
+  // one request and its 4 KiB read buffer (550 x 4 KiB = 2.2 MB, all there from the start), so
+  // the soak's tens of thousands of requests must not add more than a few MB; a leak of one
+  // reply a request (1-3 kB) would add tens of MB.
+  ASSERT_GE(rss.size(), 8U) << "too short a soak to judge the memory";
+  const std::size_t quarter = rss.size() / 4;
+  const double first = std::accumulate(rss.begin(), rss.begin() + static_cast<long>(quarter), 0.0) /
+                       static_cast<double>(quarter);
+  const double last = std::accumulate(rss.end() - static_cast<long>(quarter), rss.end(), 0.0) /
+                      static_cast<double>(quarter);
+  EXPECT_LT(last - first, 8.0 * 1024.0)
+      << "benchd grew from " << first << " kB to " << last << " kB";
+
+  const std::size_t status_count = status_ms.size();
+  const double p50 = quantile(status_ms, 0.50);
+  const double p99 = quantile(status_ms, 0.99);
+  const double worst = status_ms.empty() ? std::nan("") : status_ms.back();
+  const double probe_p50 = quantile(probe_ms, 0.50);
+  const double probe_p99 = quantile(probe_ms, 0.99);
+  EXPECT_LT(p99, 100.0);
+  EXPECT_LT(probe_p99, 100.0);
+  std::cout << "soak: " << idle_count << " idle and " << busy_count << " busy clients through "
+            << trials << " trials (" << results["bench_duration_s"].get<double>() / 3600.0
+            << " simulated hours) in " << wall_s << " s: " << entry["outcome"].get<std::string>()
+            << "\n"
+            << requests << " requests from the busy clients (" << requests / wall_s
+            << " a second), " << faults.size() << " went wrong; " << idle_served << " of "
+            << idle.size() << " idle clients still served at the end\nstatus latency [ms], busy "
+            << "clients (" << status_count << "): p50 " << p50 << ", p99 " << p99 << ", max "
+            << worst << "; a new connection a call (" << probe_ms.size() << "): p50 " << probe_p50
+            << ", p99 " << probe_p99 << "\nbenchd memory (VmRSS): " << rss.front()
+            << " kB at start, " << rss.back() << " kB at the end, " << first << " -> " << last
+            << " kB first to last quarter, peak " << *std::max_element(rss.begin(), rss.end())
+            << " kB\n";
 }
 
 }  // namespace
