@@ -49,7 +49,7 @@ std::string call_of(const json& request) {
   if (call == request.end() || !call->is_string()) {
     throw Refused("the request has no \"call\" (known: " + known_calls() + ")");
   }
-  const std::string name = call->get<std::string>();
+  std::string name = call->get<std::string>();
   const auto entry = calls().find(name);
   if (entry == calls().end()) {
     throw Refused("unknown call '" + name + "' (known: " + known_calls() + ")");
