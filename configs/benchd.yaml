@@ -12,7 +12,7 @@ suspend:                           # riding through device faults
   max_retries: 3                   # a trial interrupted a fourth time ends the campaign in error
   max_suspended_h: 4               # one suspension longer than this ends it in error
 # notify: /usr/local/bin/bench-notify   # run at every campaign's end: BENCH_CAMPAIGN_ID, ...
-max_connections: 64                # control API connections at once; one more is refused
+max_connections: 256               # control API connections at once; one more is refused
 idle_timeout_s: 60                 # a connection with no request this long is closed
 line_timeout_s: 10                 # a request line must end this soon after it starts
 # tcp:                             # off by default; always needs a token (loopback too)

@@ -38,8 +38,10 @@ struct DaemonConfig {
   procedures::SuspendPolicy suspend;  ///< enabled
   std::string notify;                 ///< shell command run at every campaign's end; empty: none
   std::size_t max_request_bytes = 64 << 10;  ///< a longer request line is refused
-  /// Control API connections open at once, both listeners together; one more is refused.
-  std::size_t max_connections = 64;
+  /// Control API connections open at once, both listeners together; one more is refused. A lab
+  /// has a few technicians and scripts; 256 leaves room for 200 clients at once (which benchd
+  /// has always served) and 128 + 256 descriptors are far below the 1024 select() allows.
+  std::size_t max_connections = 256;
   /// A connection that sends nothing (or reads no reply) this long is closed [s].
   double idle_timeout_s = 60.0;
   /// A request line once started must end within this [s], or it is refused and closed.

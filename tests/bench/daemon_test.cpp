@@ -312,6 +312,26 @@ TEST_F(Benchd, RefusesAConnectionOverTheCap) {
   EXPECT_TRUE(reply["ok"]) << reply.dump();
 }
 
+// The default cap leaves room for what benchd has always served: 200 clients at once.
+TEST_F(Benchd, ServesTwoHundredClientsAtOnceByDefault) {
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
+  std::vector<RawClient> clients;
+  for (int i = 0; i < 200; ++i) {
+    clients.emplace_back(address_.socket);
+    ASSERT_TRUE(clients.back().connected()) << i;
+  }
+  for (int round = 0; round < 3; ++round) {
+    for (RawClient& c : clients)
+      c.send(json{{"call", "status"}}.dump() + "\n");
+    std::size_t served = 0;
+    for (RawClient& c : clients) {
+      const std::optional<std::string> reply = c.line(10s);
+      served += reply && json::parse(*reply)["ok"] == true ? 1 : 0;
+    }
+    EXPECT_EQ(served, clients.size()) << "round " << round;
+  }
+}
+
 // A client that starts a line and never ends it is refused and closed after line_timeout_s
 // (over TCP and the Unix socket), one that sends nothing after idle_timeout_s; status answers
 // all the while.
