@@ -140,12 +140,12 @@ ControlApi::~ControlApi() {
 }
 
 void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
+  if (request.size() > config_.max_request_bytes) {
+    reply(too_long());
+    return;
+  }
   json answered;
   try {
-    if (request.size() > config_.max_request_bytes) {
-      reply(too_long());
-      return;
-    }
     json parsed;
     try {
       parsed = json::parse(request);

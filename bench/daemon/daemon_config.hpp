@@ -50,8 +50,8 @@ struct DaemonConfig {
 
 /// Descriptors benchd keeps for everything but the control API's connections: its store
 /// connections, log, listeners and event loops, and a campaign's device links, simulators,
-/// recordings and report (about 60 on the in-process simulation: twice that, for a bench
-/// with more links).
+/// recordings and report (at most 40 seen through a campaign on the in-process simulation:
+/// three times that, for a bench with more links and a report being written).
 inline constexpr std::size_t reserved_descriptors = 128;
 
 /// Loads and validates a benchd config. \param descriptor_limit  the open-file limit benchd
@@ -59,9 +59,9 @@ inline constexpr std::size_t reserved_descriptors = 128;
 /// devices::InputError naming file:line:key, also for a TCP listener without a token.
 DaemonConfig load_daemon_config(const std::filesystem::path& file, std::size_t descriptor_limit);
 
-/// Raises the soft limit of open descriptors (RLIMIT_NOFILE) to the hard one, but not above
+/// Sets the soft limit of open descriptors (RLIMIT_NOFILE) to the hard one, but never above
 /// FD_SETSIZE: libmodbus and the simulators wait with select(), which cannot watch a higher
-/// descriptor. \return the soft limit now in force.
+/// descriptor (past it, opening one fails with EMFILE instead). \return the limit in force.
 std::size_t raise_descriptor_limit();
 
 }  // namespace bench::daemon
