@@ -546,7 +546,7 @@ TEST(CampaignRun, SuspendsWhileTheDataFolderIsShortOfSpaceAndResumesWhenItReturn
   std::string cause;
   procedures::CampaignRunner* self = nullptr;
   procedures::CampaignRunner runner(
-      devices.bench(), store, procedures::load_campaign(file, bench), read_text(file), dir.path(),
+      devices.bench(), store, procedures::load_campaign(file, bench), dir.path(),
       [&](const procedures::Progress& p) {
         if (p.state == procedures::RunState::suspended && cause.empty()) {
           cause = p.suspension;
@@ -581,7 +581,7 @@ TEST(CampaignRun, EndsInErrorBeforeATrialWhenTheDataFolderIsShortOfSpace) {
   procedures::Store store(dir.path() / "bench.sqlite");
   bench::BenchDevices devices(bench, 0.0);
   procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
-                                    read_text(file), dir.path());
+                                    dir.path());
   procedures::SuspendPolicy policy;  // disabled, as bench run has it
   policy.min_free_bytes = fs::space(dir.path()).available + (std::uint64_t{1} << 30);
   runner.set_suspend_policy(policy);
@@ -664,7 +664,7 @@ TEST(CampaignRun, ASimulatedDeviceNeverTimesOutBecauseTheHostIsBusy) {
   bench::BenchDevices devices(bench, 0.0);
   bool injected = false;
   procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
-                                    read_text(file), dir.path(),
+                                    dir.path(),
                                     [&](const procedures::Progress& p) {
                                       if (p.units_done == 1 && !injected) {
                                         devices::sim::Fault stall;
