@@ -16,7 +16,7 @@ namespace devices::sim {
 struct ImuErrorModel {
   /// Gyro drift, constant per turn-on: mean + sigma * N(0, 1) per axis, body frame [rad/s].
   Eigen::Vector3d gyro_drift_mean = Eigen::Vector3d::Zero();
-  double gyro_drift_sigma = 0.0055 * alignment::deg / alignment::hour;
+  double gyro_drift_sigma = 0.0045 * alignment::deg / alignment::hour;
   /// Gyro bias instability: a first-order Gauss-Markov drift of this 1-sigma [rad/s] and
   /// correlation time [s], drawn from its stationary spread at every turn-on.
   double gyro_instability_sigma = 0.0025 * alignment::deg / alignment::hour;
