@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -66,9 +68,9 @@ class RecordBins {
   std::optional<double> first_rise_c_;
 };
 
-alignment::BiasBins restore(alignment::CalibrationArgument argument,
-                            const std::vector<CalibrationPoint>& points) {
-  alignment::BiasBins bins(argument);
+// The bins of an eq. 15 fit from its stored records.
+alignment::BiasBins temperature_bins(const std::vector<CalibrationPoint>& points) {
+  alignment::BiasBins bins(alignment::CalibrationArgument::temperature);
   for (const CalibrationPoint& p : points)
     bins.add_bin(to_bin(p));
   return bins;
@@ -96,6 +98,39 @@ alignment::BiasBins::Bin to_bin(const CalibrationPoint& point) {
   b.argument_sum = point.argument_c * n;
   b.error_sum = Eigen::Vector3d(point.bias[0], point.bias[1], point.bias[2]) * n;
   return b;
+}
+
+Eigen::Vector3d warm_level(const std::vector<CalibrationPoint>& points, std::size_t record) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (const CalibrationPoint& p : points) {
+    if (p.record == record && p.samples > 0) top = std::max(top, p.argument_c);
+  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double n = 0.0;
+  for (const CalibrationPoint& p : points) {
+    if (p.record != record || p.argument_c < top - warm_level_band_c) continue;
+    const auto w = static_cast<double>(p.samples);
+    sum += Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]) * w;
+    n += w;
+  }
+  return n > 0.0 ? Eigen::Vector3d(sum / n) : Eigen::Vector3d::Zero();
+}
+
+alignment::BiasBins slope_bins(const std::vector<CalibrationPoint>& points,
+                               std::optional<std::size_t> leave_out) {
+  std::map<std::size_t, Eigen::Vector3d> levels;
+  for (const CalibrationPoint& p : points) {
+    if (p.record != leave_out && !levels.contains(p.record))
+      levels[p.record] = warm_level(points, p.record);
+  }
+  alignment::BiasBins bins(alignment::CalibrationArgument::rise_above_air);
+  for (const CalibrationPoint& p : points) {
+    if (p.record == leave_out) continue;
+    alignment::BiasBins::Bin b = to_bin(p);
+    b.error_sum -= levels.at(p.record) * static_cast<double>(p.samples);
+    bins.add_bin(b);
+  }
+  return bins;
 }
 
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept {
@@ -150,8 +185,7 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
     rec.finish();
     commit(records, bins, record);
   }
-  const alignment::BiasBins all =
-      restore(alignment::CalibrationArgument::temperature, records.done);
+  const alignment::BiasBins all = temperature_bins(records.done);
   return coefficient_set(all.fit(), CoefficientKind::temperature, bench.config().imu.serial,
                          step.name);
 }
@@ -189,10 +223,8 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
     }
     commit(records, bins, record);
   }
-  const alignment::BiasBins all =
-      restore(alignment::CalibrationArgument::rise_above_air, records.done);
-  CoefficientSet set =
-      coefficient_set(all.fit(), CoefficientKind::slope, bench.config().imu.serial, step.name);
+  CoefficientSet set = coefficient_set(slope_bins(records.done).fit(), CoefficientKind::slope,
+                                       bench.config().imu.serial, step.name);
   // The set holds in the chamber air it was fitted in.
   const auto [lo, hi] = std::minmax_element(step.temperatures_c.begin(), step.temperatures_c.end());
   set.air_min_c = *lo;

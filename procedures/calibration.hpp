@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "alignment/compensation.hpp"
@@ -33,6 +34,21 @@ inline constexpr double max_soaked_rise_c = 0.1;
 
 /// A stored bin mean as the sums a BiasBins holds (to refit stored points).
 alignment::BiasBins::Bin to_bin(const CalibrationPoint& point);
+
+/// How far below a cold start's highest rise its warm level is taken [deg C]: the bins of its
+/// last 0.05 deg C, where under 2 % of its warm-up is left.
+inline constexpr double warm_level_band_c = 0.05;
+
+/// The bins of an eq. 16 fit from stored cold starts, each start's own level (the mean of its
+/// bins within warm_level_band_c of its highest rise) taken out first: the starts' turn-on
+/// biases and the eq. 15 residuals at their chamber temperatures differ by tens of micro-g, and
+/// pooled as they are, a bin that only some starts reach would carry their levels as warm-up.
+/// `leave_out`: a record whose points are not added (a leave-one-out fit).
+alignment::BiasBins slope_bins(const std::vector<CalibrationPoint>& points,
+                               std::optional<std::size_t> leave_out = std::nullopt);
+
+/// A cold start's warm level per axis [m/s^2] (see slope_bins), from its own points.
+Eigen::Vector3d warm_level(const std::vector<CalibrationPoint>& points, std::size_t record);
 
 /// Records in a calibration step: one per profile set point, or one per cold start.
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;

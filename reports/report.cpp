@@ -244,17 +244,8 @@ std::optional<CrossValidation> cross_validation(const procedures::Store& store,
     e.accel_bias_rate_n = rate_n;
     return alignment::heading_error_terms(e, *sources.site).north_ramp / alignment::deg;
   };
-  alignment::BiasBins all(alignment::CalibrationArgument::rise_above_air);
   for (auto& [record, own] : by_record) {
-    alignment::BiasBins others(alignment::CalibrationArgument::rise_above_air);
-    for (const auto& [other, theirs] : by_record) {
-      if (other == record) continue;
-      for (const auto& p : theirs)
-        others.add_bin(procedures::to_bin(p));
-    }
-    for (const auto& p : own)
-      all.add_bin(procedures::to_bin(p));
-    const alignment::AxisFits fits = others.fit();
+    const alignment::AxisFits fits = procedures::slope_bins(points, record).fit();
     if (fits.status != alignment::Status::ok) continue;
     std::sort(own.begin(), own.end(),
               [](const auto& a, const auto& b) { return a.argument_c < b.argument_c; });
@@ -296,7 +287,7 @@ std::optional<CrossValidation> cross_validation(const procedures::Store& store,
   for (const auto& axis : set.axes) {
     if (axis.axis < 3) cv.per_axis_rms_ug[axis.axis] = to_ug(axis.cubic.rms_residual);
   }
-  const alignment::SharedShapeFit shared = all.fit_shared_shape();
+  const alignment::SharedShapeFit shared = procedures::slope_bins(points).fit_shared_shape();
   if (shared.status == alignment::Status::ok) {
     cv.shared_fitted = true;
     for (std::size_t axis = 0; axis < 3; ++axis)

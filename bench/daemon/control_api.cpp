@@ -245,33 +245,34 @@ void ControlApi::submit(const fs::path& path, procedures::SourceTexts texts, Rep
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night;
   // on the validator's thread, while the event loop answers the other calls. The plan's bounds
   // (procedures::max_campaign_units) keep even a hostile file's validation short.
-  asio::post(validator_, [this, path, texts = std::move(texts), reply = std::move(reply)]() mutable {
-    std::string name;
-    std::string text;
-    std::string error;
-    try {
-      const procedures::Campaign campaign = procedures::load_campaign(path, bench_, texts);
-      name = campaign.name;
-      text = procedures::texts_json(campaign.files);
-    } catch (const std::exception& e) {
-      error = e.what();
-    } catch (...) {
-      error = path.string() + ": the campaign could not be read";
-    }
-    // The store is the event loop's: the entry is written there.
-    asio::post(io_, [this, path, name = std::move(name), text = std::move(text),
-                     error = std::move(error), reply = std::move(reply)] {
-      json answered;
-      try {
-        if (!error.empty()) throw Refused(error);
-        answered = enqueue(path.string(), name, text);
-        answered["ok"] = true;
-      } catch (const std::exception& e) {
-        answered = {{"ok", false}, {"error", e.what()}};
-      }
-      reply(reply_text(answered));
-    });
-  });
+  asio::post(
+      validator_, [this, path, texts = std::move(texts), reply = std::move(reply)]() mutable {
+        std::string name;
+        std::string text;
+        std::string error;
+        try {
+          const procedures::Campaign campaign = procedures::load_campaign(path, bench_, texts);
+          name = campaign.name;
+          text = procedures::texts_json(campaign.files);
+        } catch (const std::exception& e) {
+          error = e.what();
+        } catch (...) {
+          error = path.string() + ": the campaign could not be read";
+        }
+        // The store is the event loop's: the entry is written there.
+        asio::post(io_, [this, path, name = std::move(name), text = std::move(text),
+                         error = std::move(error), reply = std::move(reply)] {
+          json answered;
+          try {
+            if (!error.empty()) throw Refused(error);
+            answered = enqueue(path.string(), name, text);
+            answered["ok"] = true;
+          } catch (const std::exception& e) {
+            answered = {{"ok", false}, {"error", e.what()}};
+          }
+          reply(reply_text(answered));
+        });
+      });
 }
 
 json ControlApi::enqueue(const std::string& file, const std::string& name,

@@ -199,15 +199,15 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
     compensated_relative.push_back((heading_error(cold, truth) - same_warm) / ramp_response[h]);
   }
 
-  // Drift (0.0055 deg/h turn-on and 0.0025 deg/h Gauss-Markov: 0.0060 deg/h east, 0.0264 deg),
+  // Drift (0.0045 deg/h turn-on and 0.0025 deg/h Gauss-Markov: 0.0051 deg/h east, 0.0225 deg),
   // white noise (0.017 deg) and the accelerometers' Gauss-Markov ramp (about 0.005 deg) give
-  // 0.032 deg, the paper's pooled precision; a sample std of 120 runs is known to about 6.5 %,
-  // which makes 0.027-0.037 deg 2.5 sigma.
+  // 0.029 deg; a sample std of 120 runs is known to about 6.5 %, which makes 0.024-0.034 deg
+  // 2.5 sigma.
   const double precision = sample_std(warm_errors);
-  EXPECT_GT(precision, 0.027 * deg);
-  EXPECT_LT(precision, 0.037 * deg);
-  // The mean is zero within 3 sigma / sqrt(120) = 0.009 deg.
-  EXPECT_LT(std::abs(mean(warm_errors)), 0.009 * deg);
+  EXPECT_GT(precision, 0.024 * deg);
+  EXPECT_LT(precision, 0.034 * deg);
+  // The mean is zero within 3 sigma / sqrt(120) = 0.008 deg.
+  EXPECT_LT(std::abs(mean(warm_errors)), 0.008 * deg);
   // The indicator's spread on warm starts is what its 1-sigma says, within the 6.5 % of the
   // estimate and the approximation of the formula (docs/alignment.md): +-25 %.
   const double indicator_sigma =
@@ -215,15 +215,15 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
   EXPECT_NEAR(sample_std(warm_indicators), indicator_sigma, 0.25 * indicator_sigma);
 
   // Compensated cold minus warm, relative to the ramp response: the warm-up's amplitude spread
-  // (7 %) and its time constant's (5 %, which moves the 5-minute change by 0.73 of itself)
-  // give 0.079 of the ramp; the slow drifts of one turn-on over its hour of preheat (the
-  // Gauss-Markov gyro decorrelates: 0.0035 deg/h, 0.015 deg) add 0.05 of a 0.3 deg ramp. An
-  // rms of 120 is known to 6.5 %; 0.5x-1.5x of the 0.094 expected is the tolerance, since
-  // the ramp response changes with the heading by up to 2x and the relative figure with it.
+  // (4 %) and its time constant's (3 %, which moves the 5-minute change by 0.73 of itself)
+  // give 0.046 of the ramp; the slow drifts of one turn-on over its hour of preheat (the
+  // Gauss-Markov gyro decorrelates: 0.0035 deg/h, 0.015 deg) add 0.04 of a 0.4 deg ramp:
+  // 0.061. An rms of 120 is known to 6.5 %; 0.5x-1.5x of it is the tolerance, since the ramp
+  // response changes with the heading by up to 2x and the relative figure with it.
   const double relative = rms(compensated_relative);
-  EXPECT_GT(relative, 0.5 * 0.094);
-  EXPECT_LT(relative, 1.5 * 0.094);
-  EXPECT_LT(std::abs(mean(compensated_relative)), 3.0 * 0.094 / std::sqrt(120.0) + 0.02);
+  EXPECT_GT(relative, 0.5 * 0.061);
+  EXPECT_LT(relative, 1.5 * 0.061);
+  EXPECT_LT(std::abs(mean(compensated_relative)), 3.0 * 0.061 / std::sqrt(120.0) + 0.02);
   RecordProperty("warm_precision_deg", std::to_string(precision / deg));
   RecordProperty("warm_mean_deg", std::to_string(mean(warm_errors) / deg));
   RecordProperty("warm_indicator_std_deg", std::to_string(sample_std(warm_indicators) / deg));
@@ -282,7 +282,7 @@ TEST(WarmColdStatistics, ARestartAfterTenSecondsIsAWarmStartAndAfterASoakACold) 
   // restart carries 1.65 % of a cold start's warm-up (0.005 deg of heading) and the slow drifts
   // of the preheat it skipped (0.015 deg at 1 sigma), well within 0.05 deg. A restart after
   // 4 h off is a cold start: the full ramp response, within that same 0.015 deg of drifts and
-  // the 7 % spread of the warm-up (0.03 deg at 90 deg): 4 sigma, 0.13 deg.
+  // the 4.6 % spread of the warm-up (0.025 deg at 33.7 deg): 4 sigma, 0.12 deg.
   for (int seed = 1; seed <= 8; ++seed) {
     const double h = bench_test::test_headings_deg()[static_cast<std::size_t>(seed) % 8];
     const Euler truth{h * deg, 0.0, 0.0};
@@ -295,7 +295,7 @@ TEST(WarmColdStatistics, ARestartAfterTenSecondsIsAWarmStartAndAfterASoakACold) 
     EXPECT_NEAR(quick, warm, 0.05 * deg) << "seed " << seed;
     const double cold_shift = heading_error(start(ramp_only(), 1, truth, Kind::cold), truth) -
                               heading_error(start(ramp_only(), 1, truth, Kind::warm), truth);
-    EXPECT_NEAR(soaked - warm, cold_shift, 0.13 * deg) << "seed " << seed;
+    EXPECT_NEAR(soaked - warm, cold_shift, 0.12 * deg) << "seed " << seed;
   }
 }
 

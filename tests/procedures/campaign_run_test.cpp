@@ -664,8 +664,7 @@ TEST(CampaignRun, ASimulatedDeviceNeverTimesOutBecauseTheHostIsBusy) {
   bench::BenchDevices devices(bench, 0.0);
   bool injected = false;
   procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
-                                    dir.path(),
-                                    [&](const procedures::Progress& p) {
+                                    dir.path(), [&](const procedures::Progress& p) {
                                       if (p.units_done == 1 && !injected) {
                                         devices::sim::Fault stall;
                                         stall.kind = devices::sim::FaultKind::late;

@@ -128,10 +128,11 @@ TEST(ShippedCampaigns, Table1IsSixColdAndSixWarmStartsAtZero) {
     EXPECT_EQ(s->repeats, 6u);
     ASSERT_EQ(s->positions.size(), 1u);
     EXPECT_DOUBLE_EQ(s->positions[0].outer_rad, 0.0);
-    EXPECT_THAT(s->compensation, ElementsAre(CompensationSet::none));
+    // As the paper ran it, with eq. 15, and raw beside it.
+    EXPECT_THAT(s->compensation, ElementsAre(CompensationSet::none, CompensationSet::temperature));
     EXPECT_DOUBLE_EQ(s->align.duration_s, 300.0);
   }
-  EXPECT_FALSE(c.temperature_calibration);
+  EXPECT_TRUE(c.temperature_calibration);
   EXPECT_FALSE(c.slope_calibration);
 }
 

@@ -57,16 +57,16 @@ std::vector<double> errors(const reports::SeriesReport& s) {
 }
 
 // The compensated drift of the simulated IMU's accelerometers over the first 300 s after a cold
-// start at `ambient_c` [m/s^2], and the raw one.
+// start in chamber air at `ambient_c` [m/s^2], and the raw one.
 std::pair<Eigen::Vector3d, Eigen::Vector3d> warm_up_drift(
     const alignment::AccelCompensation& compensation, double ambient_c,
     const alignment::Site& site) {
   const BiasHistory h = cold_start_bias(ambient_c, 300.0, site);
-  const double t0 = h.temp_c.front();
   const Eigen::Vector3d raw = h.bias.back() - h.bias.front();
   const Eigen::Vector3d end =
-      h.bias.back() - alignment::predicted_bias(compensation, h.temp_c.back(), t0);
-  const Eigen::Vector3d start = h.bias.front() - alignment::predicted_bias(compensation, t0, t0);
+      h.bias.back() - alignment::predicted_bias(compensation, h.temp_c.back(), ambient_c);
+  const Eigen::Vector3d start =
+      h.bias.front() - alignment::predicted_bias(compensation, h.temp_c.front(), ambient_c);
   return {end - start, raw};
 }
 
@@ -80,7 +80,9 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   const devices::config::BenchConfig bench = sim_bench();
   const procedures::Campaign campaign =
       procedures::load_campaign(source("configs/campaigns/paper-all.yaml"), bench);
-  const reports::CampaignReport report = reports::build_report(store, id, {.campaign = &campaign});
+  const reports::CampaignReport report = reports::build_report(
+      store, id,
+      {.campaign = &campaign, .site = alignment::Site{bench.latitude_rad, bench.height_m}});
   ASSERT_EQ(report.campaign.state, procedures::CampaignState::complete);
   std::printf("[          ] paper-all: %.0f s simulated in %.1f s wall (%.0fx)\n",
               report.campaign.bench_duration_s, wall_s, report.campaign.bench_duration_s / wall_s);
@@ -109,7 +111,11 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   const alignment::Site site{bench.latitude_rad, bench.height_m};
   // The calibrations: eq. 15 + 16 must take the warm-up drift of a cold start out to the level
   // the paper reports, about 1e-5 g over the 5-minute alignment, at every chamber temperature
-  // the slope calibration visited. The raw warm-up is 1e-4 to 2e-4 g there.
+  // the slope calibration visited. The raw warm-up is 1e-4 to 2e-4 g there. What is left: the
+  // fit estimates the mean warm-up of six cold starts, each off by its turn-on spread (4 % of
+  // amplitude, 3 % of time constant: 4.6 % of the change), so to 1.9 %, 3 sigma 5.7 %; and the
+  // nominal warm-up at ambient T is 0.3 %/deg C x |20 - T| from the mean of 0, 20 and 40 C the
+  // fit saw (docs/imu-model.md); plus 2 micro-g of white noise in a 300 s slope.
   const alignment::AccelCompensation compensation =
       procedures::latest_compensation(store, "SIM-0001");
   ASSERT_TRUE(compensation.temperature && compensation.slope);
@@ -122,17 +128,22 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
         "compensated [%+.2f %+.2f %+.2f] ug\n",
         ambient, raw_ug.x(), raw_ug.y(), raw_ug.z(), drift_ug.x(), drift_ug.y(), drift_ug.z());
     for (Eigen::Index axis = 0; axis < 3; ++axis) {
-      EXPECT_LE(std::abs(drift_ug(axis)), 10.0) << "axis " << axis << " at " << ambient << " C";
+      const double tolerance_ug =
+          (0.057 + 0.003 * std::abs(20.0 - ambient)) * std::abs(raw_ug(axis)) + 2.0;
+      EXPECT_LE(std::abs(drift_ug(axis)), tolerance_ug)
+          << "axis " << axis << " at " << ambient << " C";
       EXPECT_GT(std::abs(raw_ug(axis)), 5.0 * std::abs(drift_ug(axis)));
     }
   }
 
-  // Six runs: the mean of the heading errors is known to sigma / sqrt(6), with sigma = 0.045 deg
-  // for this IMU (drift and bias drawn per turn-on, docs/alignment.md): 0.018 deg. Four of those
-  // (0.073 deg) is a false alarm once in 15,000 campaigns. The Kalman filter reaches 99.8 % of
-  // eq. 14's ramp term in 300 s (docs/alignment.md), and the warm-up is an exponential, not the
-  // straight line eq. 14 assumes: another 0.02 deg.
-  constexpr double mean_tolerance = 4.0 * 0.045 / 2.449 + 0.02;
+  // Six runs: the mean of the heading errors is known to sigma / sqrt(6), with sigma = 0.035 deg
+  // for this IMU (a warm start's 0.029 deg of turn-on drift, bias instability and noise,
+  // docs/imu-model.md; a compensated cold start adds the turn-on spread of its ramp, 4.6 % of
+  // 0.4 deg): 0.014 deg. Four of those (0.057 deg) is a false alarm once in 15,000 campaigns. The
+  // Kalman filter reaches 99.8 % of eq. 14's ramp term in 300 s (docs/alignment.md), and the
+  // warm-up is an exponential, not the straight line eq. 14 assumes: another 0.02 deg.
+  constexpr double sigma = 0.035;
+  constexpr double mean_tolerance = 4.0 * sigma / 2.449 + 0.02;
   // Table 1: cold starts are off by eq. 14's ramp term, warm starts are not.
   const double predicted_0 = eq14_cold_shift_deg(0.0, site);
   const reports::SeriesReport& cold1 = series(report, "table1-cold", CompensationSet::none);
@@ -144,6 +155,17 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   EXPECT_GT(std::abs(predicted_0), 0.25);  // the effect is there to be seen
   EXPECT_NEAR(cold1.statistics.mean_deg, predicted_0, mean_tolerance);
   EXPECT_NEAR(warm1.statistics.mean_deg, 0.0, mean_tolerance);
+  // Table 1 as the paper ran it, with eq. 15: eq. 15 takes out the thermal curve's part of the
+  // ramp (the sensor's self-heating through the thermal bias) and leaves the warm-up's, so the
+  // cold-warm gap shrinks but stays near the paper's 0.27 deg; the warm starts do not move
+  // (their sensor sits still at 21 C, where eq. 15 is flat).
+  const reports::SeriesReport& cold1t = series(report, "table1-cold", CompensationSet::temperature);
+  const reports::SeriesReport& warm1t = series(report, "table1-warm", CompensationSet::temperature);
+  const double gap = cold1t.statistics.mean_deg - warm1t.statistics.mean_deg;
+  std::printf("[          ] Table 1 with eq. 15: cold - warm %+.3f deg\n", gap);
+  EXPECT_LT(std::abs(gap), std::abs(cold1.statistics.mean_deg - warm1.statistics.mean_deg));
+  EXPECT_GT(std::abs(gap), 0.2);
+  EXPECT_NEAR(warm1t.statistics.mean_deg, warm1.statistics.mean_deg, 0.005);
 
   // Table 2 at 90 deg: the same, on the other accelerometer, and compensation removes it.
   const double predicted_90 = eq14_cold_shift_deg(90.0, site);
@@ -153,8 +175,8 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   EXPECT_NEAR(raw2.statistics.mean_deg, predicted_90, mean_tolerance);
 
   // Tables 2 and 3 compensated (eq. 15 + 16): cold and warm pooled, 12 runs each. Both must be
-  // near the gyro-drift limit of eq. 14 for this IMU, 0.045 deg: a sample std of 12 lies within
-  // 0.41..1.73 times sigma with 99.9 % probability (chi-square, 11 degrees of freedom).
+  // near this IMU's sigma: a sample std of 12 lies within 0.41..1.73 times sigma with 99.9 %
+  // probability (chi-square, 11 degrees of freedom).
   std::map<Start, std::vector<double>> pooled;
   for (const char* name : {"table2-cold", "table3-cold", "table2-warm", "table3-warm"}) {
     const reports::SeriesReport& s = series(report, name, CompensationSet::temperature_slope);
@@ -166,9 +188,18 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
     std::printf("[          ] Tables 2+3 compensated %s: n %zu mean %+.3f precision %.3f\n",
                 procedures::to_string(start), st.n, st.mean_deg, st.precision_deg);
     ASSERT_EQ(st.n, 12U);
-    EXPECT_GT(st.precision_deg, 0.41 * 0.045);
-    EXPECT_LT(st.precision_deg, 1.73 * 0.045);
-    EXPECT_NEAR(st.mean_deg, 0.0, 4.0 * 0.045 / std::sqrt(12.0) + 0.02);
+    EXPECT_GT(st.precision_deg, 0.41 * sigma);
+    EXPECT_LT(st.precision_deg, 1.73 * sigma);
+    EXPECT_NEAR(st.mean_deg, 0.0, 4.0 * sigma / std::sqrt(12.0) + 0.02);
+  }
+  // The report's verdicts at the IMU's 0.05 deg: every warm series and every compensated cold
+  // series passes (six runs of a fixed seed; a sample std of six reaches 0.05 deg from a sigma
+  // of 0.035 once in about twenty series).
+  for (const reports::SeriesReport& s : report.series) {
+    if (s.start == Start::warm || s.compensation == CompensationSet::temperature_slope) {
+      EXPECT_EQ(reports::series_verdict(s.statistics, 0.05), procedures::Outcome::pass)
+          << s.name << " " << procedures::to_string(s.compensation);
+    }
   }
   // Over the full circle the raw cold ramp is a sinusoid of the heading: its spread is the
   // ramp's size, an order above the compensated one.
@@ -190,6 +221,9 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
     }
   }
   ASSERT_EQ(j["calibrations"].size(), 2U);
+  // The slope calibration's leave-one-out check, one row per cold start.
+  ASSERT_TRUE(j["calibrations"][1].contains("cross_validation"));
+  EXPECT_EQ(j["calibrations"][1]["cross_validation"]["starts"].size(), 6U);
   for (const nlohmann::json& c : j["calibrations"]) {
     ASSERT_EQ(c["axes"].size(), 3U);
     EXPECT_EQ(c["axes"][0]["coefficients"].size(), 4U);
