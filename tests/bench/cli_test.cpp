@@ -183,6 +183,27 @@ TEST_F(BenchCli, ColdStartShowsTheSlopeBiasIndicator) {
             3.0 * j["slope_indicator_sigma_deg"].get<double>());
 }
 
+// The third kind of start: a warm IMU switched off and aligned at once from power-on. After 10 s
+// off it keeps 1.65 % of a cold start's warm-up (docs/imu-model.md): its indicator is white
+// noise as a warm start's is; after 4 h off it is a cold start, and its indicator says ramp.
+TEST_F(BenchCli, RestartStartsAreWarmAfterTenSecondsAndColdAfterASoak) {
+  const auto indicator = [this](const std::string& off, const std::string& name) {
+    const fs::path file = path(name);
+    simulate({"--heading", "0", "--seed", "7", "--start", "restart", "--off", off}, file);
+    json j;
+    align_json(file, j);
+    return std::pair{j["slope_indicator_deg"].get<double>(),
+                     j["slope_indicator_sigma_deg"].get<double>()};
+  };
+  // 1.65 % of the -0.35 deg ramp term is 0.006 deg, under one sigma of 0.009 deg: 4 sigma.
+  const auto [quick, quick_sigma] = indicator("10", "restart-10s.csv");
+  EXPECT_LT(std::abs(quick), 4.0 * quick_sigma);
+  // The cold start's ramp term, as in ColdStartShowsTheSlopeBiasIndicator.
+  const auto [soaked, soaked_sigma] = indicator("14400", "restart-4h.csv");
+  EXPECT_LT(soaked, -0.15);
+  EXPECT_GT(std::abs(soaked), 3.0 * soaked_sigma);
+}
+
 TEST_F(BenchCli, TextOutputNamesHeadingPitchRoll) {
   const fs::path file = path("ideal.csv");
   ASSERT_NO_FATAL_FAILURE(simulate({"--heading", "45", "--noise-free"}, file));

@@ -121,6 +121,17 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
     for (const procedures::AlignmentRecord& r : t.alignments)
       EXPECT_EQ(r.outcome, Outcome::pass) << r.message;
   }
+  // A restart: warm, off for 10 s, aligned from power-on. Its sensor starts about 1 deg C above
+  // the air, beyond the slope calibration's 10-minute range (0.63 deg C): eq. 16 corrects
+  // nothing, the note says so, and the heading is eq. 15's alone.
+  ASSERT_EQ(trials["restart"].size(), 1U);
+  const TrialRecord& restart = trials["restart"][0];
+  EXPECT_EQ(restart.start, procedures::Start::restart);
+  EXPECT_GT(restart.start_temp_c - restart.chamber_temp_c, slope->axes[0].cubic.x_max);
+  const procedures::AlignmentRecord& both = with_set(restart, CompensationSet::temperature_slope);
+  EXPECT_EQ(both.outcome, Outcome::pass) << both.message;
+  EXPECT_THAT(both.note, testing::HasSubstr("eq. 16 not applied"));
+  EXPECT_EQ(both.heading_deg, with_set(restart, CompensationSet::temperature).heading_deg);
 
   // Every trial's raw recording is kept: one CAN FD frame per sample, from the window's start
   // to the end of the bench's last wait (at most a monitor interval and a simulation slice, 100
@@ -145,7 +156,8 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
       ++calibrations;
     }
   }
-  EXPECT_EQ(started, 6U);
+  EXPECT_EQ(started, store.steps(id).size());
+  EXPECT_EQ(started, 7U);
   EXPECT_EQ(calibrations, 2U);
 
   // `bench coefficients` moves them to another store, exactly.

@@ -38,3 +38,11 @@ steps:
     align: {duration_s: 120, coarse_s: 30}
     compensation: [none, temperature, temperature+slope]
     preheat_s: 300
+  - kind: series
+    name: restart
+    start: restart
+    position: {outer_deg: 120}
+    align: {duration_s: 120, coarse_s: 30}
+    compensation: [none, temperature, temperature+slope]
+    preheat_s: 600
+    off_s: 10
