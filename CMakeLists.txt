@@ -21,6 +21,9 @@ endif()
 option(BENCH_WERROR "Treat compiler warnings as errors" ${werror_default})
 option(BENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BENCH_BENCHMARKS "Build the benchmarks of tests/perf (and their smoke tests)" ON)
+# The fuzz preset (clang): the libraries instrumented for libFuzzer and the sanitizers, and the
+# harnesses of tests/fuzz; no programs, no test suites (docs/development.md, "Fuzzing").
+option(BENCH_FUZZ "Build only the libraries and the libFuzzer harnesses (clang)" OFF)
 
 # Every project target links this: warnings, strict aliasing, sanitizers.
 add_library(bench_options INTERFACE)
@@ -29,10 +32,14 @@ target_compile_options(bench_options INTERFACE
   -Woverloaded-virtual -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
   -fstrict-aliasing -Wstrict-aliasing
   $<$<BOOL:${BENCH_WERROR}>:-Werror>)
-if(BENCH_SANITIZE)
+if(BENCH_SANITIZE OR BENCH_FUZZ)
   target_compile_options(bench_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                  -fno-sanitize-recover=all)
   target_link_options(bench_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(BENCH_FUZZ)
+  # Coverage feedback in every library; only the harnesses link libFuzzer's main.
+  target_compile_options(bench_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -55,5 +62,10 @@ add_subdirectory(procedures)
 add_subdirectory(reports)
 add_subdirectory(bench)
 
+if(BENCH_FUZZ)
+  set_target_properties(bench benchd PROPERTIES EXCLUDE_FROM_ALL TRUE)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 enable_testing()
 add_subdirectory(tests)

@@ -399,7 +399,11 @@ class Reader {
 
   /// `file` as a campaign of its own, includes expanded and calibration files checked.
   Campaign campaign(const fs::path& file) {
-    const YamlNode root = devices::config::load_yaml_file(file);
+    return campaign(devices::config::load_yaml_file(file), file);
+  }
+
+  /// The campaign `root`, read from `file`.
+  Campaign campaign(const YamlNode& root, const fs::path& file) {
     // No pop on a throw: the first fault ends the whole load.
     chain_.push_back(file);
     Campaign c;
@@ -513,6 +517,11 @@ class Reader {
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench) {
   return Reader(bench).campaign(file);
+}
+
+Campaign parse_campaign(const std::string& text, const std::filesystem::path& file,
+                        const devices::config::BenchConfig& bench) {
+  return Reader(bench).campaign(devices::config::parse_yaml(text, file.string()), file);
 }
 
 std::string campaign_text(const std::filesystem::path& file) {

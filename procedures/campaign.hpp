@@ -135,6 +135,10 @@ struct Campaign {
 /// line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
 Campaign load_campaign(const std::filesystem::path& file,
                        const devices::config::BenchConfig& bench);
+/// Loads a campaign from its text, as if read from `file` (which names it in errors; includes
+/// and calibrations are found relative to it). \throws as load_campaign().
+Campaign parse_campaign(const std::string& text, const std::filesystem::path& file,
+                        const devices::config::BenchConfig& bench);
 
 /// A campaign file's text, as a run stores it (a later run of the same text resumes it).
 /// \throws devices::InputError when the file cannot be read.

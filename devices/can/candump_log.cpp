@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <charconv>
 #include <fstream>
+#include <limits>
 #include <system_error>
 
 #include <unistd.h>
@@ -96,6 +97,11 @@ bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason
           stamp.data() + stamp.size();
   if (!stamp_ok || sec < 0 || usec < 0) {
     reason = "bad time stamp '" + std::string(stamp) + "'";
+    return false;
+  }
+  // Frames carry nanoseconds in an int64, which end in 2262: a later stamp would overflow.
+  if (sec >= std::numeric_limits<std::int64_t>::max() / 1000000000) {
+    reason = "time stamp '" + std::string(stamp) + "' out of range (after the year 2262)";
     return false;
   }
   frame.timestamp_ns = sec * 1000000000 + usec * 1000;

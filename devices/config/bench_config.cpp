@@ -178,10 +178,8 @@ SimulationConfig load_simulation(const YamlNode& n) {
   return s;
 }
 
-}  // namespace
-
-BenchConfig load_bench_config(const std::filesystem::path& file) {
-  const YamlNode root = load_yaml_file(file);
+// The bench config in `root`, read from `file` (profiles are found beside it).
+BenchConfig bench_config_of(const YamlNode& root, const std::filesystem::path& file) {
   root.allow_only({"site", "devices", "limits", "imu", "simulation"});
   const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
   BenchConfig b;
@@ -240,6 +238,16 @@ BenchConfig load_bench_config(const std::filesystem::path& file) {
   if (const auto sim = root.optional("simulation")) b.simulation = load_simulation(*sim);
   if (const auto imu = root.optional("imu")) b.imu = load_imu(*imu, b.simulation.has_value());
   return b;
+}
+
+}  // namespace
+
+BenchConfig load_bench_config(const std::filesystem::path& file) {
+  return bench_config_of(load_yaml_file(file), file);
+}
+
+BenchConfig parse_bench_config(const std::string& text, const std::filesystem::path& file) {
+  return bench_config_of(parse_yaml(text, file.string()), file);
 }
 
 }  // namespace devices::config

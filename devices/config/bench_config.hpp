@@ -72,5 +72,8 @@ struct BenchConfig {
 /// fault: unknown or missing keys, a bad endpoint, out-of-range limits, a profile of the wrong
 /// kind, and every profile fault (load_profile()).
 BenchConfig load_bench_config(const std::filesystem::path& file);
+/// Loads a bench config from its text, as if read from `file` (which names it in errors and
+/// locates its profiles). \throws as load_bench_config().
+BenchConfig parse_bench_config(const std::string& text, const std::filesystem::path& file);
 
 }  // namespace devices::config

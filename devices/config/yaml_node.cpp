@@ -130,14 +130,18 @@ bool YamlNode::as_bool() const {
 }
 
 YamlNode load_yaml_file(const std::filesystem::path& file) {
-  auto name = std::make_shared<const std::string>(file.string());
   std::ifstream in(file);
-  if (!in) throw InputError(*name, "", "cannot be read");
+  if (!in) throw InputError(file.string(), "", "cannot be read");
   std::stringstream text;
   text << in.rdbuf();
+  return parse_yaml(text.str(), file.string());
+}
+
+YamlNode parse_yaml(const std::string& text, const std::string& file) {
+  auto name = std::make_shared<const std::string>(file);
   YAML::Node root;
   try {
-    root = YAML::Load(text.str());
+    root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw InputError(*name, std::to_string(e.mark.line + 1), "YAML syntax error: " + e.msg);
   }

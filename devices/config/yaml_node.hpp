@@ -75,5 +75,8 @@ class YamlNode {
 /// Parses a YAML file into its root node (path ""). \throws InputError for a file that cannot
 /// be read, a YAML syntax error (with its line) or an empty document.
 YamlNode load_yaml_file(const std::filesystem::path& file);
+/// Parses YAML text into its root node, as load_yaml_file() does with a file's text; `file`
+/// names it in errors. \throws InputError for a syntax error or an empty document.
+YamlNode parse_yaml(const std::string& text, const std::string& file);
 
 }  // namespace devices::config

@@ -144,6 +144,22 @@ TEST_F(CandumpLog, RefusesMalformedLinesNamingThem) {
   EXPECT_THROW(devices::can::read_candump(dir_ / "missing.log"), devices::InputError);
 }
 
+TEST_F(CandumpLog, RefusesATimeStampBeyondTheNanosecondClock) {
+  // Frames keep nanoseconds in an int64 (up to 9223372036.854775807 s): the last whole second
+  // that fits with any microseconds is 9223372035; the next one would overflow.
+  const auto last =
+      devices::can::read_candump(write_text("last.log", "(9223372035.999999) can0 123#00\n"));
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_EQ(last[0].timestamp_ns, 9223372035999999000);
+  try {
+    devices::can::read_candump(write_text("late.log", "(55555555551.000000) can0 123#00\n"));
+    ADD_FAILURE() << "accepted a time stamp beyond the year 2262";
+  } catch (const devices::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("late.log:line 1: "));
+    EXPECT_THAT(e.what(), HasSubstr("out of range"));
+  }
+}
+
 /// Runs a command and returns its standard output; empty when it fails.
 std::string run(const std::string& command) {
   std::string out;

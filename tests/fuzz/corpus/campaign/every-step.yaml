@@ -1,0 +1,40 @@
+# Every step kind once, with short soaks, preheats and records: what the campaign-run tests use
+# to exercise the runner against the simulators in seconds.
+name: every-step
+steps:
+  - kind: soak
+    name: soak-25
+    set_point_c: 25
+    imu_power: true
+    duration_s: 600
+  - kind: align
+    name: align-45
+    position: {outer_deg: 45, middle_deg: 5, inner_deg: -10}
+    align: {duration_s: 120, coarse_s: 30}
+  - kind: calibrate-temperature
+    name: temperature
+    ambient_c: 20
+    preheat_s: 600
+    profile_c: [30, 10]
+    dwell_s: 600
+  - kind: calibrate-slope
+    name: slope
+    temperatures_c: [20]
+    starts_per_temperature: 2
+    cold_soak_s: 3600
+    record_s: 600
+  - kind: series
+    name: cold
+    start: cold
+    positions: [{outer_deg: 30}, {outer_deg: 210}]
+    align: {duration_s: 120, coarse_s: 30}
+    compensation: [none, temperature, temperature+slope]
+    cold_soak_s: 3600
+  - kind: series
+    name: warm
+    start: warm
+    position: {outer_deg: 300, middle_deg: -3}
+    repeats: 2
+    align: {duration_s: 120, coarse_s: 30}
+    compensation: [none, temperature, temperature+slope]
+    preheat_s: 300

@@ -1,0 +1,18 @@
+// The results CSV reader (reports::read_results_csv, `bench report --csv`), through a file as
+// the command reads it. A bad file must be refused with InputError.
+#include <cstddef>
+#include <cstdint>
+
+#include "devices/input_error.hpp"
+#include "reports/results_csv.hpp"
+#include "tests/fuzz/fuzz_support.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::filesystem::path file = fuzz::input_file("results.csv", data, size);
+  try {
+    reports::read_results_csv(file);
+  } catch (const devices::InputError&) {
+    // The expected refusal of a bad file.
+  }
+  return 0;
+}
