@@ -71,6 +71,11 @@ double decode(const Register& reg, std::span<const std::uint16_t> words, int dec
   return static_cast<double>(decode_raw(reg, words)) * reg.factor() / pow10(decimals);
 }
 
+std::optional<int> decimals_of(std::int64_t raw) noexcept {
+  if (raw < 0 || raw > max_decimals) return std::nullopt;
+  return static_cast<int>(raw);
+}
+
 std::error_code encode_raw(const Register& reg, std::int64_t raw,
                            std::span<std::uint16_t> words) noexcept {
   std::int64_t lo = 0;

@@ -19,6 +19,15 @@ std::int64_t decode_raw(const Register& reg, std::span<const std::uint16_t> word
 /// SI value of a register's words: raw * factor() / 10^decimals (float32: the float * factor).
 double decode(const Register& reg, std::span<const std::uint16_t> words, int decimals = 0) noexcept;
 
+/// The most implied decimals a decimal point register may give: a 16-bit count has at most
+/// five digits (the Watlow F4 offers 0-3).
+inline constexpr int max_decimals = 5;
+
+/// The implied decimals of a decimal point register's raw value (`decimals_from`). \return
+/// nullopt outside [0, max_decimals]: such a setting would scale every reading wrongly, from
+/// 10^309 on to 0 whatever the count.
+std::optional<int> decimals_of(std::int64_t raw) noexcept;
+
 /// Words of an SI value: the inverse of decode(), rounded to the nearest count.
 /// \return Errc::value_out_of_range if the count does not fit the type (or is not finite).
 std::error_code encode(const Register& reg, double value_si, std::span<std::uint16_t> words,

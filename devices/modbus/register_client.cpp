@@ -72,7 +72,12 @@ void RegisterClient::load_decimals() {
   for (const Register& r : map_->registers) {
     if (r.decimals_from.empty()) continue;
     const Register& d = map_->at(r.decimals_from);
-    decimals_.emplace_back(&r, static_cast<int>(read_raw(d)));
+    const std::optional<int> decimals = decimals_of(read_raw(d));
+    if (!decimals) {
+      const std::array<const Register*, 1> one{&d};
+      fail(Errc::value_out_of_range, "reading", one);
+    }
+    decimals_.emplace_back(&r, *decimals);
   }
 }
 

@@ -54,7 +54,8 @@ class RegisterClient {
   const Register& reg(std::string_view name) const { return map_->at(name); }
 
   /// Reads every register that other registers take their decimals from (Watlow's decimal
-  /// point setting), so that later reads and writes scale by them. \throws ModbusError.
+  /// point setting), so that later reads and writes scale by them. \throws ModbusError, also
+  /// (value_out_of_range) for a setting outside 0..max_decimals (codec.hpp).
   void load_decimals();
   /// The implied decimals of `reg` (0 unless it has decimals_from).
   int decimals(const Register& reg) const;

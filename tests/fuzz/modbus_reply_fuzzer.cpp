@@ -70,7 +70,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (map != nullptr && !reg->decimals_from.empty()) {
     const modbus::Register& from = map->at(reg->decimals_from);
     const std::array<std::uint16_t, 2> d{word_at(data + 5), word_at(data + 7)};
-    decimals = static_cast<int>(modbus::decode_raw(from, std::span(d).first(from.width())));
+    // As RegisterClient::load_decimals: a setting out of range refuses the device.
+    const auto setting =
+        modbus::decimals_of(modbus::decode_raw(from, std::span(d).first(from.width())));
+    if (!setting) return 0;
+    decimals = *setting;
   }
 
   const std::int64_t raw = modbus::decode_raw(*reg, reply);

@@ -273,6 +273,28 @@ TEST(ChamberDriverF4, DecimalsRegisterScalesTemperatures) {
   EXPECT_NEAR(s.air_temp_c, world.air_temp_c(), 0.005);  // half a hundredth
 }
 
+// A decimal point setting no 16-bit temperature can have (here 0xC80A, which made every reading
+// 0 deg C, since 10^51210 is infinite) refuses the chamber instead of scaling by it.
+TEST(ChamberDriverF4, RefusesADecimalsSettingOutOfRange) {
+  devices::VirtualClock clock;
+  devices::sim::World world;
+  const auto map = modbus_test::shipped_profile("chamber-watlow-f4");
+  Bench bench(Link::tcp, map, std::make_unique<devices::sim::ChamberModel>(map, world), world,
+              clock);
+  bench.server->set_value("decimals", 51210.0);
+  devices::modbus::ModbusChamber driver("chamber", map, bench.client_end,
+                                        modbus_test::test_options(),
+                                        modbus_test::test_chamber_limits(), clock);
+  try {
+    driver.connect();
+    ADD_FAILURE() << "connected with decimals 51210";
+  } catch (const ModbusError& e) {
+    EXPECT_EQ(e.code(), Errc::value_out_of_range);
+    EXPECT_THAT(e.what(), HasSubstr("decimals (holding register 606)"));
+  }
+  EXPECT_EQ(driver.lifecycle(), Lifecycle::fault);
+}
+
 // --- power switch --------------------------------------------------------------------------
 
 class PowerSwitchDriver : public testing::TestWithParam<Link> {
