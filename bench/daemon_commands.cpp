@@ -16,6 +16,7 @@
 
 #include "bench/commands.hpp"
 #include "bench/daemon/api_client.hpp"
+#include "procedures/campaign.hpp"
 #include "procedures/plan.hpp"
 
 namespace bench {
@@ -63,6 +64,10 @@ std::string fixed(const json& v, int decimals) {
 // The status as a few lines for people.
 std::string status_text(const json& s) {
   const std::string state = s.value("state", "idle");
+  if (state == "stopped") {
+    return "benchd: the campaign queue stopped: " + text(s["queue_stopped"]) +
+           "\n  no campaign runs and submissions are refused until benchd is restarted\n";
+  }
   if (state == "idle" || state == "starting" || state == "error") {
     return "benchd: " + state + (s.contains("message") ? ": " + text(s["message"]) : "") + "\n";
   }
@@ -96,8 +101,12 @@ std::string status_text(const json& s) {
 }
 
 void submit(const ClientOptions& o) {
-  const json r =
-      call(o, {{"call", "submit"}, {"file", std::filesystem::absolute(o.file).string()}});
+  // The daemon gets the texts, read here with the caller's own rights (docs/daemon.md).
+  const std::string file = std::filesystem::absolute(o.file).string();
+  json files = json::object();
+  for (const auto& [path, text] : procedures::read_campaign_files(file))
+    files[path] = text;
+  const json r = call(o, {{"call", "submit"}, {"file", file}, {"files", files}});
   if (o.json) {
     std::cout << r.dump() << '\n';
   } else {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -156,8 +157,7 @@ void run(const RunOptions& o) {
   procedures::Store store(out / "bench.sqlite");
   BenchDevices devices(bench, o.time_scale);
   ProgressPrinter printer(o.json);
-  procedures::CampaignRunner runner(devices.bench(), store, campaign,
-                                    procedures::campaign_text(o.campaign), out,
+  procedures::CampaignRunner runner(devices.bench(), store, campaign, out,
                                     [&printer](const procedures::Progress& p) { printer(p); });
   running = &runner;
   std::signal(SIGINT, on_stop_signal);
@@ -175,11 +175,21 @@ void run(const RunOptions& o) {
   std::signal(SIGTERM, SIG_DFL);
   const std::int64_t id = runner.campaign_id();
   if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
-  const reports::CampaignReport report = reports::build_report(
-      store, id,
-      reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg});
-  reports::write_report(report, out);
-  const procedures::CampaignRecord& c = report.campaign;
+  std::optional<reports::CampaignReport> report;
+  try {
+    report = reports::build_report(
+        store, id,
+        reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg,
+                               alignment::Site{bench.latitude_rad, bench.height_m}});
+    reports::write_report(*report, out);
+  } catch (const std::exception& e) {
+    // What stopped the run (a full disk, say) is the error to show; the report failing too is
+    // its consequence, said first.
+    if (!failure) throw;
+    std::cerr << "bench: no report: " << e.what() << '\n';
+    std::rethrow_exception(failure);
+  }
+  const procedures::CampaignRecord& c = report->campaign;
   if (o.json) {
     std::cout << nlohmann::json{{"campaign_id", id},
                                 {"state", procedures::to_string(c.state)},
@@ -190,11 +200,19 @@ void run(const RunOptions& o) {
                      .dump()
               << '\n';
   } else {
-    std::cout << "campaign " << id << " " << procedures::to_string(c.state) << ": "
-              << procedures::format_duration(c.bench_duration_s) << " on the bench in "
-              << procedures::format_duration(c.wall_duration_s) << " ("
-              << (c.wall_duration_s > 0 ? std::llround(c.bench_duration_s / c.wall_duration_s) : 0)
-              << "x)\nreport: " << (out / "report.html").string()
+    if (c.state == procedures::CampaignState::running) {
+      // Interrupted: no durations are stored until the campaign ends, so say what happened.
+      std::cout << "campaign " << id << " interrupted after " << store.trials(id).size()
+                << " trials: the bench was stopped safely, and the same command resumes it";
+    } else {
+      std::cout << "campaign " << id << " " << procedures::to_string(c.state) << ": "
+                << procedures::format_duration(c.bench_duration_s) << " on the bench in "
+                << procedures::format_duration(c.wall_duration_s);
+      if (c.wall_duration_s > 0) {
+        std::cout << " (" << std::llround(c.bench_duration_s / c.wall_duration_s) << "x)";
+      }
+    }
+    std::cout << "\nreport: " << (out / "report.html").string()
               << ", report.md, report.csv, report.json, figures/\n";
   }
   if (failure) std::rethrow_exception(failure);

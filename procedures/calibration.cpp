@@ -1,6 +1,8 @@
 #include "procedures/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -12,21 +14,22 @@ namespace procedures {
 namespace {
 
 // Feeds one record's samples into its bins: the error against the specific force the IMU must
-// sense at rest at its attitude, less the `known` compensation (whose slope part, if any, runs
-// from the bench's last power-on).
+// sense at rest at its attitude, less the `known` compensation, with the chamber air of the
+// record's start as eq. 16's reference.
 class RecordBins {
  public:
-  RecordBins(const Bench& bench, alignment::CalibrationArgument argument,
+  RecordBins(Bench& bench, alignment::CalibrationArgument argument,
              const Eigen::Vector3d& specific_force_b, const alignment::AccelCompensation& known)
-      : bench_(bench),
-        bins_(argument),
+      : bins_(argument),
         specific_force_b_(specific_force_b),
         known_(known),
-        interval_s_(1.0 / bench.config().imu.rate_hz) {}
+        interval_s_(1.0 / bench.config().imu.rate_hz),
+        air_c_(bench.chamber_air_c()) {}
 
   Bench::SampleSink sink() {
     return [this](std::span<const alignment::ImuSample> samples) {
-      if (bins_.add(samples, interval_s_, specific_force_b_, known_, bench_.power_on_temp_c()) !=
+      if (!first_rise_c_ && !samples.empty()) first_rise_c_ = samples.front().temp_c - air_c_;
+      if (bins_.add(samples, interval_s_, specific_force_b_, known_, air_c_) !=
           alignment::Status::ok) {
         ++refused_;
       }
@@ -50,27 +53,24 @@ class RecordBins {
   }
 
   std::size_t refused() const noexcept { return refused_; }
+  /// The first sample's rise above the chamber air [deg C], once a sample came.
+  std::optional<double> first_rise_c() const noexcept { return first_rise_c_; }
 
  private:
-  const Bench& bench_;
   alignment::BiasBins bins_;
   Eigen::Vector3d specific_force_b_;
   alignment::AccelCompensation known_;
   double interval_s_;
+  double air_c_;  // the chamber air at the record's start: the chamber holds it
   std::size_t refused_ = 0;
+  std::optional<double> first_rise_c_;
 };
 
 alignment::BiasBins restore(alignment::CalibrationArgument argument,
                             const std::vector<CalibrationPoint>& points) {
   alignment::BiasBins bins(argument);
-  for (const CalibrationPoint& p : points) {
-    alignment::BiasBins::Bin b;
-    b.count = p.samples;
-    const auto n = static_cast<double>(p.samples);
-    b.argument_sum = p.argument_c * n;
-    b.error_sum = Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]) * n;
-    bins.add_bin(b);
-  }
+  for (const CalibrationPoint& p : points)
+    bins.add_bin(to_bin(p));
   return bins;
 }
 
@@ -88,6 +88,15 @@ void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t rec
 }
 
 }  // namespace
+
+alignment::BiasBins::Bin to_bin(const CalibrationPoint& point) {
+  alignment::BiasBins::Bin b;
+  b.count = point.samples;
+  const auto n = static_cast<double>(point.samples);
+  b.argument_sum = point.argument_c * n;
+  b.error_sum = Eigen::Vector3d(point.bias[0], point.bias[1], point.bias[2]) * n;
+  return b;
+}
 
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept {
   return step.profile_c.size();
@@ -162,17 +171,33 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
     bench.rest_turntable();
     bench.hold(step.cold_soak_s);
     bench.move_to(step.position);
-    RecordBins bins(bench, alignment::CalibrationArgument::temperature_rise,
+    RecordBins bins(bench, alignment::CalibrationArgument::rise_above_air,
                     bench.rest_specific_force_b(), known);
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_imu_power(true);
     bench.collect(window_samples(step.record_s, bench.config().imu.rate_hz));
     rec.finish();
+    // Eq. 16 is fitted against the rise above the air from a soaked start: an IMU not yet at
+    // the air's temperature would put its case's lag into the fit. A soaked start is at the air
+    // within the reading's noise and the chamber's band; a tenth of the self-heating the fit
+    // spans is far outside those and far inside a short soak's error.
+    if (const auto rise = bins.first_rise_c(); !rise || std::abs(*rise) > max_soaked_rise_c) {
+      throw std::runtime_error(
+          step.name + ": cold start " + std::to_string(record + 1) + " was " +
+          (rise ? std::to_string(*rise) + " deg C from the chamber air" : "without samples") +
+          " at power-on: not soaked (lengthen cold_soak_s)");
+    }
     commit(records, bins, record);
   }
   const alignment::BiasBins all =
-      restore(alignment::CalibrationArgument::temperature_rise, records.done);
-  return coefficient_set(all.fit(), CoefficientKind::slope, bench.config().imu.serial, step.name);
+      restore(alignment::CalibrationArgument::rise_above_air, records.done);
+  CoefficientSet set =
+      coefficient_set(all.fit(), CoefficientKind::slope, bench.config().imu.serial, step.name);
+  // The set holds in the chamber air it was fitted in.
+  const auto [lo, hi] = std::minmax_element(step.temperatures_c.begin(), step.temperatures_c.end());
+  set.air_min_c = *lo;
+  set.air_max_c = *hi;
+  return set;
 }
 
 }  // namespace procedures

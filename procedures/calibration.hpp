@@ -28,6 +28,12 @@ struct CalibrationRecords {
   std::function<void(std::size_t record, const std::vector<CalibrationPoint>& points)> commit;
 };
 
+/// How far from the chamber air a slope calibration's cold start may be at power-on [deg C].
+inline constexpr double max_soaked_rise_c = 0.1;
+
+/// A stored bin mean as the sums a BiasBins holds (to refit stored points).
+alignment::BiasBins::Bin to_bin(const CalibrationPoint& point);
+
 /// Records in a calibration step: one per profile set point, or one per cold start.
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;
 std::size_t record_count(const SlopeCalibrationStep& step) noexcept;
@@ -38,7 +44,8 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
                                      CalibrationRecords& records);
 
 /// Runs the cold starts of an eq. 16 calibration not yet done and fits the cubics of the error
-/// left after `temperature` (eq. 15) against the temperature rise since power-on.
+/// left after `temperature` (eq. 15) against the sensor's rise above the chamber air; the set's
+/// air domain is the step's chamber temperatures.
 /// \throws std::runtime_error when a fit fails.
 CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
                                const alignment::AccelCompensation& temperature,

@@ -101,9 +101,12 @@ PlannedStep plan_step(const SeriesStep& s, Estimator& e) {
     if (s.start == Start::cold) {
       t += s.cold_soak_s;
       line += "unpowered soak " + format_duration(s.cold_soak_s);
-    } else {
+    } else if (s.start == Start::warm) {
       t += s.restart_off_s + s.preheat_s;
       line += "restart, preheat " + format_duration(s.preheat_s);
+    } else {
+      t += s.preheat_s + s.off_s;
+      line += "preheat " + format_duration(s.preheat_s) + ", off " + format_duration(s.off_s);
     }
     p.estimated_s += t;
     p.details.push_back(line + ", align " + format_duration(s.align.duration_s));
@@ -201,7 +204,8 @@ Campaign with_calibrations(const Campaign& campaign, const devices::config::Benc
                   "neither `coefficients` nor `calibrations." +
                   to_string(kind) + "`");
         }
-        const Campaign calibration = load_campaign(*file, bench);
+        // From the texts read with the campaign: what was validated is what runs.
+        const Campaign calibration = load_campaign(*file, bench, campaign.files);
         for (const Step& s : calibration.steps) {
           for (const CoefficientKind k : needs(s)) {
             if (have.count(k) == 0) provide(k, step_name(s));

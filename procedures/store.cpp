@@ -8,11 +8,9 @@
 #include <concepts>
 #include <cstdio>
 #include <ctime>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -25,6 +23,8 @@
 #include "devices/atomic_file.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
+#include "devices/text_file.hpp"
 
 namespace procedures {
 namespace {
@@ -44,7 +44,7 @@ constexpr std::int64_t bench_application_id = 0x424E4348;
 // Tables are STRICT, so a column holds only its declared type. Doubles are in ANY columns:
 // SQLite writes an integral value of a REAL column as an integer, which turns -0.0 into 0,
 // whereas ANY keeps the 8 bytes of sqlite3_bind_double as they were bound.
-constexpr std::array<const char*, 3> migrations{R"sql(
+constexpr std::array<const char*, 4> migrations{R"sql(
 PRAGMA application_id = 1112425288;
 
 CREATE TABLE campaigns (
@@ -209,25 +209,104 @@ CREATE TABLE queue (
   campaign_id INTEGER REFERENCES campaigns (id),
   message TEXT NOT NULL
 ) STRICT;
+)sql",
+                                                R"sql(
+-- Restart starts: the trials table is rebuilt for its CHECK (SQLite's documented way, with
+-- foreign keys off: migrate()).
+CREATE TABLE trials_v4 (
+  id INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL,
+  step_index INTEGER NOT NULL,
+  trial_index INTEGER NOT NULL CHECK (trial_index >= 0),
+  step_name TEXT NOT NULL,
+  start TEXT NOT NULL CHECK (start IN ('cold', 'warm', 'restart')),
+  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
+  message TEXT NOT NULL,
+  outer_deg ANY,
+  middle_deg ANY,
+  inner_deg ANY,
+  truth_heading_deg ANY,
+  truth_pitch_deg ANY,
+  truth_roll_deg ANY,
+  power_on_temp_c ANY,
+  start_temp_c ANY,
+  end_temp_c ANY,
+  chamber_temp_c ANY,
+  samples INTEGER NOT NULL CHECK (samples >= 0),
+  lost_samples INTEGER NOT NULL CHECK (lost_samples >= 0),
+  crc_errors INTEGER NOT NULL CHECK (crc_errors >= 0),
+  malformed_frames INTEGER NOT NULL CHECK (malformed_frames >= 0),
+  recording TEXT NOT NULL,
+  bench_start_s ANY,
+  UNIQUE (campaign_id, step_index, trial_index),
+  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
+) STRICT;
+INSERT INTO trials_v4 SELECT * FROM trials;
+DROP TABLE trials;
+ALTER TABLE trials_v4 RENAME TO trials;
+-- The slope-bias indicator's 1-sigma and what the compensation did not apply.
+ALTER TABLE alignments ADD COLUMN slope_indicator_sigma_deg ANY;
+ALTER TABLE alignments ADD COLUMN note TEXT NOT NULL DEFAULT '';
+-- A slope set's domain in chamber air (NULL: not known, for sets stored before).
+ALTER TABLE coefficient_sets ADD COLUMN air_min_c ANY;
+ALTER TABLE coefficient_sets ADD COLUMN air_max_c ANY;
 )sql"};
 
 // ---------------------------------------------------------------------------------------------
 // SQLite access
 
-// The statement's first line, to say which one failed without quoting a whole script.
-std::string brief(std::string_view sql) {
-  const auto first = sql.find_first_not_of(" \n");
-  if (first == std::string_view::npos) return {};
-  sql.remove_prefix(first);
-  return std::string(sql.substr(0, std::min(sql.find('\n'), std::size_t{60})));
+// What a statement does, named whole: its verb and the table or pragma it works on ("INSERT
+// INTO trials", "SELECT FROM campaigns", "PRAGMA quick_check", "COMMIT"). A message quotes
+// this instead of the SQL, which a cut would leave mid-statement.
+std::string statement_name(std::string_view sql) {
+  std::vector<std::string_view> words;
+  for (std::size_t i = 0; i < sql.size() && words.size() < 64;) {
+    const std::size_t start = sql.find_first_not_of(" \n\t(,;", i);
+    if (start == std::string_view::npos) break;
+    const std::size_t end = std::min(sql.find_first_of(" \n\t(),;=", start), sql.size());
+    words.push_back(sql.substr(start, end - start));
+    i = end;
+  }
+  if (words.empty()) return "an empty statement";
+  const auto upper = [](std::string_view w) {
+    std::string u(w);
+    for (char& c : u)
+      c = static_cast<char>(c >= 'a' && c <= 'z' ? c - 'a' + 'A' : c);
+    return u;
+  };
+  const std::string verb = upper(words[0]);
+  // The word after the first `keyword` (the table), if any.
+  const auto after = [&](std::string_view keyword) -> std::string {
+    for (std::size_t i = 1; i + 1 < words.size(); ++i) {
+      if (upper(words[i]) == keyword) return std::string(words[i + 1]);
+    }
+    return {};
+  };
+  std::string object;
+  if (verb == "SELECT" || verb == "DELETE") {
+    object = after("FROM");
+    if (!object.empty()) object = "FROM " + object;
+  } else if (verb == "INSERT") {
+    object = after("INTO");
+    if (!object.empty()) object = "INTO " + object;
+  } else if ((verb == "UPDATE" || verb == "PRAGMA") && words.size() > 1) {
+    object = words[1];
+  } else if (verb == "CREATE" && words.size() > 2) {
+    object = upper(words[1]) + " " + std::string(words[2]);
+  } else if (verb == "BEGIN" && words.size() > 1) {
+    object = upper(words[1]);
+  }
+  return object.empty() ? verb : verb + " " + object;
 }
 
 [[noreturn]] void fail_sqlite(sqlite3* db, const fs::path& file, std::string_view sql) {
+  const int code = sqlite3_errcode(db);
   // Opening any file succeeds; one that is not SQLite shows up on the first read.
-  if (sqlite3_errcode(db) == SQLITE_NOTADB) {
-    throw std::runtime_error(file.string() + ": not an SQLite database, so not a bench store");
+  if (code == SQLITE_NOTADB) {
+    throw StoreError(file.string() + ": not an SQLite database, so not a bench store", code);
   }
-  throw std::runtime_error(file.string() + ": " + sqlite3_errmsg(db) + " (" + brief(sql) + ")");
+  throw StoreError(file.string() + ": " + sqlite3_errmsg(db) + " (in " + statement_name(sql) + ")",
+                   code);
 }
 
 // For statements without parameters: transaction control, pragmas and migration scripts.
@@ -269,7 +348,7 @@ class Statement {
   // Runs a statement that returns no rows.
   void run() {
     if (next()) {
-      throw std::runtime_error(file_.string() + ": unexpected row from " + brief(sql()));
+      throw std::runtime_error(file_.string() + ": unexpected row from " + statement_name(sql()));
     }
   }
 
@@ -402,7 +481,7 @@ std::string utc_now() {
 
 constexpr std::array campaign_states{CampaignState::running, CampaignState::complete,
                                      CampaignState::error, CampaignState::aborted};
-constexpr std::array starts{Start::cold, Start::warm};
+constexpr std::array starts{Start::cold, Start::warm, Start::restart};
 constexpr std::array outcomes{Outcome::pass, Outcome::fail, Outcome::error, Outcome::aborted};
 constexpr std::array compensation_sets{CompensationSet::none, CompensationSet::temperature,
                                        CompensationSet::temperature_slope};
@@ -498,14 +577,29 @@ int checked_version(sqlite3* db, const fs::path& file) {
   return version;
 }
 
-// Runs the migrations after `version`, each in its own transaction.
+// Runs the migrations after `version`, each in its own transaction. A migration may rebuild a
+// table (SQLite's procedure, lang_altertable "other kinds of table schema changes"): foreign
+// keys are off while it runs, and it commits only if none is broken.
 void migrate(sqlite3* db, const fs::path& file, int version) {
+  if (version == Store::schema_version()) return;
+  exec(db, file, "PRAGMA foreign_keys = OFF");
+  // Back on however the migrations end (a failed one leaves the store as it was).
+  struct ForeignKeysOn {
+    sqlite3* db;
+    ~ForeignKeysOn() { sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr); }
+  } on{db};
   while (version < Store::schema_version()) {
     Transaction transaction(db, file, Transaction::Kind::write);
     // Another process may have migrated since the check: look again under the write lock.
     version = checked_version(db, file);
     if (version == Store::schema_version()) break;
     exec(db, file, migrations[static_cast<std::size_t>(version)]);
+    Statement broken(db, file, "PRAGMA foreign_key_check");
+    if (broken.next()) {
+      throw std::runtime_error(file.string() + ": migration to version " +
+                               std::to_string(version + 1) + " would break a reference of table " +
+                               broken.text(0));
+    }
     // PRAGMA takes no bound parameters; the number is this build's own constant.
     exec(db, file, "PRAGMA user_version = " + std::to_string(version + 1));
     transaction.commit();
@@ -567,7 +661,7 @@ std::vector<AxisCoefficients> read_axes(sqlite3* db, const fs::path& file, std::
 }
 
 const std::string select_coefficient_set =
-    "SELECT id, imu_serial, kind, campaign_id, source FROM coefficient_sets";
+    "SELECT id, imu_serial, kind, campaign_id, source, air_min_c, air_max_c FROM coefficient_sets";
 
 // Reads the set of the current row and its axes (call inside a read transaction).
 CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
@@ -583,6 +677,8 @@ CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
     set.campaign_id = row.integer<std::int64_t>();
   }
   set.source = row.text();
+  set.air_min_c = row.real();
+  set.air_max_c = row.real();
   set.axes = read_axes(db, statement.file(), id);
   return set;
 }
@@ -591,7 +687,8 @@ CoefficientSet read_coefficient_set(sqlite3* db, const Statement& statement) {
 // Coefficient files (docs/store.md)
 
 constexpr std::string_view coefficients_format = "bench-coefficients";
-constexpr int coefficients_version = 1;
+// Version 2 adds a slope set's air domain (air_min_c, air_max_c); version 1 files still read.
+constexpr int coefficients_version = 2;
 
 enum class FileType { yaml, json };
 
@@ -623,6 +720,10 @@ std::string yaml_text(const std::vector<CoefficientSet>& sets) {
     out << YAML::Key << "imu_serial" << YAML::Value << YAML::DoubleQuoted << set.imu_serial;
     out << YAML::Key << "kind" << YAML::Value << to_string(set.kind);
     out << YAML::Key << "source" << YAML::Value << YAML::DoubleQuoted << set.source;
+    if (!std::isnan(set.air_min_c)) {
+      out << YAML::Key << "air_min_c" << YAML::Value << exact_text(set.air_min_c);
+      out << YAML::Key << "air_max_c" << YAML::Value << exact_text(set.air_max_c);
+    }
     out << YAML::Key << "axes" << YAML::Value << YAML::BeginSeq;
     for (const AxisCoefficients& axis : set.axes) {
       const alignment::Cubic& c = axis.cubic;
@@ -657,6 +758,10 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
     item["imu_serial"] = set.imu_serial;
     item["kind"] = to_string(set.kind);
     item["source"] = set.source;
+    if (!std::isnan(set.air_min_c)) {
+      item["air_min_c"] = set.air_min_c;
+      item["air_max_c"] = set.air_max_c;
+    }
     item["axes"] = nlohmann::ordered_json::array();
     for (const AxisCoefficients& axis : set.axes) {
       const alignment::Cubic& c = axis.cubic;
@@ -673,7 +778,8 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
     root["sets"].push_back(std::move(item));
   }
   // nlohmann writes the shortest text that reads back as the same double.
-  return root.dump(2) + "\n";
+  // Text stored before it was checked may hold invalid UTF-8: replaced, never thrown.
+  return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 // A JSON value that knows its JSON pointer, with the accessors of devices::config::YamlNode,
@@ -694,6 +800,13 @@ class JsonNode {
     if (it == value_->end() || it->is_null()) {
       JsonNode(*value_, pointer_ / std::string(key), *file_).fail("missing key");
     }
+    return JsonNode(*it, pointer_ / std::string(key), *file_);
+  }
+
+  std::optional<JsonNode> optional(std::string_view key) const {
+    if (!value_->is_object()) fail("expected an object with the key '" + std::string(key) + "'");
+    const auto it = value_->find(std::string(key));
+    if (it == value_->end() || it->is_null()) return std::nullopt;
     return JsonNode(*it, pointer_ / std::string(key), *file_);
   }
 
@@ -775,7 +888,7 @@ AxisCoefficients read_axis(const Node& node, std::array<bool, 3>& seen) {
 
 template <typename Node>
 CoefficientSet read_set(const Node& node) {
-  node.allow_only({"imu_serial", "kind", "source", "axes"});
+  node.allow_only({"imu_serial", "kind", "source", "air_min_c", "air_max_c", "axes"});
   CoefficientSet set;
   set.imu_serial = node["imu_serial"].as_string();
   const Node kind = node["kind"];
@@ -783,6 +896,11 @@ CoefficientSet read_set(const Node& node) {
   if (!parsed) kind.fail("expected temperature or slope");
   set.kind = *parsed;
   set.source = node["source"].as_string();
+  if (const auto lo = node.optional("air_min_c")) {
+    set.air_min_c = lo->as_double();
+    set.air_max_c = node["air_max_c"].as_double();
+    if (!(set.air_min_c <= set.air_max_c)) lo->fail("is above air_max_c");
+  }
   const Node axes = node["axes"];
   std::array<bool, 3> seen{};
   for (const Node& item : axes.items())
@@ -799,8 +917,8 @@ std::vector<CoefficientSet> read_sets(const Node& root) {
     format.fail("expected '" + std::string(coefficients_format) + "': not a coefficients file");
   }
   const Node version = root["version"];
-  if (version.as_int(1, std::numeric_limits<int>::max()) != coefficients_version) {
-    version.fail("this build reads version " + std::to_string(coefficients_version) + " only");
+  if (version.as_int(1, std::numeric_limits<int>::max()) > coefficients_version) {
+    version.fail("this build reads versions 1 to " + std::to_string(coefficients_version));
   }
   std::vector<CoefficientSet> sets;
   for (const Node& item : root["sets"].items())
@@ -808,15 +926,13 @@ std::vector<CoefficientSet> read_sets(const Node& root) {
   return sets;
 }
 
-std::vector<CoefficientSet> read_json(const fs::path& file) {
+std::vector<CoefficientSet> read_json(const fs::path& file, const std::string& text) {
   const std::string name = file.string();
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw devices::InputError(name, "", "cannot be read");
-  std::stringstream text;
-  text << in.rdbuf();
+  // Checked first, so that the parser's message cannot quote bytes that are not text.
+  devices::check_text_file(text, name);
   nlohmann::json root;
   try {
-    root = nlohmann::json::parse(text.str());
+    root = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     // what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
     const std::string what = e.what();
@@ -868,6 +984,54 @@ Store::Store(const fs::path& file) : file_(file) {
   }
 }
 
+void Store::check() {
+  std::string problem;
+  std::size_t problems = 0;
+  try {
+    // quick_check reads every page (O(N), no index cross-checks): seconds for a store of years.
+    Statement check(db_, file_, "PRAGMA quick_check");
+    while (check.next()) {
+      if (problems++ == 0) problem = check.text(0);
+    }
+  } catch (const StoreError& e) {
+    // A page too broken to check fails the check itself.
+    if ((e.code() & 0xFF) != SQLITE_CORRUPT) throw;
+    problem = sqlite3_errstr(SQLITE_CORRUPT);
+    problems = 1;
+  }
+  if (problem != "ok") {
+    // Its rows may span lines ("*** in database main ***\nPage 5: ..."): the message is one.
+    std::replace(problem.begin(), problem.end(), '\n', ' ');
+    throw StoreError(file_.string() + ": the store is corrupt (PRAGMA quick_check: " + problem +
+                         (problems > 1 ? "; and " + std::to_string(problems - 1) + " more" : "") +
+                         ")",
+                     SQLITE_CORRUPT);
+  }
+  // SQLite opens a file it may not write read-only without a word: say so before any write.
+  if (sqlite3_db_readonly(db_, "main") == 1) {
+    throw StoreError(file_.string() + ": the store is read-only (it cannot be written)",
+                     SQLITE_READONLY);
+  }
+  // A real write, rolled back: a schema change dirties the store's first page.
+  Transaction transaction(db_, file_, Transaction::Kind::write);
+  exec(db_, file_, "CREATE TABLE store_write_check (x INTEGER) STRICT");
+}
+
+bool StoreError::unwritable() const noexcept {
+  switch (code_ & 0xFF) {
+    case SQLITE_FULL:
+    case SQLITE_READONLY:
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+    case SQLITE_IOERR:
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM:
+      return true;
+    default:
+      return false;
+  }
+}
+
 Store::~Store() {
   sqlite3_close_v2(db_);
 }
@@ -909,13 +1073,13 @@ std::vector<CampaignRecord> Store::campaigns() const {
   return read_campaigns(select);
 }
 
-std::optional<CampaignRecord> Store::unfinished(const std::string& text,
+std::optional<CampaignRecord> Store::unfinished(const std::string& file,
                                                 const std::string& bench_file) const {
   Statement select(db_, file_,
                    select_campaign +
-                       " WHERE state = ?1 AND text = ?2 AND bench_file = ?3 "
+                       " WHERE state = ?1 AND file = ?2 AND bench_file = ?3 "
                        "ORDER BY id DESC LIMIT 1");
-  if (!select.bind(to_string(CampaignState::running), text, bench_file).next()) {
+  if (!select.bind(to_string(CampaignState::running), file, bench_file).next()) {
     return std::nullopt;
   }
   return read_campaign(select);
@@ -1016,15 +1180,16 @@ void Store::add_trial(const TrialRecord& trial) {
       db_, file_,
       "INSERT INTO alignments (trial_id, alignment_index, compensation, outcome, message, "
       "heading_deg, pitch_deg, roll_deg, heading_sigma_deg, pitch_sigma_deg, roll_sigma_deg, "
-      "heading_error_deg, pitch_error_deg, roll_error_deg, slope_indicator_deg) "
-      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
+      "heading_error_deg, pitch_error_deg, roll_error_deg, slope_indicator_deg, "
+      "slope_indicator_sigma_deg, note) "
+      "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
   for (std::size_t i = 0; i < trial.alignments.size(); ++i) {
     const AlignmentRecord& a = trial.alignments[i];
     insert_alignment
         .bind(trial_id, i, to_string(a.compensation), to_string(a.outcome), a.message,
               a.heading_deg, a.pitch_deg, a.roll_deg, a.heading_sigma_deg, a.pitch_sigma_deg,
               a.roll_sigma_deg, a.heading_error_deg, a.pitch_error_deg, a.roll_error_deg,
-              a.slope_indicator_deg)
+              a.slope_indicator_deg, a.slope_indicator_sigma_deg, a.note)
         .run();
   }
   transaction.commit();
@@ -1045,7 +1210,8 @@ std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
       db_, file_,
       "SELECT compensation, outcome, message, heading_deg, pitch_deg, roll_deg, "
       "heading_sigma_deg, pitch_sigma_deg, roll_sigma_deg, heading_error_deg, pitch_error_deg, "
-      "roll_error_deg, slope_indicator_deg FROM alignments WHERE trial_id = ?1 "
+      "roll_error_deg, slope_indicator_deg, slope_indicator_sigma_deg, note FROM alignments "
+      "WHERE trial_id = ?1 "
       "ORDER BY alignment_index");
   select.bind(campaign_id, step_index);
   std::vector<TrialRecord> out;
@@ -1092,6 +1258,8 @@ std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
       a.pitch_error_deg = a_row.real();
       a.roll_error_deg = a_row.real();
       a.slope_indicator_deg = a_row.real();
+      a.slope_indicator_sigma_deg = a_row.real();
+      a.note = a_row.text();
       t.alignments.push_back(std::move(a));
     }
     out.push_back(std::move(t));
@@ -1157,10 +1325,14 @@ void Store::add_coefficients(const CoefficientSet& set) {
   Transaction transaction(db_, file_, Transaction::Kind::write);
   Statement insert_set(db_, file_,
                        "INSERT INTO coefficient_sets (imu_serial, kind, campaign_id, source, "
-                       "created_utc) VALUES (?1, ?2, ?3, ?4, ?5)");
+                       "created_utc, air_min_c, air_max_c) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
   const std::optional<std::int64_t> campaign_id =
       set.campaign_id == 0 ? std::nullopt : std::optional(set.campaign_id);
-  insert_set.bind(set.imu_serial, to_string(set.kind), campaign_id, set.source, utc_now()).run();
+  // A NaN (unknown) bound as a double is stored as NULL.
+  insert_set
+      .bind(set.imu_serial, to_string(set.kind), campaign_id, set.source, utc_now(), set.air_min_c,
+            set.air_max_c)
+      .run();
   const std::int64_t set_id = sqlite3_last_insert_rowid(db_);
   Statement insert_axis(db_, file_,
                         "INSERT INTO coefficients (set_id, axis, k0, k1, k2, k3, x_min_c, "
@@ -1293,13 +1465,18 @@ void export_coefficients(const std::vector<CoefficientSet>& sets, const fs::path
 }
 
 std::vector<CoefficientSet> import_coefficients(const fs::path& file) {
+  return import_coefficients(file, devices::read_text_file(file));
+}
+
+std::vector<CoefficientSet> import_coefficients(const fs::path& file, const std::string& text) {
   const std::optional<FileType> type = file_type(file);
   if (!type) {
     throw devices::InputError(file.string(), "",
                               "unknown extension (expected .yaml, .yml or .json)");
   }
   std::vector<CoefficientSet> sets =
-      *type == FileType::yaml ? read_sets(devices::config::load_yaml_file(file)) : read_json(file);
+      *type == FileType::yaml ? read_sets(devices::config::parse_yaml(file.string(), text))
+                              : read_json(file, text);
   for (CoefficientSet& set : sets) {
     // The fit's own provenance stays beside the file it came in.
     set.source = set.source.empty() ? file.string() : file.string() + " (" + set.source + ")";

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,21 @@ struct sqlite3;
 /// crash leaves the store as it was after the last completed write.
 namespace procedures {
 
+/// An SQLite error of the store, with its result code; the message names the file and the
+/// statement (its verb and table), never a cut of its SQL.
+class StoreError : public std::runtime_error {
+ public:
+  StoreError(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
+  /// The SQLite primary result code (SQLITE_FULL, SQLITE_READONLY, SQLITE_CORRUPT, ...).
+  int code() const noexcept { return code_; }
+  /// Whether the store cannot take writes until someone repairs it: full, read-only, corrupt,
+  /// not a database, or an I/O error (not a busy lock or a refused value).
+  bool unwritable() const noexcept;
+
+ private:
+  int code_;
+};
+
 /// State of a campaign in the store.
 enum class CampaignState { running, complete, error, aborted };
 /// "running", "complete", "error" or "aborted".
@@ -28,7 +44,7 @@ struct CampaignRecord {
   std::int64_t id = 0;
   std::string name;
   std::string file;  ///< the campaign file as given
-  std::string text;  ///< its YAML text (with includes expanded as loaded)
+  std::string text;  ///< the texts of every file it read, by path (procedures::stored_text())
   std::string bench_file;
   std::string imu_serial;
   CampaignState state = CampaignState::running;
@@ -75,7 +91,7 @@ const char* to_string(QueueState state) noexcept;
 struct QueueEntry {
   std::int64_t id = 0;
   std::string file;  ///< the campaign file (absolute)
-  std::string text;  ///< its text when submitted: a file changed since is refused
+  std::string text;  ///< the campaign's files as submitted, by path (JSON): what it runs
   std::string name;  ///< the campaign's name
   std::string submitted_utc;
   QueueState state = QueueState::queued;
@@ -94,6 +110,11 @@ class Store {
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
 
+  /// Checks that the store is whole and takes writes, as benchd does before it starts:
+  /// PRAGMA quick_check, then a write rolled back.
+  /// \throws StoreError naming the file and what is wrong (read-only, corrupt, full).
+  void check();
+
   /// The schema version of this build (PRAGMA user_version after migration).
   static int schema_version() noexcept;
 
@@ -104,9 +125,9 @@ class Store {
   std::optional<CampaignRecord> campaign(std::int64_t id) const;
   /// All campaigns, oldest first.
   std::vector<CampaignRecord> campaigns() const;
-  /// The latest campaign in state running with exactly this text and bench file, if any
-  /// (what `bench run` resumes).
-  std::optional<CampaignRecord> unfinished(const std::string& text,
+  /// The latest campaign in state running of this campaign file (as given) and bench file, if
+  /// any: what a run of it resumes, when its stored text is still the files' (docs/store.md).
+  std::optional<CampaignRecord> unfinished(const std::string& file,
                                            const std::string& bench_file) const;
   /// Ends a campaign: its state, message and durations.
   void finish_campaign(std::int64_t id, CampaignState state, const std::string& message,
@@ -176,6 +197,10 @@ void export_coefficients(const std::vector<CoefficientSet>& sets,
                          const std::filesystem::path& file);
 /// Reads a file written by export_coefficients(). \throws devices::InputError naming the
 /// file, line (YAML) or JSON pointer and key for anything missing, unknown or malformed.
+/// Read by devices::read_text_file() (a regular file up to its limit).
 std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file);
+/// The same from `text`, the content of `file` as already read (named in errors).
+std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file,
+                                                const std::string& text);
 
 }  // namespace procedures

@@ -57,10 +57,13 @@ bench_test(alignment_statistics_tests
 bench_test(devices_tests
   SOURCES
     devices/atomic_file_test.cpp
+    devices/text_file_test.cpp
     devices/clock_test.cpp
     devices/imu_model_test.cpp
     devices/sample_csv_test.cpp
-  LIBS bench::devices)
+    devices/text_test.cpp
+  LIBS bench::devices
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 bench_test(can_protocol_tests
   SOURCES

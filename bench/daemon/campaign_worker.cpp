@@ -86,6 +86,11 @@ json CampaignWorker::status() const {
   return status_;
 }
 
+std::string CampaignWorker::stopped() const {
+  const std::lock_guard lock(mutex_);
+  return stopped_;
+}
+
 bool CampaignWorker::pause() {
   const std::lock_guard lock(mutex_);
   if (!control_) return false;
@@ -132,10 +137,12 @@ void CampaignWorker::run() {
       if (stopping_) return;
     }
   } catch (const std::exception& e) {
-    // The queue cannot be read: nothing more can run, but the API still answers.
+    // The queue cannot be read or written: nothing more can run, but the API still answers,
+    // says why in its status and refuses submissions that would never run.
     spdlog::critical("the campaign queue stopped: {}", e.what());
     const std::lock_guard lock(mutex_);
-    status_ = {{"state", "error"}, {"message", e.what()}};
+    stopped_ = e.what();
+    status_ = {{"state", "stopped"}, {"queue_stopped", stopped_}, {"message", stopped_}};
   }
 }
 
@@ -147,11 +154,14 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   };
   std::optional<procedures::Campaign> campaign;
   try {
-    if (procedures::campaign_text(entry.file) != entry.text) {
-      refuse("the campaign file changed since it was submitted; submit it again");
+    // The texts sent with the submission, never the disk: the daemon reads no file for its
+    // callers, and an edit after the submission cannot change what runs (docs/daemon.md).
+    const std::optional<procedures::SourceTexts> files = procedures::texts_from_json(entry.text);
+    if (!files) {
+      refuse("the entry was queued by an older benchd, without its files' texts; submit it again");
       return;
     }
-    campaign = procedures::load_campaign(entry.file, bench_);
+    campaign = procedures::load_campaign(entry.file, bench_, *files);
   } catch (const std::exception& e) {
     refuse(e.what());
     return;
@@ -175,7 +185,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   procedures::Bench& bench = devices->bench();
   std::int64_t linked = entry.campaign_id;
   procedures::CampaignRunner runner(
-      bench, store, *campaign, entry.text, config_.data_dir, [&](const procedures::Progress& p) {
+      bench, store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
         if (linked == 0 && p.campaign_id != 0) {
           linked = p.campaign_id;
           store.set_queue_state(entry.id, procedures::QueueState::running, linked, "");
@@ -201,6 +211,9 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   spdlog::info("queue entry {}: campaign {} from {}", entry.id, entry.name, entry.file);
   std::string outcome = "complete";
   std::string message;
+  // A store that can no longer be written stops the queue once this entry is closed as far as
+  // it can be: every later campaign would fail the same way.
+  std::optional<procedures::StoreError> store_failure;
   try {
     runner.run();
   } catch (const procedures::Interrupted&) {
@@ -208,6 +221,10 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   } catch (const procedures::Aborted& e) {
     outcome = "aborted";
     message = e.what();
+  } catch (const procedures::StoreError& e) {
+    outcome = "error";
+    message = e.what();
+    if (e.unwritable()) store_failure = e;
   } catch (const std::exception& e) {
     outcome = "error";
     message = e.what();
@@ -230,14 +247,25 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   }
   const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
   try {
-    const reports::CampaignReport report =
-        reports::build_report(store, id,
-                              reports::ReportSources{&runner.campaign(), config_.data_dir,
-                                                     &bench_.imu, bench_.imu.heading_accuracy_deg});
+    const reports::CampaignReport report = reports::build_report(
+        store, id,
+        reports::ReportSources{&runner.campaign(), config_.data_dir, &bench_.imu,
+                               bench_.imu.heading_accuracy_deg,
+                               alignment::Site{bench_.latitude_rad, bench_.height_m}});
     reports::write_report(report, report_dir);
   } catch (const std::exception& e) {
     spdlog::error("the report of campaign {} could not be written: {}", id, e.what());
     message += (message.empty() ? "" : "; ") + std::string("no report: ") + e.what();
+  }
+  if (store_failure) {
+    try {
+      store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
+    } catch (const std::exception& e) {
+      spdlog::error("queue entry {} could not be closed: {}", entry.id, e.what());
+    }
+    notify(id, entry.name, outcome, message, report_dir / "report.html");
+    set_log_ids(0, 0, 0);
+    throw *store_failure;
   }
   store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
   spdlog::info("campaign {} {}{}{}; report {}", id, outcome, message.empty() ? "" : ": ", message,

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -63,6 +64,9 @@ struct BenchConfig {
   ChamberLimits chamber_limits;      ///< required with a chamber
   ImuConfig imu;
   std::optional<SimulationConfig> simulation;
+  /// The texts it was loaded from, by path as read: the config itself and every profile. A
+  /// campaign stores them with its own files, so a resume on an edited bench is refused.
+  std::map<std::string, std::string> sources;
 };
 
 /// Loads and validates a bench config and every profile it names.
@@ -72,8 +76,8 @@ struct BenchConfig {
 /// fault: unknown or missing keys, a bad endpoint, out-of-range limits, a profile of the wrong
 /// kind, and every profile fault (load_profile()).
 BenchConfig load_bench_config(const std::filesystem::path& file);
-/// Loads a bench config from its text, as if read from `file` (which names it in errors and
-/// locates its profiles). \throws as load_bench_config().
-BenchConfig parse_bench_config(const std::string& text, const std::filesystem::path& file);
+/// The same from `text`, the content of `file` (which names it in errors and locates its
+/// profiles, read from the disk). \throws as load_bench_config().
+BenchConfig parse_bench_config(const std::filesystem::path& file, std::string text);
 
 }  // namespace devices::config

@@ -49,7 +49,7 @@ class YamlNode {
   /// The entries of a map, in file order. \throws if not a map.
   std::vector<std::pair<std::string, YamlNode>> entries() const;
 
-  /// The scalar as text. \throws if it is not a scalar.
+  /// The scalar as text. \throws if it is not a scalar, or holds a NUL or a lone surrogate.
   std::string as_string() const;
   /// The scalar as a finite number. \throws if it is not one.
   double as_double() const;
@@ -59,6 +59,11 @@ class YamlNode {
   std::int64_t as_int(std::int64_t lo, std::int64_t hi) const;
   /// The scalar as true/false. \throws if it is neither.
   bool as_bool() const;
+
+  /// `text` (this node's, or a key of it) quoted for an error when it is a short plain word
+  /// (a typo worth showing), else "the text at column N": an error never repeats a line of a
+  /// file that was not meant to be read as this one (docs/bench-config.md, "Errors").
+  std::string shown(const std::string& text) const;
 
   /// Throws InputError(file, "LINE:PATH", reason).
   [[noreturn]] void fail(const std::string& reason) const;
@@ -72,11 +77,15 @@ class YamlNode {
   int fallback_line_;
 };
 
-/// Parses a YAML file into its root node (path ""). \throws InputError for a file that cannot
-/// be read, a YAML syntax error (with its line) or an empty document.
+/// Parses a YAML file into its root node (path ""), read by devices::read_text_file() (regular
+/// files up to its size limit only): the one door of every YAML file the project reads.
+/// \throws InputError for a file that cannot be read, bytes that are not UTF-8 or a NUL (line and
+/// byte offset), a YAML syntax error (with its line and column) or nesting too deep (with its
+/// line), a key given twice in one map or a map key that is not a single value (line and key), a
+/// second document, or an empty document.
 YamlNode load_yaml_file(const std::filesystem::path& file);
-/// Parses YAML text into its root node, as load_yaml_file() does with a file's text; `file`
-/// names it in errors. \throws InputError for a syntax error or an empty document.
-YamlNode parse_yaml(const std::string& text, const std::string& file);
+
+/// Parses `text`, the content of `file` (named in errors), as load_yaml_file() does.
+YamlNode parse_yaml(const std::string& file, const std::string& text);
 
 }  // namespace devices::config

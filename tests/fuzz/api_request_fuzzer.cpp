@@ -3,8 +3,8 @@
 // handle() promises never to throw, so any exception is a finding; the reply must be JSON.
 //
 // The store is a real SQLite file in the scratch folder, made once. The worker is not started:
-// submitted campaigns stay queued. Submitting needs an absolute path of a readable campaign; the
-// corpus reaches configs/ through /proc/self/cwd (scripts/fuzz runs in the source tree).
+// submitted campaigns stay queued. A submission carries its campaign's texts ("files"), as
+// `bench submit` sends them: the daemon reads no file for its caller.
 #include <cstddef>
 #include <cstdint>
 #include <memory>

@@ -11,7 +11,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::filesystem::path file = fuzz::source_dir() / "configs/fuzz-bench.yaml";
   try {
-    devices::config::parse_bench_config(fuzz::text_of(data, size), file);
+    devices::config::parse_bench_config(file, fuzz::text_of(data, size));
   } catch (const devices::InputError&) {
     // The expected refusal of a bad config.
   }

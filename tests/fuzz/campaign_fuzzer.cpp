@@ -1,7 +1,7 @@
-// The campaign loader (procedures::parse_campaign, which load_campaign calls with a file's
-// text), validated against the simulated bench (configs/bench.sim.yaml): every byte string as a
-// campaign in configs/campaigns/, so that includes and calibrations find the shipped campaigns.
-// A bad campaign must be refused with InputError.
+// The campaign loader from texts (procedures::load_campaign with SourceTexts, as benchd loads a
+// submitted campaign), validated against the simulated bench (configs/bench.sim.yaml): every
+// byte string as a campaign in configs/campaigns/, beside the texts of the shipped campaigns,
+// which it may include or name as calibrations. A bad campaign must be refused with InputError.
 #include <cstddef>
 #include <cstdint>
 
@@ -10,12 +10,24 @@
 #include "procedures/campaign.hpp"
 #include "tests/fuzz/fuzz_support.hpp"
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const devices::config::BenchConfig bench =
+namespace {
+
+struct Shipped {
+  devices::config::BenchConfig bench =
       devices::config::load_bench_config(fuzz::source_dir() / "configs/bench.sim.yaml");
-  static const std::filesystem::path file = fuzz::source_dir() / "configs/campaigns/fuzz.yaml";
+  // paper-all.yaml names the other campaigns: their texts, read once.
+  procedures::SourceTexts texts =
+      procedures::read_campaign_files(fuzz::source_dir() / "configs/campaigns/paper-all.yaml");
+  std::filesystem::path file = fuzz::source_dir() / "configs/campaigns/fuzz.yaml";
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static Shipped shipped;
+  shipped.texts[shipped.file.string()] = fuzz::text_of(data, size);
   try {
-    procedures::parse_campaign(fuzz::text_of(data, size), file, bench);
+    procedures::load_campaign(shipped.file, shipped.bench, shipped.texts);
   } catch (const devices::InputError&) {
     // The expected refusal of a bad campaign.
   }

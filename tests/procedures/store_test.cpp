@@ -27,6 +27,7 @@
 
 #include "devices/input_error.hpp"
 #include "procedures/records.hpp"
+#include "tests/store_files.hpp"
 
 namespace {
 
@@ -305,9 +306,16 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   {
     Store store(file_);
     id = create_campaign(store);
+    store.add_trial(make_trial(id, 0, 0));
   }
-  // A store as version 1 left it: no monitor log and no queue yet.
-  Sqlite(file_).exec("DROP TABLE monitor; DROP TABLE queue; PRAGMA user_version = 1");
+  // A store as version 1 left it: no monitor log and no queue yet, and (migration 4) no
+  // indicator sigma, notes or slope domains.
+  Sqlite(file_).exec(
+      "DROP TABLE monitor; DROP TABLE queue; "
+      "ALTER TABLE alignments DROP COLUMN slope_indicator_sigma_deg; "
+      "ALTER TABLE alignments DROP COLUMN note; "
+      "ALTER TABLE coefficient_sets DROP COLUMN air_min_c; "
+      "ALTER TABLE coefficient_sets DROP COLUMN air_max_c; PRAGMA user_version = 1");
   Store store(file_);
   EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
   ASSERT_TRUE(store.campaign(id));
@@ -317,6 +325,19 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   store.add_monitor(id, std::span(&record, 1));
   EXPECT_EQ(store.monitor(id).size(), 1U);
   EXPECT_TRUE(store.queue().empty());
+  // Migration 4 rebuilt the trials table: the trial and its alignments are kept, a restart
+  // start can be stored, and the new alignment columns read back.
+  ASSERT_EQ(store.trials(id).size(), 1U);
+  EXPECT_EQ(store.trials(id)[0].alignments.size(), make_trial(id, 0, 0).alignments.size());
+  TrialRecord restart = make_trial(id, 0, 1);
+  restart.start = procedures::Start::restart;
+  restart.alignments.at(0).note = "eq. 16 not applied";
+  restart.alignments.at(0).slope_indicator_sigma_deg = 0.009;
+  store.add_trial(restart);
+  const TrialRecord back = store.trials(id).at(1);
+  EXPECT_EQ(back.start, procedures::Start::restart);
+  EXPECT_EQ(back.alignments.at(0).note, "eq. 16 not applied");
+  EXPECT_EQ(back.alignments.at(0).slope_indicator_sigma_deg, 0.009);
 }
 
 TEST_F(StoreTest, KeepsTheDaemonsQueueInSubmissionOrder) {
@@ -412,6 +433,64 @@ TEST_F(StoreTest, RefusesAFileThatIsNotSqliteAndLeavesItAlone) {
   }
   std::ifstream in(file, std::ios::binary);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), text);
+}
+
+// A page gone bad: the store still opens (its schema page is whole), its check says it is
+// corrupt, and a read of the bad table fails with a message that names the file and the
+// statement whole (its verb and table), never a cut of the SQL.
+TEST_F(StoreTest, ChecksFindACorruptPageAndErrorsNameTheStatementWhole) {
+  {
+    Store store(file_);
+    for (int i = 0; i < 20; ++i)
+      create_campaign(store, "campaign " + std::to_string(i));
+  }
+  test_store::corrupt_table_page(file_, "campaigns");
+  Store store(file_);
+  try {
+    store.check();
+    ADD_FAILURE() << "the check passed a corrupt store";
+  } catch (const procedures::StoreError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string() + ": the store is corrupt"));
+    EXPECT_TRUE(e.unwritable());
+  }
+  try {
+    store.campaigns();
+    ADD_FAILURE() << "read a corrupt table";
+  } catch (const procedures::StoreError& e) {
+    EXPECT_THAT(e.what(), testing::EndsWith("(in SELECT FROM campaigns)"));
+    EXPECT_THAT(e.what(), HasSubstr("malformed"));
+    EXPECT_EQ(e.code(), SQLITE_CORRUPT);
+  }
+}
+
+// A store that cannot be written is found by the check, before any write is tried.
+TEST_F(StoreTest, ChecksFindAReadOnlyStore) {
+  {
+    Store store(file_);
+    create_campaign(store);
+  }
+  const test_store::ReadOnlyFile read_only(file_);
+  if (!read_only.ok()) GTEST_SKIP() << "this filesystem cannot make a file read-only for root";
+  try {
+    Store store(file_);
+    store.check();
+    ADD_FAILURE() << "the check passed a read-only store";
+  } catch (const procedures::StoreError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(file_.string()));
+    EXPECT_THAT(e.what(), HasSubstr("read-only"));
+    EXPECT_TRUE(e.unwritable());
+  }
+}
+
+// A whole, writable store passes its check, and the check leaves nothing behind.
+TEST_F(StoreTest, ChecksPassAGoodStoreAndChangeNothing) {
+  Store store(file_);
+  create_campaign(store);
+  store.check();
+  store.check();
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM sqlite_master WHERE name LIKE '%check%'"),
+            "0");
+  EXPECT_EQ(store.campaigns().size(), 1U);
 }
 
 TEST_F(StoreTest, RefusesTheDatabaseOfAnotherProgram) {
@@ -600,27 +679,32 @@ TEST_F(StoreTest, CalibrationPointsRoundTripAndARecordIsStoredOnce) {
   EXPECT_TRUE(store.calibration_points(id, 0).empty());
 }
 
-TEST_F(StoreTest, UnfinishedIsTheLatestRunningCampaignOfThatTextAndBench) {
-  const std::string text = "name: overnight\nsteps: []\n";
+// The runner then compares the stored text with the files' (a changed one refuses the resume),
+// so the lookup is by the campaign file as given, whatever its stored text.
+TEST_F(StoreTest, UnfinishedIsTheLatestRunningCampaignOfThatFileAndBench) {
   const std::string bench = "configs/bench.sim.yaml";
   Store store(file_);
-  const std::int64_t older = store.create_campaign(campaign_record("a", text, bench), {});
-  const std::int64_t newer = store.create_campaign(campaign_record("b", text, bench), {});
-  store.create_campaign(campaign_record("c", text, "configs/bench.lab.yaml"), {});
-  store.create_campaign(campaign_record("d", text + " ", bench), {});
-  const std::int64_t finished = store.create_campaign(campaign_record("e", text, bench), {});
+  const auto add = [&](const std::string& text, const std::string& bench_file) {
+    return store.create_campaign(campaign_record("overnight", text, bench_file), {});
+  };
+  const std::int64_t older = add("name: overnight\n", bench);
+  const std::int64_t newer = add("name: overnight\nsteps: []\n", bench);
+  add("name: overnight\n", "configs/bench.lab.yaml");
+  store.create_campaign(campaign_record("other", "name: overnight\n", bench), {});
+  const std::int64_t finished = add("name: overnight\n", bench);
   store.finish_campaign(finished, CampaignState::complete, "", 1.0, 1.0);
+  const std::string file = campaign_record("overnight").file;
 
-  std::optional<CampaignRecord> found = store.unfinished(text, bench);
+  std::optional<CampaignRecord> found = store.unfinished(file, bench);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->id, newer);
 
   store.finish_campaign(newer, CampaignState::error, "turntable fault", 1.0, 1.0);
-  found = store.unfinished(text, bench);
+  found = store.unfinished(file, bench);
   ASSERT_TRUE(found.has_value());
   EXPECT_EQ(found->id, older);
 
-  EXPECT_FALSE(store.unfinished("name: other\n", bench).has_value());
+  EXPECT_FALSE(store.unfinished("configs/campaigns/none.yaml", bench).has_value());
 }
 
 TEST_F(StoreTest, LatestCoefficientsAreTheNewestOfThatImuAndKind) {
@@ -905,6 +989,20 @@ TEST_F(CoefficientsFile, JsonErrorsNameFileAndKeyPath) {
   expect_input_error(write_text("not_number.json", not_number), "/sets/0/axes/0/k/2",
                      "\"three\" is not a number");
   expect_input_error(write_text("syntax.json", "{\"format\": "), "", "syntax error");
+}
+
+// A coefficient file saved by an editor in Latin-1, as YAML or JSON: refused with its line and
+// the byte's offset, and no message quotes the byte (the JSON parser's would have).
+TEST_F(CoefficientsFile, RefusesBytesThatAreNotUtf8WithLineAndOffset) {
+  std::string yaml = yaml_text();
+  yaml.replace(yaml.find("step cal"), 8, "\xE9tape cal");
+  expect_input_error(write_text("latin1.yaml", yaml),
+                     "line " + std::to_string(line_of(yaml, "    source")),
+                     "invalid UTF-8 byte 0xe9 at byte offset " + std::to_string(yaml.find('\xE9')));
+  std::string json = json_text();
+  json.replace(json.find("\"source\": \"\""), 12, "\"source\": \"\xE9\"");
+  expect_input_error(write_text("latin1.json", json), "line 2",
+                     "invalid UTF-8 byte 0xe9 at byte offset " + std::to_string(json.find('\xE9')));
 }
 
 // ---------------------------------------------------------------------------------------------
