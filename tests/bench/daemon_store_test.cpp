@@ -95,7 +95,7 @@ TEST_F(BenchdStore, SuspendsOnAFullDataFolderAndResumesWhenSpaceReturns) {
   start_benchd(daemon_config(devsim_bench().string(),
                              "time_scale: " + std::to_string(time_scale_) +
                                  "\nsuspend: {clear_s: 20, probe_s: 2, min_free_mb: 16}\n"));
-  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  const json submitted = call(submit_request(campaign));
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
   // Leave 8 MB: less than the reserve.
@@ -127,7 +127,7 @@ TEST_F(BenchdStore, SuspendsOnAFullDataFolderAndResumesWhenSpaceReturns) {
 TEST_F(BenchdStore, StopsItsQueueAndSaysSoWhenItsStoreCannotBeWritten) {
   start_devsim();
   start_benchd(devsim_daemon_config());
-  const json submitted = call({{"call", "submit"}, {"file", campaign}});
+  const json submitted = call(submit_request(campaign));
   ASSERT_TRUE(submitted["ok"]) << submitted.dump();
   wait_status([](const json& s) { return at_trial(s, 1); }, 60s);
   const test_store::ReadOnlyFile store(data() / "bench.sqlite");
@@ -137,7 +137,7 @@ TEST_F(BenchdStore, StopsItsQueueAndSaysSoWhenItsStoreCannotBeWritten) {
   const json stopped = wait_status([](const json& s) { return s["state"] == "stopped"; }, 60s);
   const std::string why = stopped.value("queue_stopped", "");
   EXPECT_THAT(why, HasSubstr((data() / "bench.sqlite").string())) << stopped.dump();
-  const json refused = call({{"call", "submit"}, {"file", campaign}});
+  const json refused = call(submit_request(campaign));
   EXPECT_FALSE(refused["ok"]) << refused.dump();
   EXPECT_THAT(refused.value("error", ""), HasSubstr("the campaign queue stopped"));
   const test_process::RunResult status =
@@ -157,7 +157,7 @@ TEST_F(BenchdStore, ACampaignThatFailsOnItsWayOutEndsInErrorInStoreAndQueue) {
                                   "    align: {duration_s: 60, coarse_s: 20}\n"
                                   "    preheat_s: 60\n");
   start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
-  const json submitted = call({{"call", "submit"}, {"file", file.string()}});
+  const json submitted = call(submit_request(file.string()));
   if (!submitted["ok"]) {
     EXPECT_THAT(submitted.value("error", ""), HasSubstr("name")) << submitted.dump();
     return;
