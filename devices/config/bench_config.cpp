@@ -185,10 +185,14 @@ SimulationConfig load_simulation(const YamlNode& n) {
 }  // namespace
 
 BenchConfig load_bench_config(const std::filesystem::path& file) {
+  return parse_bench_config(file, read_text_file(file));
+}
+
+BenchConfig parse_bench_config(const std::filesystem::path& file, std::string text) {
   BenchConfig b;
   b.file = file.string();
-  const std::string& text = b.sources[b.file] = read_text_file(file);
-  const YamlNode root = parse_yaml(b.file, text);
+  const std::string& stored = b.sources[b.file] = std::move(text);
+  const YamlNode root = parse_yaml(b.file, stored);
   root.allow_only({"site", "devices", "limits", "imu", "simulation"});
   const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
   const YamlNode site = root["site"];

@@ -76,5 +76,8 @@ struct BenchConfig {
 /// fault: unknown or missing keys, a bad endpoint, out-of-range limits, a profile of the wrong
 /// kind, and every profile fault (load_profile()).
 BenchConfig load_bench_config(const std::filesystem::path& file);
+/// The same from `text`, the content of `file` (which names it in errors and locates its
+/// profiles, read from the disk). \throws as load_bench_config().
+BenchConfig parse_bench_config(const std::filesystem::path& file, std::string text);
 
 }  // namespace devices::config
