@@ -200,13 +200,14 @@ void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
     }
     const std::string call = call_of(parsed);
     if (call == "submit") {
-      // Its file and texts checked first: a refusal here still has the reply to go to.
       const fs::path file = submitted_file(parsed);
       if (const std::string why = worker_.stopped(); !why.empty()) {
         throw Refused("the campaign queue stopped, so nothing submitted would run: " + why +
                       "; restart benchd once its store can be written");
       }
-      submit(file, submitted_texts(parsed), std::move(reply));
+      // Both checked before `reply` is handed on: a refusal here still has it to go to.
+      procedures::SourceTexts texts = submitted_texts(parsed);
+      submit(file, std::move(texts), std::move(reply));
       return;
     }
     answered = answer(call, parsed);
