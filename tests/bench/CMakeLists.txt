@@ -7,9 +7,16 @@ target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_
 add_dependencies(bench_cli_tests bench)
 
 # benchd as a process, against bench devsim as a process and against its in-process simulation;
-# its API server in the test's process.
+# its API server in the test's process. That one is left out of the sanitizer build: GCC's UBSan
+# vptr check, run in this test program, rejects the objects that Debian's shared spdlog and fmt
+# libraries make ("invalid vptr" in fmt's buffer and spdlog's logger), while benchd itself, built
+# the same way, passes its tests under it.
+set(benchd_sources daemon_test.cpp daemon_store_test.cpp text_input_test.cpp)
+if(NOT BENCH_SANITIZE)
+  list(APPEND benchd_sources api_server_test.cpp)
+endif()
 bench_test(benchd_tests
-  SOURCES daemon_test.cpp daemon_store_test.cpp text_input_test.cpp api_server_test.cpp
+  SOURCES ${benchd_sources}
   LIBS bench_daemon bench::cli bench::procedures PkgConfig::MODBUS SQLite::SQLite3
   LABELS daemon
   DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
