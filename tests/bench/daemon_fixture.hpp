@@ -204,6 +204,14 @@ class BenchdFixture : public testing::Test {
 
   json call(const json& request) { return bench::daemon::call_daemon(address_, request); }
 
+  /// One raw line over the Unix socket (call() would send valid JSON) and the reply's line;
+  /// empty when none came within 10 s.
+  std::string raw_call(const std::string& line) const {
+    RawClient client(address_.socket);
+    client.send(line + "\n");
+    return client.line(std::chrono::seconds(10)).value_or("");
+  }
+
   // The submit request `bench submit FILE` sends: the file's path and the texts of the files it
   // reads (FILE is absolute).
   static json submit_request(const std::string& file) {

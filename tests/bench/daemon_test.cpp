@@ -8,11 +8,6 @@
 #include <thread>
 #include <vector>
 
-#include <asio/io_context.hpp>
-#include <asio/local/stream_protocol.hpp>
-#include <asio/read_until.hpp>
-#include <asio/streambuf.hpp>
-#include <asio/write.hpp>
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -253,19 +248,7 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   over_tcp.token = token;
   EXPECT_TRUE(bench::daemon::call_daemon(over_tcp, {{"call", "list"}})["ok"]);
 
-  const auto raw = [&](const std::string& line) {
-    // call_daemon sends JSON; a raw line goes through the client's socket by hand.
-    asio::io_context io;
-    asio::local::stream_protocol::socket socket(io);
-    socket.connect(asio::local::stream_protocol::endpoint(address_.socket));
-    asio::write(socket, asio::buffer(line + "\n"));
-    asio::streambuf reply;
-    asio::read_until(socket, reply, '\n');
-    std::istream in(&reply);
-    std::string text;
-    std::getline(in, text);
-    return json::parse(text);
-  };
+  const auto raw = [&](const std::string& line) { return json::parse(raw_call(line)); };
   EXPECT_THAT(raw("{\"call\": \"submit\", ")["error"].get<std::string>(), HasSubstr("not JSON"));
   EXPECT_THAT(raw("[1, 2]")["error"].get<std::string>(), HasSubstr("JSON object"));
   EXPECT_THAT(raw(std::string(100000, 'x'))["error"].get<std::string>(), HasSubstr("longer than"));

@@ -5,11 +5,6 @@
 #include <filesystem>
 #include <string>
 
-#include <asio/io_context.hpp>
-#include <asio/local/stream_protocol.hpp>
-#include <asio/read_until.hpp>
-#include <asio/streambuf.hpp>
-#include <asio/write.hpp>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -25,35 +20,20 @@ using testing::HasSubstr;
 
 using BenchdText = BenchdFixture;
 
-// One raw line over the Unix socket (call_daemon would send valid JSON) and the reply's line.
-std::string raw_call(const std::string& socket_path, const std::string& line) {
-  asio::io_context io;
-  asio::local::stream_protocol::socket socket(io);
-  socket.connect(asio::local::stream_protocol::endpoint(socket_path));
-  asio::write(socket, asio::buffer(line + "\n"));
-  asio::streambuf reply;
-  asio::read_until(socket, reply, '\n');
-  std::istream in(&reply);
-  std::string text;
-  std::getline(in, text);
-  return text;
-}
-
 // The finding: `{"x":"\xff"}` made the reply's dump() throw outside the handler's try block, and
 // benchd exited.
 TEST_F(BenchdText, InvalidUtf8InARequestGetsAnErrorAndTheDaemonAnswersOn) {
   start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
   for (const std::string line : {"{\"x\":\"\xFF\"}", "{\"call\":\"list\",\"x\":\"caf\xE9\"}",
                                  "\xC0\xAF", "{\"call\":\"status\"}\xED\xA0\x80"}) {
-    const std::string reply = raw_call(address_.socket, line);
+    const std::string reply = raw_call(line);
     EXPECT_FALSE(devices::find_text_fault(reply)) << "the reply is not UTF-8: " << reply;
     const json r = json::parse(reply);
     EXPECT_FALSE(r["ok"]);
     EXPECT_THAT(r["error"].get<std::string>(), HasSubstr("invalid UTF-8 byte 0x"));
   }
-  EXPECT_THAT(
-      json::parse(raw_call(address_.socket, "{\"x\":\"\xFF\"}"))["error"].get<std::string>(),
-      HasSubstr("the request holds an invalid UTF-8 byte 0xff at byte offset 6"));
+  EXPECT_THAT(json::parse(raw_call("{\"x\":\"\xFF\"}"))["error"].get<std::string>(),
+              HasSubstr("the request holds an invalid UTF-8 byte 0xff at byte offset 6"));
   EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
   EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
 }
