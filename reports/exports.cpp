@@ -4,6 +4,7 @@
 #include <string>
 
 #include "devices/recording/sample_csv.hpp"
+#include "reports/recordings.hpp"
 
 namespace reports {
 

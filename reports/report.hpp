@@ -9,14 +9,14 @@
 #include <vector>
 
 #include "alignment/earth.hpp"
-#include "alignment/imu_sample.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
 
 /// Campaign reports: the paper-style tables (docs/report-format.md) from the store, as
-/// Markdown, CSV and JSON.
+/// Markdown, HTML, CSV and JSON. This header is the report's model, its building from the store
+/// (report.cpp) and the writing of its files (write_report.cpp).
 namespace reports {
 
 /// Mean, precision and max |error| of a set of heading errors [deg].
@@ -149,12 +149,6 @@ struct ReportSources {
 /// name, start and compensation list (matched by step name). Without it (or for a step it does
 /// not hold) the table is the step's name and the rest comes from the stored trials, so a step
 /// with no stored trial yet is left out.
-/// The samples of a trial's recording: sources.dir/recordings/ its `recording`, decoded as
-/// sources.imu frames it. \throws std::invalid_argument without sources.dir and sources.imu;
-/// devices::InputError naming a recording that cannot be read.
-std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
-                                                const procedures::TrialRecord& trial);
-
 /// Cold-start traces come from the recordings of the PASS cold trials of each cold series, with
 /// the compensation of the series' last compensation set (the stored coefficients the campaign
 /// used: the latest of its IMU).

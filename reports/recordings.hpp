@@ -1,0 +1,29 @@
+#pragma once
+
+#include <vector>
+
+#include "alignment/compensation.hpp"
+#include "alignment/imu_sample.hpp"
+#include "procedures/records.hpp"
+#include "reports/report.hpp"
+
+/// The report's reading of the raw recordings: a trial's samples, and the cold-start traces
+/// (the paper's Figs 7-9) drawn from them.
+namespace reports {
+
+/// The samples of a trial's recording: sources.dir/recordings/ its `recording`, decoded as
+/// sources.imu frames it. \throws std::invalid_argument without sources.dir and sources.imu;
+/// devices::InputError naming a recording that cannot be read.
+std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
+                                                const procedures::TrialRecord& trial);
+
+/// The one-second accelerometer traces of the PASS trials of each cold series, raw and with the
+/// compensation of the step's last series (its most compensated set), from the coefficients in
+/// `stored`. `series` is in build_report's order (a step's series together).
+/// \throws devices::InputError for a recording that cannot be read.
+std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& series,
+                                              const std::vector<procedures::TrialRecord>& trials,
+                                              const ReportSources& sources,
+                                              const alignment::AccelCompensation& stored);
+
+}  // namespace reports

@@ -1,0 +1,124 @@
+#include "reports/report_json.hpp"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "reports/format.hpp"
+
+namespace reports {
+namespace {
+
+// ordered_json keeps the keys in the documented order, which makes the file readable.
+using Json = nlohmann::ordered_json;
+
+// NaN (no alignment) is null: JSON has no NaN.
+Json number(double value) {
+  return std::isnan(value) ? Json(nullptr) : Json(value);
+}
+
+Json json(const CampaignReport& report) {
+  const auto& c = report.campaign;
+  Json root;
+  root["campaign"] = {{"id", c.id},
+                      {"name", c.name},
+                      {"state", procedures::to_string(c.state)},
+                      {"file", c.file},
+                      {"imu_serial", c.imu_serial},
+                      {"bench_duration_s", c.bench_duration_s},
+                      {"wall_duration_s", c.wall_duration_s},
+                      {"accuracy_deg", report.accuracy_deg}};
+  Json series_list = Json::array();
+  for (const auto& series : report.series) {
+    Json trials = Json::array();
+    for (const auto& row : series.trials) {
+      trials.push_back({{"trial", row.trial_index},
+                        {"position_deg", row.position_deg},
+                        {"middle_deg", row.middle_deg},
+                        {"inner_deg", row.inner_deg},
+                        {"truth_heading_deg", row.truth_heading_deg},
+                        {"heading_deg", number(row.heading_deg)},
+                        {"error_deg", number(row.error_deg)},
+                        {"slope_indicator_deg", number(row.slope_indicator_deg)},
+                        {"slope_indicator_sigma_deg", number(row.slope_indicator_sigma_deg)},
+                        {"ramp_left", row.ramp_left},
+                        {"note", row.note},
+                        {"outcome", procedures::to_string(row.outcome)}});
+    }
+    series_list.push_back({{"name", series.name},
+                           {"table", series.table},
+                           {"start", procedures::to_string(series.start)},
+                           {"compensation", procedures::to_string(series.compensation)},
+                           {"trials", std::move(trials)},
+                           {"n", series.statistics.n},
+                           {"mean_error_deg", series.statistics.mean_deg},
+                           {"precision_deg", series.statistics.precision_deg},
+                           {"max_abs_error_deg", series.statistics.max_abs_deg},
+                           {"verdict", procedures::to_string(series_verdict(
+                                           series.statistics, report.accuracy_deg))}});
+  }
+  root["series"] = std::move(series_list);
+  Json calibrations = Json::array();
+  for (const auto& set : report.calibrations) {
+    Json axes = Json::array();
+    for (const auto& axis : set.axes) {
+      const auto& cubic = axis.cubic;
+      axes.push_back({{"axis", axis_name(axis.axis)},
+                      {"coefficients", cubic.k},
+                      {"x_min", cubic.x_min},
+                      {"x_max", cubic.x_max},
+                      {"rms_residual", cubic.rms_residual},
+                      {"max_residual", cubic.max_residual},
+                      {"points", cubic.points}});
+    }
+    Json entry = {{"kind", procedures::to_string(set.kind)},
+                  {"imu_serial", set.imu_serial},
+                  {"source", set.source},
+                  {"axes", std::move(axes)}};
+    const std::size_t i = calibrations.size();
+    if (i < report.spreads.size() && report.spreads[i]) {
+      const auto& s = *report.spreads[i];
+      entry["spread_before_mps2"] = s.before_mps2;
+      entry["spread_after_mps2"] = s.after_mps2;
+    }
+    if (!std::isnan(set.air_min_c)) entry["air_c"] = {set.air_min_c, set.air_max_c};
+    if (i < report.cross_validations.size() && report.cross_validations[i]) {
+      const auto& cv = *report.cross_validations[i];
+      Json rows = Json::array();
+      for (const auto& row : cv.rows) {
+        rows.push_back({{"start", row.record + 1},
+                        {"chamber_c", row.air_c},
+                        {"ramp_ug", row.ramp_ug},
+                        {"heading_deg", number(row.heading_deg)},
+                        {"worst_heading_deg", number(row.worst_heading_deg)}});
+      }
+      entry["cross_validation"] = {
+          {"window_s", cv.window_s},
+          {"starts", std::move(rows)},
+          {"verdict", procedures::to_string(cv.verdict)},
+          {"per_axis_rms_ug", cv.per_axis_rms_ug},
+          {"shared_shape_rms_ug", cv.shared_fitted ? Json(cv.shared_rms_ug) : Json(nullptr)}};
+    }
+    calibrations.push_back(std::move(entry));
+  }
+  root["calibrations"] = std::move(calibrations);
+  Json events = Json::array();
+  for (const auto& event : report.events) {
+    events.push_back({{"id", event.id},
+                      {"wall_utc", event.wall_utc},
+                      {"bench_time_s", event.bench_time_s},
+                      {"kind", event.kind},
+                      {"message", event.message}});
+  }
+  root["events"] = std::move(events);
+  return root;
+}
+
+}  // namespace
+
+std::string report_json(const CampaignReport& report) {
+  // Indented for people who read it.
+  return json(report).dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+}
+
+}  // namespace reports

@@ -1,0 +1,498 @@
+#include "reports/report_md.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <string_view>
+
+#include "alignment/units.hpp"
+#include "devices/text.hpp"
+#include "reports/format.hpp"
+
+namespace reports {
+namespace {
+
+using procedures::CompensationSet;
+using procedures::Outcome;
+
+// ---------------------------------------------------------------------------------------------
+// Numbers and text.
+
+// Three decimals, as the paper prints its headings and precisions (rounded to nearest); empty
+// for NaN.
+std::string fixed3(double value) {
+  if (std::isnan(value)) return {};
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.3f", value);
+  return buffer;
+}
+
+// Coefficients in their stored SI units: seven significant digits in a readable width.
+std::string scientific(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.6e", value);
+  return buffer;
+}
+
+// Four significant digits: enough to read a micro-g coefficient of any order.
+std::string significant4(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.4g", value);
+  return buffer;
+}
+
+std::string duration_text(double seconds) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "%.3f s (%.2f h)", seconds, seconds / alignment::hour);
+  return buffer;
+}
+
+// Text from the store as Markdown that shows as itself: a '|' would end a table cell and a line
+// end the row; '<' could start raw HTML, '[', ']' and '!' a link or an image that loads from the
+// network, '&' an entity, and '\\', '`', '*', '_' and '~' would change how the rest reads. Each
+// is backslash-escaped (CommonMark escapes any ASCII punctuation). Bytes that are not UTF-8
+// (text stored before it was checked) show as U+FFFD, so the report is valid UTF-8 whatever
+// the store holds.
+std::string md_cell(std::string_view text) {
+  std::string cell;
+  for (const char c : devices::valid_utf8(text)) {
+    if (std::string_view("|<>[]!&\\`*_~").find(c) != std::string_view::npos) {
+      cell += '\\';
+      cell += c;
+    } else if (c == '\n' || c == '\r') {
+      cell += ' ';
+    } else {
+      cell += c;
+    }
+  }
+  return cell;
+}
+
+// Appends one cell to a Markdown table row: " text |", or " |" for an empty cell.
+void append_cell(std::string& row, std::string_view text) {
+  if (!text.empty()) row.append(" ").append(md_cell(text));
+  row += " |";
+}
+
+// ---------------------------------------------------------------------------------------------
+// report.md
+
+std::string start_title(procedures::Start start) {
+  switch (start) {
+    case procedures::Start::cold:
+      return "Cold";
+    case procedures::Start::warm:
+      return "Warm";
+    case procedures::Start::restart:
+      return "Restart";
+  }
+  return "?";
+}
+
+// The series of one table shown with one compensation set: the columns of a paper-style table.
+struct TableGroup {
+  std::string table;
+  CompensationSet compensation = CompensationSet::none;
+  std::vector<const SeriesReport*> columns;
+};
+
+// Groups series by table (in order of first appearance), then by compensation set (likewise).
+std::vector<TableGroup> group_tables(const std::vector<SeriesReport>& series) {
+  std::vector<TableGroup> groups;
+  std::vector<std::string> tables;
+  for (const auto& s : series) {
+    if (std::find(tables.begin(), tables.end(), s.table) == tables.end()) tables.push_back(s.table);
+  }
+  for (const auto& table : tables) {
+    const std::size_t first_group = groups.size();
+    for (const auto& s : series) {
+      if (s.table != table) continue;
+      auto group =
+          std::find_if(groups.begin() + static_cast<std::ptrdiff_t>(first_group), groups.end(),
+                       [&](const TableGroup& g) { return g.compensation == s.compensation; });
+      if (group == groups.end()) {
+        groups.push_back(TableGroup{table, s.compensation, {}});
+        group = groups.end() - 1;
+      }
+      group->columns.push_back(&s);
+    }
+  }
+  return groups;
+}
+
+// A column's title: its start, or with the series' name when two columns share a start.
+std::string column_title(const TableGroup& group, const SeriesReport& series) {
+  const auto same_start =
+      std::count_if(group.columns.begin(), group.columns.end(),
+                    [&](const SeriesReport* other) { return other->start == series.start; });
+  if (same_start == 1) return start_title(series.start);
+  return series.name + " (" + procedures::to_string(series.start) + ")";
+}
+
+// A row's heading cell: the value, marked when the row is not PASS; the outcome alone when the
+// trial has no alignment with this set.
+std::string heading_cell(const TrialRow& row) {
+  if (std::isnan(row.heading_deg)) return procedures::to_string(row.outcome);
+  std::string cell = fixed3(row.heading_deg);
+  if (row.outcome != Outcome::pass) {
+    cell += std::string(" (") + procedures::to_string(row.outcome) + ")";
+  }
+  return cell;
+}
+
+const TrialRow* find_row(const SeriesReport& series, std::size_t trial_index) {
+  for (const auto& row : series.trials) {
+    if (row.trial_index == trial_index) return &row;
+  }
+  return nullptr;
+}
+
+// The group's cold and warm series when it has exactly one of each (the paper's two columns).
+std::optional<std::pair<const SeriesReport*, const SeriesReport*>> cold_and_warm(
+    const std::vector<const SeriesReport*>& columns) {
+  const SeriesReport* cold = nullptr;
+  const SeriesReport* warm = nullptr;
+  for (const auto* s : columns) {
+    if (s->start == procedures::Start::restart) continue;  // a column of its own
+    auto& slot = s->start == procedures::Start::cold ? cold : warm;
+    if (slot != nullptr) return std::nullopt;
+    slot = s;
+  }
+  if (cold == nullptr || warm == nullptr) return std::nullopt;
+  return std::pair{cold, warm};
+}
+
+// Cold - warm heading error of the trial `index`, when both rows are PASS; NaN otherwise.
+double cold_warm_difference(const SeriesReport& cold, const SeriesReport& warm, std::size_t index) {
+  const TrialRow* c = find_row(cold, index);
+  const TrialRow* w = find_row(warm, index);
+  if (c == nullptr || w == nullptr || c->outcome != Outcome::pass || w->outcome != Outcome::pass) {
+    return nan;
+  }
+  return c->error_deg - w->error_deg;
+}
+
+void write_table_group(std::string& md, const TableGroup& group, double accuracy_deg) {
+  // Rows are matched by trial index: a series without that trial leaves its cells empty.
+  std::vector<std::size_t> indices;
+  std::vector<double> positions;
+  for (const auto* series : group.columns) {
+    for (const auto& row : series->trials) {
+      if (std::find(indices.begin(), indices.end(), row.trial_index) == indices.end()) {
+        indices.push_back(row.trial_index);
+      }
+      // Commanded positions are set values, so equal ones compare equal.
+      if (std::find(positions.begin(), positions.end(), row.position_deg) == positions.end()) {
+        positions.push_back(row.position_deg);
+      }
+    }
+  }
+  std::sort(indices.begin(), indices.end());
+  const bool multi_position = positions.size() > 1;
+
+  md += std::string("#### Compensation: ") + procedures::to_string(group.compensation) + "\n\n";
+  if (positions.size() == 1) {
+    md += "Turntable position (outer axis): " + fixed3(positions.front()) + " deg.\n\n";
+  }
+  std::string line = "|";
+  std::string rule = "|";
+  append_cell(line, "Trial");
+  rule += "---:|";
+  if (multi_position) {
+    append_cell(line, "Position (deg)");
+    rule += "---:|";
+  }
+  for (const auto* series : group.columns) {
+    const std::string title = column_title(group, *series);
+    append_cell(line, title + " heading (deg)");
+    append_cell(line, title + " error (deg)");
+    rule += "---:|---:|";
+  }
+  const auto pair = cold_and_warm(group.columns);
+  if (pair) {
+    append_cell(line, "Cold − warm (deg)");
+    rule += "---:|";
+  }
+  md += line + "\n" + rule + "\n";
+  std::vector<double> differences;
+
+  for (const auto index : indices) {
+    line = "|";
+    append_cell(line, std::to_string(index + 1));
+    std::string cells;
+    std::optional<double> position;
+    for (const auto* series : group.columns) {
+      const TrialRow* row = find_row(*series, index);
+      append_cell(cells, row ? heading_cell(*row) : "");
+      append_cell(cells, row ? fixed3(row->error_deg) : "");
+      if (row && !position) position = row->position_deg;
+    }
+    if (multi_position) append_cell(line, fixed3(*position));
+    if (pair) {
+      const double d = cold_warm_difference(*pair->first, *pair->second, index);
+      append_cell(cells, fixed3(d));
+      if (!std::isnan(d)) differences.push_back(d);
+    }
+    md += line + cells + "\n";
+  }
+  const ErrorStatistics difference = error_statistics(differences);
+
+  // Statistics go in the error columns, the heading columns stay empty; a statistic that a
+  // series does not have (no PASS row, or a precision of fewer than two) is left empty too.
+  // The cold - warm column gets the statistics of its differences (n counts PASS pairs).
+  const auto statistics_row = [&](const std::string& name, auto value) {
+    line = "|";
+    append_cell(line, name);
+    if (multi_position) append_cell(line, "");
+    for (const auto* series : group.columns) {
+      append_cell(line, "");
+      append_cell(line, value(series->statistics));
+    }
+    if (pair) append_cell(line, value(difference));
+    md += line + "\n";
+  };
+  const auto if_any = [](const ErrorStatistics& s, double value) {
+    return s.n > 0 ? fixed3(value) : std::string();
+  };
+  statistics_row("n (PASS)", [](const ErrorStatistics& s) { return std::to_string(s.n); });
+  statistics_row("Mean error", [&](const ErrorStatistics& s) { return if_any(s, s.mean_deg); });
+  statistics_row("Precision (1σ)", [](const ErrorStatistics& s) {
+    return s.n > 1 ? fixed3(s.precision_deg) : std::string();
+  });
+  statistics_row("Max |error|", [&](const ErrorStatistics& s) { return if_any(s, s.max_abs_deg); });
+  line = "|";
+  append_cell(line, "Verdict (±" + fixed3(accuracy_deg) + ")");
+  if (multi_position) append_cell(line, "");
+  for (const auto* series : group.columns) {
+    append_cell(line, "");
+    append_cell(line, procedures::to_string(series_verdict(series->statistics, accuracy_deg)));
+  }
+  if (pair) append_cell(line, "");
+  md += line + "\n\n";
+
+  // What the compensation did not do, and compensated starts whose indicator still says ramp.
+  bool flagged = false;
+  for (const auto* series : group.columns) {
+    for (const auto& row : series->trials) {
+      std::string flags;
+      if (row.ramp_left) {
+        flags += "slope-bias indicator " + fixed3(row.slope_indicator_deg) + " deg, beyond 3σ (" +
+                 fixed3(3.0 * row.slope_indicator_sigma_deg) + " deg): a ramp is left";
+      }
+      if (!row.note.empty()) flags += (flags.empty() ? "" : "; ") + md_cell(row.note);
+      if (!flags.empty()) {
+        md += "- " + md_cell(series->name) + " trial " + std::to_string(row.trial_index + 1) +
+              ": " + flags + "\n";
+        flagged = true;
+      }
+    }
+  }
+  if (flagged) md += "\n";
+}
+
+// One table's series with every compensation set side by side: mean ± precision and verdict.
+void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::size_t first,
+                   std::size_t end, double accuracy_deg) {
+  md +=
+      "#### Compensation sets side by side\n\nMean error ± precision (1σ), deg, and the "
+      "verdict against ±" +
+      fixed3(accuracy_deg) + " deg.\n\n";
+  std::string line = "|";
+  std::string rule = "|";
+  append_cell(line, "Series");
+  rule += "---|";
+  for (std::size_t g = first; g < end; ++g) {
+    append_cell(line, procedures::to_string(groups[g].compensation));
+    rule += "---:|";
+  }
+  md += line + "\n" + rule + "\n";
+  // Rows by series name, in order of first appearance.
+  std::vector<const SeriesReport*> rows;
+  for (std::size_t g = first; g < end; ++g) {
+    for (const auto* s : groups[g].columns) {
+      if (std::none_of(rows.begin(), rows.end(), [&](auto* r) { return r->name == s->name; })) {
+        rows.push_back(s);
+      }
+    }
+  }
+  for (const auto* row : rows) {
+    line = "|";
+    append_cell(line, row->name + " (" + procedures::to_string(row->start) + ")");
+    for (std::size_t g = first; g < end; ++g) {
+      const auto& columns = groups[g].columns;
+      const auto s = std::find_if(columns.begin(), columns.end(),
+                                  [&](const SeriesReport* c) { return c->name == row->name; });
+      if (s == columns.end() || (*s)->statistics.n == 0) {
+        append_cell(line, "");
+        continue;
+      }
+      const ErrorStatistics& st = (*s)->statistics;
+      append_cell(line, fixed3(st.mean_deg) + " ± " + (st.n > 1 ? fixed3(st.precision_deg) : "–") +
+                            " " + procedures::to_string(series_verdict(st, accuracy_deg)));
+    }
+    md += line + "\n";
+  }
+  line = "|";
+  append_cell(line, "Cold − warm mean");
+  bool any = false;
+  for (std::size_t g = first; g < end; ++g) {
+    const auto pair = cold_and_warm(groups[g].columns);
+    const bool both = pair && pair->first->statistics.n > 0 && pair->second->statistics.n > 0;
+    append_cell(
+        line,
+        both ? fixed3(pair->first->statistics.mean_deg - pair->second->statistics.mean_deg) : "");
+    any = any || both;
+  }
+  if (any) md += line + "\n";
+  md += "\n";
+}
+
+void write_cross_validation(std::string& md, const CrossValidation& cv, double accuracy_deg) {
+  md +=
+      "Leave-one-out cross-validation: each cold start left out of the fit, compensated by "
+      "the fit of the others; its residual ramp over the first " +
+      duration_text(cv.window_s) + " and the heading error eq. 14 gives it:\n\n";
+  md +=
+      "| Start | Chamber (°C) | Ramp x (µg) | Ramp y (µg) | Ramp z (µg) | Heading here (deg) "
+      "| Worst heading (deg) |\n|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& row : cv.rows) {
+    md += "| " + std::to_string(row.record + 1) + " | " + fixed3(row.air_c);
+    for (const double r : row.ramp_ug)
+      md += " | " + significant4(r);
+    md += " | " + fixed3(row.heading_deg) + " | " + fixed3(row.worst_heading_deg) + " |\n";
+  }
+  md += std::string("\nVerdict against the heading accuracy (±") + fixed3(accuracy_deg) +
+        " deg, worst heading of every start): " + procedures::to_string(cv.verdict) + ".\n\n";
+  md +=
+      "RMS residual of the bin means (µg), one cubic per axis and one shared shape with a gain "
+      "per axis (the paper's fit):\n\n| Axis | Per axis | Shared shape |\n|---|---:|---:|\n";
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    md += "| " + axis_name(axis) + " | " + significant4(cv.per_axis_rms_ug[axis]) + " | " +
+          (cv.shared_fitted ? significant4(cv.shared_rms_ug[axis]) : std::string("—")) + " |\n";
+  }
+  md += "\n";
+}
+
+void write_calibration(std::string& md, const procedures::CoefficientSet& set,
+                       const std::optional<CalibrationSpread>& spread,
+                       const std::optional<CrossValidation>& cv, double accuracy_deg) {
+  const bool slope = set.kind == procedures::CoefficientKind::slope;
+  md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
+        "\n\n";
+  md += "Source: " + md_cell(set.source) + ". Bias against the sensor " +
+        (slope ? "rise above the chamber air (eq. 16, zero at the warm end of its range)"
+               : "temperature (eq. 15)") +
+        ": B = k0 + k1 T + k2 T^2 + k3 T^3.\n\n";
+  if (slope && !std::isnan(set.air_min_c)) {
+    md += "Fitted in chamber air from " + fixed3(set.air_min_c) + " to " + fixed3(set.air_max_c) +
+          " °C; outside that, or for a start already above the fitted rise, it corrects "
+          "nothing.\n\n";
+  }
+  md +=
+      "| Axis | k0 (m/s^2) | k1 (m/s^2/°C) | k2 (m/s^2/°C^2) | k3 (m/s^2/°C^3) | k0 (µg) "
+      "| k1 (µg/°C) | k2 (µg/°C^2) | k3 (µg/°C^3) | Fitted range (°C) | RMS residual (µg) "
+      "| Max residual (µg) | Points |\n";
+  md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& axis : set.axes) {
+    const auto& cubic = axis.cubic;
+    md += "| " + axis_name(axis.axis) + " |";
+    for (const double k : cubic.k) {
+      md += " " + scientific(k) + " |";
+    }
+    for (const double k : cubic.k) {
+      md += " " + significant4(to_ug(k)) + " |";
+    }
+    char range[96];
+    std::snprintf(range, sizeof range, "%.2f to %.2f", cubic.x_min, cubic.x_max);
+    md += std::string(" ") + range + " | " + significant4(to_ug(cubic.rms_residual)) + " | " +
+          significant4(to_ug(cubic.max_residual)) + " | " + std::to_string(cubic.points) + " |\n";
+  }
+  md += "\n";
+  if (!spread) return;
+  md += std::string("Spread of the accelerometer error over the whole ") +
+        (slope ? "warm-up (after eq. 15)" : "temperature range") + ", max − min of " +
+        std::to_string(spread->points) + " bin means, before and after this fit:\n\n";
+  md += "| Axis | Before (mg) | After (mg) |\n|---|---:|---:|\n";
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    md += "| " + axis_name(axis) + " | " + fixed3(to_ug(spread->before_mps2[axis]) / 1000.0) +
+          " | " + fixed3(to_ug(spread->after_mps2[axis]) / 1000.0) + " |\n";
+  }
+  md += "\n";
+  if (cv) write_cross_validation(md, *cv, accuracy_deg);
+}
+
+}  // namespace
+
+std::string report_md(const CampaignReport& report) {
+  const auto& campaign = report.campaign;
+  std::string md = "# Campaign report: " + md_cell(campaign.name) + "\n\n";
+  md += "- Campaign id: " + std::to_string(campaign.id) + "\n";
+  md += std::string("- State: ") + procedures::to_string(campaign.state);
+  if (!campaign.message.empty()) md += " (" + md_cell(campaign.message) + ")";
+  md += "\n- File: " + md_cell(campaign.file) + "\n";
+  md += "- Bench config: " + md_cell(campaign.bench_file) + "\n";
+  md += "- IMU serial: " + md_cell(campaign.imu_serial) + "\n";
+  md += "- Created (UTC): " + campaign.created_utc + "\n";
+  md += "- Bench duration (bench clock; simulated time on a simulator): " +
+        duration_text(campaign.bench_duration_s) + "\n";
+  md += "- Wall duration: " + duration_text(campaign.wall_duration_s) + "\n\n";
+
+  md += "## Heading accuracy\n\n";
+  if (report.series.empty()) {
+    md += "No series.\n\n";
+  } else {
+    md +=
+        "Headings and errors in deg. Statistics over PASS trials only: precision is the sample "
+        "standard deviation (n - 1) of the heading error, as in the paper's tables.\n\n";
+  }
+  const std::vector<TableGroup> groups = group_tables(report.series);
+  for (std::size_t first = 0; first < groups.size();) {
+    std::size_t end = first;
+    while (end < groups.size() && groups[end].table == groups[first].table)
+      ++end;
+    md += "### Table: " + md_cell(groups[first].table) + "\n\n";
+    for (std::size_t g = first; g < end; ++g)
+      write_table_group(md, groups[g], report.accuracy_deg);
+    if (end - first > 1) write_summary(md, groups, first, end, report.accuracy_deg);
+    first = end;
+  }
+
+  md += "## Calibrations\n\n";
+  if (report.calibrations.empty()) md += "None.\n\n";
+  for (std::size_t i = 0; i < report.calibrations.size(); ++i) {
+    write_calibration(
+        md, report.calibrations[i], i < report.spreads.size() ? report.spreads[i] : std::nullopt,
+        i < report.cross_validations.size() ? report.cross_validations[i] : std::nullopt,
+        report.accuracy_deg);
+  }
+
+  md += "## Events\n\n";
+  if (report.events.empty()) {
+    md += "None.\n";
+    return md;
+  }
+  // What interrupted the run, counted, before the whole history.
+  std::size_t suspensions = 0;
+  std::size_t pauses = 0;
+  std::size_t repeats = 0;
+  std::size_t interrupted = 0;
+  for (const auto& event : report.events) {
+    suspensions += event.kind == "suspend" ? 1 : 0;
+    pauses += event.kind == "pause" ? 1 : 0;
+    repeats += event.kind == "trial" && event.message.find("repeated") != std::string::npos;
+    interrupted += event.kind == "recording" ? 1 : 0;
+  }
+  md += "Interruptions: " + std::to_string(suspensions) + " suspended for a device fault, " +
+        std::to_string(pauses) + " paused by the operator, " + std::to_string(repeats) +
+        " trials repeated for their data, " + std::to_string(interrupted) +
+        " recordings kept as interrupted.\n\n";
+  md += "| Bench time (s) | Wall time (UTC) | Kind | Message |\n|---:|---|---|---|\n";
+  for (const auto& event : report.events) {
+    md += "| " + fixed3(event.bench_time_s) + " | " + md_cell(event.wall_utc) + " | " +
+          md_cell(event.kind) + " | " + md_cell(event.message) + " |\n";
+  }
+  return md;
+}
+
+}  // namespace reports
