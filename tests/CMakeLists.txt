@@ -153,6 +153,16 @@ bench_test(report_render_tests
 # The results CSV tests read the paper's tables from tests/reports/data.
 target_compile_definitions(report_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The golden outputs (tests/golden, scripts/golden): the fixed-seed golden campaign through the
+# real bench, its report.md and report.csv against the committed ones, to the last digit. Release
+# only: the committed numbers are the release build's, and report.csv holds every double exactly.
+if(NOT BENCH_SANITIZE)
+  add_test(NAME Golden.ReportMatchesTheCommittedOutputs
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/golden --check --exe $<TARGET_FILE:bench>)
+  set_tests_properties(Golden.ReportMatchesTheCommittedOutputs PROPERTIES TIMEOUT 300
+                       LABELS golden)
+endif()
+
 bench_test(campaign_run_tests
   SOURCES procedures/campaign_run_test.cpp
   LIBS bench::cli)
