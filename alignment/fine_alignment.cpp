@@ -16,6 +16,9 @@ constexpr int phi = index(State::phi);
 constexpr int dv = index(State::dv);
 constexpr int eps = index(State::eps);
 constexpr int nabla = index(State::nabla);
+/// The states that move (attitude, velocity) and the sensor errors (drift, bias), in that order.
+constexpr int moving = eps;
+constexpr int sensor = state_count - moving;
 
 /// Checks the samples and returns the constant interval, or a status.
 Status check_samples(std::span<const ImuSample> samples, double& interval) {
@@ -56,16 +59,28 @@ class ZeroVelocityFilter {
   }
 
   /// Propagates the covariance over t seconds with the mean attitude and specific force.
+  ///
+  /// The transition is I + F t + (F t)^2 / 2. The sensor errors are constants of the model, so
+  /// F's rows for them are zero and the transition's are the identity: only its top six rows
+  /// (attitude and velocity), Phi_t, are formed, and P' = Phi P Phi^T is assembled by blocks,
+  /// a third of the work of the full 12x12 products:
+  ///   P'_aa = Phi_t P Phi_t^T,  P'_as = (Phi_t P)_s,  P'_ss = P_ss  (a: phi, dv; s: eps, nabla).
   void predict(const Matrix3d& c_bn, const Vector3d& f_n, double t) {
-    StateMatrix f = StateMatrix::Zero();
-    f.block<3, 3>(phi, phi) = attitude_dynamics_;
-    f.block<3, 3>(phi, eps) = -c_bn;
-    f.block<3, 3>(dv, phi) = skew(f_n);
-    f.block<3, 3>(dv, dv) = velocity_dynamics_;
-    f.block<3, 3>(dv, nabla) = c_bn;
-    const StateMatrix ft = f * t;
-    const StateMatrix transition = StateMatrix::Identity() + ft + 0.5 * ft * ft;
-    p_ = transition * p_ * transition.transpose();
+    Eigen::Matrix<double, moving, state_count> ft =
+        Eigen::Matrix<double, moving, state_count>::Zero();
+    ft.block<3, 3>(phi, phi) = attitude_dynamics_ * t;
+    ft.block<3, 3>(phi, eps) = -c_bn * t;
+    ft.block<3, 3>(dv, phi) = skew(f_n) * t;
+    ft.block<3, 3>(dv, dv) = velocity_dynamics_ * t;
+    ft.block<3, 3>(dv, nabla) = c_bn * t;
+    // (F t)^2's top rows: F t's zero bottom rows leave only its left columns in the product.
+    Eigen::Matrix<double, moving, state_count> transition =
+        ft + 0.5 * ft.leftCols<moving>().lazyProduct(ft);
+    transition.leftCols<moving>().diagonal().array() += 1.0;
+    const Eigen::Matrix<double, moving, state_count> tp = transition.lazyProduct(p_);
+    p_.topLeftCorner<moving, moving>() = tp.lazyProduct(transition.transpose());
+    p_.topRightCorner<moving, sensor>() = tp.rightCols<sensor>();
+    p_.bottomLeftCorner<sensor, moving>() = tp.rightCols<sensor>().transpose();
     // White gyro and accelerometer noise, isotropic, so C Q C^T = Q.
     const double q_phi = config_.angle_random_walk * config_.angle_random_walk * t;
     const double q_dv = config_.velocity_random_walk * config_.velocity_random_walk * t;
@@ -79,9 +94,11 @@ class ZeroVelocityFilter {
   StateVector update(const Vector3d& v_n) {
     Matrix3d s = p_.block<3, 3>(dv, dv);
     s.diagonal().array() += config_.zero_velocity_sigma * config_.zero_velocity_sigma;
-    const Eigen::Matrix<double, state_count, 3> k = p_.middleCols<3>(dv) * s.inverse();
+    const Eigen::Matrix<double, state_count, 3> k = p_.middleCols<3>(dv).lazyProduct(s.inverse());
     StateVector x = k * v_n;
-    p_ -= k * p_.middleRows<3>(dv);
+    // lazyProduct reads p_ as it goes: the product is stored before p_ changes.
+    const StateMatrix kp = k.lazyProduct(p_.middleRows<3>(dv));
+    p_ -= kp;
     p_ = 0.5 * (p_ + p_.transpose()).eval();
     return x;
   }
