@@ -2,7 +2,7 @@
 # libraries too, so that tests run a campaign on the same assembled bench.
 find_package(spdlog REQUIRED)
 add_library(bench_cli STATIC align_command.cpp bench_devices.cpp coefficients_command.cpp
-                             daemon_commands.cpp devsim_command.cpp
+                             daemon_commands.cpp devsim_command.cpp realign_command.cpp
                              recordings.cpp report_command.cpp run_command.cpp sim_imu_command.cpp
                              daemon/api_client.cpp)
 add_library(bench::cli ALIAS bench_cli)

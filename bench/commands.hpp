@@ -25,6 +25,9 @@ void add_coefficients_command(CLI::App& app);
 /// `bench report`: a campaign's report from its store, or a results CSV tabulated like one.
 void add_report_command(CLI::App& app);
 
+/// `bench realign`: a stored campaign re-aligned with other coefficients, side by side.
+void add_realign_command(CLI::App& app);
+
 /// `bench submit|list|status|pause|resume|abort|results`: a running benchd's control API.
 void add_daemon_commands(CLI::App& app);
 

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   bench::add_run_command(app);
   bench::add_coefficients_command(app);
   bench::add_report_command(app);
+  bench::add_realign_command(app);
   bench::add_daemon_commands(app);
   try {
     app.parse(argc, argv);

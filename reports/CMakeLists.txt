@@ -7,6 +7,7 @@ add_library(bench_reports
   exports.cpp
   figures.cpp
   format.cpp
+  realign.cpp
   recordings.cpp
   report.cpp
   report_csv.cpp
@@ -19,4 +20,4 @@ add_library(bench::reports ALIAS bench_reports)
 target_include_directories(bench_reports PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices
                                     PRIVATE nlohmann_json::nlohmann_json PkgConfig::CMARK_GFM
-                                            bench_options)
+                                            Threads::Threads bench_options)

@@ -303,6 +303,21 @@ ErrorStatistics error_statistics(std::span<const double> errors_deg) {
   return s;
 }
 
+std::vector<SeriesReport> build_series(const std::vector<procedures::StepRecord>& steps,
+                                       const std::vector<procedures::TrialRecord>& trials,
+                                       const procedures::Campaign* campaign) {
+  std::vector<SeriesReport> series;
+  for (const auto& step : steps) {
+    if (step.kind != "series" && step.kind != "align") continue;
+    std::vector<const procedures::TrialRecord*> step_trials;
+    for (const auto& trial : trials) {
+      if (trial.step_index == step.index) step_trials.push_back(&trial);
+    }
+    append_step_series(series, step, step_trials, find_plan(campaign, step.name));
+  }
+  return series;
+}
+
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
                             const ReportSources& sources) {
   auto record = store.campaign(campaign_id);
@@ -316,15 +331,9 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
 
   const auto trials = store.trials(campaign_id);
   const auto steps = store.steps(campaign_id);
-  for (const auto& step : steps) {
+  for (const auto& step : steps)
     report.step_names.push_back(step.name);
-    if (step.kind != "series" && step.kind != "align") continue;
-    std::vector<const procedures::TrialRecord*> step_trials;
-    for (const auto& trial : trials) {
-      if (trial.step_index == step.index) step_trials.push_back(&trial);
-    }
-    append_step_series(report.series, step, step_trials, find_plan(sources.campaign, step.name));
-  }
+  report.series = build_series(steps, trials, sources.campaign);
   report.calibrations = store.campaign_coefficients(campaign_id);
   for (const auto& set : report.calibrations) {
     report.spreads.push_back(calibration_spread(store, campaign_id, steps, set));

@@ -157,6 +157,12 @@ struct ReportSources {
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
                             const ReportSources& sources = {});
 
+/// The series of a campaign's `steps` from its `trials` (any set of TrialRecords, as stored or
+/// re-aligned), as build_report makes them: `campaign` (may be null) as `sources.campaign`.
+std::vector<SeriesReport> build_series(const std::vector<procedures::StepRecord>& steps,
+                                       const std::vector<procedures::TrialRecord>& trials,
+                                       const procedures::Campaign* campaign);
+
 /// Which of the report files write_report writes: all of them unless told otherwise.
 struct ReportFiles {
   bool md = true;    ///< report.md

@@ -1,39 +1,8 @@
 #include "reports/report_csv.hpp"
 
-#include <charconv>
-#include <cmath>
-#include <iterator>
-#include <string_view>
-
-#include "devices/text.hpp"
+#include "reports/format.hpp"
 
 namespace reports {
-namespace {
-
-// Shortest text that reads back as the same double; empty for NaN (a cell with no value).
-std::string exact(double value) {
-  if (std::isnan(value)) return {};
-  // 32 chars hold the longest shortest-form double ("-2.2250738585072014e-308" has 24).
-  char buffer[32];
-  const auto result = std::to_chars(std::begin(buffer), std::end(buffer), value);
-  return std::string(buffer, result.ptr);
-}
-
-// A CSV field quoted as RFC 4180 asks when it holds a separator, a quote or a line end; bytes
-// that are not UTF-8 (stored before input was checked) as U+FFFD.
-std::string csv_field(std::string_view raw) {
-  std::string text = devices::valid_utf8(raw);
-  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
-  std::string field = "\"";
-  for (const char c : text) {
-    if (c == '"') field += '"';
-    field += c;
-  }
-  field += '"';
-  return field;
-}
-
-}  // namespace
 
 std::string report_csv(const CampaignReport& report) {
   std::string text =

@@ -7,7 +7,6 @@
 #include <string_view>
 
 #include "alignment/units.hpp"
-#include "devices/text.hpp"
 #include "reports/format.hpp"
 
 namespace reports {
@@ -18,15 +17,6 @@ using procedures::Outcome;
 
 // ---------------------------------------------------------------------------------------------
 // Numbers and text.
-
-// Three decimals, as the paper prints its headings and precisions (rounded to nearest); empty
-// for NaN.
-std::string fixed3(double value) {
-  if (std::isnan(value)) return {};
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.3f", value);
-  return buffer;
-}
 
 // Coefficients in their stored SI units: seven significant digits in a readable width.
 std::string scientific(double value) {
@@ -46,33 +36,6 @@ std::string duration_text(double seconds) {
   char buffer[96];
   std::snprintf(buffer, sizeof buffer, "%.3f s (%.2f h)", seconds, seconds / alignment::hour);
   return buffer;
-}
-
-// Text from the store as Markdown that shows as itself: a '|' would end a table cell and a line
-// end the row; '<' could start raw HTML, '[', ']' and '!' a link or an image that loads from the
-// network, '&' an entity, and '\\', '`', '*', '_' and '~' would change how the rest reads. Each
-// is backslash-escaped (CommonMark escapes any ASCII punctuation). Bytes that are not UTF-8
-// (text stored before it was checked) show as U+FFFD, so the report is valid UTF-8 whatever
-// the store holds.
-std::string md_cell(std::string_view text) {
-  std::string cell;
-  for (const char c : devices::valid_utf8(text)) {
-    if (std::string_view("|<>[]!&\\`*_~").find(c) != std::string_view::npos) {
-      cell += '\\';
-      cell += c;
-    } else if (c == '\n' || c == '\r') {
-      cell += ' ';
-    } else {
-      cell += c;
-    }
-  }
-  return cell;
-}
-
-// Appends one cell to a Markdown table row: " text |", or " |" for an empty cell.
-void append_cell(std::string& row, std::string_view text) {
-  if (!text.empty()) row.append(" ").append(md_cell(text));
-  row += " |";
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -128,17 +91,6 @@ std::string column_title(const TableGroup& group, const SeriesReport& series) {
                     [&](const SeriesReport* other) { return other->start == series.start; });
   if (same_start == 1) return start_title(series.start);
   return series.name + " (" + procedures::to_string(series.start) + ")";
-}
-
-// A row's heading cell: the value, marked when the row is not PASS; the outcome alone when the
-// trial has no alignment with this set.
-std::string heading_cell(const TrialRow& row) {
-  if (std::isnan(row.heading_deg)) return procedures::to_string(row.outcome);
-  std::string cell = fixed3(row.heading_deg);
-  if (row.outcome != Outcome::pass) {
-    cell += std::string(" (") + procedures::to_string(row.outcome) + ")";
-  }
-  return cell;
 }
 
 const TrialRow* find_row(const SeriesReport& series, std::size_t trial_index) {
@@ -224,7 +176,7 @@ void write_table_group(std::string& md, const TableGroup& group, double accuracy
     std::optional<double> position;
     for (const auto* series : group.columns) {
       const TrialRow* row = find_row(*series, index);
-      append_cell(cells, row ? heading_cell(*row) : "");
+      append_cell(cells, row ? md_heading_cell(*row) : "");
       append_cell(cells, row ? fixed3(row->error_deg) : "");
       if (row && !position) position = row->position_deg;
     }
@@ -327,9 +279,7 @@ void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::
         append_cell(line, "");
         continue;
       }
-      const ErrorStatistics& st = (*s)->statistics;
-      append_cell(line, fixed3(st.mean_deg) + " ± " + (st.n > 1 ? fixed3(st.precision_deg) : "–") +
-                            " " + procedures::to_string(series_verdict(st, accuracy_deg)));
+      append_cell(line, md_statistics_cell((*s)->statistics, accuracy_deg));
     }
     md += line + "\n";
   }
@@ -423,6 +373,21 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
 }
 
 }  // namespace
+
+std::string md_heading_cell(const TrialRow& row) {
+  if (std::isnan(row.heading_deg)) return procedures::to_string(row.outcome);
+  std::string cell = fixed3(row.heading_deg);
+  if (row.outcome != Outcome::pass) {
+    cell += std::string(" (") + procedures::to_string(row.outcome) + ")";
+  }
+  return cell;
+}
+
+std::string md_statistics_cell(const ErrorStatistics& statistics, double accuracy_deg) {
+  return fixed3(statistics.mean_deg) + " ± " +
+         (statistics.n > 1 ? fixed3(statistics.precision_deg) : "–") + " " +
+         procedures::to_string(series_verdict(statistics, accuracy_deg));
+}
 
 std::string report_md(const CampaignReport& report) {
   const auto& campaign = report.campaign;

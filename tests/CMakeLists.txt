@@ -153,6 +153,13 @@ bench_test(report_render_tests
 # The results CSV tests read the paper's tables from tests/reports/data.
 target_compile_definitions(report_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# bench realign end to end: the golden campaign run and re-aligned by the real bench.
+bench_test(realign_tests
+  SOURCES reports/realign_test.cpp
+  LIBS bench::alignment
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
+add_dependencies(realign_tests bench)
+
 # The golden outputs (tests/golden, scripts/golden): the fixed-seed golden campaign through the
 # real bench, its report.md and report.csv against the committed ones, to the last digit. Release
 # only: the committed numbers are the release build's, and report.csv holds every double exactly.
