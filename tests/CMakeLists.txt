@@ -160,8 +160,9 @@ bench_test(realign_tests
   DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 add_dependencies(realign_tests bench)
 
-# The golden outputs (tests/golden, scripts/golden): the fixed-seed golden campaign through the
-# real bench, its report.md and report.csv against the committed ones, to the last digit. Release
+# The golden outputs (tests/golden, scripts/golden): the fixed-seed golden campaign and its
+# re-alignment through the real bench, their report.md and report.csv against the committed ones,
+# to the last digit. Release
 # only: the committed numbers are the release build's, and report.csv holds every double exactly.
 if(NOT BENCH_SANITIZE)
   add_test(NAME Golden.ReportMatchesTheCommittedOutputs
