@@ -162,8 +162,8 @@ add_dependencies(realign_tests bench)
 
 # The golden outputs (tests/golden, scripts/golden): the fixed-seed golden campaign and its
 # re-alignment through the real bench, their report.md and report.csv against the committed ones,
-# to the last digit. Release
-# only: the committed numbers are the release build's, and report.csv holds every double exactly.
+# to the last digit. Release only: the committed numbers are the release build's, and report.csv
+# holds every double exactly.
 if(NOT BENCH_SANITIZE)
   add_test(NAME Golden.ReportMatchesTheCommittedOutputs
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/golden --check --exe $<TARGET_FILE:bench>)
