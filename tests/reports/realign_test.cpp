@@ -143,11 +143,12 @@ TEST_F(BenchRealign, WithTheCampaignsOwnCoefficientsEveryAlignmentComesBackBitFo
 }
 
 TEST_F(BenchRealign, AnAccelerometerBiasMovesTheCompensatedHeadingsByEq14) {
-  // 1 mg on x's k0: eq. 15 then takes 1 mg more off x, whose east component at a level heading
-  // psi is cos(psi) (x at 30 and 210 deg), and eq. 14's phi_U = (nabla_E / g) tan L moves the
-  // heading by delta cos(psi) tan L / g [rad]: 2.87e-3 deg at this latitude, with opposite signs
-  // at 30 and 210 deg. The relation is first order in delta / g (1e-4); the 120 s window leaves
-  // the fine alignment a little short of its steady state (about 1.5 % here): 5 % covers it.
+  // 1e-3 m/s^2 (0.1 mg) more on x's k0: eq. 15 then takes that much more off x, whose east
+  // component at a level heading psi is cos(psi) (x at 30 and 210 deg), and eq. 14's
+  // phi_U = (nabla_E / g) tan L moves the heading by delta cos(psi) tan L / g [rad]: 2.86e-3 deg
+  // at this latitude, with opposite signs at 30 and 210 deg. The relation is first order in
+  // delta / g (1e-4); the 120 s window leaves the fine alignment a little short of its steady
+  // state (up to 2 % here), and g0 stands for the local gravity (0.1 %): 5 % covers both.
   const double delta_mps2 = 1e-3;
   const auto r = realign(shifted_coefficients(0, delta_mps2));
   ASSERT_EQ(r.exit_code, 0) << r.err;
