@@ -1,7 +1,9 @@
 # The command-line tool `bench` and the daemon `benchd`: the composition root. Their parts are
 # libraries too, so that tests run a campaign on the same assembled bench.
 find_package(spdlog REQUIRED)
-add_library(bench_cli STATIC align_command.cpp bench_devices.cpp coefficients_command.cpp
+add_library(bench_cli STATIC align_command.cpp bench_devices.cpp bench_setup.cpp
+                             campaign_session.cpp
+                             coefficients_command.cpp
                              daemon_commands.cpp devsim_command.cpp
                              recordings.cpp report_command.cpp run_command.cpp sim_imu_command.cpp
                              daemon/api_client.cpp)

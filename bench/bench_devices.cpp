@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bench/bench_setup.hpp"
 #include "devices/can/socketcan_transport.hpp"
 #include "devices/can/socketcand_client.hpp"
 
@@ -108,8 +109,8 @@ BenchDevices::BenchDevices(const devices::config::BenchConfig& config, double ti
   if (simulation_) {
     simulation_->set_delivery_counter([this] { return imu_->stats().decode.frames; });
   }
-  bench_ = std::make_unique<procedures::Bench>(c, *clock, turntable_.get(), chamber_.get(),
-                                               power_.get(), *imu_);
+  bench_ = std::make_unique<procedures::Bench>(bench_setup(c), *clock, turntable_.get(),
+                                               chamber_.get(), power_.get(), *imu_);
 }
 
 BenchDevices::~BenchDevices() {

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "devices/can/imu_log.hpp"
+#include "devices/can/imu_protocol.hpp"
 #include "devices/input_error.hpp"
 #include "devices/recording/sample_csv.hpp"
 
@@ -22,7 +23,7 @@ Format format_of(const std::filesystem::path& file) {
                                 "' (expected .csv samples or a .log candump of CAN frames)");
 }
 
-devices::can::ImuFraming framing_of(const CanLogOptions& o) {
+devices::ImuFraming framing_of(const CanLogOptions& o) {
   devices::can::ImuFraming f;
   const std::string& text = o.base_id;
   const bool hex = text.size() > 2 && text[0] == '0' && (text[1] == 'x' || text[1] == 'X');

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/bench_setup.hpp"
 #include "bench/commands.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
@@ -63,11 +64,11 @@ void report(const ReportOptions& o) {
     }
     // The bench config tells how the recordings are framed: the one given, else the one the
     // campaign ran on when it is still there. Without one the report has no cold-start traces.
-    std::optional<devices::config::BenchConfig> bench;
+    std::optional<procedures::BenchSetup> bench;
     const fs::path bench_file =
         o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
     if (!o.bench.empty() || fs::exists(bench_file)) {
-      bench = devices::config::load_bench_config(bench_file);
+      bench = bench_setup(devices::config::load_bench_config(bench_file));
     } else {
       std::cerr << "report: no bench config " << bench_file.string()
                 << " (--bench): no cold-start traces or samples\n";

@@ -15,9 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
-#include "bench/bench_devices.hpp"
+#include "bench/campaign_session.hpp"
 #include "bench/commands.hpp"
-#include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/plan.hpp"
@@ -91,7 +90,7 @@ class ProgressPrinter {
 // The campaign with the calibrations it needs first, as a run into `out` would find them: an
 // existing store there is read (never created: this is checked before anything starts).
 // \throws devices::InputError when a needed calibration has no source.
-procedures::Campaign with_calibrations(const devices::config::BenchConfig& bench,
+procedures::Campaign with_calibrations(const procedures::BenchSetup& bench,
                                        const procedures::Campaign& campaign, const fs::path& out) {
   std::unique_ptr<procedures::Store> store;
   if (fs::exists(out / "bench.sqlite")) {
@@ -103,7 +102,7 @@ procedures::Campaign with_calibrations(const devices::config::BenchConfig& bench
   });
 }
 
-void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
+void dry_run(const RunOptions& o, const procedures::BenchSetup& bench,
              const procedures::Campaign& full) {
   const procedures::Plan plan = procedures::make_plan(full, bench);
   if (!o.json) {
@@ -140,25 +139,25 @@ void dry_run(const RunOptions& o, const devices::config::BenchConfig& bench,
 }
 
 void run(const RunOptions& o) {
-  const devices::config::BenchConfig bench = devices::config::load_bench_config(o.bench);
-  const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench);
+  const SessionBench bench = load_session_bench(o.bench);
+  const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench.setup);
   const fs::path out = o.out.empty() ? fs::path("out") / campaign.name : fs::path(o.out);
-  const procedures::Campaign full = with_calibrations(bench, campaign, out);
-  if (!bench.simulation && o.time_scale != 0.0) {
+  const procedures::Campaign full = with_calibrations(bench.setup, campaign, out);
+  if (!bench.config.simulation && o.time_scale != 0.0) {
     throw devices::InputError(o.bench, "",
                               "--time-scale applies to a simulated bench (one with `simulation`)");
   }
 
   if (o.dry_run) {
-    dry_run(o, bench, full);
+    dry_run(o, bench.setup, full);
     return;
   }
   fs::create_directories(out);
   procedures::Store store(out / "bench.sqlite");
-  BenchDevices devices(bench, o.time_scale);
+  CampaignSession session(bench, o.time_scale);
   ProgressPrinter printer(o.json);
-  procedures::CampaignRunner runner(devices.bench(), store, campaign, out,
-                                    [&printer](const procedures::Progress& p) { printer(p); });
+  procedures::CampaignRunner& runner = session.start(
+      store, campaign, out, [&printer](const procedures::Progress& p) { printer(p); });
   running = &runner;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -177,11 +176,7 @@ void run(const RunOptions& o) {
   if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
   std::optional<reports::CampaignReport> report;
   try {
-    report = reports::build_report(
-        store, id,
-        reports::ReportSources{&runner.campaign(), out, &bench.imu, bench.imu.heading_accuracy_deg,
-                               alignment::Site{bench.latitude_rad, bench.height_m}});
-    reports::write_report(*report, out);
+    report = session.write_report(store, out);
   } catch (const std::exception& e) {
     // What stopped the run (a full disk, say) is the error to show; the report failing too is
     // its consequence, said first.

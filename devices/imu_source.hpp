@@ -6,13 +6,13 @@
 #include <vector>
 
 #include "alignment/imu_sample.hpp"
-#include "devices/can/imu_decoder.hpp"
+#include "devices/decode_counts.hpp"
 
 namespace devices {
 
 /// Data quality of an IMU stream: the decoder's counts plus what the reader itself saw.
 struct ImuStreamStats {
-  can::DecodeCounts decode;            ///< per-frame outcomes (docs/can-protocol.md)
+  DecodeCounts decode;                 ///< per-frame outcomes (docs/can-protocol.md)
   std::uint64_t queue_overflows = 0;   ///< samples dropped because the consumer fell behind
   std::uint64_t transport_errors = 0;  ///< receive errors (truncated records, a lost link)
   std::uint64_t recorded_frames = 0;   ///< frames written to the current recording

@@ -11,6 +11,9 @@ add_library(bench_procedures
   trial.cpp)
 add_library(bench::procedures ALIAS bench_procedures)
 target_include_directories(bench_procedures PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench_procedures PUBLIC bench::alignment bench::devices
-                                       PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json
-                                               bench_options)
+# The device interfaces only (docs/development.md, "Layers"): the bench's devices come in through
+# them, its config as a procedures::BenchSetup (bench_setup.hpp). Campaigns and coefficient files
+# are read with the YAML reader; store.cpp writes coefficient files with yaml-cpp's emitter.
+target_link_libraries(bench_procedures PUBLIC bench::alignment bench::devices_api
+                                       PRIVATE bench::devices_yaml yaml-cpp SQLite::SQLite3
+                                               nlohmann_json::nlohmann_json bench_options)

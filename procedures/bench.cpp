@@ -34,9 +34,8 @@ double seconds(devices::Clock::duration d) {
 
 }  // namespace
 
-Bench::Bench(const devices::config::BenchConfig& config, devices::Clock& clock,
-             devices::Turntable* turntable, devices::Chamber* chamber, devices::PowerSwitch* power,
-             devices::ImuSource& imu)
+Bench::Bench(const BenchSetup& config, devices::Clock& clock, devices::Turntable* turntable,
+             devices::Chamber* chamber, devices::PowerSwitch* power, devices::ImuSource& imu)
     : config_(config),
       clock_(clock),
       turntable_(turntable),

@@ -16,10 +16,10 @@
 #include "alignment/imu_sample.hpp"
 #include "devices/chamber.hpp"
 #include "devices/clock.hpp"
-#include "devices/config/bench_config.hpp"
 #include "devices/imu_source.hpp"
 #include "devices/power_switch.hpp"
 #include "devices/turntable.hpp"
+#include "procedures/bench_setup.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 
@@ -51,11 +51,10 @@ class Bench {
   using SampleSink = std::function<void(std::span<const alignment::ImuSample>)>;
 
   /// The devices must outlive the Bench; any of the three Modbus devices may be absent.
-  Bench(const devices::config::BenchConfig& config, devices::Clock& clock,
-        devices::Turntable* turntable, devices::Chamber* chamber, devices::PowerSwitch* power,
-        devices::ImuSource& imu);
+  Bench(const BenchSetup& config, devices::Clock& clock, devices::Turntable* turntable,
+        devices::Chamber* chamber, devices::PowerSwitch* power, devices::ImuSource& imu);
 
-  const devices::config::BenchConfig& config() const noexcept { return config_; }
+  const BenchSetup& config() const noexcept { return config_; }
   alignment::Site site() const noexcept { return {config_.latitude_rad, config_.height_m}; }
   devices::Clock& clock() noexcept { return clock_; }
   devices::ImuSource& imu() noexcept { return imu_; }
@@ -118,7 +117,7 @@ class Bench {
   void log(std::span<const alignment::ImuSample> samples);
   void await(devices::Status status, double timeout_s, const std::string& what);
 
-  devices::config::BenchConfig config_;
+  BenchSetup config_;
   devices::Clock& clock_;
   devices::Turntable* turntable_;
   devices::Chamber* chamber_;

@@ -27,7 +27,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using devices::Axis;
-using devices::config::BenchConfig;
 using devices::config::YamlNode;
 
 constexpr double deg = std::numbers::pi / 180.0;
@@ -106,11 +105,11 @@ enum class Device { chamber, turntable, power };
 /// Refuses a step (reported at `at`) that needs a device the bench config does not have: it would
 /// otherwise fail in the middle of the night instead of at submission.
 void require(const YamlNode& at, const std::string& what, std::initializer_list<Device> devices,
-             const BenchConfig& bench) {
+             const BenchSetup& bench) {
   for (const Device d : devices) {
-    const bool present = d == Device::chamber     ? bench.chamber.has_value()
-                         : d == Device::turntable ? bench.turntable.has_value()
-                                                  : bench.power.has_value();
+    const bool present = d == Device::chamber     ? bench.has_chamber
+                         : d == Device::turntable ? bench.has_turntable
+                                                  : bench.has_power;
     const char* name = d == Device::chamber     ? "chamber"
                        : d == Device::turntable ? "turntable"
                                                 : "IMU power switch (devices.power)";
@@ -122,7 +121,7 @@ void require(const YamlNode& at, const std::string& what, std::initializer_list<
 
 /// `temp_c` checked against the chamber's set point range; a fault is reported at `at` (the value,
 /// or the step whose default it is, with `context` saying so).
-double checked_set_point(const YamlNode& at, double temp_c, const BenchConfig& bench,
+double checked_set_point(const YamlNode& at, double temp_c, const BenchSetup& bench,
                          const std::string& context) {
   try {
     devices::check_set_point(bench.chamber_limits, temp_c);
@@ -134,14 +133,14 @@ double checked_set_point(const YamlNode& at, double temp_c, const BenchConfig& b
 
 /// The optional set point `key` of `step` [deg C], or its checked `fallback`.
 double set_point_or(const YamlNode& step, std::string_view key, double fallback,
-                    const BenchConfig& bench) {
+                    const BenchSetup& bench) {
   if (const auto n = step.optional(key)) return checked_set_point(*n, n->as_double(), bench, "");
   return checked_set_point(step, fallback, bench, "default " + std::string(key) + ": ");
 }
 
 /// The optional list of set points `key` of `step` [deg C] (at least one), or `fallback`.
 std::vector<double> set_points_or(const YamlNode& step, std::string_view key,
-                                  std::vector<double> fallback, const BenchConfig& bench) {
+                                  std::vector<double> fallback, const BenchSetup& bench) {
   const auto list = step.optional(key);
   if (!list) {
     for (const double t : fallback)
@@ -157,7 +156,7 @@ std::vector<double> set_points_or(const YamlNode& step, std::string_view key,
 
 /// `angle_rad` checked against the axis' range (any finite angle on a continuous axis); a fault
 /// is reported at `at`. The angle is kept as written: the driver wraps it when it sends it.
-double checked_angle(const YamlNode& at, Axis axis, double angle_rad, const BenchConfig& bench) {
+double checked_angle(const YamlNode& at, Axis axis, double angle_rad, const BenchSetup& bench) {
   try {
     devices::check_angle(bench.turntable_limits, axis, angle_rad);
   } catch (const devices::LimitError& e) {
@@ -169,7 +168,7 @@ double checked_angle(const YamlNode& at, Axis axis, double angle_rad, const Benc
 /// A `position` map (axes absent: 0), or level when `map` is absent; faults of a default are
 /// reported at `owner`.
 Position position_of(const std::optional<YamlNode>& map, const YamlNode& owner,
-                     const BenchConfig& bench) {
+                     const BenchSetup& bench) {
   if (map) map->allow_only({"outer_deg", "middle_deg", "inner_deg"});
   const std::array<std::pair<const char*, double Position::*>, devices::axis_count> axes{{
       {"outer_deg", &Position::outer_rad},
@@ -187,7 +186,7 @@ Position position_of(const std::optional<YamlNode>& map, const YamlNode& owner,
 }
 
 /// A series' positions: exactly one of `position`, `positions` or `full_circle`.
-std::vector<Position> positions_of(const YamlNode& step, const BenchConfig& bench) {
+std::vector<Position> positions_of(const YamlNode& step, const BenchSetup& bench) {
   const std::array<std::optional<YamlNode>, 3> given{
       step.optional("position"), step.optional("positions"), step.optional("full_circle")};
   const std::optional<YamlNode>* chosen = nullptr;
@@ -286,7 +285,7 @@ void refuse(const YamlNode& step, std::string_view key, const std::string& why) 
   if (const auto n = step.optional(key)) n->fail(why);
 }
 
-Step soak_of(const YamlNode& n, const BenchConfig& bench) {
+Step soak_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "set_point_c", "imu_power", "wait_stable", "duration_s"});
   SoakStep s;
   s.name = name_of(n["name"]);
@@ -309,7 +308,7 @@ Step soak_of(const YamlNode& n, const BenchConfig& bench) {
   return s;
 }
 
-Step align_step_of(const YamlNode& n, const BenchConfig& bench) {
+Step align_step_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "position", "align", "compensation"});
   require(n["kind"], "an align step", {Device::turntable}, bench);
   AlignStep s;
@@ -320,7 +319,7 @@ Step align_step_of(const YamlNode& n, const BenchConfig& bench) {
   return s;
 }
 
-Step series_of(const YamlNode& n, const BenchConfig& bench) {
+Step series_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "table", "start", "position", "positions", "full_circle", "repeats",
                 "align", "compensation", "ambient_c", "cold_soak_s", "preheat_s", "restart_off_s",
                 "off_s"});
@@ -359,7 +358,7 @@ Step series_of(const YamlNode& n, const BenchConfig& bench) {
   return s;
 }
 
-Step temperature_calibration_of(const YamlNode& n, const BenchConfig& bench) {
+Step temperature_calibration_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "position", "ambient_c", "preheat_s", "profile_c", "dwell_s"});
   require(n["kind"], "a temperature calibration",
           {Device::chamber, Device::turntable, Device::power}, bench);
@@ -373,7 +372,7 @@ Step temperature_calibration_of(const YamlNode& n, const BenchConfig& bench) {
   return s;
 }
 
-Step slope_calibration_of(const YamlNode& n, const BenchConfig& bench) {
+Step slope_calibration_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "position", "temperatures_c", "starts_per_temperature",
                 "cold_soak_s", "record_s"});
   require(n["kind"], "a slope calibration", {Device::chamber, Device::turntable, Device::power},
@@ -391,8 +390,8 @@ Step slope_calibration_of(const YamlNode& n, const BenchConfig& bench) {
 }
 
 /// One `kind:` step.
-Step step_of(const YamlNode& n, const BenchConfig& bench) {
-  using Parse = Step (*)(const YamlNode&, const BenchConfig&);
+Step step_of(const YamlNode& n, const BenchSetup& bench) {
+  using Parse = Step (*)(const YamlNode&, const BenchSetup&);
   // The kind names are step_kind()'s, so the files and the records cannot spell them apart.
   const std::array<std::pair<Step, Parse>, std::variant_size_v<Step>> kinds{{
       {SoakStep{}, soak_of},
@@ -417,7 +416,7 @@ class Reader {
  public:
   /// Checks steps against `bench`, or only follows the file references when it is null; reads
   /// from `given` alone when it is set, else from the disk.
-  Reader(const BenchConfig* bench, const SourceTexts* given) : bench_(bench), given_(given) {}
+  Reader(const BenchSetup* bench, const SourceTexts* given) : bench_(bench), given_(given) {}
 
   /// `file` as a campaign of its own, includes expanded and calibration files checked.
   Campaign campaign(const fs::path& file) {
@@ -584,7 +583,7 @@ class Reader {
     }
   }
 
-  const BenchConfig* bench_;
+  const BenchSetup* bench_;
   const SourceTexts* given_;
   std::vector<fs::path> chain_;  ///< the files being read, outermost first
   SourceTexts read_;
@@ -594,15 +593,14 @@ class Reader {
 
 }  // namespace
 
-Campaign load_campaign(const std::filesystem::path& file,
-                       const devices::config::BenchConfig& bench) {
+Campaign load_campaign(const std::filesystem::path& file, const BenchSetup& bench) {
   Reader reader(&bench, nullptr);
   Campaign c = reader.campaign(file);
   c.files = std::move(reader.files());
   return c;
 }
 
-Campaign load_campaign(const std::filesystem::path& file, const devices::config::BenchConfig& bench,
+Campaign load_campaign(const std::filesystem::path& file, const BenchSetup& bench,
                        const SourceTexts& texts) {
   Reader reader(&bench, &texts);
   Campaign c = reader.campaign(file);
@@ -635,7 +633,7 @@ std::optional<SourceTexts> texts_from_json(const std::string& json) {
   return out;
 }
 
-std::string stored_text(const Campaign& campaign, const devices::config::BenchConfig& bench) {
+std::string stored_text(const Campaign& campaign, const BenchSetup& bench) {
   SourceTexts all = campaign.files;
   all.insert(bench.sources.begin(), bench.sources.end());
   return texts_json(all);

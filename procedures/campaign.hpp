@@ -8,7 +8,7 @@
 #include <variant>
 #include <vector>
 
-#include "devices/config/bench_config.hpp"
+#include "procedures/bench_setup.hpp"
 
 /// Campaign files (configs/campaigns/*.yaml, docs/campaigns.md): what a campaign asks the bench
 /// to do, in SI units after loading, validated against the bench config before anything moves.
@@ -162,12 +162,11 @@ inline constexpr double min_full_circle_step_deg = 1.0;
 /// naming the file, line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
 /// The files are read by devices::read_text_file() (regular files up to its limit), at most
 /// max_campaign_bytes together.
-Campaign load_campaign(const std::filesystem::path& file,
-                       const devices::config::BenchConfig& bench);
+Campaign load_campaign(const std::filesystem::path& file, const BenchSetup& bench);
 
 /// The same from `texts` alone, never the disk (a campaign sent to the daemon): a file the
 /// campaign names that is not among them is refused like a missing one.
-Campaign load_campaign(const std::filesystem::path& file, const devices::config::BenchConfig& bench,
+Campaign load_campaign(const std::filesystem::path& file, const BenchSetup& bench,
                        const SourceTexts& texts);
 
 /// Reads the files `file` names as a campaign (includes, calibration campaigns, coefficients
@@ -183,7 +182,7 @@ std::optional<SourceTexts> texts_from_json(const std::string& json);
 
 /// What a run stores as its text and compares when it resumes: the campaign's files and the
 /// bench config's (config and profiles), as one JSON object from path to text.
-std::string stored_text(const Campaign& campaign, const devices::config::BenchConfig& bench);
+std::string stored_text(const Campaign& campaign, const BenchSetup& bench);
 
 /// The first file whose text differs between two stored_text() values (one missing on a side
 /// counts), or nothing when they are the same; a text that is not stored_text()'s form (a store

@@ -35,12 +35,12 @@ std::string position_text(const Position& p) {
 // The bench's state as the estimate walks through the steps.
 class Estimator {
  public:
-  explicit Estimator(const devices::config::BenchConfig& bench)
+  explicit Estimator(const BenchSetup& bench)
       : bench_(bench), chamber_c_(bench.chamber_limits.safe_set_point_c) {}
 
   // Time for the chamber to ramp at the bench's ramp limit and be stable there.
   double chamber(double set_point_c) {
-    if (!bench_.chamber) return 0.0;
+    if (!bench_.has_chamber) return 0.0;
     const devices::ChamberLimits& l = bench_.chamber_limits;
     const double ramp = std::abs(set_point_c - chamber_c_) / (l.max_ramp_c_per_min / 60.0);
     chamber_c_ = set_point_c;
@@ -49,7 +49,7 @@ class Estimator {
 
   // Time for the slowest axis to get there at its rate and acceleration limits, and settle.
   double move(const Position& to) {
-    if (!bench_.turntable) return 0.0;
+    if (!bench_.has_turntable) return 0.0;
     const std::array<double, 3> from{at_.outer_rad, at_.middle_rad, at_.inner_rad};
     const std::array<double, 3> target{to.outer_rad, to.middle_rad, to.inner_rad};
     double slowest = 0.0;
@@ -66,7 +66,7 @@ class Estimator {
   }
 
  private:
-  const devices::config::BenchConfig& bench_;
+  const BenchSetup& bench_;
   double chamber_c_;
   Position at_;
 };
@@ -182,7 +182,7 @@ std::vector<CoefficientKind> makes(const Step& step) {
   return {};
 }
 
-Campaign with_calibrations(const Campaign& campaign, const devices::config::BenchConfig& bench,
+Campaign with_calibrations(const Campaign& campaign, const BenchSetup& bench,
                            const std::function<bool(CoefficientKind)>& available) {
   std::set<CoefficientKind> have;
   for (const CoefficientKind k : {CoefficientKind::temperature, CoefficientKind::slope}) {
@@ -229,7 +229,7 @@ Campaign with_calibrations(const Campaign& campaign, const devices::config::Benc
   return out;
 }
 
-Plan make_plan(const Campaign& campaign, const devices::config::BenchConfig& bench) {
+Plan make_plan(const Campaign& campaign, const BenchSetup& bench) {
   Plan plan;
   Estimator e(bench);
   for (std::size_t i = 0; i < campaign.steps.size(); ++i) {

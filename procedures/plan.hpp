@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "devices/config/bench_config.hpp"
+#include "procedures/bench_setup.hpp"
 #include "procedures/campaign.hpp"
 
 /// What a campaign will do before it does it: the calibrations it needs first, its trials, and
@@ -42,13 +42,13 @@ std::vector<CoefficientKind> makes(const Step& step);
 /// campaign's `calibrations` file for that kind are put in front (recursively: a slope
 /// calibration needs the temperature one). \throws devices::InputError naming the campaign
 /// file and the step when a needed kind has no source.
-Campaign with_calibrations(const Campaign& campaign, const devices::config::BenchConfig& bench,
+Campaign with_calibrations(const Campaign& campaign, const BenchSetup& bench,
                            const std::function<bool(CoefficientKind)>& available);
 
 /// The plan of a campaign on a bench: every step with its trials and the duration on real
 /// hardware, from the chamber's ramp limit and stable time, the turntable's rate limits, and
 /// the soaks, preheats and windows the campaign asks for.
-Plan make_plan(const Campaign& campaign, const devices::config::BenchConfig& bench);
+Plan make_plan(const Campaign& campaign, const BenchSetup& bench);
 
 /// The plan as text for a technician: one block per step, the total at the end.
 std::string format_plan(const Plan& plan);

@@ -7,7 +7,7 @@
 #include <set>
 #include <utility>
 
-#include "devices/can/imu_protocol.hpp"
+#include "devices/imu_framing.hpp"
 #include "devices/input_error.hpp"
 #include "devices/status.hpp"
 #include "procedures/trial.hpp"
@@ -41,14 +41,14 @@ constexpr double space_check_period_s = 10.0;
 // the FD flags) + 1 (the newline) = 49 bytes, plus two hex digits per data byte. FD framing (one
 // 32-byte frame): 113 bytes; classic (four 8-byte frames): 260. The simulator's FD logs measure
 // 97 bytes a sample.
-std::uint64_t sample_log_bytes(const devices::can::ImuFraming& framing) {
+std::uint64_t sample_log_bytes(const devices::ImuFraming& framing) {
   constexpr std::uint64_t line = 49;
-  const std::uint64_t frames = framing.fd ? 1 : devices::can::sample_bytes / 8;
-  return frames * line + 2 * devices::can::sample_bytes;
+  const std::uint64_t frames = framing.fd ? 1 : devices::imu_sample_bytes / 8;
+  return frames * line + 2 * devices::imu_sample_bytes;
 }
 
 // The longest window one unit of a step records [s] (bench time).
-double recorded_s(const Step& step, const devices::config::BenchConfig& bench) {
+double recorded_s(const Step& step, const BenchSetup& bench) {
   if (const auto* a = std::get_if<AlignStep>(&step)) return a->align.duration_s;
   if (const auto* s = std::get_if<SeriesStep>(&step)) return s->align.duration_s;
   if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) return s->record_s;
@@ -83,7 +83,7 @@ fs::path interrupted_name(const fs::path& file) {
 
 }  // namespace
 
-std::uint64_t recording_bytes(const Step& step, const devices::config::BenchConfig& bench) {
+std::uint64_t recording_bytes(const Step& step, const BenchSetup& bench) {
   const double seconds = recorded_s(step, bench);
   if (!(seconds > 0.0)) return 0;
   const double samples = std::ceil(seconds * bench.imu.rate_hz) + 1.0;

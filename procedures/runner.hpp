@@ -75,7 +75,7 @@ class DiskSpaceError : public std::runtime_error {
 /// nothing. Before a unit starts the runner wants half again this, plus its reserve, free in
 /// the data folder (docs/running-campaigns.md "Free space"), the reserve being
 /// SuspendPolicy::min_free_bytes.
-std::uint64_t recording_bytes(const Step& step, const devices::config::BenchConfig& bench);
+std::uint64_t recording_bytes(const Step& step, const BenchSetup& bench);
 
 /// The operator's requests to a running campaign, from any thread (the daemon's control API).
 class RunControl {

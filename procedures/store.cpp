@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 #include <sqlite3.h>
+#include <yaml-cpp/yaml.h>
 
 #include "devices/atomic_file.hpp"
 #include "devices/config/yaml_node.hpp"

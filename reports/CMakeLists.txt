@@ -6,6 +6,8 @@ pkg_check_modules(CMARK_GFM REQUIRED IMPORTED_TARGET libcmark-gfm)
 add_library(bench_reports exports.cpp figures.cpp report.cpp results_csv.cpp svg_plot.cpp)
 add_library(bench::reports ALIAS bench_reports)
 target_include_directories(bench_reports PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices
-                                    PRIVATE nlohmann_json::nlohmann_json PkgConfig::CMARK_GFM
+# The recordings are read by the CAN codec's IMU log reader (devices/can/imu_log.hpp, plain
+# types in its header); nothing of the transports, drivers or simulators.
+target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices_api
+                                    PRIVATE bench::devices_can_codec nlohmann_json::nlohmann_json PkgConfig::CMARK_GFM
                                             bench_options)

@@ -10,7 +10,6 @@
 
 #include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
-#include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
@@ -135,7 +134,7 @@ struct ReportSources {
   /// The campaign's directory (its recordings are in DIR/recordings/) and how they are framed:
   /// without both, the report has no cold-start traces.
   std::filesystem::path dir{};
-  const devices::config::ImuConfig* imu = nullptr;
+  const procedures::ImuSetup* imu = nullptr;
   double accuracy_deg = 0.05;  ///< CampaignReport::accuracy_deg
   /// The bench's site, for eq. 14 in the slope calibration's cross-validation.
   std::optional<alignment::Site> site{};

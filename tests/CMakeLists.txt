@@ -127,9 +127,10 @@ target_compile_definitions(can_devsim_tests PRIVATE
   BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 add_dependencies(can_devsim_tests bench)
 
+# The campaigns are checked against the shipped bench config as bench/ hands it over.
 bench_test(campaign_tests
   SOURCES procedures/campaign_test.cpp
-  LIBS bench::procedures)
+  LIBS bench::cli)
 target_compile_definitions(campaign_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The store tests look at the SQLite file directly too (schema version, journal mode).

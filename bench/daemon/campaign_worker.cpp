@@ -59,7 +59,9 @@ const char* mode_name(devices::AxisState::Mode mode, bool enabled) {
 }  // namespace
 
 CampaignWorker::CampaignWorker(const DaemonConfig& config, devices::config::BenchConfig bench)
-    : config_(config), bench_(std::move(bench)), store_file_(config.data_dir / "bench.sqlite") {}
+    : config_(config),
+      bench_(session_bench(std::move(bench))),
+      store_file_(config.data_dir / "bench.sqlite") {}
 
 CampaignWorker::~CampaignWorker() {
   {
@@ -161,17 +163,17 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
       refuse("the entry was queued by an older benchd, without its files' texts; submit it again");
       return;
     }
-    campaign = procedures::load_campaign(entry.file, bench_, *files);
+    campaign = procedures::load_campaign(entry.file, bench_.setup, *files);
   } catch (const std::exception& e) {
     refuse(e.what());
     return;
   }
   store.set_queue_state(entry.id, procedures::QueueState::running, entry.campaign_id, "");
 
-  std::unique_ptr<BenchDevices> devices;
-  while (!devices) {
+  std::unique_ptr<CampaignSession> session;
+  while (!session) {
     try {
-      devices = std::make_unique<BenchDevices>(bench_, config_.time_scale);
+      session = std::make_unique<CampaignSession>(bench_, config_.time_scale);
     } catch (const std::exception& e) {
       spdlog::warn("waiting for the bench: {}", e.what());
       std::unique_lock lock(mutex_);
@@ -182,10 +184,10 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
       if (wake_.wait_for(lock, bench_retry, [this] { return stopping_; })) return;
     }
   }
-  procedures::Bench& bench = devices->bench();
+  procedures::Bench& bench = session->bench();
   std::int64_t linked = entry.campaign_id;
-  procedures::CampaignRunner runner(
-      bench, store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
+  procedures::CampaignRunner& runner =
+      session->start(store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
         if (linked == 0 && p.campaign_id != 0) {
           linked = p.campaign_id;
           store.set_queue_state(entry.id, procedures::QueueState::running, linked, "");
@@ -247,12 +249,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   }
   const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
   try {
-    const reports::CampaignReport report = reports::build_report(
-        store, id,
-        reports::ReportSources{&runner.campaign(), config_.data_dir, &bench_.imu,
-                               bench_.imu.heading_accuracy_deg,
-                               alignment::Site{bench_.latitude_rad, bench_.height_m}});
-    reports::write_report(report, report_dir);
+    session->write_report(store, report_dir);
   } catch (const std::exception& e) {
     spdlog::error("the report of campaign {} could not be written: {}", id, e.what());
     message += (message.empty() ? "" : "; ") + std::string("no report: ") + e.what();

@@ -10,8 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/campaign_session.hpp"
 #include "bench/daemon/daemon_config.hpp"
-#include "devices/config/bench_config.hpp"
 #include "procedures/runner.hpp"
 
 namespace bench::daemon {
@@ -58,7 +58,7 @@ class CampaignWorker {
               const std::string& message, const std::filesystem::path& report) const;
 
   DaemonConfig config_;
-  devices::config::BenchConfig bench_;
+  SessionBench bench_;
   std::filesystem::path store_file_;
 
   mutable std::mutex mutex_;  // everything below

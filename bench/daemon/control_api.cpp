@@ -8,6 +8,7 @@
 #include <asio/post.hpp>
 #include <spdlog/spdlog.h>
 
+#include "bench/bench_setup.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text.hpp"
 #include "procedures/campaign.hpp"
@@ -163,7 +164,7 @@ ControlApi::ControlApi(asio::io_context& io, const DaemonConfig& config,
                        const devices::config::BenchConfig& bench, CampaignWorker& worker)
     : io_(io),
       config_(config),
-      bench_(bench),
+      bench_(bench_setup(bench)),
       worker_(worker),
       store_(config.data_dir / "bench.sqlite") {}
 

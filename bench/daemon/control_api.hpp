@@ -57,7 +57,7 @@ class ControlApi {
 
   asio::io_context& io_;
   const DaemonConfig& config_;
-  const devices::config::BenchConfig& bench_;
+  procedures::BenchSetup bench_;  // what campaigns are checked against
   CampaignWorker& worker_;
   procedures::Store store_;
   /// Validates submissions one at a time (queued behind each other: each connection has at

@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "devices/can/candump_log.hpp"
+#include "devices/can/imu_decoder.hpp"
+#include "devices/can/imu_protocol.hpp"
 
 namespace devices::can {
 

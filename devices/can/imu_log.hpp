@@ -5,8 +5,8 @@
 #include <vector>
 
 #include "alignment/imu_sample.hpp"
-#include "devices/can/imu_decoder.hpp"
-#include "devices/can/imu_protocol.hpp"
+#include "devices/decode_counts.hpp"
+#include "devices/imu_framing.hpp"
 
 namespace devices::can {
 

@@ -6,6 +6,7 @@
 
 #include "alignment/imu_sample.hpp"
 #include "devices/can/transport.hpp"
+#include "devices/imu_framing.hpp"
 
 /// The IMU frame protocol (docs/can-protocol.md, configs/can/imu.dbc): one IMU sample is 32
 /// bytes, carried either by four classic CAN frames (ids base+0..base+3) or by one CAN FD
@@ -27,15 +28,14 @@ inline constexpr std::uint8_t bit_passed = 0x02;  ///< built-in test passed
 
 inline constexpr int frames_per_sample = 4;  ///< classic framing
 inline constexpr int fd_frame_offset = 4;    ///< the FD frame's id is base + 4
-inline constexpr std::size_t sample_bytes = 32;
+inline constexpr std::size_t sample_bytes = imu_sample_bytes;
 inline constexpr std::uint32_t counter_modulus = 1u << 24;  ///< the counter is 24 bits
 
-/// How a bus carries the IMU: framing and base identifier.
-struct ImuFraming {
-  canid_t base_id = 0x100;  ///< ids base..base+4 belong to the IMU (11-bit unless extended)
-  bool extended = false;    ///< 29-bit identifiers
-  bool fd = false;          ///< one CAN FD frame per sample instead of four classic frames
-};
+/// How a bus carries the IMU: framing and base identifier (a plain value type of the device
+/// interfaces; its base_id is a canid_t).
+using ImuFraming = devices::ImuFraming;
+static_assert(sizeof(canid_t) == sizeof(ImuFraming::base_id) && canid_t(-1) > 0,
+              "an ImuFraming base_id holds any canid_t unchanged");
 
 /// One sample in the protocol's integer units.
 struct RawImuSample {

@@ -153,7 +153,7 @@ ImuConfig load_imu(const YamlNode& n, bool simulated) {
   if (const auto id = n.optional("base_id")) {
     // The IMU uses base_id .. base_id + 4 (docs/can-protocol.md).
     const std::int64_t top = imu.framing.extended ? 0x1FFFFFFB : 0x7FB;
-    imu.framing.base_id = static_cast<canid_t>(id->as_int(0, top));
+    imu.framing.base_id = static_cast<std::uint32_t>(id->as_int(0, top));
   }
   if (const auto fd = n.optional("fd")) imu.framing.fd = fd->as_bool();
   if (const auto l = n.optional("max_loss_fraction"))

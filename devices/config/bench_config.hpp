@@ -5,7 +5,7 @@
 #include <optional>
 #include <string>
 
-#include "devices/can/imu_protocol.hpp"
+#include "devices/imu_framing.hpp"
 #include "devices/limits.hpp"
 #include "devices/modbus/device_link.hpp"
 #include "devices/modbus/endpoint.hpp"
@@ -35,7 +35,7 @@ struct PowerConfig {
 struct ImuConfig {
   std::string serial = "UNKNOWN";  ///< calibration coefficients are kept per serial number
   double rate_hz = 200.0;          ///< its sample rate
-  can::ImuFraming framing;         ///< ids and framing (docs/can-protocol.md)
+  ImuFraming framing;              ///< ids and framing (docs/can-protocol.md)
   /// The CAN link of a real bench: "socketcan:IFACE" or "socketcand:HOST:PORT:BUS"; empty on a
   /// simulated bench (the simulator's in-host socket pair).
   std::string link;

@@ -9,6 +9,7 @@
 
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>
+#include <yaml-cpp/yaml.h>
 
 #include "devices/input_error.hpp"
 #include "devices/text.hpp"
@@ -16,12 +17,21 @@
 
 namespace devices::config {
 
-YamlNode::YamlNode(const YAML::Node& node, std::string path,
-                   std::shared_ptr<const std::string> file, int fallback_line)
-    : node_(node), path_(std::move(path)), file_(std::move(file)), fallback_line_(fallback_line) {}
+// yaml-cpp's node; implicit from YAML::Node so that the accessors below read as before.
+struct YamlNode::Node {
+  Node(YAML::Node node) : yaml(std::move(node)) {}  // NOLINT(google-explicit-constructor)
+  YAML::Node yaml;
+};
+
+YamlNode::YamlNode(const Node& node, std::string path, std::shared_ptr<const std::string> file,
+                   int fallback_line)
+    : node_(std::make_shared<const Node>(node)),
+      path_(std::move(path)),
+      file_(std::move(file)),
+      fallback_line_(fallback_line) {}
 
 int YamlNode::line() const noexcept {
-  const YAML::Mark mark = node_.Mark();
+  const YAML::Mark mark = node_->yaml.Mark();
   return mark.line >= 0 ? mark.line + 1 : fallback_line_;
 }
 
@@ -43,35 +53,45 @@ std::string YamlNode::shown(const std::string& text) const {
                               c == '.' || c == '+';
                      });
   if (plain) return "'" + text + "'";
-  return "the text at column " + std::to_string(node_.Mark().column + 1);
+  return "the text at column " + std::to_string(node_->yaml.Mark().column + 1);
 }
 
-YamlNode YamlNode::child(const YAML::Node& node, std::string path) const {
+YamlNode YamlNode::child(const Node& node, std::string path) const {
   return YamlNode(node, std::move(path), file_, line());
 }
 
+bool YamlNode::is_map() const noexcept {
+  return node_->yaml.IsMap();
+}
+bool YamlNode::is_sequence() const noexcept {
+  return node_->yaml.IsSequence();
+}
+bool YamlNode::is_scalar() const noexcept {
+  return node_->yaml.IsScalar();
+}
+
 bool YamlNode::has(std::string_view key) const {
-  return node_.IsMap() && node_[std::string(key)].IsDefined();
+  return node_->yaml.IsMap() && node_->yaml[std::string(key)].IsDefined();
 }
 
 YamlNode YamlNode::operator[](std::string_view key) const {
-  if (!node_.IsMap()) fail("expected a map with the key '" + std::string(key) + "'");
-  const YAML::Node value = node_[std::string(key)];
+  if (!node_->yaml.IsMap()) fail("expected a map with the key '" + std::string(key) + "'");
+  const YAML::Node value = node_->yaml[std::string(key)];
   const std::string path = path_.empty() ? std::string(key) : path_ + "." + std::string(key);
   if (!value.IsDefined() || value.IsNull()) {
-    YamlNode(node_, path, file_, fallback_line_).fail("missing key");
+    YamlNode(*node_, path, file_, fallback_line_).fail("missing key");
   }
   return child(value, path);
 }
 
 std::optional<YamlNode> YamlNode::optional(std::string_view key) const {
-  if (!has(key) || node_[std::string(key)].IsNull()) return std::nullopt;
+  if (!has(key) || node_->yaml[std::string(key)].IsNull()) return std::nullopt;
   return (*this)[key];
 }
 
 void YamlNode::allow_only(std::initializer_list<std::string_view> keys) const {
-  if (!node_.IsMap()) fail("expected a map");
-  for (const auto& kv : node_) {
+  if (!node_->yaml.IsMap()) fail("expected a map");
+  for (const auto& kv : node_->yaml) {
     const std::string key = kv.first.as<std::string>();
     if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
       std::string known;
@@ -93,18 +113,18 @@ void YamlNode::allow_only(std::initializer_list<std::string_view> keys) const {
 }
 
 std::vector<YamlNode> YamlNode::items() const {
-  if (!node_.IsSequence()) fail("expected a list");
+  if (!node_->yaml.IsSequence()) fail("expected a list");
   std::vector<YamlNode> out;
   std::size_t i = 0;
-  for (const auto& item : node_)
+  for (const auto& item : node_->yaml)
     out.push_back(child(item, path_ + "[" + std::to_string(i++) + "]"));
   return out;
 }
 
 std::vector<std::pair<std::string, YamlNode>> YamlNode::entries() const {
-  if (!node_.IsMap()) fail("expected a map");
+  if (!node_->yaml.IsMap()) fail("expected a map");
   std::vector<std::pair<std::string, YamlNode>> out;
-  for (const auto& kv : node_) {
+  for (const auto& kv : node_->yaml) {
     const std::string key = kv.first.as<std::string>();
     out.emplace_back(key, child(kv.second, path_.empty() ? key : path_ + "." + key));
   }
@@ -112,14 +132,14 @@ std::vector<std::pair<std::string, YamlNode>> YamlNode::entries() const {
 }
 
 std::string YamlNode::as_string() const {
-  if (!node_.IsScalar()) fail("expected a single value");
+  if (!node_->yaml.IsScalar()) fail("expected a single value");
   // The file was checked as UTF-8, but an escape such as \0 or \ud800 can still put a NUL or a
   // lone surrogate into a value; a NUL would cut a path short where it is used.
-  if (const auto fault = find_text_fault(node_.Scalar())) {
+  if (const auto fault = find_text_fault(node_->yaml.Scalar())) {
     fail("the value holds " + fault->what + " at byte offset " + std::to_string(fault->offset) +
          " of it");
   }
-  return node_.Scalar();
+  return node_->yaml.Scalar();
 }
 
 double YamlNode::as_double() const {

@@ -10,8 +10,6 @@
 #include <utility>
 #include <vector>
 
-#include <yaml-cpp/yaml.h>
-
 /// Reading the bench's YAML files (bench configs, device profiles) with errors that name the
 /// file, the line and the key: "configs/bench.sim.yaml:12:devices.turntable.endpoint: ...".
 namespace devices::config {
@@ -20,10 +18,6 @@ namespace devices::config {
 /// that finds something wrong throws devices::InputError with all three.
 class YamlNode {
  public:
-  /// Wraps `node`, found at `path` in `file` (line `fallback_line` when the node has no mark).
-  YamlNode(const YAML::Node& node, std::string path, std::shared_ptr<const std::string> file,
-           int fallback_line);
-
   /// The key path, e.g. "devices.turntable.endpoint" or "registers[3].address".
   const std::string& path() const noexcept { return path_; }
   /// The 1-based line of the node in its file.
@@ -31,9 +25,10 @@ class YamlNode {
   /// The file the node came from.
   const std::string& file() const noexcept { return *file_; }
 
-  bool is_map() const noexcept { return node_.IsMap(); }
-  bool is_sequence() const noexcept { return node_.IsSequence(); }
-  bool is_scalar() const noexcept { return node_.IsScalar(); }
+  /// Whether the node is a map, a sequence or a scalar.
+  bool is_map() const noexcept;
+  bool is_sequence() const noexcept;
+  bool is_scalar() const noexcept;
 
   /// Whether this map has `key`.
   bool has(std::string_view key) const;
@@ -69,9 +64,18 @@ class YamlNode {
   [[noreturn]] void fail(const std::string& reason) const;
 
  private:
-  YamlNode child(const YAML::Node& node, std::string path) const;
+  // The yaml-cpp node, defined in yaml_node.cpp only: this header keeps yaml-cpp out of every
+  // file that reads YAML through it (procedures/ parses campaigns with it; README.md).
+  struct Node;
 
-  YAML::Node node_;
+  /// Wraps `node`, found at `path` in `file` (line `fallback_line` when the node has no mark).
+  YamlNode(const Node& node, std::string path, std::shared_ptr<const std::string> file,
+           int fallback_line);
+  YamlNode child(const Node& node, std::string path) const;
+
+  friend YamlNode parse_yaml(const std::string& file, const std::string& text);
+
+  std::shared_ptr<const Node> node_;
   std::string path_;
   std::shared_ptr<const std::string> file_;
   int fallback_line_;

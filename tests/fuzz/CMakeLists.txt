@@ -11,7 +11,7 @@ endfunction()
 
 bench_fuzzer(api_request_fuzzer LIBS bench_daemon)
 bench_fuzzer(bench_config_fuzzer LIBS bench::devices)
-bench_fuzzer(campaign_fuzzer LIBS bench::procedures)
+bench_fuzzer(campaign_fuzzer LIBS bench::cli)
 bench_fuzzer(sample_csv_fuzzer LIBS bench::devices)
 bench_fuzzer(results_csv_fuzzer LIBS bench::reports)
 bench_fuzzer(candump_fuzzer LIBS bench::devices)

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "bench/bench_setup.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/campaign.hpp"
@@ -13,8 +14,8 @@
 namespace {
 
 struct Shipped {
-  devices::config::BenchConfig bench =
-      devices::config::load_bench_config(fuzz::source_dir() / "configs/bench.sim.yaml");
+  procedures::BenchSetup bench = bench::bench_setup(
+      devices::config::load_bench_config(fuzz::source_dir() / "configs/bench.sim.yaml"));
   // paper-all.yaml names the other campaigns: their texts, read once.
   procedures::SourceTexts texts =
       procedures::read_campaign_files(fuzz::source_dir() / "configs/campaigns/paper-all.yaml");

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "bench/bench_devices.hpp"
+#include "bench/bench_setup.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/runner.hpp"
@@ -61,7 +62,7 @@ inline std::int64_t run_in_process(const fs::path& campaign, const fs::path& dir
                                    double time_scale = 0.0, double imu_rate_hz = 200.0) {
   devices::config::BenchConfig bench = sim_bench();
   bench.imu.rate_hz = imu_rate_hz;
-  procedures::Campaign c = procedures::load_campaign(campaign, bench);
+  procedures::Campaign c = procedures::load_campaign(campaign, bench::bench_setup(bench));
   fs::create_directories(dir);
   procedures::Store store(dir / "bench.sqlite");
   bench::BenchDevices devices(bench, time_scale);

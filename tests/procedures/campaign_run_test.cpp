@@ -245,7 +245,8 @@ TEST(CampaignRun, ReportReadsTheMonitorLogAndTheRecordings) {
   bench.imu.rate_hz = every_step_rate_hz;
   reports::ReportSources sources;
   sources.dir = dir.path();
-  sources.imu = &bench.imu;
+  const procedures::BenchSetup setup = bench::bench_setup(bench);
+  sources.imu = &setup.imu;
   const reports::CampaignReport report = reports::build_report(store, id, sources);
   EXPECT_EQ(report.monitor.size(), log.size());
   // The two cold starts, a point a second through their 120 s windows, from zero.
@@ -483,8 +484,8 @@ TEST(CampaignRun, SuspendsOnADeviceFaultAndRepeatsTheTrial) {
   bool injected = false;
   std::vector<procedures::RunState> states;
   procedures::CampaignRunner runner(
-      devices.bench(), store, procedures::load_campaign(file, bench), dir.path(),
-      [&](const procedures::Progress& p) {
+      devices.bench(), store, procedures::load_campaign(file, bench::bench_setup(bench)),
+      dir.path(), [&](const procedures::Progress& p) {
         states.push_back(p.state);
         if (p.units_done == 1 && !injected) {
           devices::sim::Fault silent;
@@ -558,8 +559,8 @@ TEST(CampaignRun, SuspendsWhileTheDataFolderIsShortOfSpaceAndResumesWhenItReturn
   std::string cause;
   procedures::CampaignRunner* self = nullptr;
   procedures::CampaignRunner runner(
-      devices.bench(), store, procedures::load_campaign(file, bench), dir.path(),
-      [&](const procedures::Progress& p) {
+      devices.bench(), store, procedures::load_campaign(file, bench::bench_setup(bench)),
+      dir.path(), [&](const procedures::Progress& p) {
         if (p.state == procedures::RunState::suspended && cause.empty()) {
           cause = p.suspension;
           policy.min_free_bytes = 0;
@@ -592,7 +593,8 @@ TEST(CampaignRun, EndsInErrorBeforeATrialWhenTheDataFolderIsShortOfSpace) {
   const devices::config::BenchConfig bench = sim_bench();
   procedures::Store store(dir.path() / "bench.sqlite");
   bench::BenchDevices devices(bench, 0.0);
-  procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
+  procedures::CampaignRunner runner(devices.bench(), store,
+                                    procedures::load_campaign(file, bench::bench_setup(bench)),
                                     dir.path());
   procedures::SuspendPolicy policy;  // disabled, as bench run has it
   policy.min_free_bytes = fs::space(dir.path()).available + (std::uint64_t{1} << 30);
@@ -653,14 +655,14 @@ TEST(CampaignRun, BenchRunPrintsTheRealCauseWhenTheReportFailsToo) {
 // bytes (docs/running-campaigns.md "Free space"); the simulator's own log of it is smaller.
 TEST(CampaignRun, EstimatesARecordingFromTheRateTheFramingAndTheWindow) {
   const devices::config::BenchConfig bench = sim_bench();
-  const procedures::Campaign c =
-      procedures::load_campaign(source("tests/bench/campaigns/daemon-warm.yaml"), bench);
-  EXPECT_EQ(procedures::recording_bytes(c.steps.at(0), bench), 12001U * 113U);
+  const procedures::Campaign c = procedures::load_campaign(
+      source("tests/bench/campaigns/daemon-warm.yaml"), bench::bench_setup(bench));
+  EXPECT_EQ(procedures::recording_bytes(c.steps.at(0), bench::bench_setup(bench)), 12001U * 113U);
   TempDir dir;
   run_in_process(source("tests/bench/campaigns/daemon-warm.yaml"), dir.path());
   const std::uintmax_t written = fs::file_size(dir.path() / "recordings" / "c1-warm-001-a1.log");
-  EXPECT_LE(written, procedures::recording_bytes(c.steps.at(0), bench));
-  EXPECT_GT(written, procedures::recording_bytes(c.steps.at(0), bench) / 2);
+  EXPECT_LE(written, procedures::recording_bytes(c.steps.at(0), bench::bench_setup(bench)));
+  EXPECT_GT(written, procedures::recording_bytes(c.steps.at(0), bench::bench_setup(bench)) / 2);
 }
 
 // On the in-process simulation's virtual clock a device never times out because the host is
@@ -675,7 +677,8 @@ TEST(CampaignRun, ASimulatedDeviceNeverTimesOutBecauseTheHostIsBusy) {
   procedures::Store store(dir.path() / "bench.sqlite");
   bench::BenchDevices devices(bench, 0.0);
   bool injected = false;
-  procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
+  procedures::CampaignRunner runner(devices.bench(), store,
+                                    procedures::load_campaign(file, bench::bench_setup(bench)),
                                     dir.path(), [&](const procedures::Progress& p) {
                                       if (p.units_done == 1 && !injected) {
                                         devices::sim::Fault stall;

@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "bench/bench_setup.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text_file.hpp"
@@ -44,9 +45,9 @@ const fs::path source_dir = BENCH_SOURCE_DIR;
 const fs::path shipped = source_dir / "configs" / "campaigns";
 
 /// The simulated bench (chamber -45..65 C, outer axis continuous, middle -90..90 deg).
-const devices::config::BenchConfig& sim_bench() {
-  static const auto bench =
-      devices::config::load_bench_config(source_dir / "configs" / "bench.sim.yaml");
+const procedures::BenchSetup& sim_bench() {
+  static const procedures::BenchSetup bench = bench::bench_setup(
+      devices::config::load_bench_config(source_dir / "configs" / "bench.sim.yaml"));
   return bench;
 }
 
@@ -69,7 +70,7 @@ class CampaignFiles : public testing::Test {
 
   /// The message of the InputError that loading `file` throws (fails the test otherwise).
   static std::string error_of(const fs::path& file,
-                              const devices::config::BenchConfig& bench = sim_bench()) {
+                              const procedures::BenchSetup& bench = sim_bench()) {
     try {
       load_campaign(file, bench);
     } catch (const InputError& e) {
@@ -577,7 +578,7 @@ steps:
 
 TEST_F(CampaignFiles, StepNeedingADeviceTheBenchLacksIsRefused) {
   auto bench = sim_bench();
-  bench.chamber.reset();
+  bench.has_chamber = false;
   const fs::path p = write("c.yaml", R"(name: c
 steps:
   - {kind: align, name: a}

@@ -78,8 +78,8 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   procedures::Store store(dir.path() / "bench.sqlite");
   const devices::config::BenchConfig bench = sim_bench();
-  const procedures::Campaign campaign =
-      procedures::load_campaign(source("configs/campaigns/paper-all.yaml"), bench);
+  const procedures::Campaign campaign = procedures::load_campaign(
+      source("configs/campaigns/paper-all.yaml"), bench::bench_setup(bench));
   const reports::CampaignReport report = reports::build_report(
       store, id,
       {.campaign = &campaign, .site = alignment::Site{bench.latitude_rad, bench.height_m}});

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "alignment/fine_alignment.hpp"
+#include "devices/can/imu_protocol.hpp"
 #include "tests/alignment/simulated_recording.hpp"
 
 namespace {

@@ -1,0 +1,44 @@
+#include "bench/campaign_session.hpp"
+
+#include <stdexcept>
+#include <utility>
+
+#include "bench/bench_setup.hpp"
+
+namespace bench {
+
+SessionBench load_session_bench(const std::filesystem::path& file) {
+  return session_bench(devices::config::load_bench_config(file));
+}
+
+SessionBench session_bench(devices::config::BenchConfig config) {
+  procedures::BenchSetup setup = bench_setup(config);
+  return SessionBench{std::move(config), std::move(setup)};
+}
+
+CampaignSession::CampaignSession(const SessionBench& bench, double time_scale)
+    : bench_(bench), devices_(bench.config, time_scale) {}
+
+procedures::CampaignRunner& CampaignSession::start(
+    procedures::Store& store, procedures::Campaign campaign, const std::filesystem::path& dir,
+    procedures::CampaignRunner::ProgressFn progress) {
+  if (runner_) throw std::logic_error("CampaignSession::start: a session runs one campaign");
+  dir_ = dir;
+  runner_ = std::make_unique<procedures::CampaignRunner>(
+      devices_.bench(), store, std::move(campaign), dir, std::move(progress));
+  return *runner_;
+}
+
+reports::CampaignReport CampaignSession::write_report(
+    const procedures::Store& store, const std::filesystem::path& report_dir) const {
+  if (!runner_) throw std::logic_error("CampaignSession::write_report: no campaign started");
+  const procedures::BenchSetup& setup = bench_.setup;
+  reports::CampaignReport report = reports::build_report(
+      store, runner_->campaign_id(),
+      reports::ReportSources{&runner_->campaign(), dir_, &setup.imu, setup.imu.heading_accuracy_deg,
+                             alignment::Site{setup.latitude_rad, setup.height_m}});
+  reports::write_report(report, report_dir);
+  return report;
+}
+
+}  // namespace bench

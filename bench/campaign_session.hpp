@@ -1,0 +1,59 @@
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "bench/bench_devices.hpp"
+#include "devices/config/bench_config.hpp"
+#include "procedures/bench_setup.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/runner.hpp"
+#include "procedures/store.hpp"
+#include "reports/report.hpp"
+
+namespace bench {
+
+/// A bench config as campaigns use it: the config the devices are built from, and the plain
+/// view of it that procedures and reports get (procedures::BenchSetup).
+struct SessionBench {
+  devices::config::BenchConfig config;
+  procedures::BenchSetup setup;
+};
+
+/// Loads a bench config for campaigns. \throws devices::InputError as load_bench_config().
+SessionBench load_session_bench(const std::filesystem::path& file);
+/// The same for a config loaded already.
+SessionBench session_bench(devices::config::BenchConfig config);
+
+/// One campaign on one bench, as `bench run` and benchd both run it: the bench's devices (the
+/// simulators first, in this process, on a simulated bench), the campaign's runner over them
+/// and the store, and its report afterwards.
+class CampaignSession {
+ public:
+  /// Opens the devices of `bench` (time_scale as BenchDevices takes it). `bench` must outlive the
+  /// session. \throws std::system_error when a link cannot be opened
+  CampaignSession(const SessionBench& bench, double time_scale);
+
+  /// The bench, for progress displays.
+  procedures::Bench& bench() noexcept { return devices_.bench(); }
+
+  /// Makes the runner of `campaign` over the bench and `store`, storing its recordings under
+  /// `dir`; once per session. Its policies and controls are the caller's to set.
+  procedures::CampaignRunner& start(procedures::Store& store, procedures::Campaign campaign,
+                                    const std::filesystem::path& dir,
+                                    procedures::CampaignRunner::ProgressFn progress);
+
+  /// Builds the report of the runner's campaign from `store` and writes it into `report_dir`
+  /// (docs/report-format.md). \throws what reports::build_report() and write_report() throw
+  reports::CampaignReport write_report(const procedures::Store& store,
+                                       const std::filesystem::path& report_dir) const;
+
+ private:
+  const SessionBench& bench_;
+  BenchDevices devices_;
+  std::filesystem::path dir_;
+  std::unique_ptr<procedures::CampaignRunner> runner_;
+};
+
+}  // namespace bench
