@@ -177,3 +177,10 @@ add_subdirectory(bench)
 if(BENCH_BENCHMARKS)
   add_subdirectory(perf)
 endif()
+
+# The layering check (scripts/check-layers, docs/development.md "Layers"): the tree passes, and
+# includes planted in a temporary tree fail with their file, line and edge.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering_check
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/lint/check_layers_test.py)
+set_tests_properties(layering_check PROPERTIES TIMEOUT 120)
