@@ -4,6 +4,14 @@
 
 namespace devices {
 
+/// Samples lost as a fraction of those sent (`delivered + lost`, what the counter says); 0 when
+/// none were sent. What decides whether a trial's window is repeated (bench config
+/// `imu.max_loss_fraction`).
+constexpr double loss_fraction(std::uint64_t delivered, std::uint64_t lost) {
+  const std::uint64_t sent = delivered + lost;
+  return sent == 0 ? 0.0 : static_cast<double>(lost) / static_cast<double>(sent);
+}
+
 /// Data-quality counts of a decoded IMU stream: what a trial reports, and what decides whether
 /// it is repeated. Every frame with one of the IMU's ids lands in exactly one outcome. Plain
 /// numbers, filled by the CAN decoder (devices/can/imu_decoder.hpp).
@@ -19,10 +27,7 @@ struct DecodeCounts {
   std::uint64_t unknown_ids = 0;         ///< frames of other nodes (not the IMU's)
 
   /// Samples lost or refused, as a fraction of the samples the counter says were sent.
-  double loss_fraction() const {
-    const auto sent = samples + lost_samples;
-    return sent == 0 ? 0.0 : static_cast<double>(lost_samples) / static_cast<double>(sent);
-  }
+  double loss_fraction() const { return devices::loss_fraction(samples, lost_samples); }
 };
 
 }  // namespace devices

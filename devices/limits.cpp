@@ -2,12 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
-#include <numbers>
+
+#include "alignment/units.hpp"
 
 namespace devices {
 namespace {
-
-constexpr double rad_to_deg = 180.0 / std::numbers::pi;
 
 std::string fmt(double value) {
   char buf[32];
@@ -39,15 +38,15 @@ double check_angle(const TurntableLimits& limits, Axis axis, double angle_rad) {
     throw LimitError(std::string("turntable: ") + to_string(axis) + " angle is not a number");
   }
   if (l.continuous) {
-    const double turn = 2.0 * std::numbers::pi;
+    const double turn = alignment::two_pi;
     const double wrapped = std::fmod(std::fmod(angle_rad, turn) + turn, turn);
     return wrapped >= turn ? 0.0 : wrapped;
   }
   if (angle_rad < l.min_rad || angle_rad > l.max_rad) {
     throw LimitError(std::string("turntable: ") + to_string(axis) + " angle " +
-                     fmt(angle_rad * rad_to_deg) + " deg is outside [" +
-                     fmt(l.min_rad * rad_to_deg) + ", " + fmt(l.max_rad * rad_to_deg) + "] deg (" +
-                     key(axis) + ")");
+                     fmt(alignment::degrees(angle_rad)) + " deg is outside [" +
+                     fmt(alignment::degrees(l.min_rad)) + ", " +
+                     fmt(alignment::degrees(l.max_rad)) + "] deg (" + key(axis) + ")");
   }
   return angle_rad;
 }
@@ -64,8 +63,9 @@ void check_rate(const TurntableLimits& limits, Axis axis, double rate) {
   }
   if (std::fabs(rate) > l.max_rate) {
     throw LimitError(std::string("turntable: ") + to_string(axis) + " rate " +
-                     fmt(rate * rad_to_deg) + " deg/s is beyond the limit " +
-                     fmt(l.max_rate * rad_to_deg) + " deg/s (" + key(axis) + ".max_rate_dps)");
+                     fmt(alignment::degrees(rate)) + " deg/s is beyond the limit " +
+                     fmt(alignment::degrees(l.max_rate)) + " deg/s (" + key(axis) +
+                     ".max_rate_dps)");
   }
 }
 

@@ -6,13 +6,13 @@
 #include <cstdio>
 #include <initializer_list>
 #include <map>
-#include <numbers>
 #include <string_view>
 #include <system_error>
 #include <utility>
 
 #include <nlohmann/json.hpp>
 
+#include "alignment/units.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 #include "devices/limits.hpp"
@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 using devices::Axis;
 using devices::config::YamlNode;
 
-constexpr double deg = std::numbers::pi / 180.0;
+using alignment::deg;
 
 // The longest single wait a step may ask for. The paper's longest is a 4 h cold soak; a week is
 // beyond any plan, so a longer value is a slip of units (minutes written as seconds...).

@@ -5,17 +5,14 @@
 
 #include "alignment/fine_alignment.hpp"
 #include "alignment/units.hpp"
+#include "devices/decode_counts.hpp"
 
 namespace procedures {
 namespace {
 
-double degrees(double rad) {
-  return rad / alignment::deg;
-}
-
 // Heading and roll wrap at 180 deg: an error is the short way round.
 double angle_error_deg(double estimate_rad, double truth_rad) {
-  return degrees(alignment::wrap_pi(estimate_rad - truth_rad));
+  return alignment::degrees(alignment::wrap_pi(estimate_rad - truth_rad));
 }
 
 std::string missing_coefficients(CompensationSet set,
@@ -72,17 +69,17 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
       records.push_back(r);
       continue;
     }
-    r.heading_deg = degrees(alignment::wrap_two_pi(a.attitude.heading));
-    r.pitch_deg = degrees(a.attitude.pitch);
-    r.roll_deg = degrees(a.attitude.roll);
-    r.heading_sigma_deg = degrees(a.sigma.heading);
-    r.pitch_sigma_deg = degrees(a.sigma.pitch);
-    r.roll_sigma_deg = degrees(a.sigma.roll);
+    r.heading_deg = alignment::degrees(alignment::wrap_two_pi(a.attitude.heading));
+    r.pitch_deg = alignment::degrees(a.attitude.pitch);
+    r.roll_deg = alignment::degrees(a.attitude.roll);
+    r.heading_sigma_deg = alignment::degrees(a.sigma.heading);
+    r.pitch_sigma_deg = alignment::degrees(a.sigma.pitch);
+    r.roll_sigma_deg = alignment::degrees(a.sigma.roll);
     r.heading_error_deg = angle_error_deg(a.attitude.heading, truth.heading);
     r.pitch_error_deg = angle_error_deg(a.attitude.pitch, truth.pitch);
     r.roll_error_deg = angle_error_deg(a.attitude.roll, truth.roll);
-    r.slope_indicator_deg = degrees(a.slope_indicator);
-    r.slope_indicator_sigma_deg = degrees(a.slope_indicator_sigma);
+    r.slope_indicator_deg = alignment::degrees(a.slope_indicator);
+    r.slope_indicator_sigma_deg = alignment::degrees(a.slope_indicator_sigma);
     records.push_back(r);
   }
   return records;
@@ -99,9 +96,9 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
                              const std::filesystem::path& recording,
                              const alignment::AccelCompensation& coefficients, bool power_on) {
   TrialRecord t;
-  t.position_deg[0] = degrees(position.outer_rad);
-  t.position_deg[1] = degrees(position.middle_rad);
-  t.position_deg[2] = degrees(position.inner_rad);
+  t.position_deg[0] = alignment::degrees(position.outer_rad);
+  t.position_deg[1] = alignment::degrees(position.middle_rad);
+  t.position_deg[2] = alignment::degrees(position.inner_rad);
   t.chamber_temp_c = bench.chamber_air_c();
   t.bench_start_s = bench.now_s();
 
@@ -130,13 +127,13 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
   t.end_temp_c = window.back().temp_c;
 
   const alignment::Euler truth = attitude_of(bench.turntable_state());
-  t.truth_heading_deg = degrees(alignment::wrap_two_pi(truth.heading));
-  t.truth_pitch_deg = degrees(truth.pitch);
-  t.truth_roll_deg = degrees(truth.roll);
+  t.truth_heading_deg = alignment::degrees(alignment::wrap_two_pi(truth.heading));
+  t.truth_pitch_deg = alignment::degrees(truth.pitch);
+  t.truth_roll_deg = alignment::degrees(truth.roll);
 
-  const double sent = static_cast<double>(t.samples + t.lost_samples);
-  const double loss = sent > 0.0 ? static_cast<double>(t.lost_samples) / sent : 0.0;
-  if (loss > bench.config().imu.max_loss_fraction || t.crc_errors > 0) {
+  // The window's samples against those lost on the bus or in the source's queue.
+  if (devices::loss_fraction(t.samples, t.lost_samples) > bench.config().imu.max_loss_fraction ||
+      t.crc_errors > 0) {
     t.outcome = Outcome::error;
     t.message = "the window lost " + std::to_string(t.lost_samples) + " samples and had " +
                 std::to_string(t.crc_errors) + " CRC errors (limit: loss fraction " +

@@ -57,6 +57,7 @@ bench_test(alignment_statistics_tests
 bench_test(devices_tests
   SOURCES
     devices/atomic_file_test.cpp
+    devices/decode_counts_test.cpp
     devices/text_file_test.cpp
     devices/clock_test.cpp
     devices/imu_model_test.cpp

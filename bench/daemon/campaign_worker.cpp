@@ -7,13 +7,11 @@
 #include <spdlog/spdlog.h>
 
 #include "alignment/units.hpp"
-#include "bench/bench_devices.hpp"
 #include "bench/daemon/daemon_log.hpp"
 #include "bench/daemon/notifier.hpp"
 #include "devices/status.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/store.hpp"
-#include "reports/report.hpp"
 
 namespace bench::daemon {
 namespace {

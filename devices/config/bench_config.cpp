@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 
+#include "alignment/units.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/modbus/profile_loader.hpp"
 #include "devices/text_file.hpp"
@@ -13,7 +13,7 @@
 namespace devices::config {
 namespace {
 
-constexpr double deg = std::numbers::pi / 180.0;
+using alignment::deg;
 
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));

@@ -3,18 +3,17 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
-#include <numbers>
 #include <optional>
 #include <utility>
 
+#include "alignment/units.hpp"
 #include "devices/modbus/error.hpp"
 #include "devices/modbus/profile_loader.hpp"
 
 namespace devices::modbus {
 namespace {
 
-constexpr double rad_to_deg = 180.0 / std::numbers::pi;
-constexpr double two_pi = 2.0 * std::numbers::pi;
+using alignment::two_pi;
 
 double wrap_pi(double a) {
   return std::remainder(a, two_pi);
@@ -31,7 +30,7 @@ double si(const Register& reg, std::int64_t raw) {
 
 std::string deg(double rad) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", rad * rad_to_deg);
+  std::snprintf(buf, sizeof buf, "%.6g", alignment::degrees(rad));
   return buf;
 }
 

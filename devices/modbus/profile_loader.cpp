@@ -4,10 +4,10 @@
 #include <array>
 #include <cctype>
 #include <map>
-#include <numbers>
 #include <string>
 #include <vector>
 
+#include "alignment/units.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text_file.hpp"
@@ -126,7 +126,7 @@ Access parse_access(const YamlNode& n) {
 
 // SI per unit of the units a profile may use (docs/device-profiles.md "Units").
 double parse_unit(const YamlNode& n) {
-  constexpr double deg = std::numbers::pi / 180.0;
+  using alignment::deg;
   static const std::map<std::string, double, std::less<>> units{
       {"", 1.0},     {"1", 1.0},        {"deg", deg}, {"deg/s", deg}, {"deg/s^2", deg},
       {"degC", 1.0}, {"degC/min", 1.0}, {"s", 1.0},   {"ms", 1e-3},   {"%", 0.01}};

@@ -2,17 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 
 #include "alignment/attitude.hpp"
+#include "alignment/units.hpp"
 
 namespace devices::sim {
 namespace {
 
 constexpr double axis_step_s = 1e-3;  // servo sub-step: 1/200 of the 5 Hz servo period
 constexpr double air_step_s = 0.5;    // thermal sub-step: 1/200 of the air's time constant
-constexpr double two_pi = 2.0 * std::numbers::pi;
+using alignment::two_pi;
 // Rates below this count as standstill: 1e-6 rad/s is 0.2 deg/h, under any encoder's reach.
 constexpr double standstill = 1e-6;
 // Error code of an injected fault (CiA 402 leaves FF00-FFFF to the manufacturer).

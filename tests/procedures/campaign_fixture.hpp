@@ -11,6 +11,7 @@
 
 #include "bench/bench_devices.hpp"
 #include "bench/bench_setup.hpp"
+#include "bench/campaign_session.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/runner.hpp"
@@ -55,19 +56,20 @@ class TempDir {
 
 using test_text::read_text;
 
-/// Runs (or resumes) a campaign on the simulated bench in this process, with its store and
-/// recordings in `dir`; returns the campaign id. `imu_rate_hz` replaces the shipped config's
-/// 200 Hz where a test needs every step but not the paper's data rate.
+/// Runs (or resumes) a campaign on the simulated bench in this process, as `bench run` does
+/// (bench::CampaignSession), with its store and recordings in `dir`; returns the campaign id.
+/// `imu_rate_hz` replaces the shipped config's 200 Hz where a test needs every step but not the
+/// paper's data rate.
 inline std::int64_t run_in_process(const fs::path& campaign, const fs::path& dir,
                                    double time_scale = 0.0, double imu_rate_hz = 200.0) {
-  devices::config::BenchConfig bench = sim_bench();
-  bench.imu.rate_hz = imu_rate_hz;
-  procedures::Campaign c = procedures::load_campaign(campaign, bench::bench_setup(bench));
+  devices::config::BenchConfig config = sim_bench();
+  config.imu.rate_hz = imu_rate_hz;
+  const bench::SessionBench bench = bench::session_bench(std::move(config));
+  procedures::Campaign c = procedures::load_campaign(campaign, bench.setup);
   fs::create_directories(dir);
   procedures::Store store(dir / "bench.sqlite");
-  bench::BenchDevices devices(bench, time_scale);
-  procedures::CampaignRunner runner(devices.bench(), store, std::move(c), dir);
-  return runner.run();
+  bench::CampaignSession session(bench, time_scale);
+  return session.start(store, std::move(c), dir, {}).run();
 }
 
 }  // namespace campaign_test

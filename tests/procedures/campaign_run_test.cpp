@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -654,15 +655,35 @@ TEST(CampaignRun, BenchRunPrintsTheRealCauseWhenTheReportFailsToo) {
 // The estimate: a 60 s warm window at 200 Hz in FD framing is 12001 samples of at most 113
 // bytes (docs/running-campaigns.md "Free space"); the simulator's own log of it is smaller.
 TEST(CampaignRun, EstimatesARecordingFromTheRateTheFramingAndTheWindow) {
-  const devices::config::BenchConfig bench = sim_bench();
-  const procedures::Campaign c = procedures::load_campaign(
-      source("tests/bench/campaigns/daemon-warm.yaml"), bench::bench_setup(bench));
-  EXPECT_EQ(procedures::recording_bytes(c.steps.at(0), bench::bench_setup(bench)), 12001U * 113U);
+  const procedures::BenchSetup bench = bench::bench_setup(sim_bench());
+  const procedures::Campaign c =
+      procedures::load_campaign(source("tests/bench/campaigns/daemon-warm.yaml"), bench);
+  EXPECT_EQ(procedures::recording_bytes(c.steps.at(0), bench), 12001U * 113U);
   TempDir dir;
   run_in_process(source("tests/bench/campaigns/daemon-warm.yaml"), dir.path());
   const std::uintmax_t written = fs::file_size(dir.path() / "recordings" / "c1-warm-001-a1.log");
-  EXPECT_LE(written, procedures::recording_bytes(c.steps.at(0), bench::bench_setup(bench)));
-  EXPECT_GT(written, procedures::recording_bytes(c.steps.at(0), bench::bench_setup(bench)) / 2);
+  EXPECT_LE(written, procedures::recording_bytes(c.steps.at(0), bench));
+  EXPECT_GT(written, procedures::recording_bytes(c.steps.at(0), bench) / 2);
+}
+
+// `bench run` and benchd run a campaign through one CampaignSession: it runs the campaign on the
+// bench it opened and writes the report of that campaign, read from the store, where asked.
+TEST(CampaignSession, RunsOneCampaignAndWritesItsReport) {
+  TempDir dir;
+  const bench::SessionBench bench = bench::session_bench(sim_bench());
+  procedures::Store store(dir.path() / "bench.sqlite");
+  bench::CampaignSession session(bench, 0.0);
+  procedures::CampaignRunner& runner = session.start(
+      store,
+      procedures::load_campaign(source("tests/bench/campaigns/daemon-warm.yaml"), bench.setup),
+      dir.path(), {});
+  EXPECT_THROW(session.start(store, runner.campaign(), dir.path(), {}), std::logic_error);
+  const std::int64_t id = runner.run();
+  const reports::CampaignReport report = session.write_report(store, dir.path() / "report");
+  EXPECT_EQ(report.campaign.id, id);
+  EXPECT_EQ(report.campaign.state, CampaignState::complete) << report.campaign.message;
+  EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / "report.md"));
+  EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / "report.json"));
 }
 
 // On the in-process simulation's virtual clock a device never times out because the host is
