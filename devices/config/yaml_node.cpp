@@ -19,7 +19,7 @@ namespace devices::config {
 
 // yaml-cpp's node; implicit from YAML::Node so that the accessors below read as before.
 struct YamlNode::Node {
-  Node(YAML::Node node) : yaml(std::move(node)) {}  // NOLINT(google-explicit-constructor)
+  Node(const YAML::Node& node) : yaml(node) {}  // NOLINT(google-explicit-constructor)
   YAML::Node yaml;
 };
 
@@ -116,8 +116,11 @@ std::vector<YamlNode> YamlNode::items() const {
   if (!node_->yaml.IsSequence()) fail("expected a list");
   std::vector<YamlNode> out;
   std::size_t i = 0;
-  for (const auto& item : node_->yaml)
-    out.push_back(child(item, path_ + "[" + std::to_string(i++) + "]"));
+  for (const auto& item : node_->yaml) {
+    // A sequence's item is its YAML::Node base (the pair half is for maps).
+    out.push_back(
+        child(static_cast<const YAML::Node&>(item), path_ + "[" + std::to_string(i++) + "]"));
+  }
   return out;
 }
 
