@@ -23,7 +23,8 @@ find_package(yaml-cpp REQUIRED)  # target `yaml-cpp` (0.7; `yaml-cpp::yaml-cpp` 
 set_target_properties(yaml-cpp PROPERTIES IMPORTED_GLOBAL TRUE)  # tests/ links it too
 add_library(bench_devices_yaml config/yaml_node.cpp)
 add_library(bench::devices_yaml ALIAS bench_devices_yaml)
-target_link_libraries(bench_devices_yaml PUBLIC bench::devices_api PRIVATE yaml-cpp bench_options)
+# Its header needs nothing of the project: InputError, what it throws, is the caller's to include.
+target_link_libraries(bench_devices_yaml PRIVATE bench::devices_api yaml-cpp bench_options)
 
 # The IMU's CAN protocol without I/O: frames, decoding, candump logs and IMU recordings. Its
 # headers need <linux/can.h> (struct can_frame), the kernel's UAPI header, and no library.
