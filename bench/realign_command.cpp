@@ -11,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/bench_setup.hpp"
 #include "bench/commands.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
@@ -51,7 +52,7 @@ void realign(const RealignOptions& o) {
                               "does not exist: realign needs the bench config the campaign ran "
                               "on (--bench)");
   }
-  const devices::config::BenchConfig bench = devices::config::load_bench_config(bench_file);
+  const procedures::BenchSetup bench = bench_setup(devices::config::load_bench_config(bench_file));
   // The campaign as it ran: its files' texts as stored, never today's files.
   const std::optional<procedures::SourceTexts> texts = procedures::texts_from_json(campaign->text);
   if (!texts) {

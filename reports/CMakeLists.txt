@@ -18,6 +18,9 @@ add_library(bench_reports
   write_report.cpp)
 add_library(bench::reports ALIAS bench_reports)
 target_include_directories(bench_reports PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices
-                                    PRIVATE nlohmann_json::nlohmann_json PkgConfig::CMARK_GFM
-                                            Threads::Threads bench_options)
+# The recordings are read by the CAN codec's IMU log reader (devices/can/imu_log.hpp, plain
+# types in its header); nothing of the transports, drivers or simulators. Re-alignment runs on
+# a worker per core.
+target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices_api
+                                    PRIVATE bench::devices_can_codec nlohmann_json::nlohmann_json
+                                            PkgConfig::CMARK_GFM Threads::Threads bench_options)

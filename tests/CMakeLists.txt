@@ -57,6 +57,7 @@ bench_test(alignment_statistics_tests
 bench_test(devices_tests
   SOURCES
     devices/atomic_file_test.cpp
+    devices/decode_counts_test.cpp
     devices/text_file_test.cpp
     devices/clock_test.cpp
     devices/imu_model_test.cpp
@@ -127,9 +128,10 @@ target_compile_definitions(can_devsim_tests PRIVATE
   BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 add_dependencies(can_devsim_tests bench)
 
+# The campaigns are checked against the shipped bench config as bench/ hands it over.
 bench_test(campaign_tests
   SOURCES procedures/campaign_test.cpp
-  LIBS bench::procedures)
+  LIBS bench::cli)
 target_compile_definitions(campaign_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The store tests look at the SQLite file directly too (schema version, journal mode).
@@ -194,3 +196,10 @@ add_subdirectory(bench)
 if(BENCH_BENCHMARKS)
   add_subdirectory(perf)
 endif()
+
+# The layering check (scripts/check-layers, docs/development.md "Layers"): the tree passes, and
+# includes planted in a temporary tree fail with their file, line and edge.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering_check
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/lint/check_layers_test.py)
+set_tests_properties(layering_check PROPERTIES TIMEOUT 120)

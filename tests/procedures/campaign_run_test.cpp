@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -245,7 +246,8 @@ TEST(CampaignRun, ReportReadsTheMonitorLogAndTheRecordings) {
   bench.imu.rate_hz = every_step_rate_hz;
   reports::ReportSources sources;
   sources.dir = dir.path();
-  sources.imu = &bench.imu;
+  const procedures::BenchSetup setup = bench::bench_setup(bench);
+  sources.imu = &setup.imu;
   const reports::CampaignReport report = reports::build_report(store, id, sources);
   EXPECT_EQ(report.monitor.size(), log.size());
   // The two cold starts, a point a second through their 120 s windows, from zero.
@@ -483,8 +485,8 @@ TEST(CampaignRun, SuspendsOnADeviceFaultAndRepeatsTheTrial) {
   bool injected = false;
   std::vector<procedures::RunState> states;
   procedures::CampaignRunner runner(
-      devices.bench(), store, procedures::load_campaign(file, bench), dir.path(),
-      [&](const procedures::Progress& p) {
+      devices.bench(), store, procedures::load_campaign(file, bench::bench_setup(bench)),
+      dir.path(), [&](const procedures::Progress& p) {
         states.push_back(p.state);
         if (p.units_done == 1 && !injected) {
           devices::sim::Fault silent;
@@ -558,8 +560,8 @@ TEST(CampaignRun, SuspendsWhileTheDataFolderIsShortOfSpaceAndResumesWhenItReturn
   std::string cause;
   procedures::CampaignRunner* self = nullptr;
   procedures::CampaignRunner runner(
-      devices.bench(), store, procedures::load_campaign(file, bench), dir.path(),
-      [&](const procedures::Progress& p) {
+      devices.bench(), store, procedures::load_campaign(file, bench::bench_setup(bench)),
+      dir.path(), [&](const procedures::Progress& p) {
         if (p.state == procedures::RunState::suspended && cause.empty()) {
           cause = p.suspension;
           policy.min_free_bytes = 0;
@@ -592,7 +594,8 @@ TEST(CampaignRun, EndsInErrorBeforeATrialWhenTheDataFolderIsShortOfSpace) {
   const devices::config::BenchConfig bench = sim_bench();
   procedures::Store store(dir.path() / "bench.sqlite");
   bench::BenchDevices devices(bench, 0.0);
-  procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
+  procedures::CampaignRunner runner(devices.bench(), store,
+                                    procedures::load_campaign(file, bench::bench_setup(bench)),
                                     dir.path());
   procedures::SuspendPolicy policy;  // disabled, as bench run has it
   policy.min_free_bytes = fs::space(dir.path()).available + (std::uint64_t{1} << 30);
@@ -652,7 +655,7 @@ TEST(CampaignRun, BenchRunPrintsTheRealCauseWhenTheReportFailsToo) {
 // The estimate: a 60 s warm window at 200 Hz in FD framing is 12001 samples of at most 113
 // bytes (docs/running-campaigns.md "Free space"); the simulator's own log of it is smaller.
 TEST(CampaignRun, EstimatesARecordingFromTheRateTheFramingAndTheWindow) {
-  const devices::config::BenchConfig bench = sim_bench();
+  const procedures::BenchSetup bench = bench::bench_setup(sim_bench());
   const procedures::Campaign c =
       procedures::load_campaign(source("tests/bench/campaigns/daemon-warm.yaml"), bench);
   EXPECT_EQ(procedures::recording_bytes(c.steps.at(0), bench), 12001U * 113U);
@@ -661,6 +664,26 @@ TEST(CampaignRun, EstimatesARecordingFromTheRateTheFramingAndTheWindow) {
   const std::uintmax_t written = fs::file_size(dir.path() / "recordings" / "c1-warm-001-a1.log");
   EXPECT_LE(written, procedures::recording_bytes(c.steps.at(0), bench));
   EXPECT_GT(written, procedures::recording_bytes(c.steps.at(0), bench) / 2);
+}
+
+// `bench run` and benchd run a campaign through one CampaignSession: it runs the campaign on the
+// bench it opened and writes the report of that campaign, read from the store, where asked.
+TEST(CampaignSession, RunsOneCampaignAndWritesItsReport) {
+  TempDir dir;
+  const bench::SessionBench bench = bench::session_bench(sim_bench());
+  procedures::Store store(dir.path() / "bench.sqlite");
+  bench::CampaignSession session(bench, 0.0);
+  procedures::CampaignRunner& runner = session.start(
+      store,
+      procedures::load_campaign(source("tests/bench/campaigns/daemon-warm.yaml"), bench.setup),
+      dir.path(), {});
+  EXPECT_THROW(session.start(store, runner.campaign(), dir.path(), {}), std::logic_error);
+  const std::int64_t id = runner.run();
+  const reports::CampaignReport report = session.write_report(store, dir.path() / "report");
+  EXPECT_EQ(report.campaign.id, id);
+  EXPECT_EQ(report.campaign.state, CampaignState::complete) << report.campaign.message;
+  EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / "report.md"));
+  EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / "report.json"));
 }
 
 // On the in-process simulation's virtual clock a device never times out because the host is
@@ -675,7 +698,8 @@ TEST(CampaignRun, ASimulatedDeviceNeverTimesOutBecauseTheHostIsBusy) {
   procedures::Store store(dir.path() / "bench.sqlite");
   bench::BenchDevices devices(bench, 0.0);
   bool injected = false;
-  procedures::CampaignRunner runner(devices.bench(), store, procedures::load_campaign(file, bench),
+  procedures::CampaignRunner runner(devices.bench(), store,
+                                    procedures::load_campaign(file, bench::bench_setup(bench)),
                                     dir.path(), [&](const procedures::Progress& p) {
                                       if (p.units_done == 1 && !injected) {
                                         devices::sim::Fault stall;
