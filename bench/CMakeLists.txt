@@ -16,7 +16,7 @@ target_link_libraries(bench PRIVATE bench::cli bench_options)
 
 # benchd: the daemon's services (docs/daemon.md).
 add_library(bench_daemon STATIC daemon/api_server.cpp daemon/campaign_worker.cpp
-                                daemon/control_api.cpp daemon/daemon_config.cpp
+                                daemon/control_api.cpp daemon/daemon_config.cpp daemon/queue.cpp
                                 daemon/daemon_log.cpp daemon/notifier.cpp)
 target_link_libraries(bench_daemon PUBLIC bench::cli spdlog::spdlog PRIVATE bench_options)
 

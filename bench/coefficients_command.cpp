@@ -10,6 +10,7 @@
 #include "bench/commands.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/store.hpp"
+#include "procedures/store/coefficient_files.hpp"
 
 namespace bench {
 namespace {

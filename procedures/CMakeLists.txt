@@ -7,7 +7,10 @@ add_library(bench_procedures
   plan.cpp
   records.cpp
   runner.cpp
-  store.cpp
+  store/coefficient_files.cpp
+  store/schema.cpp
+  store/sqlite.cpp
+  store/store.cpp
   trial.cpp)
 add_library(bench::procedures ALIAS bench_procedures)
 target_include_directories(bench_procedures PUBLIC ${PROJECT_SOURCE_DIR})

@@ -41,27 +41,19 @@ constexpr double max_wait_s = 7.0 * 86400.0;
 constexpr double min_align_s = 60.0;
 constexpr double max_align_s = 3600.0;
 
-constexpr std::array<Start, 3> starts{Start::cold, Start::warm, Start::restart};
-constexpr std::array<CompensationSet, 3> compensation_sets{
-    CompensationSet::none, CompensationSet::temperature, CompensationSet::temperature_slope};
-
 std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
 }
 
-/// The value of `n` among `values`, matched by their to_string() names (one spelling for the
-/// files, the store and the reports).
-template <class Enum, std::size_t count>
-Enum enum_of(const YamlNode& n, const std::array<Enum, count>& values) {
+/// The value of `n` in its enumeration's name table (one spelling for the files, the store and
+/// the reports).
+template <NamedEnum Enum>
+Enum enum_of(const YamlNode& n) {
   const std::string text = n.as_string();
-  std::string known;
-  for (const Enum v : values) {
-    if (text == to_string(v)) return v;
-    known += (known.empty() ? "" : ", ") + std::string(to_string(v));
-  }
-  n.fail(n.shown(text) + " is not one of " + known);
+  if (const std::optional<Enum> value = from_name<Enum>(text)) return *value;
+  n.fail(n.shown(text) + " is not one of " + known_names<Enum>());
 }
 
 /// A campaign or step name: it keys the stored records, is typed on command lines and is part of
@@ -271,7 +263,7 @@ std::vector<CompensationSet> compensation_of(const YamlNode& step,
   if (!n) return fallback;
   std::vector<CompensationSet> out;
   for (const YamlNode& item : n->items()) {
-    const CompensationSet set = enum_of(item, compensation_sets);
+    const CompensationSet set = enum_of<CompensationSet>(item);
     if (std::find(out.begin(), out.end(), set) != out.end()) {
       item.fail(std::string("'") + to_string(set) + "' is listed twice");
     }
@@ -332,7 +324,7 @@ Step series_of(const YamlNode& n, const BenchConfig& bench) {
     s.table = t->as_string();
     if (const auto fault = devices::title_fault(s.table)) t->fail("the table's title " + *fault);
   }
-  s.start = enum_of(n["start"], starts);
+  s.start = enum_of<Start>(n["start"]);
   s.positions = positions_of(n, bench);
   if (const auto r = n.optional("repeats"))
     s.repeats = static_cast<std::size_t>(r->as_int(1, 1000));

@@ -9,28 +9,11 @@
 #include <vector>
 
 #include "devices/config/bench_config.hpp"
+#include "procedures/enums.hpp"
 
 /// Campaign files (configs/campaigns/*.yaml, docs/campaigns.md): what a campaign asks the bench
 /// to do, in SI units after loading, validated against the bench config before anything moves.
 namespace procedures {
-
-/// How a series' trials start: the paper's two cases, and the short restart between them.
-enum class Start {
-  cold,     ///< IMU unpowered and soaked to ambient, then powered and aligned at once
-  warm,     ///< IMU powered for a preheat time, then aligned
-  restart,  ///< a warm IMU switched off for a while, then powered and aligned at once
-};
-/// "cold", "warm" or "restart".
-const char* to_string(Start start) noexcept;
-
-/// What a trial's samples are corrected with before alignment (the columns of a report).
-enum class CompensationSet {
-  none,               ///< raw samples
-  temperature,        ///< eq. 15
-  temperature_slope,  ///< eq. 15 and eq. 16
-};
-/// "none", "temperature" or "temperature+slope" (the names campaign files use).
-const char* to_string(CompensationSet set) noexcept;
 
 /// A turntable attitude: the three axis angles [rad], outer (heading) first.
 struct Position {
@@ -111,11 +94,6 @@ using Step =
 const char* step_kind(const Step& step) noexcept;
 /// The step's name (unique in its campaign).
 const std::string& step_name(const Step& step) noexcept;
-
-/// Calibration kinds a campaign may need.
-enum class CoefficientKind { temperature, slope };
-/// "temperature" or "slope".
-const char* to_string(CoefficientKind kind) noexcept;
 
 /// The texts of the files a campaign reads, by path as the campaign names them (the file as
 /// given, the others relative to it and lexically normal).

@@ -5,108 +5,59 @@
 #include <stdexcept>
 #include <variant>
 
+// step_kind_names names each alternative of Step, in order.
+static_assert(std::variant_size_v<procedures::Step> == procedures::step_kind_names.size());
+
 namespace procedures {
 namespace {
 
-// One overload per step type, so adding a step kind without naming it fails to compile.
-struct StepKindName {
-  const char* operator()(const SoakStep&) const noexcept { return "soak"; }
-  const char* operator()(const AlignStep&) const noexcept { return "align"; }
-  const char* operator()(const SeriesStep&) const noexcept { return "series"; }
-  const char* operator()(const TemperatureCalibrationStep&) const noexcept {
-    return "calibrate-temperature";
-  }
-  const char* operator()(const SlopeCalibrationStep&) const noexcept { return "calibrate-slope"; }
-};
-
-// The cubics of a set placed by their `axis` index. A missing or repeated axis would silently
-// leave one accelerometer uncompensated, so it is refused.
+// The cubics of a set placed by their `axis` index (check_coefficients() has refused a
+// missing or repeated axis, which would silently leave one accelerometer uncompensated).
 std::array<alignment::Cubic, 3> cubics_by_axis(const CoefficientSet& set, CoefficientKind kind) {
-  const std::string what =
-      std::string(to_string(set.kind)) + " coefficients of IMU '" + set.imu_serial + "'";
   if (set.kind != kind) {
-    throw std::invalid_argument(what + " given as " + to_string(kind) + " coefficients");
+    throw std::invalid_argument(std::string(to_string(set.kind)) + " coefficients of IMU '" +
+                                set.imu_serial + "' given as " + to_string(kind) + " coefficients");
   }
+  check_coefficients(set);
   std::array<alignment::Cubic, 3> cubics;
-  std::array<bool, 3> seen{};
-  for (const AxisCoefficients& axis : set.axes) {
-    if (axis.axis >= cubics.size() || seen[axis.axis]) {
-      throw std::invalid_argument(what + ": axis " + std::to_string(axis.axis) +
-                                  " is out of range 0..2 or repeated");
-    }
-    seen[axis.axis] = true;
+  for (const AxisCoefficients& axis : set.axes)
     cubics[axis.axis] = axis.cubic;
-  }
-  if (set.axes.size() != cubics.size()) {
-    throw std::invalid_argument(what + ": " + std::to_string(set.axes.size()) +
-                                " axes instead of three");
-  }
   return cubics;
 }
 
 }  // namespace
 
-const char* to_string(Start start) noexcept {
-  switch (start) {
-    case Start::cold:
-      return "cold";
-    case Start::warm:
-      return "warm";
-    case Start::restart:
-      return "restart";
-  }
-  return "?";
-}
-
-const char* to_string(CompensationSet set) noexcept {
-  switch (set) {
-    case CompensationSet::none:
-      return "none";
-    case CompensationSet::temperature:
-      return "temperature";
-    case CompensationSet::temperature_slope:
-      return "temperature+slope";
-  }
-  return "?";
-}
-
-const char* to_string(CoefficientKind kind) noexcept {
-  switch (kind) {
-    case CoefficientKind::temperature:
-      return "temperature";
-    case CoefficientKind::slope:
-      return "slope";
-  }
-  return "?";
-}
-
 const char* step_kind(const Step& step) noexcept {
-  return std::visit(StepKindName{}, step);
+  return step_kind_names[step.index()];
 }
 
 const std::string& step_name(const Step& step) noexcept {
   return std::visit([](const auto& s) -> const std::string& { return s.name; }, step);
 }
 
-const char* to_string(Outcome outcome) noexcept {
-  switch (outcome) {
-    case Outcome::pass:
-      return "PASS";
-    case Outcome::fail:
-      return "FAIL";
-    case Outcome::error:
-      return "ERROR";
-    case Outcome::aborted:
-      return "ABORTED";
+void check_coefficients(const CoefficientSet& set) {
+  const std::string what =
+      std::string(to_string(set.kind)) + " coefficients of IMU '" + set.imu_serial + "'";
+  std::array<bool, 3> seen{};
+  for (const AxisCoefficients& axis : set.axes) {
+    if (axis.axis >= seen.size() || seen[axis.axis]) {
+      throw std::invalid_argument(what + ": axis " + std::to_string(axis.axis) +
+                                  " is out of range 0..2 or repeated");
+    }
+    seen[axis.axis] = true;
+    const alignment::Cubic& c = axis.cubic;
+    for (const double value :
+         {c.k[0], c.k[1], c.k[2], c.k[3], c.x_min, c.x_max, c.rms_residual, c.max_residual}) {
+      if (!std::isfinite(value)) {
+        throw std::invalid_argument(what + ": a value of axis " + axis_names[axis.axis] +
+                                    " is not finite");
+      }
+    }
   }
-  return "?";
-}
-
-std::optional<Outcome> outcome_from_string(const std::string& text) noexcept {
-  for (const Outcome outcome : {Outcome::pass, Outcome::fail, Outcome::error, Outcome::aborted}) {
-    if (text == to_string(outcome)) return outcome;
+  if (set.axes.size() != seen.size()) {
+    throw std::invalid_argument(what + ": " + std::to_string(set.axes.size()) +
+                                " axes instead of three");
   }
-  return std::nullopt;
 }
 
 alignment::AccelCompensation to_compensation(const std::optional<CoefficientSet>& temperature,

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -13,18 +14,6 @@
 /// What a campaign produces: the records the runner writes to the store and the reports read.
 /// Angles in degrees and temperatures in deg C, as they are stored and reported.
 namespace procedures {
-
-/// Outcome of a trial or one of its alignments (OpenHTF's phase outcomes).
-enum class Outcome {
-  pass,     ///< aligned, with data of acceptable quality
-  fail,     ///< aligned, but outside the accuracy the series asks for (reports decide)
-  error,    ///< the bench or the data failed (device fault, frame loss, alignment refused)
-  aborted,  ///< stopped by the operator or by the end of the process
-};
-/// "PASS", "FAIL", "ERROR" or "ABORTED".
-const char* to_string(Outcome outcome) noexcept;
-/// The Outcome named by to_string(); nullopt for anything else.
-std::optional<Outcome> outcome_from_string(const std::string& text) noexcept;
 
 /// One alignment of a trial's recorded data with one compensation set.
 struct AlignmentRecord {
@@ -103,12 +92,21 @@ struct CoefficientSet {
   CoefficientKind kind = CoefficientKind::temperature;
   std::int64_t campaign_id = 0;        ///< 0 when imported
   std::string source;                  ///< "step NAME" (its fitting step), or the imported file
+  std::string created_utc;             ///< when the store took it (ISO 8601); empty before
   std::vector<AxisCoefficients> axes;  ///< three, x first
   /// A slope set's domain in chamber air [deg C] (its argument's is each cubic's x range); NaN
   /// when not known (a temperature set, or a slope set stored before domains were).
   double air_min_c = std::numeric_limits<double>::quiet_NaN();
   double air_max_c = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// The body axes as coefficient files and messages name them, by index.
+inline constexpr std::array<const char*, 3> axis_names{"x", "y", "z"};
+
+/// Checks that a set gives each axis once and only finite numbers: a missing axis would leave
+/// an accelerometer uncompensated, and a NaN would compensate it with garbage.
+/// \throws std::invalid_argument naming the set and the axis.
+void check_coefficients(const CoefficientSet& set);
 
 /// The compensation that the latest stored sets of an IMU make (absent parts stay absent).
 /// \throws std::invalid_argument for a set of the other kind or without each axis once.

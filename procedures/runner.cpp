@@ -10,6 +10,7 @@
 #include "devices/can/imu_protocol.hpp"
 #include "devices/input_error.hpp"
 #include "devices/status.hpp"
+#include "procedures/store/coefficient_files.hpp"
 #include "procedures/trial.hpp"
 
 namespace procedures {

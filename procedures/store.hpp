@@ -2,42 +2,19 @@
 
 #include <cstdint>
 #include <filesystem>
-#include <memory>
 #include <optional>
 #include <span>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "procedures/records.hpp"
-
-struct sqlite3;
+#include "procedures/store/sqlite.hpp"
 
 /// The bench store: one SQLite file (WAL mode) holding campaigns, their steps and progress,
 /// trials with their results, events and calibration coefficients (docs/store.md). Raw
 /// recordings are files beside it, referenced by path. Every write is one transaction, so a
 /// crash leaves the store as it was after the last completed write.
 namespace procedures {
-
-/// An SQLite error of the store, with its result code; the message names the file and the
-/// statement (its verb and table), never a cut of its SQL.
-class StoreError : public std::runtime_error {
- public:
-  StoreError(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
-  /// The SQLite primary result code (SQLITE_FULL, SQLITE_READONLY, SQLITE_CORRUPT, ...).
-  int code() const noexcept { return code_; }
-  /// Whether the store cannot take writes until someone repairs it: full, read-only, corrupt,
-  /// not a database, or an I/O error (not a busy lock or a refused value).
-  bool unwritable() const noexcept;
-
- private:
-  int code_;
-};
-
-/// State of a campaign in the store.
-enum class CampaignState { running, complete, error, aborted };
-/// "running", "complete", "error" or "aborted".
-const char* to_string(CampaignState state) noexcept;
 
 /// A campaign's row.
 struct CampaignRecord {
@@ -80,23 +57,6 @@ struct CalibrationPoint {
   double argument_c = 0.0;           ///< bin centre: temperature or temperature rise [deg C]
   double bias[3] = {0.0, 0.0, 0.0};  ///< mean accelerometer error in the bin [m/s^2]
   std::uint64_t samples = 0;
-};
-
-/// Where a campaign submitted to the daemon is.
-enum class QueueState { queued, running, finished };
-/// "queued", "running" or "finished".
-const char* to_string(QueueState state) noexcept;
-
-/// A campaign submitted to the daemon (benchd), in submission order.
-struct QueueEntry {
-  std::int64_t id = 0;
-  std::string file;  ///< the campaign file (absolute)
-  std::string text;  ///< the campaign's files as submitted, by path (JSON): what it runs
-  std::string name;  ///< the campaign's name
-  std::string submitted_utc;
-  QueueState state = QueueState::queued;
-  std::int64_t campaign_id = 0;  ///< its campaign once it started (0 before)
-  std::string message;           ///< why it did not start, when it did not
 };
 
 /// The bench store. Not thread-safe: one owner (the runner).
@@ -173,34 +133,16 @@ class Store {
   /// A campaign's monitor log, in the order it was written.
   std::vector<MonitorRecord> monitor(std::int64_t campaign_id) const;
 
-  /// Appends a campaign to the daemon's queue (state queued); returns its entry's id.
-  std::int64_t enqueue(const std::string& file, const std::string& text, const std::string& name);
-  /// The queue, oldest first, finished entries included.
-  std::vector<QueueEntry> queue() const;
-  /// Moves a queue entry on (campaign_id 0: none yet).
-  void set_queue_state(std::int64_t id, QueueState state, std::int64_t campaign_id,
-                       const std::string& message);
+  /// The store's connection, for the tables of the daemon's queue on the same file
+  /// (bench/daemon/queue.hpp).
+  store::Database& database() noexcept { return db_; }
 
  private:
-  std::filesystem::path file_;
-  sqlite3* db_ = nullptr;
+  store::Database db_;
 };
 
 /// The compensation the latest stored sets of an IMU make (to_compensation of each kind's
 /// latest_coefficients): what a campaign applies, and what its report shows it with.
 alignment::AccelCompensation latest_compensation(const Store& store, const std::string& imu_serial);
-
-/// Writes coefficient sets to a file: YAML for .yaml/.yml, JSON for .json (docs/store.md).
-/// Written to a temporary file, fsync'd and renamed. \throws std::runtime_error on I/O errors
-/// or another extension, std::invalid_argument for a set that add_coefficients() refuses.
-void export_coefficients(const std::vector<CoefficientSet>& sets,
-                         const std::filesystem::path& file);
-/// Reads a file written by export_coefficients(). \throws devices::InputError naming the
-/// file, line (YAML) or JSON pointer and key for anything missing, unknown or malformed.
-/// Read by devices::read_text_file() (a regular file up to its limit).
-std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file);
-/// The same from `text`, the content of `file` as already read (named in errors).
-std::vector<CoefficientSet> import_coefficients(const std::filesystem::path& file,
-                                                const std::string& text);
 
 }  // namespace procedures

@@ -106,21 +106,6 @@ std::optional<double> finite_number(std::string_view text) {
   return value;
 }
 
-std::optional<Start> start_of(std::string_view text) {
-  if (text == "cold") return Start::cold;
-  if (text == "warm") return Start::warm;
-  if (text == "restart") return Start::restart;
-  return std::nullopt;
-}
-
-std::optional<CompensationSet> compensation_of(std::string_view text) {
-  for (const auto set :
-       {CompensationSet::none, CompensationSet::temperature, CompensationSet::temperature_slope}) {
-    if (text == procedures::to_string(set)) return set;
-  }
-  return std::nullopt;
-}
-
 // heading - truth wrapped into (-180, 180] [deg], as the runner stores a trial's error.
 double wrapped_error_deg(double heading_deg, double truth_deg) {
   double error = std::fmod(heading_deg - truth_deg, 360.0);
@@ -237,7 +222,7 @@ class Reader {
     }
 
     const std::string_view start_text = required_text(fields, Column::start, line_number);
-    const auto start = start_of(start_text);
+    const auto start = procedures::from_name<Start>(start_text);
     if (!start) {
       fail(at(line_number, column_name(Column::start)),
            "unknown start '" + std::string(start_text) + "' (cold or warm)");
@@ -246,7 +231,7 @@ class Reader {
     // Empty optional fields take their defaults, like absent columns.
     CompensationSet compensation = CompensationSet::none;
     if (const auto text = field(fields, Column::compensation); !text.empty()) {
-      const auto set = compensation_of(text);
+      const auto set = procedures::from_name<CompensationSet>(text);
       if (!set) {
         fail(at(line_number, column_name(Column::compensation)),
              "unknown compensation '" + std::string(text) +

@@ -137,6 +137,7 @@ find_package(SQLite3 REQUIRED)
 bench_test(store_tests
   SOURCES procedures/store_test.cpp
   LIBS bench::procedures SQLite::SQLite3)
+target_compile_definitions(store_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 bench_test(report_tests
   SOURCES

@@ -115,15 +115,16 @@ bool CampaignWorker::abort() {
 void CampaignWorker::run() {
   try {
     procedures::Store store(store_file_);
+    Queue queue(store);
     for (;;) {
       // An entry left running (a crash, a stop) comes first, then the queue in order.
-      std::optional<procedures::QueueEntry> next;
-      for (const procedures::QueueEntry& e : store.queue()) {
-        if (e.state == procedures::QueueState::running) {
+      std::optional<QueueEntry> next;
+      for (const QueueEntry& e : queue.entries()) {
+        if (e.state == QueueState::running) {
           next = e;
           break;
         }
-        if (e.state == procedures::QueueState::queued && !next) next = e;
+        if (e.state == QueueState::queued && !next) next = e;
       }
       if (!next) {
         std::unique_lock lock(mutex_);
@@ -146,11 +147,12 @@ void CampaignWorker::run() {
   }
 }
 
-void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
+void CampaignWorker::run_entry(const QueueEntry& entry) {
   procedures::Store store(store_file_);
+  Queue queue(store);
   const auto refuse = [&](const std::string& why) {
     spdlog::error("queue entry {} ({}) not run: {}", entry.id, entry.file, why);
-    store.set_queue_state(entry.id, procedures::QueueState::finished, entry.campaign_id, why);
+    queue.set_state(entry.id, QueueState::finished, entry.campaign_id, why);
   };
   std::optional<procedures::Campaign> campaign;
   try {
@@ -166,7 +168,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
     refuse(e.what());
     return;
   }
-  store.set_queue_state(entry.id, procedures::QueueState::running, entry.campaign_id, "");
+  queue.set_state(entry.id, QueueState::running, entry.campaign_id, "");
 
   std::unique_ptr<BenchDevices> devices;
   while (!devices) {
@@ -184,14 +186,14 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   }
   procedures::Bench& bench = devices->bench();
   std::int64_t linked = entry.campaign_id;
-  procedures::CampaignRunner runner(
-      bench, store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
-        if (linked == 0 && p.campaign_id != 0) {
-          linked = p.campaign_id;
-          store.set_queue_state(entry.id, procedures::QueueState::running, linked, "");
-        }
-        publish(p, bench);
-      });
+  procedures::CampaignRunner runner(bench, store, *campaign, config_.data_dir,
+                                    [&](const procedures::Progress& p) {
+                                      if (linked == 0 && p.campaign_id != 0) {
+                                        linked = p.campaign_id;
+                                        queue.set_state(entry.id, QueueState::running, linked, "");
+                                      }
+                                      publish(p, bench);
+                                    });
   runner.set_suspend_policy(config_.suspend);
   runner.set_event_observer([](const std::string& kind, const std::string& message) {
     if (kind == "fault" || kind == "suspend" || message.starts_with("ERROR")) {
@@ -259,7 +261,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
   }
   if (store_failure) {
     try {
-      store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
+      queue.set_state(entry.id, QueueState::finished, id, message);
     } catch (const std::exception& e) {
       spdlog::error("queue entry {} could not be closed: {}", entry.id, e.what());
     }
@@ -267,7 +269,7 @@ void CampaignWorker::run_entry(const procedures::QueueEntry& entry) {
     set_log_ids(0, 0, 0);
     throw *store_failure;
   }
-  store.set_queue_state(entry.id, procedures::QueueState::finished, id, message);
+  queue.set_state(entry.id, QueueState::finished, id, message);
   spdlog::info("campaign {} {}{}{}; report {}", id, outcome, message.empty() ? "" : ": ", message,
                (report_dir / "report.html").string());
   notify(id, entry.name, outcome, message, report_dir / "report.html");

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/daemon/daemon_config.hpp"
+#include "bench/daemon/queue.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/runner.hpp"
 
@@ -52,7 +53,7 @@ class CampaignWorker {
 
  private:
   void run();
-  void run_entry(const procedures::QueueEntry& entry);
+  void run_entry(const QueueEntry& entry);
   void publish(const procedures::Progress& progress, const procedures::Bench& bench);
   void notify(std::int64_t campaign, const std::string& name, const std::string& outcome,
               const std::string& message, const std::filesystem::path& report) const;

@@ -279,9 +279,9 @@ void ControlApi::submit(const fs::path& path, procedures::SourceTexts texts, Rep
 json ControlApi::enqueue(const std::string& file, const std::string& name,
                          const std::string& text) {
   std::size_t ahead = 0;
-  for (const procedures::QueueEntry& e : store_.queue())
-    ahead += e.state == procedures::QueueState::finished ? 0 : 1;
-  const std::int64_t id = store_.enqueue(file, text, name);
+  for (const QueueEntry& e : queue_.entries())
+    ahead += e.state == QueueState::finished ? 0 : 1;
+  const std::int64_t id = queue_.enqueue(file, text, name);
   worker_.wake();
   spdlog::info("queued {} from {} as entry {}", name, file, id);
   return {{"queue_id", id}, {"campaign", name}, {"ahead", ahead}};
@@ -289,7 +289,7 @@ json ControlApi::enqueue(const std::string& file, const std::string& name,
 
 json ControlApi::list() const {
   json entries = json::array();
-  for (const procedures::QueueEntry& e : store_.queue()) {
+  for (const QueueEntry& e : queue_.entries()) {
     json entry = {{"queue_id", e.id},
                   {"campaign", e.name},
                   {"file", e.file},

@@ -12,6 +12,7 @@
 
 #include "bench/daemon/campaign_worker.hpp"
 #include "bench/daemon/daemon_config.hpp"
+#include "bench/daemon/queue.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/store.hpp"
@@ -60,6 +61,7 @@ class ControlApi {
   const devices::config::BenchConfig& bench_;
   CampaignWorker& worker_;
   procedures::Store store_;
+  Queue queue_{store_};
   /// Validates submissions one at a time (queued behind each other: each connection has at
   /// most one request in hand, so the queue is bounded by max_connections). Last: joined first.
   asio::thread_pool validator_{1};

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <sys/mount.h>
 
+#include "bench/daemon/queue.hpp"
 #include "procedures/store.hpp"
 #include "tests/bench/daemon_fixture.hpp"
 #include "tests/store_files.hpp"
@@ -61,6 +62,43 @@ class BenchdStore : public BenchdFixture {
   bool mounted_ = false;
 };
 
+// The queue lives in the store's file, on its connection: a restarted daemon reads it back in
+// submission order, with each entry's state, campaign and message.
+TEST(DaemonQueue, KeepsTheQueueInSubmissionOrderAcrossReopening) {
+  const fs::path dir = fs::path(testing::TempDir()) / "daemon_queue";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "bench.sqlite";
+  std::int64_t campaign_id = 0;
+  std::int64_t first = 0;
+  std::int64_t second = 0;
+  {
+    procedures::Store store(file);
+    bench::daemon::Queue queue(store);
+    first = queue.enqueue("/lab/a.yaml", "name: a\n", "a");
+    second = queue.enqueue("/lab/b.yaml", "name: b\n", "b");
+    procedures::CampaignRecord record;
+    record.name = "a";
+    campaign_id = store.create_campaign(record, {});
+    queue.set_state(first, bench::daemon::QueueState::running, campaign_id, "");
+  }
+  procedures::Store store(file);  // what a restarted daemon reads
+  bench::daemon::Queue queue(store);
+  const std::vector<bench::daemon::QueueEntry> entries = queue.entries();
+  ASSERT_EQ(entries.size(), 2U);
+  EXPECT_EQ(entries[0].id, first);
+  EXPECT_EQ(entries[0].state, bench::daemon::QueueState::running);
+  EXPECT_EQ(entries[0].campaign_id, campaign_id);
+  EXPECT_EQ(entries[0].text, "name: a\n");
+  EXPECT_EQ(entries[1].id, second);
+  EXPECT_EQ(entries[1].state, bench::daemon::QueueState::queued);
+  EXPECT_EQ(entries[1].campaign_id, 0);
+  queue.set_state(second, bench::daemon::QueueState::finished, 0, "the file changed");
+  EXPECT_EQ(queue.entries()[1].message, "the file changed");
+  EXPECT_THROW(queue.set_state(99, bench::daemon::QueueState::finished, 0, ""), std::runtime_error);
+  fs::remove_all(dir);
+}
+
 // A store with a page gone bad is refused at start, not met by every campaign at night.
 TEST_F(BenchdStore, RefusesToStartOnACorruptStore) {
   const fs::path config = daemon_config(source_dir + "/configs/bench.sim.yaml");
@@ -68,7 +106,8 @@ TEST_F(BenchdStore, RefusesToStartOnACorruptStore) {
   {
     procedures::Store store(data() / "bench.sqlite");
     for (int i = 0; i < 40; ++i)
-      store.enqueue("/lab/c" + std::to_string(i) + ".yaml", std::string(200, 'x'), "c");
+      bench::daemon::Queue(store).enqueue("/lab/c" + std::to_string(i) + ".yaml",
+                                          std::string(200, 'x'), "c");
   }
   test_store::corrupt_table_page(data() / "bench.sqlite", "queue");
   expect_refused(config, "the store is corrupt");

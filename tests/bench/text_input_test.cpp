@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/daemon/queue.hpp"
 #include "devices/text.hpp"
 #include "procedures/store.hpp"
 #include "tests/bench/daemon_fixture.hpp"
@@ -74,7 +75,8 @@ TEST_F(BenchdText, ListAnswersWhenTheStoreHoldsInvalidUtf8) {
   fs::create_directories(dir_ / "data");
   {
     procedures::Store store(dir_ / "data" / "bench.sqlite");
-    store.enqueue((dir_ / "gone-\xE9.yaml").string(), "name: caf\xE9\n", "caf\xE9");
+    bench::daemon::Queue(store).enqueue((dir_ / "gone-\xE9.yaml").string(), "name: caf\xE9\n",
+                                        "caf\xE9");
   }
   start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
   // The entry's file is gone: the queue refuses it, storing a message that quotes its path.

@@ -27,6 +27,8 @@
 
 #include "devices/input_error.hpp"
 #include "procedures/records.hpp"
+#include "procedures/store/coefficient_files.hpp"
+#include "procedures/store/record_columns.hpp"
 #include "tests/store_files.hpp"
 
 namespace {
@@ -131,47 +133,32 @@ TrialRecord make_trial(std::int64_t campaign_id, std::size_t step_index, std::si
     a.pitch_error_deg = std::nextafter(0.0, -1.0);
     a.roll_error_deg = 1e-300 * y;
     a.slope_indicator_deg = -0.4123 - y;
+    a.slope_indicator_sigma_deg = subnormal * (1.0 + y);
+    a.note = i == 1 ? "eq. 16 not applied: no slope coefficients" : "";
     t.alignments.push_back(a);
   }
   return t;
 }
 
-// Every double of a trial, in a fixed order.
-std::vector<double> doubles_of(const TrialRecord& t) {
-  std::vector<double> v{t.position_deg[0],   t.position_deg[1], t.position_deg[2],
-                        t.truth_heading_deg, t.truth_pitch_deg, t.truth_roll_deg,
-                        t.power_on_temp_c,   t.start_temp_c,    t.end_temp_c,
-                        t.chamber_temp_c,    t.bench_start_s};
-  for (const AlignmentRecord& a : t.alignments) {
-    v.insert(v.end(), {a.heading_deg, a.pitch_deg, a.roll_deg, a.heading_sigma_deg,
-                       a.pitch_sigma_deg, a.roll_sigma_deg, a.heading_error_deg, a.pitch_error_deg,
-                       a.roll_error_deg, a.slope_indicator_deg});
+// Every column of `table` holds the same value in both records (doubles bit for bit): the
+// round trip covers each field the store keeps, a new one included, from the one table.
+template <typename Record>
+void expect_same_columns(const procedures::store::Table<Record>& table, const Record& expected,
+                         const Record& actual) {
+  for (const procedures::store::Column<Record>& c : table.columns) {
+    EXPECT_TRUE(c.same(expected, actual)) << table.name << "." << c.name << " differs";
   }
-  return v;
 }
 
 void expect_same(const TrialRecord& expected, const TrialRecord& actual) {
   SCOPED_TRACE("step " + std::to_string(expected.step_index) + ", trial " +
                std::to_string(expected.trial_index));
-  EXPECT_EQ(expected.campaign_id, actual.campaign_id);
-  EXPECT_EQ(expected.step_index, actual.step_index);
-  EXPECT_EQ(expected.trial_index, actual.trial_index);
-  EXPECT_EQ(expected.step_name, actual.step_name);
-  EXPECT_EQ(expected.start, actual.start);
-  EXPECT_EQ(expected.outcome, actual.outcome);
-  EXPECT_EQ(expected.message, actual.message);
-  EXPECT_EQ(expected.samples, actual.samples);
-  EXPECT_EQ(expected.lost_samples, actual.lost_samples);
-  EXPECT_EQ(expected.crc_errors, actual.crc_errors);
-  EXPECT_EQ(expected.malformed_frames, actual.malformed_frames);
-  EXPECT_EQ(expected.recording, actual.recording);
+  expect_same_columns(procedures::store::trials_table, expected, actual);
   ASSERT_EQ(expected.alignments.size(), actual.alignments.size());
   for (std::size_t i = 0; i < expected.alignments.size(); ++i) {
-    EXPECT_EQ(expected.alignments[i].compensation, actual.alignments[i].compensation);
-    EXPECT_EQ(expected.alignments[i].outcome, actual.alignments[i].outcome);
-    EXPECT_EQ(expected.alignments[i].message, actual.alignments[i].message);
+    expect_same_columns(procedures::store::alignments_table, expected.alignments[i],
+                        actual.alignments[i]);
   }
-  expect_same_bits(doubles_of(expected), doubles_of(actual));
 }
 
 // A coefficient set with distinct awkward values per axis; axes listed z, x, y when `shuffled`.
@@ -259,6 +246,20 @@ class Sqlite {
     return out;
   }
 
+  // The first column of the first row, as SQLite's double (NaN for NULL or no row).
+  double real(const std::string& sql) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(sqlite3_errmsg(db_));
+    }
+    double out = std::numeric_limits<double>::quiet_NaN();
+    if (sqlite3_step(stmt) == SQLITE_ROW && sqlite3_column_type(stmt, 0) != SQLITE_NULL) {
+      out = sqlite3_column_double(stmt, 0);
+    }
+    sqlite3_finalize(stmt);
+    return out;
+  }
+
  private:
   sqlite3* db_ = nullptr;
 };
@@ -324,7 +325,7 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   const procedures::MonitorRecord record;
   store.add_monitor(id, std::span(&record, 1));
   EXPECT_EQ(store.monitor(id).size(), 1U);
-  EXPECT_TRUE(store.queue().empty());
+  EXPECT_EQ(Sqlite(file_).text("SELECT count(*) FROM queue"), "0");
   // Migration 4 rebuilt the trials table: the trial and its alignments are kept, a restart
   // start can be stored, and the new alignment columns read back.
   ASSERT_EQ(store.trials(id).size(), 1U);
@@ -338,33 +339,6 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   EXPECT_EQ(back.start, procedures::Start::restart);
   EXPECT_EQ(back.alignments.at(0).note, "eq. 16 not applied");
   EXPECT_EQ(back.alignments.at(0).slope_indicator_sigma_deg, 0.009);
-}
-
-TEST_F(StoreTest, KeepsTheDaemonsQueueInSubmissionOrder) {
-  std::int64_t campaign = 0;
-  std::int64_t first = 0;
-  std::int64_t second = 0;
-  {
-    Store store(file_);
-    first = store.enqueue("/lab/a.yaml", "name: a\n", "a");
-    second = store.enqueue("/lab/b.yaml", "name: b\n", "b");
-    campaign = create_campaign(store);
-    store.set_queue_state(first, procedures::QueueState::running, campaign, "");
-  }
-  Store store(file_);  // what a restarted daemon reads
-  const std::vector<procedures::QueueEntry> queue = store.queue();
-  ASSERT_EQ(queue.size(), 2U);
-  EXPECT_EQ(queue[0].id, first);
-  EXPECT_EQ(queue[0].state, procedures::QueueState::running);
-  EXPECT_EQ(queue[0].campaign_id, campaign);
-  EXPECT_EQ(queue[0].text, "name: a\n");
-  EXPECT_EQ(queue[1].id, second);
-  EXPECT_EQ(queue[1].state, procedures::QueueState::queued);
-  EXPECT_EQ(queue[1].campaign_id, 0);
-  store.set_queue_state(second, procedures::QueueState::finished, 0, "the file changed");
-  EXPECT_EQ(store.queue()[1].message, "the file changed");
-  EXPECT_THROW(store.set_queue_state(99, procedures::QueueState::finished, 0, ""),
-               std::runtime_error);
 }
 
 TEST_F(StoreTest, KeepsTheMonitorLogInOrderWithItsGaps) {
@@ -976,19 +950,25 @@ std::string json_text(const std::string& extra = "", const std::string& drop = "
          axes + "]}]}\n";
 }
 
-TEST_F(CoefficientsFile, JsonErrorsNameFileAndKeyPath) {
+// JSON is read as YAML's flow style by the one reader of both: its errors name the line and the
+// key path as a YAML file's do (json_text() puts axis x on line 3, y on line 4).
+TEST_F(CoefficientsFile, JsonErrorsNameFileLineAndKey) {
   const fs::path good = write_text("good.json", json_text());
   EXPECT_EQ(procedures::import_coefficients(good).size(), 1U);
 
   expect_input_error(write_text("unknown.json", json_text(", \"offset\": 1")),
-                     "/sets/0/axes/1/offset", "unknown key");
-  expect_input_error(write_text("missing.json", json_text("", "x_max_c")), "/sets/0/axes/1/x_max_c",
-                     "missing key");
+                     "4:sets[0].axes[1].offset", "unknown key");
+  expect_input_error(write_text("missing.json", json_text("", "x_max_c")),
+                     "4:sets[0].axes[1].x_max_c", "missing key");
   std::string not_number = json_text();
   not_number.replace(not_number.find("3.0e-7"), 6, "\"three\"");
-  expect_input_error(write_text("not_number.json", not_number), "/sets/0/axes/0/k/2",
-                     "\"three\" is not a number");
-  expect_input_error(write_text("syntax.json", "{\"format\": "), "", "syntax error");
+  expect_input_error(write_text("not_number.json", not_number), "3:sets[0].axes[0].k[2]",
+                     "'three' is not a number");
+  expect_input_error(write_text("syntax.json", "{\"format\": "), "1", "");
+  // A key given twice, which a JSON parser would take the last of, is refused.
+  std::string twice = json_text();
+  twice.replace(twice.find("\"version\": 1"), 12, "\"version\": 1, \"version\": 2");
+  expect_input_error(write_text("twice.json", twice), "1:version", "key given twice");
 }
 
 // A coefficient file saved by an editor in Latin-1, as YAML or JSON: refused with its line and
@@ -1010,10 +990,10 @@ TEST_F(CoefficientsFile, RefusesBytesThatAreNotUtf8WithLineAndOffset) {
 
 TEST(Records, NamesReadBackAsTheSameValue) {
   for (const Outcome outcome : {Outcome::pass, Outcome::fail, Outcome::error, Outcome::aborted}) {
-    EXPECT_EQ(procedures::outcome_from_string(procedures::to_string(outcome)), outcome);
+    EXPECT_EQ(procedures::from_name<Outcome>(procedures::to_string(outcome)), outcome);
   }
   EXPECT_STREQ(procedures::to_string(Outcome::aborted), "ABORTED");
-  EXPECT_FALSE(procedures::outcome_from_string("pass").has_value());
+  EXPECT_FALSE(procedures::from_name<Outcome>("pass").has_value());
   EXPECT_STREQ(procedures::to_string(Start::cold), "cold");
   EXPECT_STREQ(procedures::to_string(CompensationSet::temperature_slope), "temperature+slope");
   EXPECT_STREQ(procedures::to_string(CoefficientKind::slope), "slope");
@@ -1044,6 +1024,115 @@ TEST(Records, CompensationTakesEachCubicByItsAxis) {
   CoefficientSet two_axes = slope;
   two_axes.axes.pop_back();
   EXPECT_THROW(procedures::to_compensation(std::nullopt, two_axes), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The fixture: a store written by the code before the store module (tests/procedures/fixtures/)
+
+// The fresh schema has exactly the columns of the record tables (name, type, NOT NULL), plus
+// the keys the store binds apart: the released migrations and the tables say the same.
+TEST_F(StoreTest, SchemaHasTheColumnsOfEveryRecordTable) {
+  { const Store store(file_); }
+  Sqlite db(file_);
+  const auto check = [&](const auto& table) {
+    SCOPED_TRACE(table.name);
+    std::size_t keys_found = 0;
+    for (const char* key : table.keys) {
+      keys_found += db.text(std::string("SELECT count(*) FROM pragma_table_info('") + table.name +
+                            "') WHERE name = '" + key + "'") == "1";
+    }
+    EXPECT_EQ(keys_found, table.keys.size());
+    for (const auto& c : table.columns) {
+      const std::string declaration = c.declaration;
+      const std::string type = declaration.substr(0, declaration.find(' '));
+      const bool not_null = declaration.find("NOT NULL") != std::string::npos;
+      EXPECT_EQ(db.text(std::string("SELECT type || ',' || \"notnull\" FROM pragma_table_info('") +
+                        table.name + "') WHERE name = '" + c.name + "'"),
+                type + "," + (not_null ? "1" : "0"))
+          << c.name;
+    }
+  };
+  check(procedures::store::campaigns_table);
+  check(procedures::store::steps_table);
+  check(procedures::store::trials_table);
+  check(procedures::store::alignments_table);
+  check(procedures::store::calibration_points_table);
+  check(procedures::store::coefficient_sets_table);
+  check(procedures::store::coefficients_table);
+  check(procedures::store::events_table);
+  check(procedures::store::monitor_table);
+}
+
+TEST_F(StoreTest, OpensTheVersion4FixtureAndReadsEveryRecordBack) {
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite", file_);
+  const Store store(file_);
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
+  Sqlite raw(file_);
+  // A stored double as SQLite holds it: what the record must hold, bit for bit.
+  const auto stored = [&](const std::string& sql) { return raw.real(sql); };
+  const std::vector<CampaignRecord> campaigns = store.campaigns();
+  ASSERT_EQ(campaigns.size(), 1U);
+  const CampaignRecord& c = campaigns[0];
+  EXPECT_EQ(c.name, "store-fixture");
+  EXPECT_EQ(c.imu_serial, "SIM-0001");
+  EXPECT_EQ(c.state, CampaignState::complete);
+  EXPECT_EQ(c.bench_file, "configs/bench.sim.yaml");
+  EXPECT_EQ(c.text, raw.text("SELECT text FROM campaigns"));
+  EXPECT_EQ(c.bench_duration_s, stored("SELECT bench_duration_s FROM campaigns"));
+
+  const std::vector<StepRecord> steps = store.steps(c.id);
+  ASSERT_EQ(steps.size(), 4U);
+  EXPECT_EQ(steps[0].kind, "calibrate-temperature");
+  EXPECT_EQ(steps[1].kind, "calibrate-slope");
+  EXPECT_EQ(steps[2].name, "cold");
+  EXPECT_EQ(steps[3].name, "warm");
+  for (const StepRecord& s : steps)
+    EXPECT_TRUE(s.done) << s.name;
+
+  const std::vector<TrialRecord> trials = store.trials(c.id);
+  ASSERT_EQ(trials.size(), 4U);
+  const std::array<Start, 4> starts{Start::cold, Start::cold, Start::warm, Start::warm};
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    const TrialRecord& t = trials[i];
+    const std::string row = " FROM trials WHERE id = " + std::to_string(i + 1);
+    EXPECT_EQ(t.start, starts[i]);
+    EXPECT_EQ(t.outcome, Outcome::pass);
+    EXPECT_EQ(t.recording, raw.text("SELECT recording" + row));
+    EXPECT_EQ(t.samples, std::stoull(raw.text("SELECT samples" + row)));
+    EXPECT_EQ(t.truth_heading_deg, stored("SELECT truth_heading_deg" + row));
+    EXPECT_EQ(t.start_temp_c, stored("SELECT start_temp_c" + row));
+    EXPECT_EQ(t.bench_start_s, stored("SELECT bench_start_s" + row));
+    ASSERT_EQ(t.alignments.size(), 3U);
+    for (std::size_t a = 0; a < 3; ++a) {
+      const std::string alignment = " FROM alignments WHERE trial_id = " + std::to_string(i + 1) +
+                                    " AND alignment_index = " + std::to_string(a);
+      EXPECT_EQ(to_string(t.alignments[a].compensation),
+                raw.text("SELECT compensation" + alignment));
+      EXPECT_EQ(t.alignments[a].outcome, Outcome::pass);
+      EXPECT_EQ(t.alignments[a].heading_error_deg, stored("SELECT heading_error_deg" + alignment));
+      EXPECT_EQ(t.alignments[a].slope_indicator_sigma_deg,
+                stored("SELECT slope_indicator_sigma_deg" + alignment));
+    }
+  }
+
+  const std::vector<CoefficientSet> sets = store.campaign_coefficients(c.id);
+  ASSERT_EQ(sets.size(), 2U);
+  EXPECT_EQ(sets[0].kind, CoefficientKind::temperature);
+  EXPECT_EQ(sets[1].kind, CoefficientKind::slope);
+  EXPECT_EQ(sets[1].source, "step slope");
+  ASSERT_EQ(sets[1].axes.size(), 3U);
+  EXPECT_EQ(sets[1].axes[2].cubic.k[3], stored("SELECT k3 FROM coefficients WHERE set_id = 2 "
+                                               "AND axis = 2"));
+  EXPECT_EQ(sets[1].air_min_c, stored("SELECT air_min_c FROM coefficient_sets WHERE id = 2"));
+
+  std::size_t points = store.calibration_points(c.id, 0).size();
+  points += store.calibration_points(c.id, 1).size();
+  EXPECT_EQ(std::to_string(points), raw.text("SELECT count(*) FROM calibration_points"));
+  EXPECT_EQ(std::to_string(store.events(c.id).size()), raw.text("SELECT count(*) FROM events"));
+  const std::vector<procedures::MonitorRecord> monitor = store.monitor(c.id);
+  EXPECT_EQ(std::to_string(monitor.size()), raw.text("SELECT count(*) FROM monitor"));
+  EXPECT_EQ(monitor.back().imu_temp_c,
+            stored("SELECT imu_temp_c FROM monitor ORDER BY rowid DESC LIMIT 1"));
 }
 
 }  // namespace

@@ -1,0 +1,224 @@
+#include "procedures/store/coefficient_files.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "devices/atomic_file.hpp"
+#include "devices/config/yaml_node.hpp"
+#include "devices/input_error.hpp"
+#include "devices/text_file.hpp"
+
+namespace procedures {
+namespace {
+
+namespace fs = std::filesystem;
+using devices::config::YamlNode;
+
+constexpr std::string_view coefficients_format = "bench-coefficients";
+// Version 2 adds a slope set's air domain (air_min_c, air_max_c); version 1 files still read.
+constexpr int coefficients_version = 2;
+
+enum class FileType { yaml, json };
+
+std::optional<FileType> file_type(const fs::path& file) {
+  const std::string extension = file.extension().string();
+  if (extension == ".yaml" || extension == ".yml") return FileType::yaml;
+  if (extension == ".json") return FileType::json;
+  return std::nullopt;
+}
+
+// 17 significant digits are enough to give back every double exactly.
+std::string exact_text(double value) {
+  std::array<char, 32> buffer{};
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
+                                    std::chars_format::general, 17);
+  return std::string(buffer.data(), result.ptr);
+}
+
+std::string yaml_text(const std::vector<CoefficientSet>& sets) {
+  YAML::Emitter out;
+  out << YAML::Comment("Accelerometer coefficients of the bench (docs/store.md)");
+  out << YAML::BeginMap;
+  out << YAML::Key << "format" << YAML::Value << std::string(coefficients_format);
+  out << YAML::Key << "version" << YAML::Value << coefficients_version;
+  out << YAML::Key << "sets" << YAML::Value << YAML::BeginSeq;
+  for (const CoefficientSet& set : sets) {
+    out << YAML::BeginMap;
+    // Quoted: a serial such as 0012 or null must come back as the same text.
+    out << YAML::Key << "imu_serial" << YAML::Value << YAML::DoubleQuoted << set.imu_serial;
+    out << YAML::Key << "kind" << YAML::Value << to_string(set.kind);
+    out << YAML::Key << "source" << YAML::Value << YAML::DoubleQuoted << set.source;
+    if (!std::isnan(set.air_min_c)) {
+      out << YAML::Key << "air_min_c" << YAML::Value << exact_text(set.air_min_c);
+      out << YAML::Key << "air_max_c" << YAML::Value << exact_text(set.air_max_c);
+    }
+    out << YAML::Key << "axes" << YAML::Value << YAML::BeginSeq;
+    for (const AxisCoefficients& axis : set.axes) {
+      const alignment::Cubic& c = axis.cubic;
+      out << YAML::BeginMap;
+      out << YAML::Key << "axis" << YAML::Value << axis_names[axis.axis];
+      out << YAML::Key << "k" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (const double k : c.k)
+        out << exact_text(k);
+      out << YAML::EndSeq;
+      out << YAML::Key << "x_min_c" << YAML::Value << exact_text(c.x_min);
+      out << YAML::Key << "x_max_c" << YAML::Value << exact_text(c.x_max);
+      out << YAML::Key << "rms_residual_mps2" << YAML::Value << exact_text(c.rms_residual);
+      out << YAML::Key << "max_residual_mps2" << YAML::Value << exact_text(c.max_residual);
+      out << YAML::Key << "points" << YAML::Value << c.points;
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+  if (!out.good()) throw std::runtime_error("YAML emitter: " + out.GetLastError());
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string json_text(const std::vector<CoefficientSet>& sets) {
+  // ordered_json keeps the keys in the order of the YAML form.
+  nlohmann::ordered_json root;
+  root["format"] = std::string(coefficients_format);
+  root["version"] = coefficients_version;
+  root["sets"] = nlohmann::ordered_json::array();
+  for (const CoefficientSet& set : sets) {
+    nlohmann::ordered_json item;
+    item["imu_serial"] = set.imu_serial;
+    item["kind"] = to_string(set.kind);
+    item["source"] = set.source;
+    if (!std::isnan(set.air_min_c)) {
+      item["air_min_c"] = set.air_min_c;
+      item["air_max_c"] = set.air_max_c;
+    }
+    item["axes"] = nlohmann::ordered_json::array();
+    for (const AxisCoefficients& axis : set.axes) {
+      const alignment::Cubic& c = axis.cubic;
+      nlohmann::ordered_json a;
+      a["axis"] = axis_names[axis.axis];
+      a["k"] = c.k;
+      a["x_min_c"] = c.x_min;
+      a["x_max_c"] = c.x_max;
+      a["rms_residual_mps2"] = c.rms_residual;
+      a["max_residual_mps2"] = c.max_residual;
+      a["points"] = c.points;
+      item["axes"].push_back(std::move(a));
+    }
+    root["sets"].push_back(std::move(item));
+  }
+  // nlohmann writes the shortest text that reads back as the same double.
+  // Text stored before it was checked may hold invalid UTF-8: replaced, never thrown.
+  return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
+AxisCoefficients read_axis(const YamlNode& node, std::array<bool, 3>& seen) {
+  node.allow_only(
+      {"axis", "k", "x_min_c", "x_max_c", "rms_residual_mps2", "max_residual_mps2", "points"});
+  AxisCoefficients a;
+  const YamlNode name = node["axis"];
+  const auto it = std::find(axis_names.begin(), axis_names.end(), name.as_string());
+  if (it == axis_names.end()) name.fail("expected x, y or z");
+  a.axis = static_cast<std::size_t>(it - axis_names.begin());
+  if (seen[a.axis]) name.fail("axis given twice");
+  seen[a.axis] = true;
+  const YamlNode k = node["k"];
+  const std::vector<YamlNode> ks = k.items();
+  if (ks.size() != a.cubic.k.size()) k.fail("expected the four coefficients k0..k3");
+  for (std::size_t i = 0; i < ks.size(); ++i)
+    a.cubic.k[i] = ks[i].as_double();
+  a.cubic.x_min = node["x_min_c"].as_double();
+  a.cubic.x_max = node["x_max_c"].as_double();
+  a.cubic.rms_residual = node["rms_residual_mps2"].as_double();
+  a.cubic.max_residual = node["max_residual_mps2"].as_double();
+  a.cubic.points =
+      static_cast<std::size_t>(node["points"].as_int(0, std::numeric_limits<std::int64_t>::max()));
+  return a;
+}
+
+CoefficientSet read_set(const YamlNode& node) {
+  node.allow_only({"imu_serial", "kind", "source", "air_min_c", "air_max_c", "axes"});
+  CoefficientSet set;
+  set.imu_serial = node["imu_serial"].as_string();
+  const YamlNode kind = node["kind"];
+  const std::optional<CoefficientKind> parsed = from_name<CoefficientKind>(kind.as_string());
+  if (!parsed) kind.fail("expected temperature or slope");
+  set.kind = *parsed;
+  set.source = node["source"].as_string();
+  if (const auto lo = node.optional("air_min_c")) {
+    set.air_min_c = lo->as_double();
+    set.air_max_c = node["air_max_c"].as_double();
+    if (!(set.air_min_c <= set.air_max_c)) lo->fail("is above air_max_c");
+  }
+  const YamlNode axes = node["axes"];
+  std::array<bool, 3> seen{};
+  for (const YamlNode& item : axes.items())
+    set.axes.push_back(read_axis(item, seen));
+  if (set.axes.size() != seen.size()) axes.fail("expected the three axes x, y and z");
+  return set;
+}
+
+std::vector<CoefficientSet> read_sets(const YamlNode& root) {
+  root.allow_only({"format", "version", "sets"});
+  const YamlNode format = root["format"];
+  if (format.as_string() != coefficients_format) {
+    format.fail("expected '" + std::string(coefficients_format) + "': not a coefficients file");
+  }
+  const YamlNode version = root["version"];
+  if (version.as_int(1, std::numeric_limits<int>::max()) > coefficients_version) {
+    version.fail("this build reads versions 1 to " + std::to_string(coefficients_version));
+  }
+  std::vector<CoefficientSet> sets;
+  for (const YamlNode& item : root["sets"].items())
+    sets.push_back(read_set(item));
+  return sets;
+}
+
+}  // namespace
+
+void export_coefficients(const std::vector<CoefficientSet>& sets, const fs::path& file) {
+  const std::optional<FileType> type = file_type(file);
+  if (!type) {
+    throw std::runtime_error(file.string() + ": unknown extension (expected .yaml, .yml or .json)");
+  }
+  for (const CoefficientSet& set : sets)
+    check_coefficients(set);
+  std::string text;
+  try {
+    text = *type == FileType::yaml ? yaml_text(sets) : json_text(sets);
+  } catch (const nlohmann::json::exception& e) {
+    // Text that is not UTF-8 (a serial, a source) cannot be written as JSON.
+    throw std::runtime_error(file.string() + ": " + e.what());
+  }
+  devices::write_file_atomically(file, text, "export_coefficients");
+}
+
+std::vector<CoefficientSet> import_coefficients(const fs::path& file) {
+  return import_coefficients(file, devices::read_text_file(file));
+}
+
+std::vector<CoefficientSet> import_coefficients(const fs::path& file, const std::string& text) {
+  const std::optional<FileType> type = file_type(file);
+  if (!type) {
+    throw devices::InputError(file.string(), "",
+                              "unknown extension (expected .yaml, .yml or .json)");
+  }
+  // JSON is YAML's flow style: one reader serves both, and its errors name file:line:key.
+  std::vector<CoefficientSet> sets = read_sets(devices::config::parse_yaml(file.string(), text));
+  for (CoefficientSet& set : sets) {
+    // The fit's own provenance stays beside the file it came in.
+    set.source = set.source.empty() ? file.string() : file.string() + " (" + set.source + ")";
+    set.campaign_id = 0;
+  }
+  return sets;
+}
+
+}  // namespace procedures
