@@ -51,31 +51,37 @@ bool same_value(const T& a, const T& b) {
 template <auto member>
 using RecordOf = decltype(detail::record_of(member));
 
-/// A column holding `member` (a double, text, count, flag or named enumeration).
-template <auto member>
-constexpr Column<RecordOf<member>> column(const char* name, const char* declaration,
-                                          int since = 1) {
-  using R = RecordOf<member>;
+/// A column holding the value that `get` gives of a record (a reference to a double, text,
+/// count, flag or named enumeration in it): what column() and element() are made of, and what
+/// a member of a member needs.
+template <typename Record, auto get>
+constexpr Column<Record> field(const char* name, const char* declaration, int since = 1) {
   return {name,
           declaration,
           since,
-          [](Statement& s, int index, const R& r) { s.bind_at(index, r.*member); },
-          [](Row& row, R& r) { row.read(r.*member); },
-          [](const R& a, const R& b) { return detail::same_value(a.*member, b.*member); }};
+          [](Statement& s, int index, const Record& r) { s.bind_at(index, get(r)); },
+          [](Row& row, Record& r) { row.read(get(r)); },
+          [](const Record& a, const Record& b) { return detail::same_value(get(a), get(b)); }};
+}
+
+/// A column holding `member`.
+template <auto member>
+constexpr Column<RecordOf<member>> column(const char* name, const char* declaration,
+                                          int since = 1) {
+  return field < RecordOf<member>, [](auto& r) -> auto& {
+    return r.*member;
+  }
+  > (name, declaration, since);
 }
 
 /// A column holding element `i` of the array `member` (a position's three angles ...).
 template <auto member, std::size_t i>
 constexpr Column<RecordOf<member>> element(const char* name, const char* declaration,
                                            int since = 1) {
-  using R = RecordOf<member>;
-  return {
-      name,
-      declaration,
-      since,
-      [](Statement& s, int index, const R& r) { s.bind_at(index, (r.*member)[i]); },
-      [](Row& row, R& r) { row.read((r.*member)[i]); },
-      [](const R& a, const R& b) { return detail::same_value((a.*member)[i], (b.*member)[i]); }};
+  return field < RecordOf<member>, [](auto& r) -> auto& {
+    return (r.*member)[i];
+  }
+  > (name, declaration, since);
 }
 
 /// A column holding the row id `member` refers to, 0 in the record for none: NULL in the store,

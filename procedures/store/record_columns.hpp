@@ -114,28 +114,21 @@ inline constexpr std::array coefficient_set_columns{
 inline constexpr Table<CoefficientSet> coefficient_sets_table{
     "coefficient_sets", coefficient_set_keys, coefficient_set_columns};
 
-/// A cubic's member, for the columns of one axis.
+/// A member of an axis' cubic.
 template <auto member>
 constexpr Column<AxisCoefficients> cubic(const char* name, const char* declaration) {
-  using A = AxisCoefficients;
-  return {
-      name,
-      declaration,
-      1,
-      [](Statement& s, int index, const A& a) { s.bind_at(index, a.cubic.*member); },
-      [](Row& row, A& a) { row.read(a.cubic.*member); },
-      [](const A& x, const A& y) { return detail::same_value(x.cubic.*member, y.cubic.*member); }};
+  return field < AxisCoefficients, [](auto& a) -> auto& {
+    return a.cubic.*member;
+  }
+  > (name, declaration);
 }
-/// Coefficient k_i of a cubic.
+/// Coefficient k_i of an axis' cubic.
 template <std::size_t i>
 constexpr Column<AxisCoefficients> cubic_k(const char* name) {
-  using A = AxisCoefficients;
-  return {name,
-          "ANY",
-          1,
-          [](Statement& s, int index, const A& a) { s.bind_at(index, a.cubic.k[i]); },
-          [](Row& row, A& a) { row.read(a.cubic.k[i]); },
-          [](const A& x, const A& y) { return detail::same_value(x.cubic.k[i], y.cubic.k[i]); }};
+  return field < AxisCoefficients, [](auto& a) -> auto& {
+    return a.cubic.k[i];
+  }
+  > (name, "ANY");
 }
 
 inline constexpr std::array axis_keys{"set_id"};

@@ -16,13 +16,51 @@ namespace {
 // any other SQLite file, which must never be migrated into one.
 constexpr std::int64_t bench_application_id = 0x424E4348;
 
-// Migration i takes PRAGMA user_version from i to i + 1. A released migration is never edited:
-// a schema change is a new script appended here.
+// The trials table as migration 1 made it and migration 4 rebuilt it (for its start CHECK),
+// named `name`, with the start names `starts` (SQL string literals).
+std::string trials_sql(const std::string& name, const std::string& starts) {
+  std::string sql = "CREATE TABLE " + name + R"sql( (
+  id INTEGER PRIMARY KEY,
+  campaign_id INTEGER NOT NULL,
+  step_index INTEGER NOT NULL,
+  trial_index INTEGER NOT NULL CHECK (trial_index >= 0),
+  step_name TEXT NOT NULL,
+  start TEXT NOT NULL CHECK (start IN )sql" +
+                    std::string("(") + starts + ")" + R"sql(),
+  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
+  message TEXT NOT NULL,
+  outer_deg ANY,
+  middle_deg ANY,
+  inner_deg ANY,
+  truth_heading_deg ANY,
+  truth_pitch_deg ANY,
+  truth_roll_deg ANY,
+  power_on_temp_c ANY,
+  start_temp_c ANY,
+  end_temp_c ANY,
+  chamber_temp_c ANY,
+  samples INTEGER NOT NULL CHECK (samples >= 0),
+  lost_samples INTEGER NOT NULL CHECK (lost_samples >= 0),
+  crc_errors INTEGER NOT NULL CHECK (crc_errors >= 0),
+  malformed_frames INTEGER NOT NULL CHECK (malformed_frames >= 0),
+  recording TEXT NOT NULL,
+  bench_start_s ANY,
+  UNIQUE (campaign_id, step_index, trial_index),
+  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
+) STRICT;
+)sql";
+  return sql;
+}
+
+// Migration i takes PRAGMA user_version from i to i + 1. A released migration's SQL is never
+// edited (the trials table's text, which 1 and 4 share, is made by one function); a later schema
+// change is a column with its `since` in a record table, or a script appended here.
 //
 // Tables are STRICT, so a column holds only its declared type. Doubles are in ANY columns:
 // SQLite writes an integral value of a REAL column as an integer, which turns -0.0 into 0,
 // whereas ANY keeps the 8 bytes of sqlite3_bind_double as they were bound.
-constexpr std::array<const char*, 4> released_migrations{R"sql(
+const std::array<std::string, 4> released_migrations{
+    R"sql(
 PRAGMA application_id = 1112425288;
 
 CREATE TABLE campaigns (
@@ -51,35 +89,8 @@ CREATE TABLE steps (
   PRIMARY KEY (campaign_id, step_index)
 ) STRICT;
 
-CREATE TABLE trials (
-  id INTEGER PRIMARY KEY,
-  campaign_id INTEGER NOT NULL,
-  step_index INTEGER NOT NULL,
-  trial_index INTEGER NOT NULL CHECK (trial_index >= 0),
-  step_name TEXT NOT NULL,
-  start TEXT NOT NULL CHECK (start IN ('cold', 'warm')),
-  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
-  message TEXT NOT NULL,
-  outer_deg ANY,
-  middle_deg ANY,
-  inner_deg ANY,
-  truth_heading_deg ANY,
-  truth_pitch_deg ANY,
-  truth_roll_deg ANY,
-  power_on_temp_c ANY,
-  start_temp_c ANY,
-  end_temp_c ANY,
-  chamber_temp_c ANY,
-  samples INTEGER NOT NULL CHECK (samples >= 0),
-  lost_samples INTEGER NOT NULL CHECK (lost_samples >= 0),
-  crc_errors INTEGER NOT NULL CHECK (crc_errors >= 0),
-  malformed_frames INTEGER NOT NULL CHECK (malformed_frames >= 0),
-  recording TEXT NOT NULL,
-  bench_start_s ANY,
-  UNIQUE (campaign_id, step_index, trial_index),
-  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
-) STRICT;
-
+)sql" + trials_sql("trials", "'cold', 'warm'") +
+        R"sql(
 CREATE TABLE alignments (
   trial_id INTEGER NOT NULL REFERENCES trials (id),
   alignment_index INTEGER NOT NULL CHECK (alignment_index >= 0),
@@ -159,7 +170,7 @@ CREATE TABLE events (
 ) STRICT;
 CREATE INDEX events_by_campaign ON events (campaign_id, id);
 )sql",
-                                                         R"sql(
+    R"sql(
 CREATE TABLE monitor (
   campaign_id INTEGER NOT NULL REFERENCES campaigns (id),
   step_index INTEGER NOT NULL CHECK (step_index >= 0),
@@ -176,7 +187,7 @@ CREATE TABLE monitor (
 ) STRICT;
 CREATE INDEX monitor_by_campaign ON monitor (campaign_id, bench_time_s);
 )sql",
-                                                         R"sql(
+    R"sql(
 CREATE TABLE queue (
   id INTEGER PRIMARY KEY,
   file TEXT NOT NULL,
@@ -188,38 +199,11 @@ CREATE TABLE queue (
   message TEXT NOT NULL
 ) STRICT;
 )sql",
-                                                         R"sql(
+    R"sql(
 -- Restart starts: the trials table is rebuilt for its CHECK (SQLite's documented way, with
 -- foreign keys off: migrate()).
-CREATE TABLE trials_v4 (
-  id INTEGER PRIMARY KEY,
-  campaign_id INTEGER NOT NULL,
-  step_index INTEGER NOT NULL,
-  trial_index INTEGER NOT NULL CHECK (trial_index >= 0),
-  step_name TEXT NOT NULL,
-  start TEXT NOT NULL CHECK (start IN ('cold', 'warm', 'restart')),
-  outcome TEXT NOT NULL CHECK (outcome IN ('PASS', 'FAIL', 'ERROR', 'ABORTED')),
-  message TEXT NOT NULL,
-  outer_deg ANY,
-  middle_deg ANY,
-  inner_deg ANY,
-  truth_heading_deg ANY,
-  truth_pitch_deg ANY,
-  truth_roll_deg ANY,
-  power_on_temp_c ANY,
-  start_temp_c ANY,
-  end_temp_c ANY,
-  chamber_temp_c ANY,
-  samples INTEGER NOT NULL CHECK (samples >= 0),
-  lost_samples INTEGER NOT NULL CHECK (lost_samples >= 0),
-  crc_errors INTEGER NOT NULL CHECK (crc_errors >= 0),
-  malformed_frames INTEGER NOT NULL CHECK (malformed_frames >= 0),
-  recording TEXT NOT NULL,
-  bench_start_s ANY,
-  UNIQUE (campaign_id, step_index, trial_index),
-  FOREIGN KEY (campaign_id, step_index) REFERENCES steps (campaign_id, step_index)
-) STRICT;
-INSERT INTO trials_v4 SELECT * FROM trials;
+)sql" + trials_sql("trials_v4", "'cold', 'warm', 'restart'") +
+        R"sql(INSERT INTO trials_v4 SELECT * FROM trials;
 DROP TABLE trials;
 ALTER TABLE trials_v4 RENAME TO trials;
 -- The slope-bias indicator's 1-sigma and what the compensation did not apply.
@@ -244,7 +228,7 @@ void add_columns(std::string& sql, const Table<Record>& table, int version) {
 
 // Applies `f` to every table of the store.
 template <typename F>
-constexpr void for_each_table(F&& f) {
+void for_each_table(F&& f) {
   f(campaigns_table);
   f(steps_table);
   f(trials_table);
@@ -256,7 +240,7 @@ constexpr void for_each_table(F&& f) {
   f(monitor_table);
 }
 
-constexpr int latest_version() {
+int latest_version() {
   int version = static_cast<int>(released_migrations.size());
   for_each_table([&](const auto& table) {
     for (const auto& c : table.columns)

@@ -1063,6 +1063,19 @@ TEST_F(StoreTest, SchemaHasTheColumnsOfEveryRecordTable) {
   check(procedures::store::monitor_table);
 }
 
+// The fixture, migrated, has the schema of a fresh store to the letter: the migrations' SQL is
+// what the released builds ran, and a migrated store is no different from a new one.
+TEST_F(StoreTest, MigratedFixtureHasTheSchemaOfAFreshStore) {
+  const fs::path fixture = dir_ / "fixture.sqlite";
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite", fixture);
+  { const Store migrated(fixture); }
+  { const Store fresh(file_); }
+  const std::string schema =
+      "SELECT group_concat(type || ' ' || name || ': ' || ifnull(sql, ''), char(10)) "
+      "FROM (SELECT * FROM sqlite_master ORDER BY type, name)";
+  EXPECT_EQ(Sqlite(fixture).text(schema), Sqlite(file_).text(schema));
+}
+
 TEST_F(StoreTest, OpensTheVersion4FixtureAndReadsEveryRecordBack) {
   fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite", file_);
   const Store store(file_);
