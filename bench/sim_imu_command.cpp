@@ -10,6 +10,7 @@
 #include "bench/commands.hpp"
 #include "bench/recordings.hpp"
 #include "devices/sim/imu_model.hpp"
+#include "procedures/enums.hpp"
 
 namespace bench {
 namespace {
@@ -22,7 +23,7 @@ struct SimImuOptions {
   double height_m = 0.0;
   double duration_s = 300.0;
   double rate_hz = 200.0;
-  std::string start = "warm";
+  std::string start_name = procedures::to_string(procedures::Start::warm);
   double preheat_s = 3600.0;
   double off_s = 10.0;
   double ambient_c = 20.0;
@@ -33,6 +34,7 @@ struct SimImuOptions {
 };
 
 void run_sim_imu(const SimImuOptions& o) {
+  const procedures::Start start = *procedures::from_name<procedures::Start>(o.start_name);
   using alignment::deg;
   const devices::sim::ImuErrorModel model =
       o.noise_free ? devices::sim::ImuErrorModel::ideal() : devices::sim::ImuErrorModel{};
@@ -42,12 +44,12 @@ void run_sim_imu(const SimImuOptions& o) {
   // restart from a preheated IMU switched off (10 s for warm, then preheated again; --off for a
   // restart, then aligned at once). Warm and restart of a seed share their turn-on errors.
   imu.set_power(true);
-  if (o.start != "cold") {
+  if (start != procedures::Start::cold) {
     imu.advance(o.preheat_s, o.ambient_c);
     imu.set_power(false);
-    imu.advance(o.start == "warm" ? 10.0 : o.off_s, o.ambient_c);
+    imu.advance(start == procedures::Start::warm ? 10.0 : o.off_s, o.ambient_c);
     imu.set_power(true);
-    if (o.start == "warm") imu.advance(o.preheat_s, o.ambient_c);
+    if (start == procedures::Start::warm) imu.advance(o.preheat_s, o.ambient_c);
   }
 
   const alignment::Euler truth{o.heading_deg * deg, o.pitch_deg * deg, o.roll_deg * deg};
@@ -59,7 +61,7 @@ void run_sim_imu(const SimImuOptions& o) {
     samples.push_back(imu.sample(c_bn, o.ambient_c));
   write_recording(o.out, samples, o.can, o.rate_hz);
   std::cout << "wrote " << count << " samples (" << o.duration_s << " s at " << o.rate_hz << " Hz, "
-            << o.start << " start, heading " << o.heading_deg << " deg, pitch " << o.pitch_deg
+            << o.start_name << " start, heading " << o.heading_deg << " deg, pitch " << o.pitch_deg
             << " deg, roll " << o.roll_deg << " deg, latitude " << o.latitude_deg << " deg) to "
             << o.out << '\n';
 }
@@ -91,11 +93,16 @@ void add_sim_imu_command(CLI::App& app) {
   cmd->add_option("--rate", options->rate_hz, "Sample rate [Hz]")
       ->check(CLI::Range(10.0, 4000.0))
       ->capture_default_str();
-  cmd->add_option("--start", options->start,
+  // The names of procedures::Start, as campaign files spell them (read as text: CLI11's own
+  // to_string would meet procedures::to_string for the enumeration itself).
+  std::vector<std::string> start_names;
+  for (const auto& [value, name] : procedures::EnumNames<procedures::Start>::values)
+    start_names.emplace_back(name);
+  cmd->add_option("--start", options->start_name,
                   "cold: powered on at the start after a soak at ambient; warm: restarted and "
                   "preheated; restart: a preheated IMU switched off for --off, then recorded "
                   "from power-on")
-      ->check(CLI::IsMember({"cold", "warm", "restart"}))
+      ->check(CLI::IsMember(start_names))
       ->capture_default_str();
   cmd->add_option("--preheat", options->preheat_s,
                   "Powered time before a warm start, or before a restart's switch-off [s]")
