@@ -61,30 +61,36 @@ void report(const ReportOptions& o) {
       throw devices::InputError(
           o.store, "", "holds no campaign " + std::to_string(o.campaign) + " (--campaign)");
     }
-    // The bench config tells how the recordings are framed: the one given, else the one the
-    // campaign ran on when it is still there. Without one the report has no cold-start traces.
+    // The report is the store's: a campaign stored what it needs of its bench (schema version
+    // 5), and no file read now changes it. A campaign of an older store takes the framing, the
+    // site and the accuracy from a bench config: the one given, else the one it ran on when it is
+    // still there; without one it has no cold-start traces.
+    const std::optional<devices::config::ImuConfig> stored_imu = reports::stored_imu(*campaign);
     std::optional<devices::config::BenchConfig> bench;
     const fs::path bench_file =
         o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
-    if (!o.bench.empty() || fs::exists(bench_file)) {
-      bench = devices::config::load_bench_config(bench_file);
-    } else {
-      std::cerr << "report: no bench config " << bench_file.string()
-                << " (--bench): no cold-start traces or samples\n";
+    if (!stored_imu) {
+      if (!o.bench.empty() || fs::exists(bench_file)) {
+        bench = devices::config::load_bench_config(bench_file);
+      } else {
+        std::cerr << "report: no bench config " << bench_file.string()
+                  << " (--bench): no cold-start traces or samples\n";
+      }
     }
-    // No campaign file: a series' table is its step's name (docs/report-format.md).
     reports::ReportSources sources;
+    sources.dir = directory_of(o.store);
     if (bench) {
-      sources.dir = directory_of(o.store);
       sources.imu = &bench->imu;
       sources.site = alignment::Site{bench->latitude_rad, bench->height_m};
+    } else if (stored_imu) {
+      sources.imu = &*stored_imu;
     }
     sources.accuracy_deg =
         o.accuracy_deg.value_or(bench ? bench->imu.heading_accuracy_deg : sources.accuracy_deg);
     campaign_report = reports::build_report(store, o.campaign, sources);
     out = o.out.empty() ? directory_of(o.store) : fs::path(o.out);
     if (o.samples) {
-      if (!bench) {
+      if (sources.imu == nullptr) {
         throw devices::InputError(bench_file.string(), "",
                                   "does not exist: --samples needs the bench config (--bench)");
       }
@@ -124,13 +130,17 @@ void add_report_command(CLI::App& app) {
   campaign->needs(store);
   store->excludes(results);
   cmd->add_option("--bench", o->bench,
-                  "Bench config the campaign ran on, for its recordings' framing (default: the "
-                  "one stored with the campaign, if it is there)")
+                  "Bench config the campaign ran on, for a campaign of a store older than schema "
+                  "version 5, which did not keep its recordings' framing, site and accuracy "
+                  "(default: the one it ran on, if it is there)")
       ->check(CLI::ExistingFile)
       ->excludes(results);
-  cmd->add_option("--accuracy", o->accuracy_deg,
-                  "The IMU's specified heading accuracy [deg] for the series' verdicts (default: "
-                  "the bench config's imu.heading_accuracy_deg, else 0.05)")
+  cmd->add_option(
+         "--accuracy", o->accuracy_deg,
+         "The IMU's specified heading accuracy [deg] for the series' verdicts of a results "
+         "CSV or of a store older than schema version 5 (a newer one judges against the "
+         "accuracy stored at run time; default: the bench config's "
+         "imu.heading_accuracy_deg, else 0.05)")
       ->check(CLI::Range(1e-4, 10.0));
   cmd->add_flag("--samples", o->samples,
                 "Also write every trial's samples as OUT/samples/STEP-NNN.csv")

@@ -34,6 +34,11 @@ struct AlignmentRecord {
   /// What the compensation did not do, for a PASS too: "eq. 16 not applied: ..." (empty when
   /// every part of the set was applied).
   std::string note;
+  /// The stored coefficient sets the alignment was compensated with (CoefficientSet::id): eq. 15
+  /// for `temperature` and `temperature+slope`, eq. 16 for `temperature+slope`; 0 for none (and
+  /// in stores older than schema version 5, which did not record them).
+  std::int64_t temperature_set_id = 0;
+  std::int64_t slope_set_id = 0;
 };
 
 /// One trial: a recorded alignment window and its alignments, one per compensation set.
@@ -88,6 +93,7 @@ struct AxisCoefficients {
 
 /// A calibration's coefficients for one IMU.
 struct CoefficientSet {
+  std::int64_t id = 0;  ///< its row in the store (0 before it is stored, or from a file)
   std::string imu_serial;
   CoefficientKind kind = CoefficientKind::temperature;
   std::int64_t campaign_id = 0;        ///< 0 when imported

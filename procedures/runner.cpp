@@ -7,6 +7,7 @@
 #include <set>
 #include <utility>
 
+#include "alignment/units.hpp"
 #include "devices/can/imu_protocol.hpp"
 #include "devices/input_error.hpp"
 #include "devices/status.hpp"
@@ -80,6 +81,32 @@ std::string megabytes(std::uint64_t bytes) {
 // A recording kept after its unit was interrupted: NAME.interrupted.log.
 fs::path interrupted_name(const fs::path& file) {
   return file.parent_path() / (file.stem().string() + ".interrupted.log");
+}
+
+// A step's row, with what its report takes from the campaign file (docs/store.md): a series'
+// or align step's table, start and compensation list, a slope calibration's cross-validation
+// inputs. (Index and trial count are the caller's.)
+StepRecord step_record(const Step& step) {
+  StepRecord s;
+  s.name = step_name(step);
+  s.kind = step_kind(step);
+  if (const auto* series = std::get_if<SeriesStep>(&step)) {
+    // The loader may leave `table` empty for its default, the step's name.
+    s.table = series->table.empty() ? s.name : series->table;
+    s.start = series->start;
+    s.compensation = series->compensation;
+  } else if (const auto* align = std::get_if<AlignStep>(&step)) {
+    s.table = s.name;
+    s.compensation = align->compensation;
+  } else if (const auto* slope = std::get_if<SlopeCalibrationStep>(&step)) {
+    s.position_deg[0] = slope->position.outer_rad / alignment::deg;
+    s.position_deg[1] = slope->position.middle_rad / alignment::deg;
+    s.position_deg[2] = slope->position.inner_rad / alignment::deg;
+    s.temperatures_c = slope->temperatures_c;
+    s.starts_per_temperature = slope->starts_per_temperature;
+    s.record_s = slope->record_s;
+  }
+  return s;
 }
 
 }  // namespace
@@ -230,14 +257,21 @@ std::int64_t CampaignRunner::open_campaign() {
   record.text = text_;
   record.bench_file = bench_.config().file;
   record.imu_serial = serial;
+  // What the report needs of the bench, as it is now (docs/store.md): it reads no file later.
+  const devices::config::BenchConfig& config = bench_.config();
+  record.framed = true;
+  record.imu_base_id = config.imu.framing.base_id;
+  record.imu_extended = config.imu.framing.extended;
+  record.imu_fd = config.imu.framing.fd;
+  record.imu_rate_hz = config.imu.rate_hz;
+  record.accuracy_deg = config.imu.heading_accuracy_deg;
+  record.latitude_deg = config.latitude_rad / alignment::deg;
+  record.height_m = config.height_m;
   std::vector<StepRecord> steps;
   for (std::size_t i = 0; i < campaign_.steps.size(); ++i) {
-    StepRecord s;
-    s.index = i;
-    s.name = step_name(campaign_.steps[i]);
-    s.kind = step_kind(campaign_.steps[i]);
-    s.total_trials = units_of(campaign_.steps[i]);
-    steps.push_back(s);
+    steps.push_back(step_record(campaign_.steps[i]));
+    steps.back().index = i;
+    steps.back().total_trials = units_of(campaign_.steps[i]);
   }
   id_ = store_.create_campaign(record, steps);
   event("campaign", "started on " + bench_.config().file + " with IMU " + serial);
@@ -598,6 +632,16 @@ CalibrationRecords CampaignRunner::calibration_records(std::size_t index) {
 
 void CampaignRunner::store_trial(std::size_t index, TrialRecord trial) {
   trial.campaign_id = id_;
+  // The sets each alignment was compensated with: the IMU's latest, which coefficients() gave.
+  const std::string& serial = bench_.config().imu.serial;
+  const auto temperature = store_.latest_coefficients(serial, CoefficientKind::temperature);
+  const auto slope = store_.latest_coefficients(serial, CoefficientKind::slope);
+  for (AlignmentRecord& a : trial.alignments) {
+    if (a.compensation != CompensationSet::none && temperature) {
+      a.temperature_set_id = temperature->id;
+    }
+    if (a.compensation == CompensationSet::temperature_slope && slope) a.slope_set_id = slope->id;
+  }
   trial.step_index = index;
   store_.add_trial(trial);
   ++units_done_;

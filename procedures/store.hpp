@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -29,6 +30,17 @@ struct CampaignRecord {
   std::string created_utc;        ///< ISO 8601
   double bench_duration_s = 0.0;  ///< bench-clock time spent (simulated time on a simulator)
   double wall_duration_s = 0.0;
+  /// What its report needs of the bench it ran on, as it was then (schema version 5; NaN, and
+  /// `framed` false, in a store written before): the IMU's framing and rate (to decode its
+  /// recordings), the heading accuracy its series are judged against, and the site.
+  bool framed = false;  ///< whether the framing below was stored
+  std::int64_t imu_base_id = 0;
+  bool imu_extended = false;
+  bool imu_fd = false;
+  double imu_rate_hz = std::numeric_limits<double>::quiet_NaN();
+  double accuracy_deg = std::numeric_limits<double>::quiet_NaN();
+  double latitude_deg = std::numeric_limits<double>::quiet_NaN();
+  double height_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Progress of one step.
@@ -39,6 +51,17 @@ struct StepRecord {
   std::size_t total_trials = 0;
   std::size_t done_trials = 0;  ///< trials (or calibration records) committed
   bool done = false;
+  /// What the report takes from the step (schema version 5; empty in a store written before):
+  /// a series' or align step's table, start (none for an align step) and compensation list;
+  /// a slope calibration's position, temperatures, starts per temperature and record time
+  /// (its cross-validation).
+  std::string table;
+  std::optional<Start> start;
+  std::vector<CompensationSet> compensation;
+  double position_deg[3] = {0.0, 0.0, 0.0};
+  std::vector<double> temperatures_c;
+  std::size_t starts_per_temperature = 0;
+  double record_s = 0.0;
 };
 
 /// One event of a campaign's history (a step started, a trial repeated, a fault...).
@@ -119,6 +142,8 @@ class Store {
   /// The latest set of this kind for an IMU, if any.
   std::optional<CoefficientSet> latest_coefficients(const std::string& imu_serial,
                                                     CoefficientKind kind) const;
+  /// The set stored as `id`, if any.
+  std::optional<CoefficientSet> coefficient_set(std::int64_t id) const;
   /// The sets a campaign fitted, in the order they were stored.
   std::vector<CoefficientSet> campaign_coefficients(std::int64_t campaign_id) const;
 

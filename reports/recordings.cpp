@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <span>
 #include <stdexcept>
 
@@ -38,27 +39,32 @@ void one_second_means(std::span<const alignment::ImuSample> samples, double rate
 std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& series,
                                               const std::vector<procedures::TrialRecord>& trials,
                                               const ReportSources& sources,
-                                              const alignment::AccelCompensation& stored) {
+                                              const TrialCompensation& compensation_of,
+                                              std::vector<std::string>& absent) {
   std::vector<ColdStartTrace> traces;
   for (std::size_t i = 0; i < series.size(); ++i) {
     const SeriesReport& s = series[i];
     // A step's series come together, one per set: its last set is the most compensated.
     const bool last_of_step = i + 1 == series.size() || series[i + 1].name != s.name;
     if (s.start != procedures::Start::cold || !last_of_step) continue;
-    const alignment::AccelCompensation c = procedures::coefficients_of(s.compensation, stored);
     for (const TrialRow& row : s.trials) {
       if (row.outcome != Outcome::pass) continue;
       const auto trial = std::find_if(trials.begin(), trials.end(), [&](const auto& t) {
         return t.step_name == s.name && t.trial_index == row.trial_index;
       });
       if (trial == trials.end() || trial->recording.empty()) continue;
+      if (!std::filesystem::exists(sources.dir / "recordings" / trial->recording)) {
+        absent.push_back(trial->recording);
+        continue;
+      }
       std::vector<alignment::ImuSample> samples = trial_samples(sources, *trial);
       ColdStartTrace trace;
       trace.series = s.name;
       trace.trial_index = row.trial_index;
       trace.compensation = s.compensation;
       one_second_means(samples, sources.imu->rate_hz, &trace.time_s, trace.raw_mps2);
-      alignment::compensate(samples, c, trial->chamber_temp_c);
+      alignment::compensate(samples, compensation_of(*trial, s.compensation),
+                            trial->chamber_temp_c);
       one_second_means(samples, sources.imu->rate_hz, nullptr, trace.compensated_mps2);
       traces.push_back(std::move(trace));
     }

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "alignment/compensation.hpp"
@@ -17,13 +18,19 @@ namespace reports {
 std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
                                                 const procedures::TrialRecord& trial);
 
+/// The compensation a trial's alignment with a set used (the coefficient sets it recorded).
+using TrialCompensation = std::function<alignment::AccelCompensation(const procedures::TrialRecord&,
+                                                                     procedures::CompensationSet)>;
+
 /// The one-second accelerometer traces of the PASS trials of each cold series, raw and with the
-/// compensation of the step's last series (its most compensated set), from the coefficients in
-/// `stored`. `series` is in build_report's order (a step's series together).
-/// \throws devices::InputError for a recording that cannot be read.
+/// compensation of the step's last series (its most compensated set), as `compensation_of`
+/// gives it for each trial. A recording that is not there (a store copied without its
+/// recordings/) is skipped and its name added to `absent`. `series` is in build_report's order (a
+/// step's series together). \throws devices::InputError for a recording that cannot be read.
 std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& series,
                                               const std::vector<procedures::TrialRecord>& trials,
                                               const ReportSources& sources,
-                                              const alignment::AccelCompensation& stored);
+                                              const TrialCompensation& compensation_of,
+                                              std::vector<std::string>& absent);
 
 }  // namespace reports

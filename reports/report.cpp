@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <optional>
@@ -13,6 +14,7 @@
 #include "alignment/error_theory.hpp"
 #include "alignment/units.hpp"
 #include "procedures/calibration.hpp"
+#include "procedures/trial.hpp"
 #include "reports/format.hpp"
 #include "reports/recordings.hpp"
 
@@ -32,7 +34,12 @@ struct StepPlan {
   std::vector<CompensationSet> compensation;
 };
 
-std::optional<StepPlan> find_plan(const procedures::Campaign* campaign, const std::string& name) {
+// The plan of a step: as the run stored it (schema version 5), else from the campaign file the
+// caller loaded, if any.
+std::optional<StepPlan> find_plan(const procedures::StepRecord& step,
+                                  const procedures::Campaign* campaign) {
+  if (!step.table.empty()) return StepPlan{step.table, step.start, step.compensation};
+  const std::string& name = step.name;
   if (campaign == nullptr) return std::nullopt;
   for (const auto& step : campaign->steps) {
     if (procedures::step_name(step) != name) continue;
@@ -165,15 +172,31 @@ std::optional<CalibrationSpread> calibration_spread(
   return spread;
 }
 
-// The slope calibration step of the loaded campaign that fitted `set`, if it holds it.
-const procedures::SlopeCalibrationStep* slope_step(const procedures::Campaign* campaign,
-                                                   const procedures::CoefficientSet& set) {
-  if (campaign == nullptr) return nullptr;
+// The slope calibration step that fitted `set`: as the run stored it (schema version 5), else
+// from the campaign file the caller loaded, if it holds it.
+std::optional<procedures::SlopeCalibrationStep> slope_step(
+    const std::vector<procedures::StepRecord>& steps, const procedures::Campaign* campaign,
+    const procedures::CoefficientSet& set) {
+  for (const auto& s : steps) {
+    if (s.kind != "calibrate-slope" || set.source != procedures::step_source(s.name) ||
+        s.temperatures_c.empty()) {
+      continue;
+    }
+    procedures::SlopeCalibrationStep step;
+    step.name = s.name;
+    step.position = {s.position_deg[0] * alignment::deg, s.position_deg[1] * alignment::deg,
+                     s.position_deg[2] * alignment::deg};
+    step.temperatures_c = s.temperatures_c;
+    step.starts_per_temperature = s.starts_per_temperature;
+    step.record_s = s.record_s;
+    return step;
+  }
+  if (campaign == nullptr) return std::nullopt;
   for (const auto& step : campaign->steps) {
     const auto* slope = std::get_if<procedures::SlopeCalibrationStep>(&step);
-    if (slope != nullptr && set.source == procedures::step_source(slope->name)) return slope;
+    if (slope != nullptr && set.source == procedures::step_source(slope->name)) return *slope;
   }
-  return nullptr;
+  return std::nullopt;
 }
 
 // The weighted least-squares slope of y against t.
@@ -208,8 +231,9 @@ std::optional<CrossValidation> cross_validation(const procedures::Store& store,
                                                 const std::vector<procedures::StepRecord>& steps,
                                                 const procedures::CoefficientSet& set,
                                                 const ReportSources& sources) {
-  const procedures::SlopeCalibrationStep* step = slope_step(sources.campaign, set);
-  if (set.kind != procedures::CoefficientKind::slope || step == nullptr || !sources.site) {
+  const std::optional<procedures::SlopeCalibrationStep> step =
+      slope_step(steps, sources.campaign, set);
+  if (set.kind != procedures::CoefficientKind::slope || !step || !sources.site) {
     return std::nullopt;
   }
   const auto stored =
@@ -312,7 +336,33 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
   }
   CampaignReport report;
   report.campaign = std::move(*record);
-  report.accuracy_deg = sources.accuracy_deg;
+  const procedures::CampaignRecord& c = report.campaign;
+  // What the run stored of its bench (schema version 5) is what the report uses; a campaign of
+  // an older store takes it from `sources` (the bench config at report time), and says so.
+  ReportSources resolved = sources;
+  const std::optional<devices::config::ImuConfig> imu = stored_imu(c);
+  if (imu) {
+    resolved.imu = &*imu;
+  } else {
+    report.missing.push_back(sources.imu != nullptr
+                                 ? "the IMU's framing and rate: taken from the bench config now"
+                                 : "the IMU's framing and rate: no cold-start traces");
+  }
+  if (!std::isnan(c.latitude_deg)) {
+    resolved.site = alignment::Site{c.latitude_deg * alignment::deg, c.height_m};
+  } else {
+    report.missing.push_back(sources.site ? "the site: taken from the bench config now"
+                                          : "the site: no cross-validation");
+  }
+  if (!std::isnan(c.accuracy_deg)) {
+    resolved.accuracy_deg = c.accuracy_deg;
+  } else {
+    char limit[64];
+    std::snprintf(limit, sizeof limit, "%.3f", sources.accuracy_deg);
+    report.missing.push_back(std::string("the heading accuracy the series were judged against: ±") +
+                             limit + " deg used");
+  }
+  report.accuracy_deg = resolved.accuracy_deg;
 
   const auto trials = store.trials(campaign_id);
   const auto steps = store.steps(campaign_id);
@@ -323,21 +373,69 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
     for (const auto& trial : trials) {
       if (trial.step_index == step.index) step_trials.push_back(&trial);
     }
-    append_step_series(report.series, step, step_trials, find_plan(sources.campaign, step.name));
+    append_step_series(report.series, step, step_trials, find_plan(step, sources.campaign));
   }
   report.calibrations = store.campaign_coefficients(campaign_id);
   for (const auto& set : report.calibrations) {
     report.spreads.push_back(calibration_spread(store, campaign_id, steps, set));
-    report.cross_validations.push_back(cross_validation(store, campaign_id, steps, set, sources));
+    report.cross_validations.push_back(cross_validation(store, campaign_id, steps, set, resolved));
   }
   report.events = store.events(campaign_id);
   report.monitor = store.monitor(campaign_id);
-  if (!sources.dir.empty() && sources.imu != nullptr) {
+  if (std::any_of(steps.begin(), steps.end(), [](const auto& s) {
+        return (s.kind == "series" || s.kind == "align") && s.table.empty();
+      })) {
+    report.missing.push_back(sources.campaign != nullptr
+                                 ? "the series' tables, starts and compensation lists: taken "
+                                   "from the campaign file now"
+                                 : "the series' tables, starts and compensation lists: a "
+                                   "series' table is its step's name");
+  }
+  if (!resolved.dir.empty() && resolved.imu != nullptr) {
+    // Each trace is compensated with the sets its alignment recorded; an alignment of an older
+    // store recorded none, and gets the IMU's latest (said).
+    const alignment::AccelCompensation latest =
+        procedures::latest_compensation(store, report.campaign.imu_serial);
+    bool used_latest = false;
+    const auto compensation_of = [&](const procedures::TrialRecord& trial, CompensationSet set) {
+      const procedures::AlignmentRecord* a = find_alignment(trial, set);
+      if (a == nullptr || set == CompensationSet::none ||
+          (a->temperature_set_id == 0 && a->slope_set_id == 0)) {
+        used_latest = used_latest || set != CompensationSet::none;
+        return procedures::coefficients_of(set, latest);
+      }
+      const auto by_id = [&](std::int64_t id) {
+        return id == 0 ? std::nullopt : store.coefficient_set(id);
+      };
+      return procedures::coefficients_of(
+          set, procedures::to_compensation(by_id(a->temperature_set_id), by_id(a->slope_set_id)));
+    };
+    std::vector<std::string> absent;
     report.cold_starts =
-        cold_start_traces(report.series, trials, sources,
-                          procedures::latest_compensation(store, report.campaign.imu_serial));
+        cold_start_traces(report.series, trials, resolved, compensation_of, absent);
+    if (!absent.empty()) {
+      report.missing.push_back("the recordings of " + std::to_string(absent.size()) +
+                               " cold starts (first: " + absent.front() +
+                               "): no cold-start traces of them");
+    }
+    if (used_latest) {
+      report.missing.push_back(
+          "the coefficient sets of the alignments: traces compensated with the IMU's latest");
+    }
   }
   return report;
+}
+
+std::optional<devices::config::ImuConfig> stored_imu(const procedures::CampaignRecord& campaign) {
+  if (!campaign.framed) return std::nullopt;
+  devices::config::ImuConfig imu;
+  imu.serial = campaign.imu_serial;
+  imu.rate_hz = campaign.imu_rate_hz;
+  imu.framing.base_id = static_cast<decltype(imu.framing.base_id)>(campaign.imu_base_id);
+  imu.framing.extended = campaign.imu_extended;
+  imu.framing.fd = campaign.imu_fd;
+  imu.heading_accuracy_deg = campaign.accuracy_deg;
+  return imu;
 }
 
 procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg) {

@@ -125,6 +125,9 @@ struct CampaignReport {
   /// The steps' names by index (monitor records name their step by index).
   std::vector<std::string> step_names;
   std::vector<ColdStartTrace> cold_starts;
+  /// What the store did not keep that the report needed, and what it did instead (a campaign
+  /// of a store older than schema version 5); empty for a campaign that stored everything.
+  std::vector<std::string> missing;
 };
 
 /// What a report reads besides the store.
@@ -141,19 +144,25 @@ struct ReportSources {
   std::optional<alignment::Site> site{};
 };
 
-/// Builds the report of a stored campaign. Each `series` and `align` step (an align step is a
-/// series of one) gives one series per compensation set, in step order and then in the order
-/// of the step's `compensation` list; sets found only in the stored alignments follow, in the
-/// order they first appear.
-/// `sources.campaign`, the loaded campaign file, if the caller has it, gives each series' table
-/// name, start and compensation list (matched by step name). Without it (or for a step it does
-/// not hold) the table is the step's name and the rest comes from the stored trials, so a step
-/// with no stored trial yet is left out.
-/// Cold-start traces come from the recordings of the PASS cold trials of each cold series, with
-/// the compensation of the series' last compensation set (the stored coefficients the campaign
-/// used: the latest of its IMU).
-/// \throws std::runtime_error for an unknown campaign id; devices::InputError for a recording
-/// that cannot be read.
+/// The IMU's framing and rate as the campaign stored them (schema version 5), enough to decode
+/// its recordings; nothing for a campaign of an older store.
+std::optional<devices::config::ImuConfig> stored_imu(const procedures::CampaignRecord& campaign);
+
+/// Builds the report of a stored campaign. What the run stored of its bench (the IMU's framing
+/// and rate, the heading accuracy, the site) and of its steps (each series' table, start and
+/// compensation list; a slope calibration's cross-validation inputs) comes before `sources`,
+/// which serve only a campaign of an older store (said in CampaignReport::missing). The
+/// verdicts are judged against the accuracy stored at run time. Each `series` and `align` step (an
+/// align step is a series of one) gives one series per compensation set, in step order and then in
+/// the order of the step's `compensation` list; sets found only in the stored alignments follow, in
+/// the order they first appear. `sources.campaign`, the loaded campaign file, if the caller has it,
+/// gives each series' table name, start and compensation list (matched by step name). Without it
+/// (or for a step it does not hold) the table is the step's name and the rest comes from the stored
+/// trials, so a step with no stored trial yet is left out. Cold-start traces come from the
+/// recordings of the PASS cold trials of each cold series, with the compensation of the series'
+/// last compensation set: the coefficient sets each alignment recorded (an alignment of an older
+/// store recorded none: the IMU's latest, said). \throws std::runtime_error for an unknown campaign
+/// id; devices::InputError for a recording that cannot be read.
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
                             const ReportSources& sources = {});
 

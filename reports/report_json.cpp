@@ -28,6 +28,7 @@ Json json(const CampaignReport& report) {
                       {"bench_duration_s", c.bench_duration_s},
                       {"wall_duration_s", c.wall_duration_s},
                       {"accuracy_deg", report.accuracy_deg}};
+  root["missing"] = report.missing;
   Json series_list = Json::array();
   for (const auto& series : report.series) {
     Json trials = Json::array();

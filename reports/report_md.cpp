@@ -437,6 +437,14 @@ std::string report_md(const CampaignReport& report) {
   md += "- Bench duration (bench clock; simulated time on a simulator): " +
         duration_text(campaign.bench_duration_s) + "\n";
   md += "- Wall duration: " + duration_text(campaign.wall_duration_s) + "\n\n";
+  if (!report.missing.empty()) {
+    md +=
+        "The store of this campaign predates what a report needs of a run (schema version 5); "
+        "it lacks:\n\n";
+    for (const std::string& what : report.missing)
+      md += "- " + md_cell(what) + "\n";
+    md += "\n";
+  }
 
   md += "## Heading accuracy\n\n";
   if (report.series.empty()) {

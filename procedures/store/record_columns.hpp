@@ -25,6 +25,14 @@ inline constexpr std::array campaign_columns{
     column<&CampaignRecord::created_utc>("created_utc", "TEXT NOT NULL"),
     column<&CampaignRecord::bench_duration_s>("bench_duration_s", "ANY"),
     column<&CampaignRecord::wall_duration_s>("wall_duration_s", "ANY"),
+    column<&CampaignRecord::framed>("framed", "INTEGER", 5),
+    column<&CampaignRecord::imu_base_id>("imu_base_id", "INTEGER", 5),
+    column<&CampaignRecord::imu_extended>("imu_extended", "INTEGER", 5),
+    column<&CampaignRecord::imu_fd>("imu_fd", "INTEGER", 5),
+    column<&CampaignRecord::imu_rate_hz>("imu_rate_hz", "ANY", 5),
+    column<&CampaignRecord::accuracy_deg>("accuracy_deg", "ANY", 5),
+    column<&CampaignRecord::latitude_deg>("latitude_deg", "ANY", 5),
+    column<&CampaignRecord::height_m>("height_m", "ANY", 5),
 };
 inline constexpr Table<CampaignRecord> campaigns_table{"campaigns", campaign_keys,
                                                        campaign_columns};
@@ -37,6 +45,15 @@ inline constexpr std::array step_columns{
     column<&StepRecord::total_trials>("total_trials", "INTEGER NOT NULL"),
     column<&StepRecord::done_trials>("done_trials", "INTEGER NOT NULL"),
     column<&StepRecord::done>("done", "INTEGER NOT NULL"),
+    column<&StepRecord::table>("table_name", "TEXT", 5),
+    column<&StepRecord::start>("start", "TEXT", 5),
+    column<&StepRecord::compensation>("compensation", "TEXT", 5),
+    element<&StepRecord::position_deg, 0>("outer_deg", "ANY", 5),
+    element<&StepRecord::position_deg, 1>("middle_deg", "ANY", 5),
+    element<&StepRecord::position_deg, 2>("inner_deg", "ANY", 5),
+    column<&StepRecord::temperatures_c>("temperatures_c", "TEXT", 5),
+    column<&StepRecord::starts_per_temperature>("starts_per_temperature", "INTEGER", 5),
+    column<&StepRecord::record_s>("record_s", "ANY", 5),
 };
 inline constexpr Table<StepRecord> steps_table{"steps", step_keys, step_columns};
 
@@ -85,6 +102,10 @@ inline constexpr std::array alignment_columns{
     column<&AlignmentRecord::slope_indicator_deg>("slope_indicator_deg", "ANY"),
     column<&AlignmentRecord::slope_indicator_sigma_deg>("slope_indicator_sigma_deg", "ANY", 4),
     column<&AlignmentRecord::note>("note", "TEXT NOT NULL DEFAULT ''", 4),
+    reference<&AlignmentRecord::temperature_set_id>("temperature_set_id",
+                                                    "INTEGER REFERENCES coefficient_sets (id)", 5),
+    reference<&AlignmentRecord::slope_set_id>("slope_set_id",
+                                              "INTEGER REFERENCES coefficient_sets (id)", 5),
 };
 inline constexpr Table<AlignmentRecord> alignments_table{"alignments", alignment_keys,
                                                          alignment_columns};

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -193,6 +194,18 @@ void Statement::bind_at(int index, std::string_view value) {
                             SQLITE_TRANSIENT, SQLITE_UTF8));
 }
 
+void Statement::bind_at(int index, const std::vector<double>& values) {
+  std::string text;
+  for (const double value : values) {
+    // 17 significant digits give every double back exactly.
+    std::array<char, 32> buffer{};
+    const auto end = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
+                                   std::chars_format::general, 17);
+    text += (text.empty() ? "" : ",") + std::string(buffer.data(), end.ptr);
+  }
+  bind_at(index, std::string_view(text));
+}
+
 void Statement::bind_at(int index, std::nullopt_t) {
   check(sqlite3_bind_null(stmt_, index));
 }
@@ -211,6 +224,31 @@ void Statement::out_of_range(const std::string& value) const {
 
 void Statement::check(int rc) const {
   if (rc != SQLITE_OK) db_.fail(sql());
+}
+
+std::vector<std::string> Row::items() {
+  const std::string text = statement_.text(column_++);
+  std::vector<std::string> out;
+  if (text.empty()) return out;
+  std::size_t begin = 0;
+  for (std::size_t comma = text.find(',');; comma = text.find(',', begin)) {
+    out.push_back(
+        text.substr(begin, comma == std::string::npos ? std::string::npos : comma - begin));
+    if (comma == std::string::npos) return out;
+    begin = comma + 1;
+  }
+}
+
+void Row::read(std::vector<double>& values) {
+  values.clear();
+  for (const std::string& item : items()) {
+    double value = 0.0;
+    const auto end = std::from_chars(item.data(), item.data() + item.size(), value);
+    if (end.ec != std::errc{} || end.ptr != item.data() + item.size()) {
+      statement_.corrupt("'" + item + "' is not a number", column_ - 1);
+    }
+    values.push_back(value);
+  }
 }
 
 Transaction::Transaction(const Database& db, Kind kind) : db_(db) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include "procedures/enums.hpp"
 
@@ -110,6 +111,15 @@ class Statement {
   void bind_at(int index, Enum value) {
     bind_at(index, std::string_view(to_string(value)));
   }
+  /// A list as one text, its items comma-separated: names, or doubles to 17 digits.
+  template <NamedEnum Enum>
+  void bind_at(int index, const std::vector<Enum>& values) {
+    std::string text;
+    for (const Enum value : values)
+      text += (text.empty() ? "" : ",") + std::string(to_string(value));
+    bind_at(index, std::string_view(text));
+  }
+  void bind_at(int index, const std::vector<double>& values);
   template <typename T>
   void bind_at(int index, const std::optional<T>& value) {
     if (value) {
@@ -170,6 +180,27 @@ class Row {
   void read(bool& value) { value = integer<int>() != 0; }
   template <std::integral T>
   requires(!std::same_as<T, bool>) void read(T& value) { value = integer<T>(); }
+  /// NULL reads as nothing, anything else as a T.
+  template <typename T>
+  void read(std::optional<T>& value) {
+    if (is_null()) {
+      skip();
+      value.reset();
+    } else {
+      read(value.emplace());
+    }
+  }
+  /// A list of names or doubles, as bind_at() wrote it.
+  template <NamedEnum Enum>
+  void read(std::vector<Enum>& values) {
+    values.clear();
+    for (const std::string& item : items()) {
+      const std::optional<Enum> parsed = from_name<Enum>(item);
+      if (!parsed) statement_.corrupt("unknown name '" + item + "'", column_ - 1);
+      values.push_back(*parsed);
+    }
+  }
+  void read(std::vector<double>& values);
   /// A stored name; the schema's CHECKs allow only known ones, so another is corruption.
   template <NamedEnum Enum>
   void read(Enum& value) {
@@ -181,6 +212,9 @@ class Row {
   }
 
  private:
+  // The next column's comma-separated items (none for NULL or an empty text).
+  std::vector<std::string> items();
+
   const Statement& statement_;
   int column_ = 0;
 };

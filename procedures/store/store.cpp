@@ -60,11 +60,11 @@ const std::string select_coefficient_set = store::select_sql(store::coefficient_
 CoefficientSet read_coefficient_set(const store::Database& db, const Statement& statement) {
   Row row(statement);
   CoefficientSet set;
-  const auto id = row.integer<std::int64_t>();
+  row.read(set.id);
   store::read_columns(row, store::coefficient_sets_table, set);
   Statement select(
       db, store::select_sql(store::coefficients_table) + " WHERE set_id = ?1 ORDER BY axis");
-  select.bind(id);
+  select.bind(set.id);
   while (select.next()) {
     Row axis_row(select);
     AxisCoefficients& a = set.axes.emplace_back();
@@ -324,6 +324,13 @@ std::optional<CoefficientSet> Store::latest_coefficients(const std::string& imu_
   Statement select(db_, select_coefficient_set +
                             " WHERE imu_serial = ?1 AND kind = ?2 ORDER BY id DESC LIMIT 1");
   if (!select.bind(imu_serial, kind).next()) return std::nullopt;
+  return read_coefficient_set(db_, select);
+}
+
+std::optional<CoefficientSet> Store::coefficient_set(std::int64_t id) const {
+  const Transaction snapshot(db_, Transaction::Kind::read);
+  Statement select(db_, select_coefficient_set + " WHERE id = ?1");
+  if (!select.bind(id).next()) return std::nullopt;
   return read_coefficient_set(db_, select);
 }
 

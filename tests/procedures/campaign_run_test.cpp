@@ -20,6 +20,7 @@
 #include "alignment/units.hpp"
 #include "devices/can/candump_log.hpp"
 #include "devices/recording/sample_csv.hpp"
+#include "procedures/store/coefficient_files.hpp"
 #include "procedures/trial.hpp"
 #include "reports/exports.hpp"
 #include "reports/report.hpp"

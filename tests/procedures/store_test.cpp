@@ -75,6 +75,14 @@ CampaignRecord campaign_record(const std::string& name, const std::string& text 
   c.text = text;
   c.bench_file = bench_file;
   c.imu_serial = "IMU-0042";
+  c.framed = true;
+  c.imu_base_id = 0x1FFFFF00;
+  c.imu_extended = true;
+  c.imu_fd = true;
+  c.imu_rate_hz = 400.0 + third;
+  c.accuracy_deg = std::nextafter(0.05, 1.0);
+  c.latitude_deg = -third;
+  c.height_m = negative_zero;
   return c;
 }
 
@@ -84,6 +92,16 @@ StepRecord step_record(std::size_t index, const std::string& kind, std::size_t t
   s.name = kind + "-" + std::to_string(index);
   s.kind = kind;
   s.total_trials = total_trials;
+  // A report's plan and a slope calibration's inputs, with awkward values.
+  s.table = "Table " + std::to_string(index);
+  s.start = index % 2 == 0 ? std::nullopt : std::optional(Start::restart);
+  s.compensation = {CompensationSet::temperature_slope, CompensationSet::none};
+  s.position_deg[0] = third;
+  s.position_deg[1] = negative_zero;
+  s.position_deg[2] = -90.0;
+  s.temperatures_c = {-40.0 + third, subnormal, 60.0};
+  s.starts_per_temperature = 3 + index;
+  s.record_s = 1800.0 + third;
   return s;
 }
 
@@ -309,8 +327,19 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
     id = create_campaign(store);
     store.add_trial(make_trial(id, 0, 0));
   }
-  // A store as version 1 left it: no monitor log and no queue yet, and (migration 4) no
-  // indicator sigma, notes or slope domains.
+  // A store as version 1 left it: no monitor log and no queue yet, (migration 4) no indicator
+  // sigma, notes or slope domains, and none of the columns of the versions after the scripts.
+  std::string later;
+  const auto drop_later = [&](const auto& table) {
+    for (const auto& c : table.columns) {
+      if (c.since > 4)
+        later += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
+    }
+  };
+  drop_later(procedures::store::campaigns_table);
+  drop_later(procedures::store::steps_table);
+  drop_later(procedures::store::alignments_table);
+  Sqlite(file_).exec(later);
   Sqlite(file_).exec(
       "DROP TABLE monitor; DROP TABLE queue; "
       "ALTER TABLE alignments DROP COLUMN slope_indicator_sigma_deg; "
@@ -507,6 +536,13 @@ TEST_F(StoreTest, CampaignsAndStepsRoundTrip) {
                                     "\\.[0-9]{3}Z"));
   expect_same_bits({third * 1e5, std::nextafter(3600.0, 0.0)},
                    {c->bench_duration_s, c->wall_duration_s});
+  CampaignRecord expected = campaign_record("first", "name: first\nsteps: []\n");
+  expected.state = CampaignState::aborted;
+  expected.message = "stopped by the operator";
+  expected.created_utc = c->created_utc;
+  expected.bench_duration_s = third * 1e5;
+  expected.wall_duration_s = std::nextafter(3600.0, 0.0);
+  expect_same_columns(procedures::store::campaigns_table, expected, *c);
 
   const std::vector<CampaignRecord> all = store.campaigns();
   ASSERT_EQ(all.size(), 2U);
@@ -524,6 +560,8 @@ TEST_F(StoreTest, CampaignsAndStepsRoundTrip) {
   EXPECT_EQ(steps[1].total_trials, 12U);
   EXPECT_EQ(steps[1].done_trials, 0U);
   EXPECT_FALSE(steps[1].done);
+  expect_same_columns(procedures::store::steps_table, step_record(0, "soak", 0), steps[0]);
+  expect_same_columns(procedures::store::steps_table, step_record(1, "series", 12), steps[1]);
   EXPECT_TRUE(store.steps(second).empty());
 }
 
@@ -557,6 +595,40 @@ TEST_F(StoreTest, TrialsRoundTripBitExactInStepAndTrialOrder) {
   ASSERT_EQ(step1.size(), 1U);
   expect_same(make_trial(id, 1, 0), step1[0]);
   EXPECT_TRUE(store.trials(id + 1).empty());
+}
+
+// An alignment names the sets it was compensated with, and they stay what they were when a later
+// calibration of the same IMU stores newer ones (what a report compensates its traces with).
+TEST_F(StoreTest, AlignmentsKeepTheCoefficientSetsTheyUsed) {
+  Store store(file_);
+  const std::int64_t id = create_campaign(store);
+  store.add_coefficients(make_set("IMU-0042", CoefficientKind::temperature, id, 1.0));
+  store.add_coefficients(make_set("IMU-0042", CoefficientKind::slope, id, 2.0));
+  const CoefficientSet temperature =
+      *store.latest_coefficients("IMU-0042", CoefficientKind::temperature);
+  const CoefficientSet slope = *store.latest_coefficients("IMU-0042", CoefficientKind::slope);
+  TrialRecord trial = make_trial(id, 0, 0);
+  trial.alignments[1].temperature_set_id = temperature.id;
+  trial.alignments[2].temperature_set_id = temperature.id;
+  trial.alignments[2].slope_set_id = slope.id;
+  store.add_trial(trial);
+  store.add_coefficients(make_set("IMU-0042", CoefficientKind::temperature, id, 7.0));
+
+  const TrialRecord back = store.trials(id).at(0);
+  expect_same(trial, back);
+  EXPECT_EQ(back.alignments[0].temperature_set_id, 0);
+  ASSERT_NE(store.latest_coefficients("IMU-0042", CoefficientKind::temperature)->id,
+            temperature.id);
+  const std::optional<CoefficientSet> used =
+      store.coefficient_set(back.alignments[2].temperature_set_id);
+  ASSERT_TRUE(used);
+  expect_same_values(temperature, *used);
+  EXPECT_FALSE(store.coefficient_set(999).has_value());
+  // A set id the store does not hold is refused (its foreign key), and nothing is stored.
+  TrialRecord dangling = make_trial(id, 0, 1);
+  dangling.alignments[1].temperature_set_id = 999;
+  EXPECT_THROW(store.add_trial(dangling), procedures::StoreError);
+  EXPECT_EQ(store.trials(id).size(), 1U);
 }
 
 TEST_F(StoreTest, NanReadsBackAsNan) {

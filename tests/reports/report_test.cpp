@@ -505,7 +505,10 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
     return names;
   };
   using Keys = std::set<std::string>;
-  ASSERT_EQ(keys(json), (Keys{"campaign", "series", "calibrations", "events"}));
+  ASSERT_EQ(keys(json), (Keys{"campaign", "series", "calibrations", "events", "missing"}));
+  // This test's campaign record keeps none of a run's framing, site or accuracy: said.
+  ASSERT_TRUE(json["missing"].is_array());
+  EXPECT_FALSE(json["missing"].empty());
 
   auto& campaign = json["campaign"];
   ASSERT_EQ(keys(campaign), (Keys{"id", "name", "state", "file", "imu_serial", "bench_duration_s",

@@ -1,0 +1,150 @@
+// A stored campaign's report is a function of its store (docs/report-format.md): `bench report
+// --campaign` gives the same report.md, report.csv, report.json, report.html and figures after
+// the IMU is recalibrated in the same store and after the bench config is edited or deleted;
+// and a store written before it kept what a report needs (the version-4 fixture) still
+// reports, saying what it lacks. Every step runs the built executable.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "tests/process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::HasSubstr;
+
+test_process::RunResult bench(std::vector<std::string> args) {
+  args.insert(args.begin(), BENCH_EXECUTABLE);
+  return test_process::run(std::move(args));
+}
+
+std::string file_text(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Every file a report writes (the figures included), by its path below `dir`.
+std::vector<std::pair<std::string, std::string>> report_files(const fs::path& dir) {
+  std::vector<std::pair<std::string, std::string>> files;
+  for (const char* name : {"report.md", "report.csv", "report.json", "report.html"})
+    files.emplace_back(name, file_text(dir / name));
+  std::vector<fs::path> figures;
+  for (const auto& entry : fs::directory_iterator(dir / "figures"))
+    figures.push_back(entry.path());
+  std::sort(figures.begin(), figures.end());
+  for (const fs::path& figure : figures)
+    files.emplace_back("figures/" + figure.filename().string(), file_text(figure));
+  return files;
+}
+
+void expect_same_report(const fs::path& expected, const fs::path& actual) {
+  const auto a = report_files(expected);
+  const auto b = report_files(actual);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].first, b[i].first);
+    EXPECT_TRUE(a[i].second == b[i].second) << a[i].first << " differs";
+  }
+}
+
+class ReportFromStore : public testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(testing::TempDir()) /
+           ("report_store_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // `bench report --campaign 1` of the store in DIR/run into DIR/NAME.
+  fs::path report(const std::string& name) const {
+    const fs::path out = dir_ / name;
+    const test_process::RunResult r =
+        bench({"report", "--campaign", "1", "--store", (dir_ / "run/bench.sqlite").string(),
+               "--out", out.string()});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return out;
+  }
+
+  fs::path dir_;
+};
+
+// The short campaign of the store fixture (a temperature and a slope calibration, two cold and
+// two warm starts with every compensation) on a copy of the simulated bench's config.
+TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
+  const fs::path config = dir_ / "config";
+  fs::create_directories(config);
+  fs::copy(fs::path(BENCH_SOURCE_DIR) / "configs/devices", config / "devices",
+           fs::copy_options::recursive);
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "configs/bench.sim.yaml", config / "bench.yaml");
+  const test_process::RunResult run =
+      bench({"run", std::string(BENCH_SOURCE_DIR) + "/tests/procedures/fixtures/store-v4.yaml",
+             "--bench", (config / "bench.yaml").string(), "--out", (dir_ / "run").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  // What `bench run` wrote is what the store reports, with no campaign file.
+  const fs::path first = report("first");
+  expect_same_report(dir_ / "run", first);
+
+  // A later recalibration of the same IMU in the same store: every cubic's slope term changes,
+  // which moves every compensated cold-start trace (a constant would cancel in the traces,
+  // which are relative to their first second).
+  const fs::path sets = dir_ / "coefficients.json";
+  ASSERT_EQ(bench({"coefficients", "export", "--store", (dir_ / "run/bench.sqlite").string(),
+                   "--serial", "SIM-0001", "--out", sets.string()})
+                .exit_code,
+            0);
+  json coefficients = json::parse(file_text(sets));
+  for (json& set : coefficients["sets"]) {
+    for (json& axis : set["axes"])
+      axis["k"][1] = axis["k"][1].get<double>() * 3.0 + 1e-5;
+  }
+  std::ofstream(sets) << coefficients.dump();
+  const test_process::RunResult imported = bench(
+      {"coefficients", "import", sets.string(), "--store", (dir_ / "run/bench.sqlite").string()});
+  ASSERT_EQ(imported.exit_code, 0) << imported.err;
+  expect_same_report(first, report("recalibrated"));
+
+  // The bench config edited (another accuracy, site and IMU rate), then deleted.
+  std::string text = file_text(config / "bench.yaml");
+  text += "\n# edited after the run\n";
+  std::ofstream(config / "bench.yaml") << text;
+  expect_same_report(first, report("edited"));
+  fs::remove_all(config);
+  expect_same_report(first, report("deleted"));
+}
+
+// A store written before the runs kept what a report needs still reports, and says what it
+// lacks instead of showing another bench's figures as its own.
+TEST_F(ReportFromStore, AnOlderStoreStillReportsAndSaysWhatItLacks) {
+  fs::create_directories(dir_ / "run");
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite",
+                dir_ / "run/bench.sqlite");
+  const fs::path out = dir_ / "old";
+  const test_process::RunResult r = bench(
+      {"report", "--campaign", "1", "--store", (dir_ / "run/bench.sqlite").string(), "--bench",
+       std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = file_text(out / "report.md");
+  EXPECT_THAT(md, HasSubstr("it lacks:"));
+  EXPECT_THAT(md, HasSubstr("the IMU's framing and rate: taken from the bench config now"));
+  EXPECT_THAT(md, HasSubstr("a series' table is its step's name"));
+  EXPECT_THAT(md, HasSubstr("the recordings of 2 cold starts (first: c1-cold-001-a1.log)"));
+  EXPECT_THAT(md, HasSubstr("### Table: cold"));
+  const json report = json::parse(file_text(out / "report.json"));
+  EXPECT_FALSE(report["missing"].empty());
+}
+
+}  // namespace
