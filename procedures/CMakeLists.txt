@@ -11,7 +11,8 @@ add_library(bench_procedures
   store/schema.cpp
   store/sqlite.cpp
   store/store.cpp
-  trial.cpp)
+  trial.cpp
+  verdict.cpp)
 add_library(bench::procedures ALIAS bench_procedures)
 target_include_directories(bench_procedures PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_procedures PUBLIC bench::alignment bench::devices

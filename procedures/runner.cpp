@@ -13,6 +13,7 @@
 #include "devices/status.hpp"
 #include "procedures/store/coefficient_files.hpp"
 #include "procedures/trial.hpp"
+#include "procedures/verdict.hpp"
 
 namespace procedures {
 namespace {
@@ -328,7 +329,7 @@ std::int64_t CampaignRunner::run() {
       report_progress(true);
       event("step", "started " + step_name(campaign_.steps[step_]));
       run_step_held(step_);
-      store_.finish_step(id_, step_);
+      store_.finish_step(id_, step_, verdicts(step_));
       event("step", "finished " + step_name(campaign_.steps[step_]));
     }
   } catch (const Aborted& e) {
@@ -657,6 +658,21 @@ void CampaignRunner::event(const std::string& kind, const std::string& message) 
 void CampaignRunner::flush_log() {
   store_.add_monitor(id_, log_);
   log_.clear();
+}
+
+std::vector<Outcome> CampaignRunner::verdicts(std::size_t index) const {
+  // The series' verdicts against the accuracy of now, stored with the step: a report shows
+  // them as they were judged (docs/report-format.md).
+  const Step& step = campaign_.steps[index];
+  const std::vector<CompensationSet>* sets = nullptr;
+  if (const auto* series = std::get_if<SeriesStep>(&step)) sets = &series->compensation;
+  if (const auto* align = std::get_if<AlignStep>(&step)) sets = &align->compensation;
+  std::vector<Outcome> out;
+  if (sets == nullptr) return out;
+  const std::vector<TrialRecord> trials = store_.trials(id_, index);
+  for (const CompensationSet set : *sets)
+    out.push_back(series_verdict(trials, set, bench_.config().imu.heading_accuracy_deg));
+  return out;
 }
 
 alignment::AccelCompensation CampaignRunner::coefficients() const {

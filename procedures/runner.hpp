@@ -184,6 +184,8 @@ class CampaignRunner {
   void flush_log();
   void report_progress(bool force);
   alignment::AccelCompensation coefficients() const;
+  /// The verdicts of step `index`'s series, one per compensation set (none for other kinds).
+  std::vector<Outcome> verdicts(std::size_t index) const;
   std::filesystem::path recording(std::size_t step, std::size_t unit) const;
   std::filesystem::path recording_name(std::size_t step, std::size_t unit,
                                        std::size_t attempt) const;

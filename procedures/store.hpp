@@ -62,6 +62,9 @@ struct StepRecord {
   std::vector<double> temperatures_c;
   std::size_t starts_per_temperature = 0;
   double record_s = 0.0;
+  /// A series' or align step's verdict per compensation set (in `compensation`'s order),
+  /// judged against the campaign's accuracy when the step finished (version 5).
+  std::vector<Outcome> verdicts;
 };
 
 /// One event of a campaign's history (a step started, a trial repeated, a fault...).
@@ -118,8 +121,9 @@ class Store {
 
   /// The steps of a campaign, by index.
   std::vector<StepRecord> steps(std::int64_t campaign_id) const;
-  /// Marks a step done.
-  void finish_step(std::int64_t campaign_id, std::size_t step_index);
+  /// Marks a step done, with its series' verdicts (StepRecord::verdicts; none for other kinds).
+  void finish_step(std::int64_t campaign_id, std::size_t step_index,
+                   const std::vector<Outcome>& verdicts = {});
 
   /// Commits a finished trial and its alignments, and counts it in its step, in one
   /// transaction. \throws std::runtime_error if that trial (campaign, step, trial index)

@@ -75,11 +75,10 @@ TrialRow make_row(const procedures::TrialRecord& trial, CompensationSet set) {
   row.inner_deg = trial.position_deg[2];
   row.truth_heading_deg = trial.truth_heading_deg;
   const auto* alignment = find_alignment(trial, set);
-  const bool trial_void = trial.outcome == Outcome::error || trial.outcome == Outcome::aborted;
+  // An alignment the series asked for and did not get was not made: never a result.
+  row.outcome = procedures::row_outcome(trial, set);
   if (alignment == nullptr) {
     row.heading_deg = row.error_deg = row.slope_indicator_deg = nan;
-    // An alignment the series asked for and did not get was not made: never a result.
-    row.outcome = trial_void ? trial.outcome : Outcome::error;
     return row;
   }
   row.heading_deg = alignment->heading_deg;
@@ -91,7 +90,6 @@ TrialRow make_row(const procedures::TrialRecord& trial, CompensationSet set) {
   row.ramp_left = set != CompensationSet::none && row.slope_indicator_sigma_deg > 0.0 &&
                   std::abs(row.slope_indicator_deg) > 3.0 * row.slope_indicator_sigma_deg;
   row.note = alignment->note;
-  row.outcome = trial_void ? trial.outcome : alignment->outcome;
   return row;
 }
 
@@ -133,6 +131,12 @@ void append_step_series(std::vector<SeriesReport>& out, const procedures::StepRe
       }
     }
     series.statistics = error_statistics(pass_errors);
+    // The run's verdict, stored with its step in the order of its compensation list.
+    const auto stored = std::find(step.compensation.begin(), step.compensation.end(), set);
+    if (stored != step.compensation.end() && step.verdicts.size() == step.compensation.size()) {
+      series.stored_verdict =
+          step.verdicts[static_cast<std::size_t>(stored - step.compensation.begin())];
+    }
     out.push_back(std::move(series));
   }
 }
@@ -306,27 +310,6 @@ std::optional<CrossValidation> cross_validation(const procedures::Store& store,
 
 }  // namespace
 
-ErrorStatistics error_statistics(std::span<const double> errors_deg) {
-  ErrorStatistics s;
-  s.n = errors_deg.size();
-  if (s.n == 0) return s;
-  double sum = 0.0;
-  for (const double e : errors_deg) {
-    sum += e;
-    s.max_abs_deg = std::max(s.max_abs_deg, std::abs(e));
-  }
-  s.mean_deg = sum / static_cast<double>(s.n);
-  if (s.n < 2) return s;
-  // Two passes: the sum of squares about the mean, not sum(e^2) - n mean^2, which loses digits
-  // when the errors share an offset much larger than their spread.
-  double squares = 0.0;
-  for (const double e : errors_deg) {
-    squares += (e - s.mean_deg) * (e - s.mean_deg);
-  }
-  s.precision_deg = std::sqrt(squares / static_cast<double>(s.n - 1));
-  return s;
-}
-
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
                             const ReportSources& sources) {
   auto record = store.campaign(campaign_id);
@@ -438,10 +421,9 @@ std::optional<devices::config::ImuConfig> stored_imu(const procedures::CampaignR
   return imu;
 }
 
-procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg) {
-  const bool pass = statistics.n > 0 && std::abs(statistics.mean_deg) <= accuracy_deg &&
-                    (statistics.n < 2 || statistics.precision_deg <= accuracy_deg);
-  return pass ? Outcome::pass : Outcome::fail;
+procedures::Outcome verdict_of(const SeriesReport& series, double accuracy_deg) {
+  return series.stored_verdict ? *series.stored_verdict
+                               : series_verdict(series.statistics, accuracy_deg);
 }
 
 }  // namespace reports

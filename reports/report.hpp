@@ -13,21 +13,17 @@
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
+#include "procedures/verdict.hpp"
 
 /// Campaign reports: the paper-style tables (docs/report-format.md) from the store, as
 /// Markdown, HTML, CSV and JSON. This header is the report's model, its building from the store
 /// (report.cpp) and the writing of its files (write_report.cpp).
 namespace reports {
 
-/// Mean, precision and max |error| of a set of heading errors [deg].
-struct ErrorStatistics {
-  std::size_t n = 0;
-  double mean_deg = 0.0;
-  double precision_deg = 0.0;  ///< sample standard deviation (n - 1); 0 for n < 2
-  double max_abs_deg = 0.0;
-};
-/// The statistics of `errors_deg`.
-ErrorStatistics error_statistics(std::span<const double> errors_deg);
+/// The statistics and verdicts of series (procedures/verdict.hpp), as the reports name them.
+using procedures::error_statistics;
+using procedures::ErrorStatistics;
+using procedures::series_verdict;
 
 /// One trial's row in a series. The alignment's values (heading, error, slope indicator) are
 /// NaN when the trial has no alignment with the series' compensation set (a trial that ended
@@ -59,11 +55,13 @@ struct SeriesReport {
   procedures::CompensationSet compensation = procedures::CompensationSet::none;
   std::vector<TrialRow> trials;
   ErrorStatistics statistics;
+  /// The verdict the run stored with the step when the series ended; none in an older store.
+  std::optional<procedures::Outcome> stored_verdict;
 };
 
-/// A series' verdict against the IMU's specified heading accuracy: PASS when it has a PASS
-/// trial, |mean error| <= accuracy and (with two or more) precision <= accuracy; else FAIL.
-procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg);
+/// A series' verdict: as the run judged and stored it (schema version 5), else judged now
+/// against `accuracy_deg` (an older store, a results CSV).
+procedures::Outcome verdict_of(const SeriesReport& series, double accuracy_deg);
 
 /// How far a calibration's data spread over its whole range, per axis, before and after its
 /// own fit is subtracted: max - min of the stored bin means [m/s^2] (the paper's 3.7/8.5/6.5 mg

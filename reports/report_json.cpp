@@ -46,17 +46,17 @@ Json json(const CampaignReport& report) {
                         {"note", row.note},
                         {"outcome", procedures::to_string(row.outcome)}});
     }
-    series_list.push_back({{"name", series.name},
-                           {"table", series.table},
-                           {"start", procedures::to_string(series.start)},
-                           {"compensation", procedures::to_string(series.compensation)},
-                           {"trials", std::move(trials)},
-                           {"n", series.statistics.n},
-                           {"mean_error_deg", series.statistics.mean_deg},
-                           {"precision_deg", series.statistics.precision_deg},
-                           {"max_abs_error_deg", series.statistics.max_abs_deg},
-                           {"verdict", procedures::to_string(series_verdict(
-                                           series.statistics, report.accuracy_deg))}});
+    series_list.push_back(
+        {{"name", series.name},
+         {"table", series.table},
+         {"start", procedures::to_string(series.start)},
+         {"compensation", procedures::to_string(series.compensation)},
+         {"trials", std::move(trials)},
+         {"n", series.statistics.n},
+         {"mean_error_deg", series.statistics.mean_deg},
+         {"precision_deg", series.statistics.precision_deg},
+         {"max_abs_error_deg", series.statistics.max_abs_deg},
+         {"verdict", procedures::to_string(verdict_of(series, report.accuracy_deg))}});
   }
   root["series"] = std::move(series_list);
   Json calibrations = Json::array();

@@ -266,7 +266,7 @@ void write_table_group(std::string& md, const TableGroup& group, double accuracy
   if (multi_position) append_cell(line, "");
   for (const auto* series : group.columns) {
     append_cell(line, "");
-    append_cell(line, procedures::to_string(series_verdict(series->statistics, accuracy_deg)));
+    append_cell(line, procedures::to_string(verdict_of(*series, accuracy_deg)));
   }
   if (pair) append_cell(line, "");
   md += line + "\n\n";
@@ -329,7 +329,7 @@ void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::
       }
       const ErrorStatistics& st = (*s)->statistics;
       append_cell(line, fixed3(st.mean_deg) + " ± " + (st.n > 1 ? fixed3(st.precision_deg) : "–") +
-                            " " + procedures::to_string(series_verdict(st, accuracy_deg)));
+                            " " + procedures::to_string(verdict_of(**s, accuracy_deg)));
     }
     md += line + "\n";
   }

@@ -54,6 +54,7 @@ inline constexpr std::array step_columns{
     column<&StepRecord::temperatures_c>("temperatures_c", "TEXT", 5),
     column<&StepRecord::starts_per_temperature>("starts_per_temperature", "INTEGER", 5),
     column<&StepRecord::record_s>("record_s", "ANY", 5),
+    column<&StepRecord::verdicts>("verdicts", "TEXT", 5),
 };
 inline constexpr Table<StepRecord> steps_table{"steps", step_keys, step_columns};
 

@@ -191,10 +191,13 @@ std::vector<StepRecord> Store::steps(std::int64_t campaign_id) const {
   return out;
 }
 
-void Store::finish_step(std::int64_t campaign_id, std::size_t step_index) {
+void Store::finish_step(std::int64_t campaign_id, std::size_t step_index,
+                        const std::vector<Outcome>& verdicts) {
   Transaction transaction(db_, Transaction::Kind::write);
-  Statement update(db_, "UPDATE steps SET done = 1 WHERE campaign_id = ?1 AND step_index = ?2");
-  update.bind(campaign_id, step_index).run();
+  Statement update(db_,
+                   "UPDATE steps SET done = 1, verdicts = ?3 "
+                   "WHERE campaign_id = ?1 AND step_index = ?2");
+  update.bind(campaign_id, step_index, verdicts).run();
   if (db_.changes() == 0) {
     throw std::runtime_error(db_.file().string() + ": campaign " + std::to_string(campaign_id) +
                              " has no step " + std::to_string(step_index));

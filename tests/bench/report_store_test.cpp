@@ -70,11 +70,13 @@ class ReportFromStore : public testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   // `bench report --campaign 1` of the store in DIR/run into DIR/NAME.
-  fs::path report(const std::string& name) const {
+  fs::path report(const std::string& name, const std::vector<std::string>& more = {}) const {
     const fs::path out = dir_ / name;
-    const test_process::RunResult r =
-        bench({"report", "--campaign", "1", "--store", (dir_ / "run/bench.sqlite").string(),
-               "--out", out.string()});
+    std::vector<std::string> args{
+        "report", "--campaign", "1", "--store", (dir_ / "run/bench.sqlite").string(),
+        "--out",  out.string()};
+    args.insert(args.end(), more.begin(), more.end());
+    const test_process::RunResult r = bench(args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return out;
   }
@@ -82,8 +84,9 @@ class ReportFromStore : public testing::Test {
   fs::path dir_;
 };
 
-// The short campaign of the store fixture (a temperature and a slope calibration, two cold and
-// two warm starts with every compensation) on a copy of the simulated bench's config.
+// The short campaign of the store fixture (its verdicts PASS at the simulated IMU's 0.05 deg) (a
+// temperature and a slope calibration, two cold and two warm starts with every compensation) on a
+// copy of the simulated bench's config.
 TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
   const fs::path config = dir_ / "config";
   fs::create_directories(config);
@@ -97,6 +100,9 @@ TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
   // What `bench run` wrote is what the store reports, with no campaign file.
   const fs::path first = report("first");
   expect_same_report(dir_ / "run", first);
+  // The verdicts are the run's, judged against the accuracy of then and stored: a limit given
+  // now (which every series would FAIL) does not re-judge them.
+  expect_same_report(first, report("stricter", {"--accuracy", "0.0001"}));
 
   // A later recalibration of the same IMU in the same store: every cubic's slope term changes,
   // which moves every compensated cold-start trace (a constant would cancel in the traces,

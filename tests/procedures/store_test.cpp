@@ -102,6 +102,7 @@ StepRecord step_record(std::size_t index, const std::string& kind, std::size_t t
   s.temperatures_c = {-40.0 + third, subnormal, 60.0};
   s.starts_per_temperature = 3 + index;
   s.record_s = 1800.0 + third;
+  s.verdicts = {Outcome::fail, Outcome::pass};
   return s;
 }
 
