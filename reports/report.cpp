@@ -36,10 +36,10 @@ struct StepPlan {
 
 // The plan of a step: as the run stored it (schema version 5), else from the campaign file the
 // caller loaded, if any.
-std::optional<StepPlan> find_plan(const procedures::StepRecord& step,
+std::optional<StepPlan> find_plan(const procedures::StepRecord& stored,
                                   const procedures::Campaign* campaign) {
-  if (!step.table.empty()) return StepPlan{step.table, step.start, step.compensation};
-  const std::string& name = step.name;
+  if (!stored.table.empty()) return StepPlan{stored.table, stored.start, stored.compensation};
+  const std::string& name = stored.name;
   if (campaign == nullptr) return std::nullopt;
   for (const auto& step : campaign->steps) {
     if (procedures::step_name(step) != name) continue;
