@@ -96,6 +96,7 @@ void add_sim_imu_command(CLI::App& app) {
   // The names of procedures::Start, as campaign files spell them (read as text: CLI11's own
   // to_string would meet procedures::to_string for the enumeration itself).
   std::vector<std::string> start_names;
+  start_names.reserve(procedures::EnumNames<procedures::Start>::values.size());
   for (const auto& [value, name] : procedures::EnumNames<procedures::Start>::values)
     start_names.emplace_back(name);
   cmd->add_option("--start", options->start_name,

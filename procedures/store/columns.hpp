@@ -1,6 +1,7 @@
 #pragma once
 
 #include <bit>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
@@ -39,7 +40,8 @@ template <typename T>
 bool same_value(const T& a, const T& b) {
   if constexpr (std::is_same_v<T, double>) {
     // The store keeps a double's 8 bytes (ANY column) except NaN, which comes back as NULL.
-    return (a != a && b != b) || std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+    return (std::isnan(a) && std::isnan(b)) ||
+           std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
   } else {
     return a == b;
   }
