@@ -1,6 +1,7 @@
 // `bench realign`: a stored campaign's recordings aligned again with other coefficients, and
 // the report of both side by side; the store is only read (docs/report-format.md).
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <iostream>
@@ -11,12 +12,14 @@
 
 #include <CLI/CLI.hpp>
 
+#include "alignment/units.hpp"
 #include "bench/bench_setup.hpp"
 #include "bench/commands.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/store.hpp"
+#include "procedures/store/coefficient_files.hpp"
 #include "reports/realign.hpp"
 
 namespace bench {
@@ -68,9 +71,16 @@ void realign(const RealignOptions& o) {
   reports::ReportSources sources;
   sources.campaign = &plan;
   sources.dir = store_dir;
-  sources.imu = &bench.imu;
-  sources.site = alignment::Site{bench.latitude_rad, bench.height_m};
-  sources.accuracy_deg = o.accuracy_deg.value_or(bench.imu.heading_accuracy_deg);
+  // The framing, the site and the accuracy as the campaign stored them (schema version 5), else
+  // the bench config's.
+  const std::optional<procedures::ImuSetup> stored_imu = reports::stored_imu(*campaign);
+  sources.imu = stored_imu ? &*stored_imu : &bench.imu;
+  sources.site = std::isnan(campaign->latitude_deg)
+                     ? alignment::Site{bench.latitude_rad, bench.height_m}
+                     : alignment::Site{campaign->latitude_deg * alignment::deg, campaign->height_m};
+  const double stored_accuracy =
+      std::isnan(campaign->accuracy_deg) ? bench.imu.heading_accuracy_deg : campaign->accuracy_deg;
+  sources.accuracy_deg = o.accuracy_deg.value_or(stored_accuracy);
   const reports::RealignReport report =
       reports::realign_campaign(store, o.campaign, sources, o.coefficients, sets);
   const fs::path out = o.out.empty() ? store_dir / ("realign-" + std::to_string(o.campaign) + "-" +

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -13,18 +14,6 @@
 /// What a campaign produces: the records the runner writes to the store and the reports read.
 /// Angles in degrees and temperatures in deg C, as they are stored and reported.
 namespace procedures {
-
-/// Outcome of a trial or one of its alignments (OpenHTF's phase outcomes).
-enum class Outcome {
-  pass,     ///< aligned, with data of acceptable quality
-  fail,     ///< aligned, but outside the accuracy the series asks for (reports decide)
-  error,    ///< the bench or the data failed (device fault, frame loss, alignment refused)
-  aborted,  ///< stopped by the operator or by the end of the process
-};
-/// "PASS", "FAIL", "ERROR" or "ABORTED".
-const char* to_string(Outcome outcome) noexcept;
-/// The Outcome named by to_string(); nullopt for anything else.
-std::optional<Outcome> outcome_from_string(const std::string& text) noexcept;
 
 /// One alignment of a trial's recorded data with one compensation set.
 struct AlignmentRecord {
@@ -45,6 +34,11 @@ struct AlignmentRecord {
   /// What the compensation did not do, for a PASS too: "eq. 16 not applied: ..." (empty when
   /// every part of the set was applied).
   std::string note;
+  /// The stored coefficient sets the alignment was compensated with (CoefficientSet::id): eq. 15
+  /// for `temperature` and `temperature+slope`, eq. 16 for `temperature+slope`; 0 for none (and
+  /// in stores older than schema version 5, which did not record them).
+  std::int64_t temperature_set_id = 0;
+  std::int64_t slope_set_id = 0;
 };
 
 /// One trial: a recorded alignment window and its alignments, one per compensation set.
@@ -99,16 +93,26 @@ struct AxisCoefficients {
 
 /// A calibration's coefficients for one IMU.
 struct CoefficientSet {
+  std::int64_t id = 0;  ///< its row in the store (0 before it is stored, or from a file)
   std::string imu_serial;
   CoefficientKind kind = CoefficientKind::temperature;
   std::int64_t campaign_id = 0;        ///< 0 when imported
   std::string source;                  ///< "step NAME" (its fitting step), or the imported file
+  std::string created_utc;             ///< when the store took it (ISO 8601); empty before
   std::vector<AxisCoefficients> axes;  ///< three, x first
   /// A slope set's domain in chamber air [deg C] (its argument's is each cubic's x range); NaN
   /// when not known (a temperature set, or a slope set stored before domains were).
   double air_min_c = std::numeric_limits<double>::quiet_NaN();
   double air_max_c = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// The body axes as coefficient files and messages name them, by index.
+inline constexpr std::array<const char*, 3> axis_names{"x", "y", "z"};
+
+/// Checks that a set gives each axis once and only finite numbers: a missing axis would leave
+/// an accelerometer uncompensated, and a NaN would compensate it with garbage.
+/// \throws std::invalid_argument naming the set and the axis.
+void check_coefficients(const CoefficientSet& set);
 
 /// The compensation that the latest stored sets of an IMU make (absent parts stay absent).
 /// \throws std::invalid_argument for a set of the other kind or without each axis once.

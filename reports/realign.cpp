@@ -97,9 +97,10 @@ std::optional<procedures::TrialRecord> realign_trial(
 // ---------------------------------------------------------------------------------------------
 // report.md and report.csv
 
-std::string statistics_cell(const ErrorStatistics& statistics, double accuracy_deg) {
-  if (statistics.n == 0) return "no PASS trial";
-  return md_statistics_cell(statistics, accuracy_deg) + " (n " + std::to_string(statistics.n) + ")";
+std::string statistics_cell(const SeriesReport& series, double accuracy_deg) {
+  if (series.statistics.n == 0) return "no PASS trial";
+  return md_statistics_cell(series, accuracy_deg) + " (n " + std::to_string(series.statistics.n) +
+         ")";
 }
 
 std::string markdown(const RealignReport& report) {
@@ -134,8 +135,8 @@ std::string markdown(const RealignReport& report) {
     append_cell(line, s.table);
     append_cell(line, procedures::to_string(s.start));
     append_cell(line, procedures::to_string(s.compensation));
-    append_cell(line, statistics_cell(s.statistics, report.accuracy_deg));
-    append_cell(line, statistics_cell(r.statistics, report.accuracy_deg));
+    append_cell(line, statistics_cell(s, report.accuracy_deg));
+    append_cell(line, statistics_cell(r, report.accuracy_deg));
     const bool both = s.statistics.n > 0 && r.statistics.n > 0;
     append_cell(line, both ? fixed3(r.statistics.mean_deg - s.statistics.mean_deg) : "");
     md += line + "\n";
@@ -259,6 +260,10 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
   }
   report.stored = build_series(steps, trials, sources.campaign);
   report.realigned = build_series(steps, realigned, sources.campaign);
+  // The verdicts stored with the steps are the stored alignments': the re-aligned series are
+  // judged again, against the same accuracy.
+  for (SeriesReport& series : report.realigned)
+    series.stored_verdict.reset();
   return report;
 }
 

@@ -13,21 +13,17 @@
 #include "procedures/campaign.hpp"
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
+#include "procedures/verdict.hpp"
 
 /// Campaign reports: the paper-style tables (docs/report-format.md) from the store, as
 /// Markdown, HTML, CSV and JSON. This header is the report's model, its building from the store
 /// (report.cpp) and the writing of its files (write_report.cpp).
 namespace reports {
 
-/// Mean, precision and max |error| of a set of heading errors [deg].
-struct ErrorStatistics {
-  std::size_t n = 0;
-  double mean_deg = 0.0;
-  double precision_deg = 0.0;  ///< sample standard deviation (n - 1); 0 for n < 2
-  double max_abs_deg = 0.0;
-};
-/// The statistics of `errors_deg`.
-ErrorStatistics error_statistics(std::span<const double> errors_deg);
+/// The statistics and verdicts of series (procedures/verdict.hpp), as the reports name them.
+using procedures::error_statistics;
+using procedures::ErrorStatistics;
+using procedures::series_verdict;
 
 /// One trial's row in a series. The alignment's values (heading, error, slope indicator) are
 /// NaN when the trial has no alignment with the series' compensation set (a trial that ended
@@ -59,11 +55,13 @@ struct SeriesReport {
   procedures::CompensationSet compensation = procedures::CompensationSet::none;
   std::vector<TrialRow> trials;
   ErrorStatistics statistics;
+  /// The verdict the run stored with the step when the series ended; none in an older store.
+  std::optional<procedures::Outcome> stored_verdict;
 };
 
-/// A series' verdict against the IMU's specified heading accuracy: PASS when it has a PASS
-/// trial, |mean error| <= accuracy and (with two or more) precision <= accuracy; else FAIL.
-procedures::Outcome series_verdict(const ErrorStatistics& statistics, double accuracy_deg);
+/// A series' verdict: as the run judged and stored it (schema version 5), else judged now
+/// against `accuracy_deg` (an older store, a results CSV).
+procedures::Outcome verdict_of(const SeriesReport& series, double accuracy_deg);
 
 /// How far a calibration's data spread over its whole range, per axis, before and after its
 /// own fit is subtracted: max - min of the stored bin means [m/s^2] (the paper's 3.7/8.5/6.5 mg
@@ -125,6 +123,9 @@ struct CampaignReport {
   /// The steps' names by index (monitor records name their step by index).
   std::vector<std::string> step_names;
   std::vector<ColdStartTrace> cold_starts;
+  /// What the store did not keep that the report needed, and what it did instead (a campaign
+  /// of a store older than schema version 5); empty for a campaign that stored everything.
+  std::vector<std::string> missing;
 };
 
 /// What a report reads besides the store.
@@ -141,19 +142,25 @@ struct ReportSources {
   std::optional<alignment::Site> site{};
 };
 
-/// Builds the report of a stored campaign. Each `series` and `align` step (an align step is a
-/// series of one) gives one series per compensation set, in step order and then in the order
-/// of the step's `compensation` list; sets found only in the stored alignments follow, in the
-/// order they first appear.
-/// `sources.campaign`, the loaded campaign file, if the caller has it, gives each series' table
-/// name, start and compensation list (matched by step name). Without it (or for a step it does
-/// not hold) the table is the step's name and the rest comes from the stored trials, so a step
-/// with no stored trial yet is left out.
-/// Cold-start traces come from the recordings of the PASS cold trials of each cold series, with
-/// the compensation of the series' last compensation set (the stored coefficients the campaign
-/// used: the latest of its IMU).
-/// \throws std::runtime_error for an unknown campaign id; devices::InputError for a recording
-/// that cannot be read.
+/// The IMU's framing and rate as the campaign stored them (schema version 5), enough to decode
+/// its recordings; nothing for a campaign of an older store.
+std::optional<procedures::ImuSetup> stored_imu(const procedures::CampaignRecord& campaign);
+
+/// Builds the report of a stored campaign. What the run stored of its bench (the IMU's framing
+/// and rate, the heading accuracy, the site) and of its steps (each series' table, start and
+/// compensation list; a slope calibration's cross-validation inputs) comes before `sources`,
+/// which serve only a campaign of an older store (said in CampaignReport::missing). The
+/// verdicts are judged against the accuracy stored at run time. Each `series` and `align` step (an
+/// align step is a series of one) gives one series per compensation set, in step order and then in
+/// the order of the step's `compensation` list; sets found only in the stored alignments follow, in
+/// the order they first appear. `sources.campaign`, the loaded campaign file, if the caller has it,
+/// gives each series' table name, start and compensation list (matched by step name). Without it
+/// (or for a step it does not hold) the table is the step's name and the rest comes from the stored
+/// trials, so a step with no stored trial yet is left out. Cold-start traces come from the
+/// recordings of the PASS cold trials of each cold series, with the compensation of the series'
+/// last compensation set: the coefficient sets each alignment recorded (an alignment of an older
+/// store recorded none: the IMU's latest, said). \throws std::runtime_error for an unknown campaign
+/// id; devices::InputError for a recording that cannot be read.
 CampaignReport build_report(const procedures::Store& store, std::int64_t campaign_id,
                             const ReportSources& sources = {});
 

@@ -218,7 +218,7 @@ void write_table_group(std::string& md, const TableGroup& group, double accuracy
   if (multi_position) append_cell(line, "");
   for (const auto* series : group.columns) {
     append_cell(line, "");
-    append_cell(line, procedures::to_string(series_verdict(series->statistics, accuracy_deg)));
+    append_cell(line, procedures::to_string(verdict_of(*series, accuracy_deg)));
   }
   if (pair) append_cell(line, "");
   md += line + "\n\n";
@@ -279,7 +279,7 @@ void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::
         append_cell(line, "");
         continue;
       }
-      append_cell(line, md_statistics_cell((*s)->statistics, accuracy_deg));
+      append_cell(line, md_statistics_cell(**s, accuracy_deg));
     }
     md += line + "\n";
   }
@@ -383,10 +383,11 @@ std::string md_heading_cell(const TrialRow& row) {
   return cell;
 }
 
-std::string md_statistics_cell(const ErrorStatistics& statistics, double accuracy_deg) {
+std::string md_statistics_cell(const SeriesReport& series, double accuracy_deg) {
+  const ErrorStatistics& statistics = series.statistics;
   return fixed3(statistics.mean_deg) + " ± " +
          (statistics.n > 1 ? fixed3(statistics.precision_deg) : "–") + " " +
-         procedures::to_string(series_verdict(statistics, accuracy_deg));
+         procedures::to_string(verdict_of(series, accuracy_deg));
 }
 
 std::string report_md(const CampaignReport& report) {
@@ -402,6 +403,14 @@ std::string report_md(const CampaignReport& report) {
   md += "- Bench duration (bench clock; simulated time on a simulator): " +
         duration_text(campaign.bench_duration_s) + "\n";
   md += "- Wall duration: " + duration_text(campaign.wall_duration_s) + "\n\n";
+  if (!report.missing.empty()) {
+    md +=
+        "The store of this campaign predates what a report needs of a run (schema version 5); "
+        "it lacks:\n\n";
+    for (const std::string& what : report.missing)
+      md += "- " + md_cell(what) + "\n";
+    md += "\n";
+  }
 
   md += "## Heading accuracy\n\n";
   if (report.series.empty()) {

@@ -16,7 +16,8 @@ std::string report_md(const CampaignReport& report);
 std::string md_heading_cell(const TrialRow& row);
 
 /// A series' statistics in one cell: "mean ± precision VERDICT" [deg] ("–" for the precision of
-/// fewer than two PASS rows), the verdict against `accuracy_deg`. For a series with a PASS row.
-std::string md_statistics_cell(const ErrorStatistics& statistics, double accuracy_deg);
+/// fewer than two PASS rows), its verdict (verdict_of: as stored, else against `accuracy_deg`).
+/// For a series with a PASS row.
+std::string md_statistics_cell(const SeriesReport& series, double accuracy_deg);
 
 }  // namespace reports

@@ -12,6 +12,7 @@
 
 #include "bench/campaign_session.hpp"
 #include "bench/daemon/daemon_config.hpp"
+#include "bench/daemon/queue.hpp"
 #include "procedures/runner.hpp"
 
 namespace bench::daemon {
@@ -52,7 +53,7 @@ class CampaignWorker {
 
  private:
   void run();
-  void run_entry(const procedures::QueueEntry& entry);
+  void run_entry(const QueueEntry& entry);
   void publish(const procedures::Progress& progress, const procedures::Bench& bench);
   void notify(std::int64_t campaign, const std::string& name, const std::string& outcome,
               const std::string& message, const std::filesystem::path& report) const;

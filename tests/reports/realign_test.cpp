@@ -201,7 +201,7 @@ TEST_F(BenchRealign, RefusesABadCoefficientsFileNamingIt) {
   test_text::write_text(bad, R"({"format": "bench-coefficients", "version": 2, "sets": [{}]})");
   auto r = realign(bad);
   expect_one_line_refusal(r);
-  EXPECT_THAT(r.err, HasSubstr(bad.string() + ":/sets/0/"));
+  EXPECT_THAT(r.err, HasSubstr(bad.string() + ":1:sets[0].imu_serial: missing key"));
 
   // Well formed, but for another IMU: nothing to re-align with.
   const fs::path other = dir_ / "other.json";
