@@ -113,12 +113,7 @@ void add_align_command(CLI::App& app) {
                   "Recording: .csv samples (docs/recording-format.md) or a .log candump of the "
                   "IMU's CAN frames (docs/can-protocol.md)")
       ->required();
-  cmd->add_option("--latitude", options->latitude_deg, "Site latitude [deg]")
-      ->required()
-      ->check(CLI::Range(-89.0, 89.0));
-  cmd->add_option("--height", options->height_m, "Site height above the ellipsoid [m]")
-      ->check(CLI::Range(-500.0, 10000.0))
-      ->capture_default_str();
+  add_site_options(*cmd, options->latitude_deg, options->height_m);
   cmd->add_option("--window", options->window_s, "Alignment time from the first sample [s]")
       ->check(CLI::Range(10.0, 86400.0))
       ->capture_default_str();

@@ -52,6 +52,15 @@ void add_can_log_options(CLI::App& cmd, CanLogOptions& options, bool writer) {
   if (writer) cmd.add_flag("--fd", options.fd, "Write one CAN FD frame per sample to .log files");
 }
 
+void add_site_options(CLI::App& cmd, double& latitude_deg, double& height_m) {
+  cmd.add_option("--latitude", latitude_deg, "Site latitude [deg]")
+      ->required()
+      ->check(CLI::Range(-89.0, 89.0));
+  cmd.add_option("--height", height_m, "Site height above the ellipsoid [m]")
+      ->check(CLI::Range(-500.0, 10000.0))
+      ->capture_default_str();
+}
+
 std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
                                                  const CanLogOptions& can, double rate_hz) {
   if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file);

@@ -23,6 +23,9 @@ struct CanLogOptions {
 /// Adds --can-id, --can-extended and (for writers) --fd to a command.
 void add_can_log_options(CLI::App& cmd, CanLogOptions& options, bool writer);
 
+/// Adds the site of a recording to a command: --latitude (required) and --height [deg, m].
+void add_site_options(CLI::App& cmd, double& latitude_deg, double& height_m);
+
 /// Reads a recording by its extension: `.csv` (docs/recording-format.md) or `.log` (a candump
 /// log of the IMU's frames, docs/can-protocol.md, decoded at rate_hz). A log whose decoder
 /// counted lost, corrupt or out-of-order samples is refused: an alignment over a gap would be

@@ -81,12 +81,7 @@ void add_sim_imu_command(CLI::App& app) {
   cmd->add_option("--roll", options->roll_deg, "True roll [deg]")
       ->check(CLI::Range(-180.0, 180.0))
       ->capture_default_str();
-  cmd->add_option("--latitude", options->latitude_deg, "Site latitude [deg]")
-      ->required()
-      ->check(CLI::Range(-89.0, 89.0));
-  cmd->add_option("--height", options->height_m, "Site height above the ellipsoid [m]")
-      ->check(CLI::Range(-500.0, 10000.0))
-      ->capture_default_str();
+  add_site_options(*cmd, options->latitude_deg, options->height_m);
   cmd->add_option("--duration", options->duration_s, "Recorded time [s]")
       ->check(CLI::Range(1.0, 86400.0))
       ->capture_default_str();
