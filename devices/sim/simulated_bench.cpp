@@ -17,9 +17,10 @@ using namespace std::chrono_literals;
 // with classic framing (four frames a sample) the slice shrinks accordingly.
 constexpr double max_frames_per_slice = 100.0;
 
-// A step waits this long (real time) for the bench to receive its frames. Loopback delivery
-// takes microseconds; only a stalled consumer reaches it, and then the frames it lacks show up
-// as losses in its own counts instead of a hang.
+// A step waits this long (real time) for the bench to receive its frames. The socket pair
+// delivers them before the send returns, and the step reads them itself; only a consumer that
+// counts frames it never gets reaches it, and then the frames it lacks show up as losses in its
+// own counts instead of a hang.
 constexpr auto delivery_timeout = 2s;
 
 double seconds(Clock::time_point t) {
@@ -84,7 +85,6 @@ SimulatedBench::SimulatedBench(const config::BenchConfig& bench, const Simulated
   const double frames_per_sample = imu.framing.fd ? 1.0 : 4.0;
   const auto slice = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(max_frames_per_slice / frames_per_sample / imu.rate_hz));
-  io_thread_ = std::thread([this] { io_.run(); });
   clock_.set_step([this, slice](Clock::time_point from, Clock::time_point to) {
     const Clock::time_point next = world_.imu_powered() ? std::min(to, from + slice) : to;
     return step(from, next);
@@ -95,8 +95,6 @@ SimulatedBench::~SimulatedBench() {
   clock_.set_step({});
   pair_.a->close();
   pair_.b->close();
-  io_.stop();
-  io_thread_.join();
 }
 
 void SimulatedBench::set_delivery_counter(std::function<std::uint64_t()> received) {
@@ -122,17 +120,22 @@ Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_p
   return to;
 }
 
+// The stepping thread runs the link's io_context itself: the records are in the bench end's
+// receive queue once the send has returned, so reading them here costs no thread switch and no
+// wake-up, where an io thread of its own woke on every step, and the step spun until it had
+// caught up. The frames take the same path as before: recvmmsg, the record checks, the handler.
 void SimulatedBench::wait_delivered() {
+  io_.poll();
   if (!received_) return;
   const std::uint64_t sent = frames_sent_;
-  if (received_() >= sent) return;
   const auto deadline = std::chrono::steady_clock::now() + delivery_timeout;
   while (received_() < sent) {
-    if (std::chrono::steady_clock::now() > deadline) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now > deadline) {
       ++delivery_timeouts_;
       return;
     }
-    std::this_thread::yield();
+    io_.run_one_for(deadline - now);
   }
 }
 

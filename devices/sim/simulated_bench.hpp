@@ -1,10 +1,8 @@
 #pragma once
 
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <thread>
 #include <vector>
 
 #include <asio/executor_work_guard.hpp>
@@ -53,9 +51,10 @@ struct SimulatedImuOptions {
 ///
 /// The clock's step advances the world and the IMU, in slices of at most `slice` while the IMU
 /// is powered (so that a slice's frames fit the socket pair's buffer), sends the slice's frames
-/// in one batch, and returns only when the bench has received every frame sent: a consumer that
-/// falls behind slows the simulation down, and never loses a frame for speed. Results therefore
-/// depend neither on the machine's speed nor on the clock's pace.
+/// in one batch, and returns only when the bench has received every frame sent: the stepping
+/// thread runs the link's io_context, so the bench end's receive handler runs on it, during the
+/// step, and no frame is ever lost for speed. Results therefore depend neither on the machine's
+/// speed nor on the clock's pace.
 class SimulatedBench {
  public:
   /// Starts the servers of every device in `bench` (endpoints with port 0 get free ports).
@@ -70,7 +69,8 @@ class SimulatedBench {
   VirtualClock& clock() noexcept { return clock_; }
   /// The bench config with the simulators' real addresses in place of port 0.
   const config::BenchConfig& config() const noexcept { return config_; }
-  /// The bench's end of the IMU's CAN link; its frames arrive on the simulation's io thread.
+  /// The bench's end of the IMU's CAN link; its frames arrive on the thread that steps the
+  /// clock, while it steps.
   can::Transport& imu_link() noexcept { return *pair_.b; }
   /// How many IMU frames the bench has received so far (from its IMU source): each clock step
   /// waits until the count reaches the frames sent.
@@ -105,7 +105,6 @@ class SimulatedBench {
   std::uint64_t frames_sent_ = 0;
   std::uint64_t send_errors_ = 0;
   std::uint64_t delivery_timeouts_ = 0;
-  std::thread io_thread_;
 };
 
 }  // namespace devices::sim
