@@ -81,9 +81,10 @@ bench_test(can_transport_tests
 target_compile_definitions(can_transport_tests PRIVATE
   CAN_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/devices/can" PYTHON3="/usr/bin/python3")
 
-# The IMU frame path end to end: simulated IMU -> in-host CAN pair -> reader and recorder.
+# The IMU frame path end to end: simulated IMU -> in-host CAN pair -> reader and recorder, and
+# the in-process simulated bench that carries it in `bench run`.
 bench_test(can_frame_path_tests
-  SOURCES devices/can/imu_frame_path_test.cpp
+  SOURCES devices/can/imu_frame_path_test.cpp devices/simulated_bench_test.cpp
   LIBS bench::devices asio nlohmann_json::nlohmann_json)
 target_compile_definitions(can_frame_path_tests PRIVATE
   BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PYTHON3="/usr/bin/python3")

@@ -12,6 +12,8 @@
 #include <fcntl.h>
 #include <modbus.h>
 #include <netinet/in.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/select.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -208,6 +210,14 @@ ModbusServer::~ModbusServer() {
   modbus_free(ctx_);
   ::close(wake_[0]);
   ::close(wake_[1]);
+}
+
+bool ModbusServer::keep_on_cpu(int cpu) noexcept {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return false;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return ::pthread_setaffinity_np(thread_.native_handle(), sizeof set, &set) == 0;
 }
 
 void ModbusServer::inject(const Fault& fault) {

@@ -148,6 +148,11 @@ class ModbusServer {
   /// A register's SI value as the server would answer it now.
   double value(std::string_view register_name);
 
+  /// Keeps the server's thread on one CPU (numbered as sched_getcpu() does), beside its
+  /// client's thread (SimulatedBench). A hint: false when the system refuses it (a cpuset
+  /// without that CPU), and the thread then runs wherever it did.
+  bool keep_on_cpu(int cpu) noexcept;
+
  private:
   void run();
   void serve_tcp();

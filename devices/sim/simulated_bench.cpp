@@ -3,6 +3,8 @@
 #include <chrono>
 #include <utility>
 
+#include <sched.h>
+
 #include "devices/sim/modbus_chamber_model.hpp"
 #include "devices/sim/modbus_relay_model.hpp"
 #include "devices/sim/modbus_turntable_model.hpp"
@@ -109,6 +111,7 @@ ModbusServer* SimulatedBench::server(const std::string& device) noexcept {
 }
 
 Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_point to) {
+  keep_servers_beside_stepping_thread();
   world_.advance_to(seconds(to));
   imu_->advance_to(seconds(to));
   std::error_code ec;
@@ -118,6 +121,22 @@ Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_p
   outbox_.clear();
   wait_delivered();
   return to;
+}
+
+// Each request of the bench's drivers is a round trip to a server thread, and the bench waits for
+// every answer: the simulation is one sequence of work handed from thread to thread, never two
+// at once. On different CPUs every hand-over wakes an idle CPU, twice a request (an
+// inter-processor interrupt and a return from idle, which a virtual machine pays dearly); on the
+// CPU of the thread that waits for it, a hand-over is a plain context switch. paper-all makes
+// 0.77 M requests: kept beside the stepping thread, its servers took its CPU time from 62 s to
+// 43 s on 2 cores. The stepping thread itself stays free to move off a busy CPU, and the servers
+// follow it at its next step.
+void SimulatedBench::keep_servers_beside_stepping_thread() {
+  const int cpu = ::sched_getcpu();
+  if (cpu < 0 || cpu == servers_cpu_) return;
+  servers_cpu_ = cpu;
+  for (const auto& s : servers_)
+    s->keep_on_cpu(cpu);
 }
 
 // The stepping thread runs the link's io_context itself: the records are in the bench end's

@@ -89,6 +89,7 @@ class SimulatedBench {
 
  private:
   Clock::time_point step(Clock::time_point from, Clock::time_point to);
+  void keep_servers_beside_stepping_thread();
   void wait_delivered();
 
   World world_;
@@ -96,6 +97,7 @@ class SimulatedBench {
   WorldImuEnvironment senses_;
   config::BenchConfig config_;
   std::vector<std::unique_ptr<ModbusServer>> servers_;
+  int servers_cpu_ = -1;  // the CPU the servers' threads are kept on (-1: any)
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> guard_;
   can::SeqpacketTransport::Pair pair_;
