@@ -1,5 +1,6 @@
 #include "devices/can/candump_log.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <fstream>
@@ -34,43 +35,84 @@ bool valid_fd_length(std::size_t n) {
   return n <= 8 || n == 12 || n == 16 || n == 20 || n == 24 || n == 32 || n == 48 || n == 64;
 }
 
-}  // namespace
+// The longest frame notation: 8 identifier digits, "##", the flags digit, 64 bytes in hex.
+constexpr std::size_t max_frame_chars = 8 + 2 + 1 + 2 * CANFD_MAX_DLEN;
 
-std::string format_frame(const Frame& f) {
-  std::string s;
-  s.reserve(16 + 2 * f.raw.len);
+// Writes the notation of format_frame() at `out` (room for max_frame_chars) and returns its end.
+char* put_frame(char* out, const Frame& f) {
   const bool extended = (f.raw.can_id & CAN_EFF_FLAG) != 0;
   const canid_t id = f.id();
   const int digits = extended ? 8 : 3;
   for (int i = digits - 1; i >= 0; --i)
-    s += hex_digits[(id >> (4 * i)) & 0xF];
-  s += '#';
+    *out++ = hex_digits[(id >> (4 * i)) & 0xF];
+  *out++ = '#';
   if (f.fd) {
-    s += '#';
-    s += hex_digits[f.raw.flags & 0xF];
+    *out++ = '#';
+    *out++ = hex_digits[f.raw.flags & 0xF];
   }
   for (std::size_t i = 0; i < f.raw.len; ++i) {
-    s += hex_digits[f.raw.data[i] >> 4];
-    s += hex_digits[f.raw.data[i] & 0xF];
+    *out++ = hex_digits[f.raw.data[i] >> 4];
+    *out++ = hex_digits[f.raw.data[i] & 0xF];
   }
-  return s;
+  return out;
+}
+
+// printf's "%0*lld": at least `width` characters, the sign first, zeros after it.
+char* put_zero_padded(char* out, long long v, int width) {
+  char digits[24];
+  const unsigned long long magnitude =
+      v < 0 ? 0ULL - static_cast<unsigned long long>(v) : static_cast<unsigned long long>(v);
+  const auto end = std::to_chars(digits, digits + sizeof digits, magnitude).ptr;
+  const auto n = static_cast<int>(end - digits);
+  if (v < 0) {
+    *out++ = '-';
+    --width;
+  }
+  for (int i = n; i < width; ++i)
+    *out++ = '0';
+  return std::copy(digits, end, out);
+}
+
+}  // namespace
+
+std::string format_frame(const Frame& f) {
+  char text[max_frame_chars];
+  return {text, put_frame(text, f)};
 }
 
 CandumpWriter::CandumpWriter(const std::filesystem::path& file, std::string interface_name)
     : file_(file), interface_(std::move(interface_name)) {
   out_ = std::fopen(file.c_str(), "w");
   if (out_ == nullptr) throw io_error(file, "cannot create the CAN log");
+  // A trial's log is tens of megabytes: whole-buffer writes of 1 MiB instead of 4 KiB ones.
+  std::setvbuf(out_, nullptr, _IOFBF, std::size_t{1} << 20);
 }
 
 CandumpWriter::~CandumpWriter() {
   if (out_ != nullptr) std::fclose(out_);
 }
 
+// The line candump -l prints, "(%010lld.%06lld) %s %s\n", composed without printf: a recording
+// is a line per frame, and printf's parsing of the format cost more than the rest of the line.
 void CandumpWriter::write(const Frame& frame) {
   const std::int64_t ns = frame.timestamp_ns;
-  std::fprintf(out_, "(%010lld.%06lld) %s %s\n", static_cast<long long>(ns / 1000000000),
-               static_cast<long long>((ns % 1000000000) / 1000), interface_.c_str(),
-               format_frame(frame).c_str());
+  // '(' seconds (int64 nanoseconds: at most 11 characters with a sign) '.' micros (at most 7)
+  // ") "
+  char stamp[24];
+  char* p = stamp;
+  *p++ = '(';
+  p = put_zero_padded(p, ns / 1000000000, 10);
+  *p++ = '.';
+  p = put_zero_padded(p, (ns % 1000000000) / 1000, 6);
+  *p++ = ')';
+  *p++ = ' ';
+  char text[max_frame_chars];
+  line_.assign(stamp, p);
+  line_ += interface_;
+  line_ += ' ';
+  line_.append(text, put_frame(text, frame));
+  line_ += '\n';
+  std::fwrite(line_.data(), 1, line_.size(), out_);
   ++frames_;
 }
 

@@ -41,6 +41,7 @@ class CandumpWriter {
  private:
   std::filesystem::path file_;
   std::string interface_;
+  std::string line_;  // the line being written, kept so that a frame allocates nothing
   std::FILE* out_ = nullptr;
   std::size_t frames_ = 0;
 };

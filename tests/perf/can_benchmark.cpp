@@ -5,17 +5,22 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <filesystem>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include <asio/executor_work_guard.hpp>
 #include <asio/io_context.hpp>
 #include <asio/post.hpp>
 #include <benchmark/benchmark.h>
 
+#include "devices/can/can_imu_source.hpp"
+#include "devices/can/candump_log.hpp"
 #include "devices/can/seqpacket_transport.hpp"
 #include "devices/can/socketcand_client.hpp"
 #include "devices/can/socketcand_server.hpp"
+#include "devices/sim/simulated_bench.hpp"
 
 namespace {
 
@@ -185,6 +190,59 @@ void socketcand_client_send(benchmark::State& state) {
       static_cast<double>(full) / static_cast<double>(std::max<std::uint64_t>(sent, 1));
 }
 BENCHMARK(socketcand_client_send)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The IMU's stream on the in-process simulated bench as `bench run` carries it: the world and
+// the IMU model stepped by the virtual clock 0.5 s at a time (the bench's monitor interval),
+// each step's frames sent through the socket pair and read by the bench's CanImuSource
+// (decoded, queued, and recorded as a candump log with `record`). Frames/s; the IMU in CAN FD
+// framing, one frame a sample, as configs/bench.sim.yaml has it.
+void simulated_bench_imu_stream(benchmark::State& state) {
+  const bool record = state.range(0) != 0;
+  devices::config::BenchConfig bench;
+  bench.latitude_rad = 0.5;
+  bench.imu.framing.fd = true;
+  devices::sim::SimulatedImuOptions imu;
+  imu.framing = bench.imu.framing;
+  devices::sim::SimulatedBench sim(bench, imu);
+  devices::can::CanImuSource source(sim.imu_link(), imu.framing, imu.rate_hz, 1000, sim.clock());
+  sim.set_delivery_counter([&] { return source.stats().decode.frames; });
+  sim.world().set_coil(devices::sim::world_config(bench).imu_power_output, true);
+  const auto log = std::filesystem::temp_directory_path() / "can_benchmark_stream.log";
+  if (record) source.start_recording(log);
+  std::vector<alignment::ImuSample> samples;
+  for (auto _ : state) {
+    sim.clock().sleep_for(500ms);
+    samples.clear();
+    source.take(samples);
+  }
+  if (record) source.stop_recording();
+  std::filesystem::remove(log);
+  const devices::ImuStreamStats stats = source.stats();
+  if (sim.send_errors() > 0 || sim.delivery_timeouts() > 0 || stats.queue_overflows > 0)
+    state.SkipWithError("frames lost");
+  state.SetItemsProcessed(static_cast<std::int64_t>(stats.decode.frames));
+}
+BENCHMARK(simulated_bench_imu_stream)->ArgName("record")->Arg(0)->Arg(1)->UseRealTime();
+
+// CandumpWriter::write() of IMU frames (CAN FD, 32 bytes), lines/s into the page cache.
+void candump_write(benchmark::State& state) {
+  const auto file = std::filesystem::temp_directory_path() / "can_benchmark_candump.log";
+  std::uint64_t lines = 0;
+  {
+    devices::can::CandumpWriter writer(file);
+    Frame f = make_frame(0, true);
+    f.raw.len = 32;
+    for (auto _ : state) {
+      f.timestamp_ns += 5'000'000;
+      f.raw.data[0] = static_cast<std::uint8_t>(lines++);
+      writer.write(f);
+    }
+    writer.finish();
+  }
+  std::filesystem::remove(file);
+  state.SetItemsProcessed(static_cast<std::int64_t>(lines));
+}
+BENCHMARK(candump_write);
 
 }  // namespace
 

@@ -4,9 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -79,6 +81,45 @@ TEST_F(CandumpLog, WritesCandumpsOwnNotation) {
   EXPECT_EQ(l2, "(0000000001.000000) vcan0 1ABCDEF0#00");
   EXPECT_EQ(l3, "(0000000001.000000) vcan0 7FF#");
   EXPECT_EQ(l4, "(0000000001.000000) vcan0 104##1112233445566778899AABBCC");
+}
+
+// The writer composes the line itself: it must be the one candump's printf format gives, for
+// every time stamp an int64 of nanoseconds holds (zero-padded, never cut, signs as printf puts
+// them).
+TEST_F(CandumpLog, WritesTheLineOfCandumpsPrintfFormatForAnyTimeStamp) {
+  const std::vector<std::int64_t> stamps = {0,
+                                            999,
+                                            1'000'000'000,
+                                            1436509052249713000,
+                                            std::numeric_limits<std::int64_t>::max(),
+                                            -1500,
+                                            -12'345'678'901'234'567,
+                                            std::numeric_limits<std::int64_t>::min()};
+  const fs::path file = dir_ / "stamps.log";
+  Frame fd = frame(0x104, {}, true);
+  fd.raw.len = 64;
+  for (std::uint8_t i = 0; i < 64; ++i)
+    fd.raw.data[i] = static_cast<std::uint8_t>(0xF0 + i);
+  {
+    devices::can::CandumpWriter w(file, "can0");
+    for (const std::int64_t ns : stamps) {
+      fd.timestamp_ns = ns;
+      w.write(fd);
+    }
+    w.finish();
+  }
+  std::ifstream in(file);
+  for (const std::int64_t ns : stamps) {
+    char expected[256];
+    std::snprintf(expected, sizeof expected, "(%010lld.%06lld) can0 %s",
+                  static_cast<long long>(ns / 1000000000),
+                  static_cast<long long>((ns % 1000000000) / 1000),
+                  devices::can::format_frame(fd).c_str());
+    std::string line;
+    ASSERT_TRUE(std::getline(in, line)) << ns;
+    EXPECT_EQ(line, expected) << ns;
+  }
+  EXPECT_EQ(devices::can::format_frame(fd).size(), 3U + 2U + 1U + 128U);
 }
 
 TEST_F(CandumpLog, RoundTripsFramesBitExact) {
