@@ -53,14 +53,15 @@ ImuModel::ImuModel(const ImuErrorModel& model, const alignment::Site& site, doub
       interval_(1.0 / rate_hz),
       gravity_(alignment::normal_gravity(site)),
       omega_ie_n_(alignment::earth_rate_n(site)),
-      turn_on_rng_(seed),
-      noise_rng_(seed ^ 0x6e6f697365ULL),
-      drift_rng_(seed ^ 0x6472696674ULL),
+      turn_on_normal_(seed),
+      noise_normal_(seed ^ 0x6e6f697365ULL),
+      drift_normal_(seed ^ 0x6472696674ULL),
       case_c_(initial_temp_c),
       warmup_tau_s_(model.warmup_tau_s),
       case_decay_(std::exp(-interval_ / model.case_tau_s)),
       heating_decay_(std::exp(-interval_ / model.self_heating_tau_s)),
-      warmth_decay_(std::exp(-interval_ / model.warmup_tau_s)) {
+      warmth_decay_(std::exp(-interval_ / model.warmup_tau_s)),
+      sample_drift_step_(drift_step(interval_)) {
   for (int k = 0; k < 3; ++k) {
     const double full = thermal_shape(k, range_high_c) - thermal_shape(k, range_low_c);
     thermal_scale_(k) = model.thermal_bias_range(k) / full;
@@ -72,22 +73,20 @@ void ImuModel::set_power(bool on) {
   if (on && !powered_) {
     counter_ = 0;
     for (int k = 0; k < 3; ++k) {
-      drift_(k) =
-          model_.gyro_drift_mean(k) + model_.gyro_drift_sigma * turn_on_normal_(turn_on_rng_);
-      turn_on_bias_(k) =
-          model_.accel_bias_mean(k) + model_.accel_bias_sigma * turn_on_normal_(turn_on_rng_);
-      gyro_gm_(k) = model_.gyro_instability_sigma * turn_on_normal_(turn_on_rng_);
-      accel_gm_(k) = model_.accel_instability_sigma * turn_on_normal_(turn_on_rng_);
+      drift_(k) = model_.gyro_drift_mean(k) + model_.gyro_drift_sigma * turn_on_normal_();
+      turn_on_bias_(k) = model_.accel_bias_mean(k) + model_.accel_bias_sigma * turn_on_normal_();
+      gyro_gm_(k) = model_.gyro_instability_sigma * turn_on_normal_();
+      accel_gm_(k) = model_.accel_instability_sigma * turn_on_normal_();
     }
     gyro_rrw_.setZero();
     // This turn-on's warm-up: its amplitude (spread, and larger for a colder IMU) and its time
     // constant; a negative draw beyond -1 sigma / spread is clipped to keep both positive.
     const double amplitude =
-        std::max(0.0, 1.0 + model_.warmup_amplitude_spread * turn_on_normal_(turn_on_rng_)) *
+        std::max(0.0, 1.0 + model_.warmup_amplitude_spread * turn_on_normal_()) *
         (1.0 + model_.warmup_ambient_coefficient * (model_.warmup_reference_c - case_c_));
     warmup_amplitude_ = nominal_warmup_amplitude(model_) * std::max(0.0, amplitude);
-    warmup_tau_s_ = model_.warmup_tau_s *
-                    std::max(0.1, 1.0 + model_.warmup_tau_spread * turn_on_normal_(turn_on_rng_));
+    warmup_tau_s_ =
+        model_.warmup_tau_s * std::max(0.1, 1.0 + model_.warmup_tau_spread * turn_on_normal_());
     warmth_decay_ = std::exp(-interval_ / warmup_tau_s_);
   }
   powered_ = on;
@@ -111,17 +110,23 @@ void ImuModel::step_thermal(double dt, double ambient_c) {
   }
 }
 
-void ImuModel::step_drifts(double dt) {
+ImuModel::DriftStep ImuModel::drift_step(double dt) const {
   // Exact discrete Gauss-Markov steps and a Wiener step, whatever dt is.
-  const double gyro_phi = std::exp(-dt / model_.gyro_instability_tau_s);
-  const double accel_phi = std::exp(-dt / model_.accel_instability_tau_s);
-  const double gyro_q = model_.gyro_instability_sigma * std::sqrt(1.0 - gyro_phi * gyro_phi);
-  const double accel_q = model_.accel_instability_sigma * std::sqrt(1.0 - accel_phi * accel_phi);
-  const double rrw_q = model_.gyro_rate_random_walk * std::sqrt(dt);
+  DriftStep c;
+  c.gyro_phi = std::exp(-dt / model_.gyro_instability_tau_s);
+  c.accel_phi = std::exp(-dt / model_.accel_instability_tau_s);
+  c.gyro_q = model_.gyro_instability_sigma * std::sqrt(1.0 - c.gyro_phi * c.gyro_phi);
+  c.accel_q = model_.accel_instability_sigma * std::sqrt(1.0 - c.accel_phi * c.accel_phi);
+  c.rrw_q = model_.gyro_rate_random_walk * std::sqrt(dt);
+  return c;
+}
+
+void ImuModel::step_drifts(double dt) {
+  const DriftStep c = dt == interval_ ? sample_drift_step_ : drift_step(dt);
   for (int k = 0; k < 3; ++k) {
-    gyro_gm_(k) = gyro_gm_(k) * gyro_phi + gyro_q * drift_normal_(drift_rng_);
-    accel_gm_(k) = accel_gm_(k) * accel_phi + accel_q * drift_normal_(drift_rng_);
-    gyro_rrw_(k) += rrw_q * drift_normal_(drift_rng_);
+    gyro_gm_(k) = gyro_gm_(k) * c.gyro_phi + c.gyro_q * drift_normal_();
+    accel_gm_(k) = accel_gm_(k) * c.accel_phi + c.accel_q * drift_normal_();
+    gyro_rrw_(k) += c.rrw_q * drift_normal_();
   }
 }
 
@@ -179,10 +184,10 @@ alignment::ImuSample ImuModel::sample(const Eigen::Matrix3d& c_bn_begin,
   const Eigen::Vector3d drift = drift_ + gyro_slow_drift();
   const double sqrt_dt = std::sqrt(dt);
   for (int k = 0; k < 3; ++k) {
-    s.dtheta(k) += drift(k) * dt + model_.angle_random_walk * sqrt_dt * noise_normal_(noise_rng_);
-    s.dv(k) += bias(k) * dt + model_.velocity_random_walk * sqrt_dt * noise_normal_(noise_rng_);
+    s.dtheta(k) += drift(k) * dt + model_.angle_random_walk * sqrt_dt * noise_normal_();
+    s.dv(k) += bias(k) * dt + model_.velocity_random_walk * sqrt_dt * noise_normal_();
   }
-  s.temp_c = sensor_temp_c() + model_.temperature_noise_c * noise_normal_(noise_rng_);
+  s.temp_c = sensor_temp_c() + model_.temperature_noise_c * noise_normal_();
   return s;
 }
 

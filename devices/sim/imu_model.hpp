@@ -1,12 +1,12 @@
 #pragma once
 
 #include <cstdint>
-#include <random>
 
 #include <Eigen/Core>
 
 #include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
+#include "devices/sim/normal_stream.hpp"
 
 namespace devices::sim {
 
@@ -124,6 +124,15 @@ class ImuModel {
   Eigen::Vector3d accel_bias() const;
 
  private:
+  // The coefficients of the slow drifts' step over dt.
+  struct DriftStep {
+    double gyro_phi = 0.0;
+    double accel_phi = 0.0;
+    double gyro_q = 0.0;
+    double accel_q = 0.0;
+    double rrw_q = 0.0;
+  };
+  DriftStep drift_step(double dt) const;
   void step_thermal(double dt, double ambient_c);
   void step_drifts(double dt);
 
@@ -131,13 +140,10 @@ class ImuModel {
   double interval_;
   double gravity_;
   Eigen::Vector3d omega_ie_n_;
-  std::mt19937_64 turn_on_rng_;  // per turn-on draws
-  std::mt19937_64 noise_rng_;    // per-sample white noise
-  std::mt19937_64 drift_rng_;    // increments of the slow drifts
-  // One distribution per stream: a normal distribution keeps the second value of each pair.
-  std::normal_distribution<double> turn_on_normal_{0.0, 1.0};
-  std::normal_distribution<double> noise_normal_{0.0, 1.0};
-  std::normal_distribution<double> drift_normal_{0.0, 1.0};
+  // The three streams of the seed, each keeping the second normal of its pairs.
+  NormalStream turn_on_normal_;  // per turn-on draws
+  NormalStream noise_normal_;    // per-sample white noise
+  NormalStream drift_normal_;    // increments of the slow drifts
   bool powered_ = false;
   std::uint64_t counter_ = 0;
   double case_c_;
@@ -154,6 +160,7 @@ class ImuModel {
   double case_decay_;
   double heating_decay_;
   double warmth_decay_;
+  DriftStep sample_drift_step_;  // over one sample interval, for the per-sample step
   // Thermal bias = scale * (shape(T) - offset), per axis.
   Eigen::Vector3d thermal_scale_;
   Eigen::Vector3d thermal_offset_;
