@@ -163,9 +163,13 @@ ModbusServer::ModbusServer(std::string name, const modbus::RegisterMap& map,
     for (const int fd : wake_) {
       if (fd >= 0) ::close(fd);
     }
+    for (const int fd : reply_pair_) {
+      if (fd >= 0) ::close(fd);
+    }
     throw e;
   };
   if (::pipe2(wake_, O_CLOEXEC | O_NONBLOCK) != 0) fail("pipe2");
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, reply_pair_) != 0) fail("socketpair");
   if (endpoint_.kind == modbus::Endpoint::Kind::tcp) {
     const std::string port = std::to_string(endpoint_.port);
     ctx_ = modbus_new_tcp_pi(endpoint_.host.c_str(), port.c_str());
@@ -210,6 +214,8 @@ ModbusServer::~ModbusServer() {
   modbus_free(ctx_);
   ::close(wake_[0]);
   ::close(wake_[1]);
+  ::close(reply_pair_[0]);
+  ::close(reply_pair_[1]);
 }
 
 bool ModbusServer::keep_on_cpu(int cpu) noexcept {
@@ -369,16 +375,14 @@ void ModbusServer::apply_control_write() {
 
 std::vector<std::uint8_t> ModbusServer::build_reply(int fd, const std::uint8_t* query, int length) {
   // libmodbus applies the request to the mapping and writes the reply to the socket: let it
-  // write into a socket pair, so that the reply can be held back (or broken) first.
-  int pair[2];
-  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, pair) != 0) return {};
-  modbus_set_socket(ctx_, pair[0]);
+  // write into a socket pair, so that the reply can be held back (or broken) first. The pair is
+  // the server's own, for every write (the turntable's heartbeat comes every 0.5 s of bench
+  // time), and is empty between replies: a reply is one send of at most an ADU, read whole.
+  modbus_set_socket(ctx_, reply_pair_[0]);
   modbus_reply(ctx_, query, length, image_.mapping());
   modbus_set_socket(ctx_, fd);
   std::vector<std::uint8_t> frame(MODBUS_TCP_MAX_ADU_LENGTH);
-  const ssize_t n = ::recv(pair[1], frame.data(), frame.size(), MSG_DONTWAIT);
-  ::close(pair[0]);
-  ::close(pair[1]);
+  const ssize_t n = ::recv(reply_pair_[1], frame.data(), frame.size(), MSG_DONTWAIT);
   frame.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
   return frame;
 }

@@ -176,6 +176,7 @@ class ModbusServer {
   _modbus* ctx_ = nullptr;
   int listen_fd_ = -1;
   int wake_[2] = {-1, -1};
+  int reply_pair_[2] = {-1, -1};  // where build_reply() lets libmodbus write a reply
   std::vector<int> clients_;
   mutable std::mutex mutex_;  // the image, the model and the fault
   RegisterImage image_;
