@@ -11,15 +11,23 @@ constexpr int field_bits = 28;
 constexpr std::int32_t field_max = (1 << (field_bits - 1)) - 1;
 constexpr std::int32_t field_min = -(1 << (field_bits - 1));
 
-/// CRC-16/CCITT-FALSE table, built at compile time.
-constexpr std::array<std::uint16_t, 256> crc_table = [] {
-  std::array<std::uint16_t, 256> t{};
+/// CRC-16/CCITT-FALSE tables for four bytes a step ("slicing"), built at compile time:
+/// crc_tables[0] is the classic byte table, crc_tables[j][v] the CRC of byte v followed by j zero
+/// bytes, from a zero register.
+constexpr std::array<std::array<std::uint16_t, 256>, 4> crc_tables = [] {
+  std::array<std::array<std::uint16_t, 256>, 4> t{};
   for (int i = 0; i < 256; ++i) {
     auto c = static_cast<std::uint16_t>(i << 8);
     for (int b = 0; b < 8; ++b) {
       c = static_cast<std::uint16_t>((c & 0x8000) != 0 ? (c << 1) ^ 0x1021 : c << 1);
     }
-    t[static_cast<std::size_t>(i)] = c;
+    t[0][static_cast<std::size_t>(i)] = c;
+  }
+  for (std::size_t j = 1; j < t.size(); ++j) {
+    for (std::size_t i = 0; i < 256; ++i) {
+      const std::uint16_t c = t[j - 1][i];
+      t[j][i] = static_cast<std::uint16_t>((c << 8) ^ t[0][c >> 8]);
+    }
   }
   return t;
 }();
@@ -51,12 +59,23 @@ std::int32_t sign_extend(std::uint64_t raw) {
 
 }  // namespace
 
+// Four bytes a step, their table lookups independent of each other, where a byte at a time
+// chains thirty lookups one after the other: every sample is checked twice on a simulated bench
+// (sent and received), and a re-analysis once more. Linearity makes it the same CRC: the register
+// meets the step's first two bytes, and every byte's share is its table's entry.
 std::uint16_t sample_crc(const std::uint8_t* block) {
+  static_assert((sample_bytes - 2) % 4 == 2, "seven steps of four bytes, then two");
+  const auto& t = crc_tables;
   std::uint16_t crc = 0xFFFF;
-  for (std::size_t i = 0; i < sample_bytes - 2; ++i) {
-    crc = static_cast<std::uint16_t>((crc << 8) ^ crc_table[((crc >> 8) ^ block[i]) & 0xFF]);
+  std::size_t i = 0;
+  for (; i + 4 <= sample_bytes - 2; i += 4) {
+    const auto x = static_cast<std::uint16_t>(crc ^ ((block[i] << 8) | block[i + 1]));
+    crc = static_cast<std::uint16_t>(t[3][x >> 8] ^ t[2][x & 0xFF] ^ t[1][block[i + 2]] ^
+                                     t[0][block[i + 3]]);
   }
-  return crc;
+  // The last two of the thirty.
+  const auto x = static_cast<std::uint16_t>(crc ^ ((block[i] << 8) | block[i + 1]));
+  return static_cast<std::uint16_t>(t[1][x >> 8] ^ t[0][x & 0xFF]);
 }
 
 std::array<std::uint8_t, sample_bytes> pack(const RawImuSample& s) {

@@ -1,5 +1,7 @@
 #include "devices/can/imu_decoder.hpp"
 
+#include <array>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -39,6 +41,34 @@ std::vector<DecodedSample> decode_all(ImuDecoder& decoder, const std::vector<Fra
     if (auto s = decoder.feed(f)) out.push_back(*s);
   }
   return out;
+}
+
+// CRC-16/CCITT-FALSE bit by bit, as its definition reads: polynomial 0x1021, register 0xFFFF,
+// no reflection, nothing xored out.
+std::uint16_t crc16_ccitt_false(const std::uint8_t* bytes, std::size_t n) {
+  std::uint16_t crc = 0xFFFF;
+  for (std::size_t i = 0; i < n; ++i) {
+    crc = static_cast<std::uint16_t>(crc ^ (bytes[i] << 8));
+    for (int b = 0; b < 8; ++b)
+      crc = static_cast<std::uint16_t>((crc & 0x8000) != 0 ? (crc << 1) ^ 0x1021 : crc << 1);
+  }
+  return crc;
+}
+
+TEST(SampleCrc, IsCrc16CcittFalseOfTheBlocksFirstThirtyBytes) {
+  const std::uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  ASSERT_EQ(crc16_ccitt_false(check, sizeof check), 0x29B1);  // the catalogue's check value
+  std::mt19937_64 rng(3);
+  std::array<std::uint8_t, devices::can::sample_bytes> block{};
+  for (int k = 0; k < 100'000; ++k) {
+    for (auto& b : block)
+      b = static_cast<std::uint8_t>(rng());
+    ASSERT_EQ(devices::can::sample_crc(block.data()), crc16_ccitt_false(block.data(), 30)) << k;
+  }
+  block.fill(0x00);
+  EXPECT_EQ(devices::can::sample_crc(block.data()), crc16_ccitt_false(block.data(), 30));
+  block.fill(0xFF);
+  EXPECT_EQ(devices::can::sample_crc(block.data()), crc16_ccitt_false(block.data(), 30));
 }
 
 class Framings : public ::testing::TestWithParam<bool> {
