@@ -148,6 +148,11 @@ class ModbusServer {
   /// A register's SI value as the server would answer it now.
   double value(std::string_view register_name);
 
+  /// Keeps the server's thread on one CPU (numbered as sched_getcpu() does), beside its
+  /// client's thread (SimulatedBench). A hint: false when the system refuses it (a cpuset
+  /// without that CPU), and the thread then runs wherever it did.
+  bool keep_on_cpu(int cpu) noexcept;
+
  private:
   void run();
   void serve_tcp();
@@ -171,6 +176,7 @@ class ModbusServer {
   _modbus* ctx_ = nullptr;
   int listen_fd_ = -1;
   int wake_[2] = {-1, -1};
+  int reply_pair_[2] = {-1, -1};  // where build_reply() lets libmodbus write a reply
   std::vector<int> clients_;
   mutable std::mutex mutex_;  // the image, the model and the fault
   RegisterImage image_;

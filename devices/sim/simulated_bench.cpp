@@ -3,6 +3,8 @@
 #include <chrono>
 #include <utility>
 
+#include <sched.h>
+
 #include "devices/sim/modbus_chamber_model.hpp"
 #include "devices/sim/modbus_relay_model.hpp"
 #include "devices/sim/modbus_turntable_model.hpp"
@@ -17,9 +19,10 @@ using namespace std::chrono_literals;
 // with classic framing (four frames a sample) the slice shrinks accordingly.
 constexpr double max_frames_per_slice = 100.0;
 
-// A step waits this long (real time) for the bench to receive its frames. Loopback delivery
-// takes microseconds; only a stalled consumer reaches it, and then the frames it lacks show up
-// as losses in its own counts instead of a hang.
+// A step waits this long (real time) for the bench to receive its frames. The socket pair
+// delivers them before the send returns, and the step reads them itself; only a consumer that
+// counts frames it never gets reaches it, and then the frames it lacks show up as losses in its
+// own counts instead of a hang.
 constexpr auto delivery_timeout = 2s;
 
 double seconds(Clock::time_point t) {
@@ -84,7 +87,6 @@ SimulatedBench::SimulatedBench(const config::BenchConfig& bench, const Simulated
   const double frames_per_sample = imu.framing.fd ? 1.0 : 4.0;
   const auto slice = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(max_frames_per_slice / frames_per_sample / imu.rate_hz));
-  io_thread_ = std::thread([this] { io_.run(); });
   clock_.set_step([this, slice](Clock::time_point from, Clock::time_point to) {
     const Clock::time_point next = world_.imu_powered() ? std::min(to, from + slice) : to;
     return step(from, next);
@@ -95,8 +97,6 @@ SimulatedBench::~SimulatedBench() {
   clock_.set_step({});
   pair_.a->close();
   pair_.b->close();
-  io_.stop();
-  io_thread_.join();
 }
 
 void SimulatedBench::set_delivery_counter(std::function<std::uint64_t()> received) {
@@ -111,6 +111,7 @@ ModbusServer* SimulatedBench::server(const std::string& device) noexcept {
 }
 
 Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_point to) {
+  keep_servers_beside_stepping_thread();
   world_.advance_to(seconds(to));
   imu_->advance_to(seconds(to));
   std::error_code ec;
@@ -122,17 +123,38 @@ Clock::time_point SimulatedBench::step(Clock::time_point /*from*/, Clock::time_p
   return to;
 }
 
+// Each request of the bench's drivers is a round trip to a server thread, and the bench waits for
+// every answer: the simulation is one sequence of work handed from thread to thread, never two
+// at once. On different CPUs every hand-over wakes an idle CPU, twice a request (an
+// inter-processor interrupt and a return from idle, which a virtual machine pays dearly); on the
+// CPU of the thread that waits for it, a hand-over is a plain context switch. paper-all makes
+// 0.77 M requests: kept beside the stepping thread, its servers took its CPU time from 62 s to
+// 43 s on 2 cores. The stepping thread itself stays free to move off a busy CPU, and the servers
+// follow it at its next step.
+void SimulatedBench::keep_servers_beside_stepping_thread() {
+  const int cpu = ::sched_getcpu();
+  if (cpu < 0 || cpu == servers_cpu_) return;
+  servers_cpu_ = cpu;
+  for (const auto& s : servers_)
+    s->keep_on_cpu(cpu);
+}
+
+// The stepping thread runs the link's io_context itself: the records are in the bench end's
+// receive queue once the send has returned, so reading them here costs no thread switch and no
+// wake-up, where an io thread of its own woke on every step, and the step spun until it had
+// caught up. The frames take the same path as before: recvmmsg, the record checks, the handler.
 void SimulatedBench::wait_delivered() {
+  io_.poll();
   if (!received_) return;
   const std::uint64_t sent = frames_sent_;
-  if (received_() >= sent) return;
   const auto deadline = std::chrono::steady_clock::now() + delivery_timeout;
   while (received_() < sent) {
-    if (std::chrono::steady_clock::now() > deadline) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now > deadline) {
       ++delivery_timeouts_;
       return;
     }
-    std::this_thread::yield();
+    io_.run_one_for(deadline - now);
   }
 }
 
