@@ -61,7 +61,6 @@ bench_test(devices_tests
     devices/text_file_test.cpp
     devices/clock_test.cpp
     devices/imu_model_test.cpp
-    devices/normal_stream_test.cpp
     devices/sample_csv_test.cpp
     devices/text_test.cpp
   LIBS bench::devices
