@@ -47,15 +47,6 @@ void realign(const RealignOptions& o) {
     throw devices::InputError(o.store, "",
                               "holds no campaign " + std::to_string(o.campaign) + " (--campaign)");
   }
-  // The bench config tells how the recordings are framed and where the bench stands (eq. 14's
-  // latitude): the one given, else the one the campaign ran on.
-  const fs::path bench_file = o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
-  if (!fs::exists(bench_file)) {
-    throw devices::InputError(bench_file.string(), "",
-                              "does not exist: realign needs the bench config the campaign ran "
-                              "on (--bench)");
-  }
-  const procedures::BenchSetup bench = bench_setup(devices::config::load_bench_config(bench_file));
   // The campaign as it ran: its files' texts as stored, never today's files.
   const std::optional<procedures::SourceTexts> texts = procedures::texts_from_json(campaign->text);
   if (!texts) {
@@ -64,6 +55,12 @@ void realign(const RealignOptions& o) {
                                   " has no stored campaign files to re-align by (a store of an "
                                   "older build)");
   }
+  // The bench it ran on, as stored with it (its config and profiles), so that an edited or
+  // removed bench file changes nothing; a given --bench replaces it.
+  const fs::path bench_file = o.bench.empty() ? fs::path(campaign->bench_file) : fs::path(o.bench);
+  const procedures::BenchSetup bench =
+      bench_setup(o.bench.empty() ? devices::config::stored_bench_config(bench_file, *texts)
+                                  : devices::config::load_bench_config(bench_file));
   const procedures::Campaign plan = procedures::load_campaign(campaign->file, bench, *texts);
 
   // An absolute path's parent is never empty: a bare store name is in the current directory.
@@ -119,7 +116,7 @@ void add_realign_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--accuracy", o->accuracy_deg,
                   "The IMU's specified heading accuracy [deg] for the series' verdicts (default: "
-                  "the bench config's imu.heading_accuracy_deg)")
+                  "the one stored with the campaign)")
       ->check(CLI::Range(1e-4, 10.0));
   cmd->add_option("--out", o->out,
                   "Directory of report.md and report.csv (default: realign-ID-STEM beside the "

@@ -7,11 +7,14 @@
 
 #include "alignment/units.hpp"
 #include "devices/config/yaml_node.hpp"
+#include "devices/input_error.hpp"
 #include "devices/modbus/profile_loader.hpp"
 #include "devices/text_file.hpp"
 
 namespace devices::config {
 namespace {
+
+using SourceMap = std::map<std::string, std::string>;
 
 using alignment::deg;
 
@@ -22,7 +25,7 @@ Clock::duration seconds(double s) {
 DeviceConfig load_device(const YamlNode& n, const std::string& name, const std::string& kind,
                          const std::filesystem::path& dir,
                          std::initializer_list<std::string_view> extra_keys,
-                         std::map<std::string, std::string>& sources) {
+                         std::map<std::string, std::string>& sources, const SourceMap* stored) {
   std::vector<std::string_view> keys{
       "profile",          "endpoint",   "unit",          "retries", "response_timeout_ms",
       "poll_interval_ms", "backoff_ms", "backoff_max_ms"};
@@ -42,10 +45,17 @@ DeviceConfig load_device(const YamlNode& n, const std::string& name, const std::
   const std::string p = profile.as_string();
   const bool is_path = p.find('/') != std::string::npos || p.ends_with(".yaml");
   d.profile_file = is_path ? dir / p : dir / "devices" / (p + ".yaml");
-  if (!std::filesystem::exists(d.profile_file)) {
-    profile.fail("no profile file " + d.profile_file.string());
+  std::string text;
+  if (stored != nullptr) {
+    const auto found = stored->find(d.profile_file.string());
+    if (found == stored->end()) profile.fail("no stored text of " + d.profile_file.string());
+    text = found->second;
+  } else {
+    if (!std::filesystem::exists(d.profile_file)) {
+      profile.fail("no profile file " + d.profile_file.string());
+    }
+    text = read_text_file(d.profile_file);
   }
-  std::string text = read_text_file(d.profile_file);
   d.profile = modbus::load_profile(d.profile_file, text);
   sources[d.profile_file.string()] = std::move(text);
   if (d.profile.kind != kind) {
@@ -182,17 +192,12 @@ SimulationConfig load_simulation(const YamlNode& n) {
   return s;
 }
 
-}  // namespace
-
-BenchConfig load_bench_config(const std::filesystem::path& file) {
-  return parse_bench_config(file, read_text_file(file));
-}
-
-BenchConfig parse_bench_config(const std::filesystem::path& file, std::string text) {
+// `stored`: the profiles' texts by path, none read from the disk; null: read them from the disk.
+BenchConfig parse(const std::filesystem::path& file, std::string text, const SourceMap* stored) {
   BenchConfig b;
   b.file = file.string();
-  const std::string& stored = b.sources[b.file] = std::move(text);
-  const YamlNode root = parse_yaml(b.file, stored);
+  const std::string& own = b.sources[b.file] = std::move(text);
+  const YamlNode root = parse_yaml(b.file, own);
   root.allow_only({"site", "devices", "limits", "imu", "simulation"});
   const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
   const YamlNode site = root["site"];
@@ -205,19 +210,19 @@ BenchConfig parse_bench_config(const std::filesystem::path& file, std::string te
   const std::optional<YamlNode> limits = root.optional("limits");
   if (limits) limits->allow_only({"turntable", "chamber"});
   if (const auto t = devices.optional("turntable")) {
-    b.turntable = load_device(*t, "turntable", "turntable", dir, {}, b.sources);
+    b.turntable = load_device(*t, "turntable", "turntable", dir, {}, b.sources, stored);
     if (!limits || !limits->has("turntable")) t->fail("a turntable needs limits.turntable");
     b.turntable_limits = load_turntable_limits((*limits)["turntable"]);
   }
   if (const auto c = devices.optional("chamber")) {
-    b.chamber = load_device(*c, "chamber", "chamber", dir, {}, b.sources);
+    b.chamber = load_device(*c, "chamber", "chamber", dir, {}, b.sources, stored);
     if (!limits || !limits->has("chamber")) c->fail("a chamber needs limits.chamber");
     b.chamber_limits = load_chamber_limits((*limits)["chamber"]);
   }
   if (const auto p = devices.optional("power")) {
     PowerConfig pc;
     pc.device = load_device(*p, "power", "power_switch", dir,
-                            {"imu_output", "imu_feedback", "safe_state"}, b.sources);
+                            {"imu_output", "imu_feedback", "safe_state"}, b.sources, stored);
     const YamlNode out = (*p)["imu_output"];
     pc.imu_output = out.as_string();
     const modbus::Register* coil = pc.device.profile.find(pc.imu_output);
@@ -249,6 +254,24 @@ BenchConfig parse_bench_config(const std::filesystem::path& file, std::string te
   if (const auto sim = root.optional("simulation")) b.simulation = load_simulation(*sim);
   if (const auto imu = root.optional("imu")) b.imu = load_imu(*imu, b.simulation.has_value());
   return b;
+}
+
+}  // namespace
+
+BenchConfig load_bench_config(const std::filesystem::path& file) {
+  return parse_bench_config(file, read_text_file(file));
+}
+
+BenchConfig parse_bench_config(const std::filesystem::path& file, std::string text) {
+  return parse(file, std::move(text), nullptr);
+}
+
+BenchConfig stored_bench_config(const std::filesystem::path& file, const SourceMap& texts) {
+  const auto found = texts.find(file.string());
+  if (found == texts.end()) {
+    throw devices::InputError(file.string(), "", "no stored text of the bench config");
+  }
+  return parse(file, found->second, &texts);
 }
 
 }  // namespace devices::config

@@ -79,5 +79,12 @@ BenchConfig load_bench_config(const std::filesystem::path& file);
 /// The same from `text`, the content of `file` (which names it in errors and locates its
 /// profiles, read from the disk). \throws as load_bench_config().
 BenchConfig parse_bench_config(const std::filesystem::path& file, std::string text);
+/// The bench config as a campaign stored it: `file`'s text and those of its profiles from
+/// `texts` (by path as read, as BenchConfig::sources holds them), nothing read from the disk, so
+/// that a stored campaign is read with the bench it ran on even after the files changed.
+/// \throws InputError naming `file` when `texts` lack it, or naming a profile they lack; as
+/// load_bench_config().
+BenchConfig stored_bench_config(const std::filesystem::path& file,
+                                const std::map<std::string, std::string>& texts);
 
 }  // namespace devices::config

@@ -65,10 +65,18 @@ class BenchRealign : public testing::Test {
   static void SetUpTestSuite() {
     run_dir_ = fs::path(testing::TempDir()) / ("bench_realign_run_" + std::to_string(::getpid()));
     fs::remove_all(run_dir_);
-    // Absolute paths: the store names the bench config as given, and realign finds it there.
-    const auto r =
-        bench({"run", (source_dir / "tests/golden/campaign.yaml").string(), "--bench",
-               (source_dir / "configs/bench.sim.yaml").string(), "--out", run_dir_.string()});
+    // The campaign runs on a copy of the simulated bench's config and profiles, removed once it
+    // has run: realign reads the bench a campaign ran on from the store, never from its file.
+    const fs::path bench_dir =
+        fs::path(testing::TempDir()) / ("bench_realign_bench_" + std::to_string(::getpid()));
+    fs::remove_all(bench_dir);
+    fs::create_directories(bench_dir);
+    fs::copy_file(source_dir / "configs/bench.sim.yaml", bench_dir / "bench.sim.yaml");
+    fs::copy(source_dir / "configs/devices", bench_dir / "devices", fs::copy_options::recursive);
+    bench_file_ = bench_dir / "bench.sim.yaml";
+    const auto r = bench({"run", (source_dir / "tests/golden/campaign.yaml").string(), "--bench",
+                          bench_file_.string(), "--out", run_dir_.string()});
+    fs::remove_all(bench_dir);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { fs::remove_all(run_dir_); }
@@ -116,12 +124,15 @@ class BenchRealign : public testing::Test {
   }
 
   static inline fs::path run_dir_;
+  static inline fs::path bench_file_;  ///< the bench config the campaign ran on, removed since
   fs::path dir_;
 };
 
 TEST_F(BenchRealign, WithTheCampaignsOwnCoefficientsEveryAlignmentComesBackBitForBit) {
   // The campaign ran with these coefficients (its `coefficients:` file): the same recordings
-  // through the runner's own compensation and alignment give the stored values exactly.
+  // through the runner's own compensation and alignment give the stored values exactly, with
+  // the bench config read from the store (its file is gone).
+  ASSERT_FALSE(fs::exists(bench_file_));
   const auto r = realign(golden_coefficients);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const fs::path out = dir_ / "realign-1-coefficients";

@@ -231,6 +231,27 @@ TEST_F(ConfigFiles, ValidBenchConfigLoads) {
   EXPECT_EQ(b.chamber->profile.name, "chamber-watlow-f4");
 }
 
+TEST_F(ConfigFiles, StoredBenchConfigReadsItsTextsAndNoFile) {
+  const fs::path file = write("bench.yaml", good_bench);
+  const auto loaded = devices::config::load_bench_config(file);
+  // The texts a campaign stores (the config and its three profiles), then the files gone.
+  ASSERT_EQ(loaded.sources.size(), 4U);
+  fs::remove_all(dir_);
+  const auto stored = devices::config::stored_bench_config(file, loaded.sources);
+  EXPECT_EQ(stored.sources, loaded.sources);
+  ASSERT_TRUE(stored.chamber && stored.turntable && stored.power);
+  EXPECT_EQ(stored.chamber->profile.name, "chamber-watlow-f4");
+  EXPECT_EQ(stored.chamber->endpoint.baud, 9600);
+  EXPECT_EQ(stored.turntable->profile.registers.size(), loaded.turntable->profile.registers.size());
+
+  auto without_profile = loaded.sources;
+  without_profile.erase((dir_ / "devices" / "power-relay.yaml").string());
+  EXPECT_THAT(error_of([&] { devices::config::stored_bench_config(file, without_profile); }),
+              HasSubstr("no stored text of " + (dir_ / "devices" / "power-relay.yaml").string()));
+  EXPECT_THAT(error_of([&] { devices::config::stored_bench_config(dir_ / "other.yaml", {}); }),
+              HasSubstr("other.yaml: no stored text of the bench config"));
+}
+
 TEST_F(ConfigFiles, BadEndpointIsRefused) {
   const fs::path p = write("bench.yaml", replaced(good_bench, "tcp://127.0.0.1:0\n  chamber",
                                                   "tcp://127.0.0.1\n  chamber"));
