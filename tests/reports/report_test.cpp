@@ -35,6 +35,17 @@ using procedures::Start;
 using testing::HasSubstr;
 using testing::Not;
 
+/// A stored step as a run begins it: nothing done yet, nothing of what schema version 5 adds.
+procedures::StepRecord step(std::size_t index, std::string name, std::string kind,
+                            std::size_t total_trials) {
+  procedures::StepRecord s;
+  s.index = index;
+  s.name = std::move(name);
+  s.kind = std::move(kind);
+  s.total_trials = total_trials;
+  return s;
+}
+
 // The paper's Tables 2 and 3 (after compensation): headings [deg] of six cold and six warm
 // starts, at 90 deg (Table 2) and at 0, 60, ..., 300 deg (Table 3), printed to 0.01 deg.
 constexpr double table2_cold[] = {90.04, 89.94, 89.98, 90.05, 90.02, 90.06};
@@ -341,13 +352,11 @@ class StoreReport : public ScratchDir {
     record.text = "name: paper-tables\n";
     record.bench_file = "configs/bench.sim.yaml";
     record.imu_serial = "IMU-42";
-    id_ = store_->create_campaign(record, {{0, "soak", "soak", 0, 0, false},
-                                           {1, "cold-90", "series", 6, 0, false},
-                                           {2, "warm-90", "series", 6, 0, false},
-                                           {3, "cold-short", "series", 2, 0, false},
-                                           {4, "warm-faults", "series", 3, 0, false},
-                                           {5, "spot-check", "align", 1, 0, false},
-                                           {6, "temp-cal", "calibrate-temperature", 1, 0, false}});
+    id_ = store_->create_campaign(
+        record, {step(0, "soak", "soak", 0), step(1, "cold-90", "series", 6),
+                 step(2, "warm-90", "series", 6), step(3, "cold-short", "series", 2),
+                 step(4, "warm-faults", "series", 3), step(5, "spot-check", "align", 1),
+                 step(6, "temp-cal", "calibrate-temperature", 1)});
     for (std::size_t i = 0; i < 6; ++i) {
       // Uncompensated cold starts carry the paper's ~0.27 deg (Table 1); compensated ones are
       // Table 2.
@@ -704,8 +713,8 @@ class SlopeCalibrationReport : public ScratchDir {
     procedures::CampaignRecord record;
     record.name = "slope";
     record.imu_serial = "IMU-7";
-    id_ = store_->create_campaign(record, {{0, "slope-cal", "calibrate-slope", 4, 0, false},
-                                           {1, "cold", "series", 1, 0, false}});
+    id_ = store_->create_campaign(
+        record, {step(0, "slope-cal", "calibrate-slope", 4), step(1, "cold", "series", 1)});
     // Four cold starts' bin means against the rise above the air, x(t) = 0.96 (1 - exp(-t/600)):
     // a cubic warm-up (so the others' fit is exact) and, on start 4 only, an extra ramp on y
     // of extra_ug per 5 minutes. Each bin holds the samples the rise spends in it.
