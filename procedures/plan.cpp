@@ -20,16 +20,16 @@ namespace {
 namespace fs = std::filesystem;
 
 // One decimal: angles and temperatures in a plan.
-std::string fmt(double v) {
+std::string one_decimal(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.1f", v);
   return buf;
 }
 
 std::string position_text(const Position& p) {
-  return "outer " + fmt(p.outer_rad / alignment::deg) + ", middle " +
-         fmt(p.middle_rad / alignment::deg) + ", inner " + fmt(p.inner_rad / alignment::deg) +
-         " deg";
+  return "outer " + one_decimal(p.outer_rad / alignment::deg) + ", middle " +
+         one_decimal(p.middle_rad / alignment::deg) + ", inner " +
+         one_decimal(p.inner_rad / alignment::deg) + " deg";
 }
 
 // The bench's state as the estimate walks through the steps.
@@ -76,7 +76,7 @@ PlannedStep plan_step(const SoakStep& s, Estimator& e) {
   if (s.set_point_c) p.estimated_s += s.wait_stable ? e.chamber(*s.set_point_c) : 0.0;
   p.estimated_s += s.duration_s;
   std::string line = "soak";
-  if (s.set_point_c) line += " at " + fmt(*s.set_point_c) + " C";
+  if (s.set_point_c) line += " at " + one_decimal(*s.set_point_c) + " C";
   if (s.imu_power) line += *s.imu_power ? ", IMU on" : ", IMU off";
   p.details.push_back(line + " for " + format_duration(s.duration_s));
   return p;
@@ -117,11 +117,12 @@ PlannedStep plan_step(const SeriesStep& s, Estimator& e) {
 PlannedStep plan_step(const TemperatureCalibrationStep& s, Estimator& e) {
   PlannedStep p;
   p.estimated_s = e.move(s.position) + e.chamber(s.ambient_c) + s.preheat_s;
-  p.details.push_back("preheat " + format_duration(s.preheat_s) + " at " + fmt(s.ambient_c) + " C");
+  p.details.push_back("preheat " + format_duration(s.preheat_s) + " at " +
+                      one_decimal(s.ambient_c) + " C");
   for (std::size_t i = 0; i < s.profile_c.size(); ++i) {
     p.estimated_s += e.chamber(s.profile_c[i]) + s.dwell_s;
-    p.details.push_back("record " + std::to_string(i + 1) + ": ramp to " + fmt(s.profile_c[i]) +
-                        " C, dwell " + format_duration(s.dwell_s));
+    p.details.push_back("record " + std::to_string(i + 1) + ": ramp to " +
+                        one_decimal(s.profile_c[i]) + " C, dwell " + format_duration(s.dwell_s));
   }
   return p;
 }
@@ -133,7 +134,7 @@ PlannedStep plan_step(const SlopeCalibrationStep& s, Estimator& e) {
     const double t_c = s.temperatures_c[i / s.starts_per_temperature];
     p.estimated_s +=
         (i % s.starts_per_temperature == 0 ? e.chamber(t_c) : 0.0) + s.cold_soak_s + s.record_s;
-    p.details.push_back("record " + std::to_string(i + 1) + ": cold start at " + fmt(t_c) +
+    p.details.push_back("record " + std::to_string(i + 1) + ": cold start at " + one_decimal(t_c) +
                         " C: unpowered soak " + format_duration(s.cold_soak_s) + ", record " +
                         format_duration(s.record_s));
   }

@@ -26,11 +26,6 @@ constexpr auto bench_retry = std::chrono::seconds(5);
 // A notification command that runs longer than this is killed.
 constexpr auto notify_timeout = std::chrono::seconds(60);
 
-// NaN (not known) is JSON null.
-json number(double v) {
-  return std::isfinite(v) ? json(v) : json(nullptr);
-}
-
 json lifecycle(const std::optional<devices::Lifecycle>& state) {
   return state ? json(devices::to_string(*state)) : json(nullptr);
 }
@@ -55,6 +50,10 @@ const char* mode_name(devices::AxisState::Mode mode, bool enabled) {
 }
 
 }  // namespace
+
+json json_number(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
 
 CampaignWorker::CampaignWorker(const DaemonConfig& config, devices::config::BenchConfig bench)
     : config_(config),
@@ -292,8 +291,8 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
   }
   json chamber = {{"state", lifecycle(r.chamber_lifecycle)}};
   if (r.chamber) {
-    chamber["air_c"] = number(r.chamber->air_temp_c);
-    chamber["set_point_c"] = number(r.chamber->set_point_c);
+    chamber["air_c"] = json_number(r.chamber->air_temp_c);
+    chamber["set_point_c"] = json_number(r.chamber->set_point_c);
   }
   const std::lock_guard lock(mutex_);
   const double dt = r.bench_time_s - last_bench_s_;
@@ -321,7 +320,7 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
         {"bench_s", p.bench_s},
         {"wall_s", p.wall_s},
         {"remaining_bench_s", p.remaining_bench_s},
-        {"eta_s", number(p.eta_wall_s)}}},
+        {"eta_s", json_number(p.eta_wall_s)}}},
       {"suspension", {{"cause", p.suspension}, {"count", p.suspensions}}},
       {"devices",
        {{"turntable", turntable},
@@ -329,8 +328,8 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
         {"power", {{"state", lifecycle(r.power_lifecycle)}}}}},
       {"imu",
        {{"powered", r.imu_powered},
-        {"temp_c", number(r.imu_temp_c)},
-        {"frame_rate_hz", number(rate)},
+        {"temp_c", json_number(r.imu_temp_c)},
+        {"frame_rate_hz", json_number(rate)},
         {"frames", r.imu.decode.frames},
         {"samples", r.imu.decode.samples},
         {"lost_samples", r.imu.decode.lost_samples},

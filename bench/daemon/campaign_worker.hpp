@@ -17,6 +17,9 @@
 
 namespace bench::daemon {
 
+/// A number in the daemon's JSON (status, results, events): NaN, not known, is null.
+nlohmann::json json_number(double v);
+
 /// Runs the daemon's queue, one campaign at a time, on its own thread: the bench's operations
 /// are blocking waits on the bench clock, so they cannot share the control API's event loop.
 /// The thread owns everything a campaign runs on (the devices, the runner, a store connection);

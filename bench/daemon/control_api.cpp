@@ -115,19 +115,15 @@ std::string reply_text(const json& reply) {
   return dump(reply);
 }
 
-json number(double v) {
-  return std::isfinite(v) ? json(v) : json(nullptr);
-}
-
 json alignment_json(const procedures::AlignmentRecord& a) {
   return {{"compensation", procedures::to_string(a.compensation)},
           {"outcome", procedures::to_string(a.outcome)},
           {"message", a.message},
-          {"heading_deg", number(a.heading_deg)},
-          {"heading_error_deg", number(a.heading_error_deg)},
-          {"pitch_error_deg", number(a.pitch_error_deg)},
-          {"roll_error_deg", number(a.roll_error_deg)},
-          {"heading_sigma_deg", number(a.heading_sigma_deg)}};
+          {"heading_deg", json_number(a.heading_deg)},
+          {"heading_error_deg", json_number(a.heading_error_deg)},
+          {"pitch_error_deg", json_number(a.pitch_error_deg)},
+          {"roll_error_deg", json_number(a.roll_error_deg)},
+          {"heading_sigma_deg", json_number(a.heading_sigma_deg)}};
 }
 
 json trial_json(const procedures::TrialRecord& t) {
@@ -140,7 +136,7 @@ json trial_json(const procedures::TrialRecord& t) {
           {"start", procedures::to_string(t.start)},
           {"outcome", procedures::to_string(t.outcome)},
           {"message", t.message},
-          {"truth_heading_deg", number(t.truth_heading_deg)},
+          {"truth_heading_deg", json_number(t.truth_heading_deg)},
           {"samples", t.samples},
           {"lost_samples", t.lost_samples},
           {"crc_errors", t.crc_errors},
@@ -321,7 +317,7 @@ json ControlApi::results(const json& request) const {
   json events = json::array();
   for (const procedures::EventRecord& e : store_.events(campaign->id)) {
     events.push_back({{"wall_utc", e.wall_utc},
-                      {"bench_time_s", number(e.bench_time_s)},
+                      {"bench_time_s", json_number(e.bench_time_s)},
                       {"kind", e.kind},
                       {"message", e.message}});
   }

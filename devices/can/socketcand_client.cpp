@@ -18,10 +18,6 @@ namespace {
 
 using asio::ip::tcp;
 
-bool starts_with(std::string_view text, std::string_view prefix) {
-  return text.substr(0, prefix.size()) == prefix;
-}
-
 // The handshake as a chain of asynchronous steps on a private io_context, so connect() can
 // bound it with run_for() whether or not the caller's io_context runs.
 struct Handshake {
@@ -146,16 +142,16 @@ struct SocketcandClient::State : std::enable_shared_from_this<State> {
   }
 
   void dispatch(const std::string& message) {
-    if (starts_with(message, "< frame ")) {
+    if (message.starts_with("< frame ")) {
       Frame frame;
       const auto ec = socketcand::parse_frame(message, frame);
       handler(ec, ec ? Frame{} : frame);
     } else if (message == "< echo >") {
       // The reply to the client's own echo (or a keep-alive): carries nothing.
-    } else if (starts_with(message, "< error")) {
+    } else if (message.starts_with("< error")) {
       handler(TransportErrc::server_error, Frame{});
-    } else if (starts_with(message, "< fdframe ") || starts_with(message, "< rtr ") ||
-               starts_with(message, "< stat ") || starts_with(message, "< pdu ")) {
+    } else if (message.starts_with("< fdframe ") || message.starts_with("< rtr ") ||
+               message.starts_with("< stat ") || message.starts_with("< pdu ")) {
       handler(TransportErrc::unsupported_message, Frame{});
     } else {
       handler(TransportErrc::malformed_message, Frame{});

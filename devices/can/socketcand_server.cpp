@@ -27,10 +27,6 @@ std::int64_t realtime_ns() {
   return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
 }
 
-bool starts_with(std::string_view text, std::string_view prefix) {
-  return text.substr(0, prefix.size()) == prefix;
-}
-
 // The daemon's replies, byte for byte (socketcand.c, state_nobus.c, state_raw.c).
 constexpr std::string_view hi_reply = "< hi >";
 constexpr std::string_view ok_reply = "< ok >";
@@ -136,7 +132,7 @@ struct SocketcandServer::Session : std::enable_shared_from_this<Session> {
       reply(ok_reply);
     } else if (message == echo_reply) {
       reply(echo_reply);
-    } else if (starts_with(message, "< send ")) {
+    } else if (message.starts_with("< send ")) {
       Frame frame;
       if (const auto ec = socketcand::parse_send(message, frame)) {
         command_error(ec);  // the daemon answers nothing either
@@ -148,7 +144,7 @@ struct SocketcandServer::Session : std::enable_shared_from_this<Session> {
         ++core->counters.frames_received;
       }
       core->deliver({}, frame);
-    } else if (starts_with(message, "< fdsend ")) {
+    } else if (message.starts_with("< fdsend ")) {
       command_error(TransportErrc::unsupported_message);  // CAN FD: a frame lost, so reported
       reply(unknown_reply);
     } else {
@@ -160,7 +156,7 @@ struct SocketcandServer::Session : std::enable_shared_from_this<Session> {
   }
 
   void handle_no_bus(const std::string& message) {
-    if (starts_with(message, "< open ") && message.size() > 9 &&
+    if (message.starts_with("< open ") && message.size() > 9 &&
         message.compare(message.size() - 2, 2, " >") == 0) {
       const std::string bus = message.substr(7, message.size() - 9);
       const auto& channels = core->options.channels;
