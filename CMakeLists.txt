@@ -21,9 +21,9 @@ endif()
 option(BENCH_WERROR "Treat compiler warnings as errors" ${werror_default})
 option(BENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BENCH_BENCHMARKS "Build the benchmarks of tests/perf (and their smoke tests)" ON)
-# The fuzz preset (clang): the libraries instrumented for libFuzzer and the sanitizers, and the
-# harnesses of tests/fuzz; no programs, no test suites (docs/development.md, "Fuzzing").
-option(BENCH_FUZZ "Build only the libraries and the libFuzzer harnesses (clang)" OFF)
+# The asan preset (clang): the code instrumented for libFuzzer too, and the harnesses of tests/fuzz
+# built beside the tests, so one sanitizer build serves both (docs/development.md, "Fuzzing").
+option(BENCH_FUZZ "Also build the libFuzzer harnesses of tests/fuzz (clang)" OFF)
 
 # Every project target links this: warnings, strict aliasing, sanitizers.
 add_library(bench_options INTERFACE)
@@ -38,7 +38,8 @@ if(BENCH_SANITIZE OR BENCH_FUZZ)
   target_link_options(bench_options INTERFACE -fsanitize=address,undefined)
 endif()
 if(BENCH_FUZZ)
-  # Coverage feedback in every library; only the harnesses link libFuzzer's main.
+  # Coverage feedback in every library; only the harnesses link libFuzzer's main (the sanitizer
+  # runtime answers the coverage callbacks in every other program).
   target_compile_options(bench_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
@@ -62,10 +63,5 @@ add_subdirectory(procedures)
 add_subdirectory(reports)
 add_subdirectory(bench)
 
-if(BENCH_FUZZ)
-  set_target_properties(bench benchd PROPERTIES EXCLUDE_FROM_ALL TRUE)
-  add_subdirectory(tests/fuzz)
-  return()
-endif()
 enable_testing()
 add_subdirectory(tests)

@@ -2,14 +2,20 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 include(GoogleTest)
 
-# One test executable per part; every test is discovered by ctest.
+# One test executable per part; every test is discovered by ctest, and runs in a process of its
+# own. ONE_PROCESS: the executable is one ctest test instead, for suites whose tests share a
+# costly SetUpTestSuite (a campaign run) that a process per test would repeat. PROPERTIES: more
+# ctest properties of its tests.
 function(bench_test name)
-  cmake_parse_arguments(arg "" "" "SOURCES;LIBS;LABELS;DEFINES" ${ARGN})
+  cmake_parse_arguments(arg "ONE_PROCESS" "" "SOURCES;LIBS;LABELS;DEFINES;PROPERTIES" ${ARGN})
   # Slow tests run in the release build only (the ASan run leaves them out): not built there.
   if(BENCH_SANITIZE AND "slow" IN_LIST arg_LABELS)
     return()
   endif()
   add_executable(${name} ${arg_SOURCES})
+  if("slow" IN_LIST arg_LABELS)
+    set_property(GLOBAL APPEND PROPERTY bench_release_only ${name})
+  endif()
   target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gmock GTest::gtest_main
                                         nlohmann_json::nlohmann_json Eigen3::Eigen asio bench_options)
   target_compile_definitions(${name} PRIVATE ${arg_DEFINES})
@@ -27,16 +33,21 @@ function(bench_test name)
     set_property(GLOBAL PROPERTY bench_test_pch_owner ${name})
   endif()
   # A hung test fails after 5 minutes instead of stalling the run.
-  set(properties TIMEOUT 300)
+  set(properties TIMEOUT 300 ${arg_PROPERTIES})
   if(arg_LABELS)
     list(APPEND properties LABELS "${arg_LABELS}")
   endif()
   # The long runs start first (ctest runs the costliest first), so that none is left running
   # alone at the end of a parallel run; the daemon's mostly wait on accelerated real time.
-  if("slow" IN_LIST arg_LABELS OR "daemon" IN_LIST arg_LABELS)
+  if("slow" IN_LIST arg_LABELS OR "daemon" IN_LIST arg_LABELS OR arg_ONE_PROCESS)
     list(APPEND properties COST 1000)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  if(arg_ONE_PROCESS)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES ${properties})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  endif()
 endfunction()
 
 bench_test(alignment_tests
@@ -157,8 +168,8 @@ bench_test(report_render_tests
 # The results CSV tests read the paper's tables from tests/reports/data.
 target_compile_definitions(report_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# bench realign end to end: the golden campaign run and re-aligned by the real bench.
-bench_test(realign_tests
+# bench realign end to end: the golden campaign run once and re-aligned by the real bench.
+bench_test(realign_tests ONE_PROCESS
   SOURCES reports/realign_test.cpp
   LIBS bench::alignment
   DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
@@ -198,6 +209,9 @@ add_subdirectory(bench)
 if(BENCH_BENCHMARKS)
   add_subdirectory(perf)
 endif()
+if(BENCH_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # The layering check (scripts/check-layers, docs/development.md "Layers"): the tree passes, and
 # includes planted in a temporary tree fail with their file, line and edge.
@@ -205,3 +219,12 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layering_check
          COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/lint/check_layers_test.py)
 set_tests_properties(layering_check PROPERTIES TIMEOUT 120)
+
+# What the release build alone runs or builds (the sanitizer build leaves it out): the slow-labelled
+# tests, the benchmarks, the golden outputs' bench, the soak. CI builds this target in the release
+# preset and runs the test preset release-only; every other test runs in the asan preset.
+if(NOT BENCH_SANITIZE)
+  get_property(release_only GLOBAL PROPERTY bench_release_only)
+  add_custom_target(release_only)
+  add_dependencies(release_only bench benchd ${release_only})
+endif()

@@ -7,22 +7,31 @@ target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_
                                                    BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bench_cli_tests bench)
 
-# benchd as a process, against bench devsim as a process and against its in-process simulation;
-# its API server in the test's process. That one is left out of the sanitizer build: GCC's UBSan
-# vptr check, run in this test program, rejects the objects that Debian's shared spdlog and fmt
-# libraries make ("invalid vptr" in fmt's buffer and spdlog's logger), while benchd itself, built
-# the same way, passes its tests under it.
-set(benchd_sources daemon_test.cpp daemon_store_test.cpp text_input_test.cpp)
-if(NOT BENCH_SANITIZE)
-  list(APPEND benchd_sources api_server_test.cpp)
-endif()
+# benchd as a process, against bench devsim as a process and against its in-process simulation.
 bench_test(benchd_tests
-  SOURCES ${benchd_sources}
+  SOURCES daemon_test.cpp daemon_store_test.cpp text_input_test.cpp
   LIBS bench_daemon bench::cli bench::procedures PkgConfig::MODBUS SQLite::SQLite3
   LABELS daemon
   DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchd_tests bench benchd)
+
+# benchd's API server in the test's process, with every file descriptor taken. UBSan's vptr check
+# probes an object's memory through a pipe, and with no descriptor left it reports each object it
+# checks as having an "invalid vptr": in the sanitizer build this program runs without that one
+# check (api_server_ubsan_suppressions.txt), every other check on.
+set(api_server_environment "")
+if(BENCH_SANITIZE)
+  set(api_server_environment ENVIRONMENT "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:\
+suppressions=${CMAKE_CURRENT_SOURCE_DIR}/api_server_ubsan_suppressions.txt")
+endif()
+bench_test(api_server_tests
+  SOURCES api_server_test.cpp
+  LIBS bench_daemon PkgConfig::MODBUS
+  LABELS daemon
+  PROPERTIES ${api_server_environment}
+  DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
+          BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The soak (docs/daemon.md): built in the release preset only, never run by ctest; run the
 # program itself.
@@ -37,3 +46,4 @@ target_compile_definitions(benchd_soak_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGE
                            "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
                            BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchd_soak_tests bench benchd)
+set_property(GLOBAL APPEND PROPERTY bench_release_only benchd_soak_tests)

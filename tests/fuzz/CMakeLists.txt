@@ -1,4 +1,4 @@
-# libFuzzer harnesses (the fuzz preset, BENCH_FUZZ): one program per parser, each linking only
+# libFuzzer harnesses (BENCH_FUZZ, in the asan preset): one program per parser, each linking only
 # the libraries its entry point is in. scripts/fuzz builds and runs them (docs/development.md).
 function(bench_fuzzer name)
   cmake_parse_arguments(arg "" "" "LIBS" ${ARGN})

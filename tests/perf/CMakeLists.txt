@@ -3,6 +3,7 @@
 # figures come from scripts/benchmarks, never from a timed test.
 function(bench_benchmark name)
   add_executable(${name} ${ARGN})
+  set_property(GLOBAL APPEND PROPERTY bench_release_only ${name})
   target_link_libraries(${name} PRIVATE bench::alignment bench::devices benchmark::benchmark
                                         bench_options)
   add_test(NAME ${name}_runs COMMAND ${name} --benchmark_min_time=0 --benchmark_repetitions=1)
