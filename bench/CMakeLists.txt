@@ -1,6 +1,24 @@
 # The command-line tool `bench` and the daemon `benchd`: the composition root. Their parts are
 # libraries too, so that tests run a campaign on the same assembled bench.
 find_package(spdlog REQUIRED)
+
+# The version (bench/version.hpp): the source commit is read at every build and the source
+# rewritten only when it changed (cmake/version.cmake), so a new commit needs no reconfigure.
+find_package(Git QUIET)
+set(bench_version_cpp ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+add_custom_target(bench_version_source
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DGIT_EXECUTABLE=${GIT_EXECUTABLE}
+          -DPROJECT_VERSION=${PROJECT_VERSION}
+          -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/version.cpp.in -DOUTPUT=${bench_version_cpp}
+          -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${bench_version_cpp}
+  COMMENT "Reading the source commit"
+  VERBATIM)
+add_library(bench_version STATIC ${bench_version_cpp})
+add_dependencies(bench_version bench_version_source)
+target_include_directories(bench_version PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(bench_version PRIVATE bench_options)
+
 add_library(bench_cli STATIC align_command.cpp bench_devices.cpp bench_setup.cpp
                              campaign_session.cpp coefficients_command.cpp
                              daemon_commands.cpp devsim_command.cpp realign_command.cpp
@@ -9,7 +27,8 @@ add_library(bench_cli STATIC align_command.cpp bench_devices.cpp bench_setup.cpp
 add_library(bench::cli ALIAS bench_cli)
 target_include_directories(bench_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_cli PUBLIC bench::alignment bench::devices bench::procedures
-                                       bench::reports CLI11::CLI11 nlohmann_json::nlohmann_json
+                                       bench::reports bench_version CLI11::CLI11
+                                       nlohmann_json::nlohmann_json
                                 PRIVATE bench_options)
 
 add_executable(bench main.cpp)

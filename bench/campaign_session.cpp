@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "bench/bench_setup.hpp"
+#include "bench/version.hpp"
 
 namespace bench {
 
@@ -26,6 +27,7 @@ procedures::CampaignRunner& CampaignSession::start(
   dir_ = dir;
   runner_ = std::make_unique<procedures::CampaignRunner>(
       devices_.bench(), store, std::move(campaign), dir, std::move(progress));
+  runner_->set_software_version(version_text());
   return *runner_;
 }
 

@@ -39,7 +39,8 @@ class CampaignSession {
   procedures::Bench& bench() noexcept { return devices_.bench(); }
 
   /// Makes the runner of `campaign` over the bench and `store`, storing its recordings under
-  /// `dir`; once per session. Its policies and controls are the caller's to set.
+  /// `dir`; once per session. It records this build's version (bench/version.hpp) with the
+  /// campaign; its policies and controls are the caller's to set.
   procedures::CampaignRunner& start(procedures::Store& store, procedures::Campaign campaign,
                                     const std::filesystem::path& dir,
                                     procedures::CampaignRunner::ProgressFn progress);

@@ -5,12 +5,15 @@
 #include <CLI/CLI.hpp>
 
 #include "bench/commands.hpp"
+#include "bench/version.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/runner.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"Turntable alignment bench: simulate, align and report SINS initial alignment"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", "bench " + bench::version_text(),
+                       "Print the version and the source commit, and exit");
   bench::add_sim_imu_command(app);
   bench::add_align_command(app);
   bench::add_devsim_command(app);
@@ -21,7 +24,7 @@ int main(int argc, char** argv) {
   bench::add_daemon_commands(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::Success& e) {  // --help
+  } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // One line, like every other error: CLI11's own message names the option and the value.

@@ -224,7 +224,15 @@ std::int64_t CampaignRunner::open_campaign() {
     id_ = unfinished->id;
     for (const StepRecord& r : stored)
       units_done_ += r.done_trials;
-    event("campaign", "resumed: " + std::to_string(units_done_) + " trials and records were done");
+    std::string resumed =
+        "resumed: " + std::to_string(units_done_) + " trials and records were done";
+    if (software_version_ != unfinished->software_version) {
+      resumed += "; by software " + software_version_ + " (it started on " +
+                 (unfinished->software_version.empty() ? std::string("an unknown version")
+                                                       : unfinished->software_version) +
+                 ")";
+    }
+    event("campaign", resumed);
     // After a crash the unit that was running left its recording half-written.
     for (const StepRecord& r : stored) {
       if (!r.done) {
@@ -268,6 +276,7 @@ std::int64_t CampaignRunner::open_campaign() {
   record.accuracy_deg = config.imu.heading_accuracy_deg;
   record.latitude_deg = config.latitude_rad / alignment::deg;
   record.height_m = config.height_m;
+  record.software_version = software_version_;
   std::vector<StepRecord> steps;
   for (std::size_t i = 0; i < campaign_.steps.size(); ++i) {
     steps.push_back(step_record(campaign_.steps[i]));

@@ -138,6 +138,9 @@ class CampaignRunner {
   void set_control(RunControl* control) noexcept { control_ = control; }
   /// Rides through faults by this policy instead of ending in error.
   void set_suspend_policy(const SuspendPolicy& policy) { policy_ = policy; }
+  /// The software running it (bench::version_text()), stored with a campaign it creates; a
+  /// resume by another version keeps the creator's and names itself in the resumed event.
+  void set_software_version(std::string version) { software_version_ = std::move(version); }
   /// Called with every event as it is stored (a daemon's log), on the runner's thread.
   void set_event_observer(
       std::function<void(const std::string& kind, const std::string& message)> observer) {
@@ -198,6 +201,7 @@ class CampaignRunner {
   std::string text_;
   std::filesystem::path dir_;
   ProgressFn progress_;
+  std::string software_version_;
   std::atomic<bool> stop_{false};
   RunControl* control_ = nullptr;
   SuspendPolicy policy_;

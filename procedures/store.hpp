@@ -41,6 +41,9 @@ struct CampaignRecord {
   double accuracy_deg = std::numeric_limits<double>::quiet_NaN();
   double latitude_deg = std::numeric_limits<double>::quiet_NaN();
   double height_m = std::numeric_limits<double>::quiet_NaN();
+  /// The software that created it, "0.1.0 (commit b0eca74c1d2e)" (schema version 6; empty in
+  /// a store written before, and when the runner was given none).
+  std::string software_version;
 };
 
 /// Progress of one step.

@@ -42,6 +42,11 @@ std::string md_cell(std::string_view text) {
   return cell;
 }
 
+std::string software_version_text(std::string_view stored) {
+  if (!stored.empty()) return std::string(stored);
+  return "unknown (not recorded: stores before schema version 6 have none)";
+}
+
 void append_cell(std::string& row, std::string_view text) {
   if (!text.empty()) row.append(" ").append(md_cell(text));
   row += " |";

@@ -34,6 +34,10 @@ std::string fixed3(double value);
 /// stored before it was checked) as U+FFFD, so the report is valid UTF-8 whatever the store holds.
 std::string md_cell(std::string_view text);
 
+/// A campaign's stored software version as a report shows it: as stored, or "unknown (...)"
+/// when it is empty (a store written before schema version 6).
+std::string software_version_text(std::string_view stored);
+
 /// Appends one cell to a Markdown table row: " text |", or " |" for an empty cell.
 void append_cell(std::string& row, std::string_view text);
 

@@ -108,6 +108,8 @@ std::string markdown(const RealignReport& report) {
   std::string md = "# Re-alignment: " + md_cell(campaign.name) + "\n\n";
   md += "- Campaign id: " + std::to_string(campaign.id) + " (IMU " + md_cell(campaign.imu_serial) +
         ", file " + md_cell(campaign.file) + ")\n";
+  md += "- Software version of the run: " +
+        md_cell(software_version_text(campaign.software_version)) + "\n";
   md += "- Coefficients: " + md_cell(report.coefficients_file) + ":";
   for (std::size_t i = 0; i < report.sets.size(); ++i) {
     md += std::string(i == 0 ? " " : ", ") + procedures::to_string(report.sets[i].kind) +

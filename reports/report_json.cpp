@@ -20,14 +20,17 @@ Json number(double value) {
 Json json(const CampaignReport& report) {
   const auto& c = report.campaign;
   Json root;
-  root["campaign"] = {{"id", c.id},
-                      {"name", c.name},
-                      {"state", procedures::to_string(c.state)},
-                      {"file", c.file},
-                      {"imu_serial", c.imu_serial},
-                      {"bench_duration_s", c.bench_duration_s},
-                      {"wall_duration_s", c.wall_duration_s},
-                      {"accuracy_deg", report.accuracy_deg}};
+  root["campaign"] = {
+      {"id", c.id},
+      {"name", c.name},
+      {"state", procedures::to_string(c.state)},
+      {"file", c.file},
+      {"imu_serial", c.imu_serial},
+      // null: not recorded (a store written before schema version 6)
+      {"software_version", c.software_version.empty() ? Json(nullptr) : Json(c.software_version)},
+      {"bench_duration_s", c.bench_duration_s},
+      {"wall_duration_s", c.wall_duration_s},
+      {"accuracy_deg", report.accuracy_deg}};
   root["missing"] = report.missing;
   Json series_list = Json::array();
   for (const auto& series : report.series) {

@@ -400,6 +400,7 @@ std::string report_md(const CampaignReport& report) {
   md += "- Bench config: " + md_cell(campaign.bench_file) + "\n";
   md += "- IMU serial: " + md_cell(campaign.imu_serial) + "\n";
   md += "- Created (UTC): " + campaign.created_utc + "\n";
+  md += "- Software version: " + md_cell(software_version_text(campaign.software_version)) + "\n";
   md += "- Bench duration (bench clock; simulated time on a simulator): " +
         duration_text(campaign.bench_duration_s) + "\n";
   md += "- Wall duration: " + duration_text(campaign.wall_duration_s) + "\n\n";

@@ -177,7 +177,7 @@ endif()
 
 bench_test(campaign_run_tests
   SOURCES procedures/campaign_run_test.cpp
-  LIBS bench::cli)
+  LIBS bench::cli SQLite::SQLite3)
 target_compile_definitions(campaign_run_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"")
 

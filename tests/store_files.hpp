@@ -1,5 +1,6 @@
 // Bad store files made for real: a read-only one and one with a corrupted page, for the tests of
-// the store's own checks and of benchd refusing to start on them.
+// the store's own checks and of benchd refusing to start on them; and one statement run on a
+// store behind its back, to read what it holds or to change it as another build would have.
 #pragma once
 
 #include <cerrno>
@@ -17,6 +18,28 @@
 #include <unistd.h>
 
 namespace test_store {
+
+/// Runs `sql` on the SQLite file `file` and returns the first column of its first row as text
+/// ("" for NULL or no row). \throws std::runtime_error naming the file and SQLite's reason.
+inline std::string sql_text(const std::filesystem::path& file, const std::string& sql) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open(file.c_str(), &db) != SQLITE_OK) {
+    const std::string why = db != nullptr ? sqlite3_errmsg(db) : "out of memory";
+    sqlite3_close(db);
+    throw std::runtime_error(file.string() + ": " + why);
+  }
+  sqlite3_stmt* stmt = nullptr;
+  std::string value;
+  int rc = sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr);
+  if (rc == SQLITE_OK) rc = sqlite3_step(stmt);
+  if (rc == SQLITE_ROW && sqlite3_column_text(stmt, 0) != nullptr)
+    value = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+  const std::string why = sqlite3_errmsg(db);
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  if (rc != SQLITE_ROW && rc != SQLITE_DONE) throw std::runtime_error(file.string() + ": " + why);
+  return value;
+}
 
 /// Makes a file read-only for as long as it lives: mode 0444, and for root (whom no mode stops,
 /// as CI runs) the immutable attribute too, which also fails writes through descriptors already

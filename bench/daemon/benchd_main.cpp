@@ -15,6 +15,7 @@
 #include "bench/daemon/control_api.hpp"
 #include "bench/daemon/daemon_config.hpp"
 #include "bench/daemon/daemon_log.hpp"
+#include "bench/version.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/store.hpp"
@@ -56,11 +57,12 @@ void serve(const std::filesystem::path& config_file) {
   std::cout << "socket " << config.socket.string() << std::endl;
   if (config.tcp) std::cout << "tcp " << server.tcp_address() << std::endl;
   spdlog::info(
-      "benchd on {} with bench {}, store {}, control API at {}{} (at most {} connections; "
+      "benchd {} on {} with bench {}, store {}, control API at {}{} (at most {} connections; "
       "{} descriptors)",
-      config.file.string(), config.bench.string(), (config.data_dir / "bench.sqlite").string(),
-      config.socket.string(), config.tcp ? " and tcp " + server.tcp_address() : std::string(),
-      config.max_connections, descriptors);
+      bench::version_text(), config.file.string(), config.bench.string(),
+      (config.data_dir / "bench.sqlite").string(), config.socket.string(),
+      config.tcp ? " and tcp " + server.tcp_address() : std::string(), config.max_connections,
+      descriptors);
   worker.start();
   io.run();
   spdlog::info("stopped");
@@ -74,6 +76,8 @@ int main(int argc, char** argv) {
       "a time from a persistent queue, rides through device faults, resumes after a "
       "crash, and answers the control API (bench submit|list|status|pause|resume|abort|"
       "results)"};
+  app.set_version_flag("--version", "benchd " + bench::version_text(),
+                       "Print the version and the source commit, and exit");
   std::string config;
   app.add_option("--config", config, "The daemon's config (configs/benchd.yaml, docs/daemon.md)")
       ->required()

@@ -33,6 +33,7 @@ inline constexpr std::array campaign_columns{
     column<&CampaignRecord::accuracy_deg>("accuracy_deg", "ANY", 5),
     column<&CampaignRecord::latitude_deg>("latitude_deg", "ANY", 5),
     column<&CampaignRecord::height_m>("height_m", "ANY", 5),
+    column<&CampaignRecord::software_version>("software_version", "TEXT", 6),
 };
 inline constexpr Table<CampaignRecord> campaigns_table{"campaigns", campaign_keys,
                                                        campaign_columns};

@@ -1,11 +1,13 @@
 # End-to-end tests of the `bench` command-line tool: they run the built executable.
 bench_test(bench_cli_tests
   SOURCES cli_test.cpp report_store_test.cpp
-  LIBS nlohmann_json::nlohmann_json)
+  LIBS nlohmann_json::nlohmann_json SQLite::SQLite3)
 # The tests spawn this exact binary, so it must be built first and its path compiled in.
 target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\""
+                                                   "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
+                                                   BENCH_PROJECT_VERSION="${PROJECT_VERSION}"
                                                    BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(bench_cli_tests bench)
+add_dependencies(bench_cli_tests bench benchd)
 
 # benchd as a process, against bench devsim as a process and against its in-process simulation;
 # its API server in the test's process. That one is left out of the sanitizer build: GCC's UBSan

@@ -293,6 +293,19 @@ TEST_F(BenchCli, RefusesBadOptions) {
   }
 }
 
+// Both programs print the CMake project's version and the source commit (docs/install.md,
+// "Versions"), the same, and nothing else; --version needs none of benchd's required options.
+TEST_F(BenchCli, BenchAndBenchdPrintTheProjectVersionAndTheCommit) {
+  const RunResult bench = run({"--version"});
+  ASSERT_EQ(bench.exit_code, 0) << bench.err;
+  EXPECT_THAT(bench.out, testing::MatchesRegex("bench " BENCH_PROJECT_VERSION
+                                               " \\(commit ([0-9a-f]{12}(-dirty)?|unknown)\\)\n"));
+  EXPECT_EQ(bench.err, "");
+  const RunResult benchd = test_process::run({BENCHD_EXECUTABLE, "--version"});
+  ASSERT_EQ(benchd.exit_code, 0) << benchd.err;
+  EXPECT_EQ(benchd.out, "benchd " + bench.out.substr(std::string("bench ").size()));
+}
+
 TEST_F(BenchCli, HelpWorksOnEveryCommand) {
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--help"}, "sim-imu"},

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "tests/process.hpp"
+#include "tests/store_files.hpp"
 
 namespace {
 
@@ -132,6 +133,38 @@ TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
   expect_same_report(first, report("deleted"));
 }
 
+// The campaign stores the version of the software that ran it (bench --version's), and every
+// report of it shows the stored version: the run's own, and one written later by `bench report`
+// from the store (here with the stored version changed, as an older build would have left it).
+TEST_F(ReportFromStore, ShowsTheSoftwareVersionThatRanTheCampaign) {
+  const test_process::RunResult printed = bench({"--version"});
+  ASSERT_EQ(printed.exit_code, 0) << printed.err;
+  ASSERT_THAT(printed.out, testing::StartsWith("bench "));
+  const std::string version = printed.out.substr(6, printed.out.size() - 7);  // less the '\n'
+  const test_process::RunResult run =
+      bench({"run", std::string(BENCH_SOURCE_DIR) + "/tests/golden/campaign.yaml", "--bench",
+             std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out",
+             (dir_ / "run").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const fs::path store = dir_ / "run/bench.sqlite";
+  EXPECT_EQ(test_store::sql_text(store, "SELECT software_version FROM campaigns WHERE id = 1"),
+            version);
+  EXPECT_THAT(file_text(dir_ / "run/report.md"),
+              HasSubstr("\n- Software version: " + version + "\n"));
+  EXPECT_THAT(file_text(dir_ / "run/report.html"), HasSubstr("Software version: " + version));
+  EXPECT_EQ(json::parse(file_text(dir_ / "run/report.json"))["campaign"]["software_version"],
+            version);
+
+  const std::string older = "0.0.9 (commit 0123456789ab)";
+  test_store::sql_text(store,
+                       "UPDATE campaigns SET software_version = '" + older + "' WHERE id = 1");
+  ASSERT_EQ(test_store::sql_text(store, "SELECT software_version FROM campaigns WHERE id = 1"),
+            older);
+  const fs::path again = report("again");
+  EXPECT_THAT(file_text(again / "report.md"), HasSubstr("\n- Software version: " + older + "\n"));
+  EXPECT_EQ(json::parse(file_text(again / "report.json"))["campaign"]["software_version"], older);
+}
+
 // A store written before the runs kept what a report needs still reports, and says what it
 // lacks instead of showing another bench's figures as its own.
 TEST_F(ReportFromStore, AnOlderStoreStillReportsAndSaysWhatItLacks) {
@@ -149,8 +182,12 @@ TEST_F(ReportFromStore, AnOlderStoreStillReportsAndSaysWhatItLacks) {
   EXPECT_THAT(md, HasSubstr("a series' table is its step's name"));
   EXPECT_THAT(md, HasSubstr("the recordings of 2 cold starts (first: c1-cold-001-a1.log)"));
   EXPECT_THAT(md, HasSubstr("### Table: cold"));
+  // Version 4 recorded no software version.
+  EXPECT_THAT(md, HasSubstr("- Software version: unknown (not recorded: stores before schema "
+                            "version 6 have none)\n"));
   const json report = json::parse(file_text(out / "report.json"));
   EXPECT_FALSE(report["missing"].empty());
+  EXPECT_TRUE(report["campaign"]["software_version"].is_null());
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include <sys/mount.h>
 
 #include "alignment/units.hpp"
+#include "bench/version.hpp"
 #include "devices/can/candump_log.hpp"
 #include "devices/recording/sample_csv.hpp"
 #include "procedures/store/coefficient_files.hpp"
@@ -27,6 +28,7 @@
 #include "reports/report.hpp"
 #include "tests/procedures/campaign_fixture.hpp"
 #include "tests/process.hpp"
+#include "tests/store_files.hpp"
 
 namespace {
 
@@ -307,9 +309,13 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
     procedures::Store store(store_file);
     ASSERT_EQ(store.campaigns().size(), 1U);
     EXPECT_EQ(store.campaigns()[0].state, CampaignState::running);
+    EXPECT_EQ(store.campaigns()[0].software_version, bench::version_text());
     ASSERT_LT(store.trials(store.campaigns()[0].id).size(), 4U)
         << "the campaign ended before it was killed";
   }
+  // As if an older build had started it: the resume keeps the creator's version and says so.
+  const std::string older = "0.0.9 (commit 0123456789ab)";
+  test_store::sql_text(store_file, "UPDATE campaigns SET software_version = '" + older + "'");
   const test_process::RunResult second =
       test_process::run({BENCH_EXECUTABLE, "run", campaign, "--bench", bench_config, "--out", out});
   ASSERT_EQ(second.exit_code, 0) << second.err;
@@ -324,9 +330,14 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
   const std::multiset<std::size_t> each_once{0, 1};
   EXPECT_EQ(seen["cold"], each_once);
   EXPECT_EQ(seen["warm"], each_once);
+  EXPECT_EQ(store.campaign(id)->software_version, older);
   bool resumed = false;
-  for (const procedures::EventRecord& e : store.events(id))
-    resumed = resumed || (e.kind == "campaign" && e.message.starts_with("resumed"));
+  for (const procedures::EventRecord& e : store.events(id)) {
+    if (e.kind != "campaign" || !e.message.starts_with("resumed")) continue;
+    resumed = true;
+    EXPECT_THAT(e.message, testing::EndsWith("; by software " + bench::version_text() +
+                                             " (it started on " + older + ")"));
+  }
   EXPECT_TRUE(resumed);
   // Every stored trial has its recording; one interrupted in its window kept its partial log
   // under another name (attempt numbers are never reused).
@@ -680,6 +691,7 @@ TEST(CampaignSession, RunsOneCampaignAndWritesItsReport) {
       dir.path(), {});
   EXPECT_THROW(session.start(store, runner.campaign(), dir.path(), {}), std::logic_error);
   const std::int64_t id = runner.run();
+  EXPECT_EQ(store.campaign(id)->software_version, bench::version_text());
   const reports::CampaignReport report = session.write_report(store, dir.path() / "report");
   EXPECT_EQ(report.campaign.id, id);
   EXPECT_EQ(report.campaign.state, CampaignState::complete) << report.campaign.message;

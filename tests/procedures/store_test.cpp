@@ -83,6 +83,7 @@ CampaignRecord campaign_record(const std::string& name, const std::string& text 
   c.accuracy_deg = std::nextafter(0.05, 1.0);
   c.latitude_deg = -third;
   c.height_m = negative_zero;
+  c.software_version = "0.1.0 (commit 0123456789ab-dirty)";
   return c;
 }
 
@@ -1165,6 +1166,9 @@ TEST_F(StoreTest, OpensTheVersion4FixtureAndReadsEveryRecordBack) {
   EXPECT_EQ(c.bench_file, "configs/bench.sim.yaml");
   EXPECT_EQ(c.text, raw.text("SELECT text FROM campaigns"));
   EXPECT_EQ(c.bench_duration_s, stored("SELECT bench_duration_s FROM campaigns"));
+  // Version 4 recorded no software version: the migration's column is NULL, read as empty.
+  EXPECT_EQ(raw.text("SELECT typeof(software_version) FROM campaigns"), "null");
+  EXPECT_EQ(c.software_version, "");
 
   const std::vector<StepRecord> steps = store.steps(c.id);
   ASSERT_EQ(steps.size(), 4U);

@@ -352,6 +352,7 @@ class StoreReport : public ScratchDir {
     record.text = "name: paper-tables\n";
     record.bench_file = "configs/bench.sim.yaml";
     record.imu_serial = "IMU-42";
+    record.software_version = "0.1.0 (commit 0123456789ab)";
     id_ = store_->create_campaign(
         record, {step(0, "soak", "soak", 0), step(1, "cold-90", "series", 6),
                  step(2, "warm-90", "series", 6), step(3, "cold-short", "series", 2),
@@ -520,13 +521,14 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
   EXPECT_FALSE(json["missing"].empty());
 
   auto& campaign = json["campaign"];
-  ASSERT_EQ(keys(campaign), (Keys{"id", "name", "state", "file", "imu_serial", "bench_duration_s",
-                                  "wall_duration_s", "accuracy_deg"}));
+  ASSERT_EQ(keys(campaign), (Keys{"id", "name", "state", "file", "imu_serial", "software_version",
+                                  "bench_duration_s", "wall_duration_s", "accuracy_deg"}));
   EXPECT_EQ(campaign["id"], id_);
   EXPECT_EQ(campaign["name"], "paper-tables");
   EXPECT_EQ(campaign["state"], "complete");
   EXPECT_EQ(campaign["file"], "configs/campaigns/paper.yaml");
   EXPECT_EQ(campaign["imu_serial"], "IMU-42");
+  EXPECT_EQ(campaign["software_version"], "0.1.0 (commit 0123456789ab)");
   EXPECT_EQ(campaign["bench_duration_s"].get<double>(), 86400.5);
   EXPECT_EQ(campaign["wall_duration_s"].get<double>(), 12.25);
 
@@ -648,6 +650,7 @@ TEST_F(StoreReport, MarkdownShowsPaperStyleTables) {
   EXPECT_THAT(md, HasSubstr("# Campaign report: paper-tables\n"));
   EXPECT_THAT(md, HasSubstr("- Campaign id: " + std::to_string(id_) + "\n"));
   EXPECT_THAT(md, HasSubstr("- State: complete\n"));
+  EXPECT_THAT(md, HasSubstr("- Software version: 0.1.0 (commit 0123456789ab)\n"));
   EXPECT_THAT(md, HasSubstr("86400.500 s (24.00 h)"));
   EXPECT_THAT(md, HasSubstr("12.250 s"));
 
