@@ -67,5 +67,7 @@ if(BENCH_FUZZ)
   add_subdirectory(tests/fuzz)
   return()
 endif()
+# Install rules and the Debian package (docs/install.md).
+add_subdirectory(packaging)
 enable_testing()
 add_subdirectory(tests)
