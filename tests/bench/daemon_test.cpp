@@ -14,7 +14,6 @@
 #include <nlohmann/json.hpp>
 #include <sys/stat.h>
 
-#include "bench/version.hpp"
 #include "procedures/store.hpp"
 #include "tests/bench/daemon_fixture.hpp"
 
@@ -44,8 +43,9 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   const json daemon = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
   ASSERT_TRUE(daemon["ok"]) << daemon.dump();
   EXPECT_EQ(daemon["state"], "complete");
-  // Stored with the campaign by the benchd that ran it (the same build as this test's).
-  EXPECT_EQ(daemon["software_version"], bench::version_text());
+  // Stored with the campaign by the benchd that ran it.
+  const std::string printed = test_process::run({BENCHD_EXECUTABLE, "--version"}).out;
+  EXPECT_EQ("benchd " + daemon["software_version"].get<std::string>() + "\n", printed);
   expect_every_trial_once(daemon, 3);
   EXPECT_TRUE(fs::exists(daemon["report"].get<std::string>()));
 

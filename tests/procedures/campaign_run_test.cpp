@@ -304,12 +304,16 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
   const std::string campaign = source("tests/procedures/campaigns/series.yaml").string();
   const std::string out = (dir.path() / "out").string();
   const fs::path store_file = dir.path() / "out" / "bench.sqlite";
+  // The version of the bench that runs it, as it prints it ("bench 0.1.0 (commit ...)\n").
+  const std::string printed = test_process::run({BENCH_EXECUTABLE, "--version"}).out;
+  ASSERT_THAT(printed, testing::StartsWith("bench "));
+  const std::string version = printed.substr(6, printed.size() - 7);
   run_and_kill(campaign, out, 2);
   {
     procedures::Store store(store_file);
     ASSERT_EQ(store.campaigns().size(), 1U);
     EXPECT_EQ(store.campaigns()[0].state, CampaignState::running);
-    EXPECT_EQ(store.campaigns()[0].software_version, bench::version_text());
+    EXPECT_EQ(store.campaigns()[0].software_version, version);
     ASSERT_LT(store.trials(store.campaigns()[0].id).size(), 4U)
         << "the campaign ended before it was killed";
   }
@@ -335,8 +339,8 @@ TEST(CampaignRun, ResumesAfterSigkillWithoutLosingOrRepeatingATrial) {
   for (const procedures::EventRecord& e : store.events(id)) {
     if (e.kind != "campaign" || !e.message.starts_with("resumed")) continue;
     resumed = true;
-    EXPECT_THAT(e.message, testing::EndsWith("; by software " + bench::version_text() +
-                                             " (it started on " + older + ")"));
+    EXPECT_THAT(e.message,
+                testing::EndsWith("; by software " + version + " (it started on " + older + ")"));
   }
   EXPECT_TRUE(resumed);
   // Every stored trial has its recording; one interrupted in its window kept its partial log
