@@ -68,6 +68,6 @@ if(BENCH_FUZZ)
   return()
 endif()
 # Install rules and the Debian package (docs/install.md).
-add_subdirectory(packaging)
+add_subdirectory(configs)
 enable_testing()
 add_subdirectory(tests)

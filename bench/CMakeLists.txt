@@ -3,14 +3,14 @@
 find_package(spdlog REQUIRED)
 
 # The version (bench/version.hpp): the source commit is read at every build and the source
-# rewritten only when it changed (cmake/version.cmake), so a new commit needs no reconfigure.
+# rewritten only when it changed (bench/version.cmake), so a new commit needs no reconfigure.
 find_package(Git QUIET)
 set(bench_version_cpp ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_custom_target(bench_version_source
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DGIT_EXECUTABLE=${GIT_EXECUTABLE}
           -DPROJECT_VERSION=${PROJECT_VERSION}
           -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/version.cpp.in -DOUTPUT=${bench_version_cpp}
-          -P ${PROJECT_SOURCE_DIR}/cmake/version.cmake
+          -P ${PROJECT_SOURCE_DIR}/bench/version.cmake
   BYPRODUCTS ${bench_version_cpp}
   COMMENT "Reading the source commit"
   VERBATIM)

@@ -4,7 +4,7 @@
 
 /// The software's version: what `bench --version` and `benchd --version` print and what every
 /// campaign stores (docs/install.md, "Versions"). The definitions are generated at every build
-/// (bench/version.cpp.in, cmake/version.cmake).
+/// (bench/version.cpp.in, bench/version.cmake).
 namespace bench {
 
 /// The CMake project's version, e.g. "0.1.0".

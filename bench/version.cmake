@@ -3,7 +3,7 @@
 # tree's dirty state changes, so a build after a new commit relinks the two programs and
 # nothing else, without a reconfigure.
 #   cmake -DSOURCE_DIR=... -DGIT_EXECUTABLE=... -DPROJECT_VERSION=... -DTEMPLATE=... -DOUTPUT=...
-#         -P cmake/version.cmake
+#         -P bench/version.cmake
 set(BENCH_PROJECT_VERSION "${PROJECT_VERSION}")
 set(BENCH_SOURCE_COMMIT unknown)
 if(GIT_EXECUTABLE)
