@@ -63,5 +63,7 @@ add_subdirectory(procedures)
 add_subdirectory(reports)
 add_subdirectory(bench)
 
+# Install rules and the Debian package (docs/install.md).
+add_subdirectory(configs)
 enable_testing()
 add_subdirectory(tests)

@@ -43,6 +43,9 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   const json daemon = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
   ASSERT_TRUE(daemon["ok"]) << daemon.dump();
   EXPECT_EQ(daemon["state"], "complete");
+  // Stored with the campaign by the benchd that ran it.
+  const std::string printed = test_process::run({BENCHD_EXECUTABLE, "--version"}).out;
+  EXPECT_EQ("benchd " + daemon["software_version"].get<std::string>() + "\n", printed);
   expect_every_trial_once(daemon, 3);
   EXPECT_TRUE(fs::exists(daemon["report"].get<std::string>()));
 
