@@ -42,3 +42,12 @@ target_link_libraries(bench_daemon PUBLIC bench::cli spdlog::spdlog PRIVATE benc
 
 add_executable(benchd daemon/benchd_main.cpp)
 target_link_libraries(benchd PRIVATE bench_daemon bench_options)
+
+# The sanitizer build compiles this layer at -O0 (the libraries stay at -O1): it parses options
+# and joins the libraries up, its run time is nothing beside theirs in every test, and at -O1
+# its CLI11-heavy sources took 35 % longer to compile, a fifth of that build.
+if(BENCH_SANITIZE)
+  foreach(target bench_cli bench bench_daemon benchd)
+    target_compile_options(${target} PRIVATE -O0)
+  endforeach()
+endif()

@@ -5,9 +5,21 @@
 #include <stdexcept>
 #include <string>
 
+#include <asio/executor_work_guard.hpp>
+#include <asio/io_context.hpp>
+
 #include "bench/bench_setup.hpp"
+#include "devices/can/can_imu_source.hpp"
 #include "devices/can/socketcan_transport.hpp"
 #include "devices/can/socketcand_client.hpp"
+#include "devices/can/transport.hpp"
+#include "devices/clock.hpp"
+#include "devices/config/bench_config.hpp"
+#include "devices/modbus/modbus_chamber.hpp"
+#include "devices/modbus/modbus_power_switch.hpp"
+#include "devices/modbus/modbus_turntable.hpp"
+#include "devices/sim/simulated_bench.hpp"
+#include "procedures/bench.hpp"
 
 namespace bench {
 namespace {
@@ -61,68 +73,101 @@ std::unique_ptr<devices::can::Transport> open_link(asio::io_context& io,
 
 }  // namespace
 
-BenchDevices::BenchDevices(const devices::config::BenchConfig& config, double time_scale)
-    : config_(config), guard_(io_.get_executor()) {
-  devices::config::BenchConfig& c = config_;
-  devices::Clock* clock = nullptr;
-  devices::can::Transport* link = nullptr;
-  if (config.simulation) {
-    devices::sim::SimulatedImuOptions imu;
-    imu.rate_hz = config.imu.rate_hz;
-    imu.framing = config.imu.framing;
-    imu.seed = config.simulation->seed;
-    simulation_ = std::make_unique<devices::sim::SimulatedBench>(config, imu, time_scale);
-    c = simulation_->config();  // the simulators' real addresses
+struct BenchDevices::Parts {
+  Parts(const devices::config::BenchConfig& given, double time_scale);
+  ~Parts();
+  Parts(const Parts&) = delete;
+  Parts& operator=(const Parts&) = delete;
+
+  std::unique_ptr<devices::sim::SimulatedBench> simulation;
+  devices::config::BenchConfig config;         // the drivers keep references to its profiles
+  std::unique_ptr<devices::Clock> real_clock;  // SteadyClock, or ScaledClock for bench devsim
+  asio::io_context io;
+  asio::executor_work_guard<asio::io_context::executor_type> guard;
+  std::unique_ptr<devices::can::Transport> link;
+  std::thread io_thread;
+  std::unique_ptr<devices::modbus::ModbusTurntable> turntable;
+  std::unique_ptr<devices::modbus::ModbusChamber> chamber;
+  std::unique_ptr<devices::modbus::ModbusPowerSwitch> power;
+  std::unique_ptr<devices::can::CanImuSource> imu;
+  std::unique_ptr<procedures::Bench> bench;
+};
+
+BenchDevices::Parts::Parts(const devices::config::BenchConfig& given, double time_scale)
+    : config(given), guard(io.get_executor()) {
+  devices::config::BenchConfig& c = config;
+  devices::Clock* bench_clock = nullptr;
+  devices::can::Transport* imu_link = nullptr;
+  if (given.simulation) {
+    devices::sim::SimulatedImuOptions imu_options;
+    imu_options.rate_hz = given.imu.rate_hz;
+    imu_options.framing = given.imu.framing;
+    imu_options.seed = given.simulation->seed;
+    simulation = std::make_unique<devices::sim::SimulatedBench>(given, imu_options, time_scale);
+    c = simulation->config();  // the simulators' real addresses
     floor_response_timeouts(c);
-    clock = &simulation_->clock();
-    link = &simulation_->imu_link();
+    bench_clock = &simulation->clock();
+    imu_link = &simulation->imu_link();
   } else {
     if (time_scale > 0.0) {
-      real_clock_ = std::make_unique<devices::ScaledClock>(time_scale);
+      real_clock = std::make_unique<devices::ScaledClock>(time_scale);
     } else {
-      real_clock_ = std::make_unique<devices::SteadyClock>();
+      real_clock = std::make_unique<devices::SteadyClock>();
     }
-    clock = real_clock_.get();
-    link_ = open_link(io_, config.imu);
-    link = link_.get();
-    io_thread_ = std::thread([this] { io_.run(); });
+    bench_clock = real_clock.get();
+    link = open_link(io, given.imu);
+    imu_link = link.get();
+    io_thread = std::thread([this] { io.run(); });
   }
   if (c.turntable) {
-    turntable_ = std::make_unique<devices::modbus::ModbusTurntable>(
+    turntable = std::make_unique<devices::modbus::ModbusTurntable>(
         c.turntable->name, c.turntable->profile, c.turntable->endpoint, c.turntable->options,
-        c.turntable_limits, *clock);
+        c.turntable_limits, *bench_clock);
   }
   if (c.chamber) {
-    chamber_ = std::make_unique<devices::modbus::ModbusChamber>(
+    chamber = std::make_unique<devices::modbus::ModbusChamber>(
         c.chamber->name, c.chamber->profile, c.chamber->endpoint, c.chamber->options,
-        c.chamber_limits, *clock);
+        c.chamber_limits, *bench_clock);
   }
   if (c.power) {
-    power_ = std::make_unique<devices::modbus::ModbusPowerSwitch>(
+    power = std::make_unique<devices::modbus::ModbusPowerSwitch>(
         c.power->device.name, c.power->device.profile, c.power->device.endpoint,
         c.power->device.options, c.power->imu_output, c.power->imu_feedback, c.power->safe_state,
-        *clock);
+        *bench_clock);
   }
   const auto capacity = static_cast<std::size_t>(queue_seconds * c.imu.rate_hz);
-  imu_ = std::make_unique<devices::can::CanImuSource>(*link, c.imu.framing, c.imu.rate_hz, capacity,
-                                                      *clock);
-  if (simulation_) {
-    simulation_->set_delivery_counter([this] { return imu_->stats().decode.frames; });
+  imu = std::make_unique<devices::can::CanImuSource>(*imu_link, c.imu.framing, c.imu.rate_hz,
+                                                     capacity, *bench_clock);
+  if (simulation) {
+    simulation->set_delivery_counter([this] { return imu->stats().decode.frames; });
   }
-  bench_ = std::make_unique<procedures::Bench>(bench_setup(c), *clock, turntable_.get(),
-                                               chamber_.get(), power_.get(), *imu_);
+  bench = std::make_unique<procedures::Bench>(bench_setup(c), *bench_clock, turntable.get(),
+                                              chamber.get(), power.get(), *imu);
 }
 
-BenchDevices::~BenchDevices() {
-  if (simulation_) simulation_->set_delivery_counter({});
-  bench_.reset();
-  turntable_.reset();
-  chamber_.reset();
-  power_.reset();
-  simulation_.reset();  // its io thread delivers to imu_: stopped before imu_ goes
-  if (link_) link_->close();
-  io_.stop();
-  if (io_thread_.joinable()) io_thread_.join();
+BenchDevices::Parts::~Parts() {
+  if (simulation) simulation->set_delivery_counter({});
+  bench.reset();
+  turntable.reset();
+  chamber.reset();
+  power.reset();
+  simulation.reset();  // its io thread delivers to imu: stopped before imu goes
+  if (link) link->close();
+  io.stop();
+  if (io_thread.joinable()) io_thread.join();
+}
+
+BenchDevices::BenchDevices(const devices::config::BenchConfig& config, double time_scale)
+    : parts_(std::make_unique<Parts>(config, time_scale)) {}
+
+BenchDevices::~BenchDevices() = default;
+
+procedures::Bench& BenchDevices::bench() noexcept {
+  return *parts_->bench;
+}
+
+devices::sim::SimulatedBench* BenchDevices::simulation() noexcept {
+  return parts_->simulation.get();
 }
 
 }  // namespace bench

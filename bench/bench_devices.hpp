@@ -1,20 +1,16 @@
 #pragma once
 
 #include <memory>
-#include <thread>
 
-#include <asio/executor_work_guard.hpp>
-#include <asio/io_context.hpp>
-
-#include "devices/can/can_imu_source.hpp"
-#include "devices/can/transport.hpp"
-#include "devices/clock.hpp"
-#include "devices/config/bench_config.hpp"
-#include "devices/modbus/modbus_chamber.hpp"
-#include "devices/modbus/modbus_power_switch.hpp"
-#include "devices/modbus/modbus_turntable.hpp"
-#include "devices/sim/simulated_bench.hpp"
-#include "procedures/bench.hpp"
+namespace devices::config {
+struct BenchConfig;
+}
+namespace devices::sim {
+class SimulatedBench;
+}
+namespace procedures {
+class Bench;
+}
 
 namespace bench {
 
@@ -33,23 +29,16 @@ class BenchDevices {
   BenchDevices(const BenchDevices&) = delete;
   BenchDevices& operator=(const BenchDevices&) = delete;
 
-  procedures::Bench& bench() noexcept { return *bench_; }
+  procedures::Bench& bench() noexcept;
   /// The simulation, or nullptr on hardware.
-  devices::sim::SimulatedBench* simulation() noexcept { return simulation_.get(); }
+  devices::sim::SimulatedBench* simulation() noexcept;
 
  private:
-  std::unique_ptr<devices::sim::SimulatedBench> simulation_;
-  devices::config::BenchConfig config_;         // the drivers keep references to its profiles
-  std::unique_ptr<devices::Clock> real_clock_;  // SteadyClock, or ScaledClock for bench devsim
-  asio::io_context io_;
-  asio::executor_work_guard<asio::io_context::executor_type> guard_;
-  std::unique_ptr<devices::can::Transport> link_;
-  std::thread io_thread_;
-  std::unique_ptr<devices::modbus::ModbusTurntable> turntable_;
-  std::unique_ptr<devices::modbus::ModbusChamber> chamber_;
-  std::unique_ptr<devices::modbus::ModbusPowerSwitch> power_;
-  std::unique_ptr<devices::can::CanImuSource> imu_;
-  std::unique_ptr<procedures::Bench> bench_;
+  // The simulators, the links, the drivers and their event loop (bench_devices.cpp): out of this
+  // header, which every command and daemon source includes, so Asio and the device layers are
+  // parsed where the bench is assembled only.
+  struct Parts;
+  std::unique_ptr<Parts> parts_;
 };
 
 }  // namespace bench

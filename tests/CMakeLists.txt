@@ -19,6 +19,10 @@ function(bench_test name)
   target_link_libraries(${name} PRIVATE ${arg_LIBS} GTest::gtest GTest::gmock GTest::gtest_main
                                         nlohmann_json::nlohmann_json Eigen3::Eigen asio bench_options)
   target_compile_definitions(${name} PRIVATE ${arg_DEFINES})
+  # The libraries carry libFuzzer's coverage for the harnesses; the tests' own code needs none.
+  if(BENCH_FUZZ)
+    target_compile_options(${name} PRIVATE -fno-sanitize=fuzzer-no-link)
+  endif()
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})  # "tests/process.hpp" etc.
   # The headers every test parses are compiled once, by the first test program, and reused by
   # the others (a third of each test's compile time). A reused header needs the same definitions

@@ -1,7 +1,9 @@
 # End-to-end tests of the `bench` command-line tool: they run the built executable.
+# Their campaign runs take up to a minute under ASan: they start first, beside the daemon's.
 bench_test(bench_cli_tests
   SOURCES cli_test.cpp report_store_test.cpp
-  LIBS nlohmann_json::nlohmann_json SQLite::SQLite3)
+  LIBS nlohmann_json::nlohmann_json SQLite::SQLite3
+  PROPERTIES COST 1000)
 # The tests spawn this exact binary, so it must be built first and its path compiled in.
 target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\""
                                                    "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""

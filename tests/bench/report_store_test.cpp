@@ -87,8 +87,11 @@ class ReportFromStore : public testing::Test {
 
 // The short campaign of the store fixture (its verdicts PASS at the simulated IMU's 0.05 deg) (a
 // temperature and a slope calibration, two cold and two warm starts with every compensation) on a
-// copy of the simulated bench's config.
-TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
+// copy of the simulated bench's config. The campaign stores the version of the software that ran
+// it (bench --version's), and every report of it shows the stored version: the run's own, and one
+// written later by `bench report` from the store (with the stored version changed, as an older
+// build would have left it). One test, as each campaign run takes half a minute under ASan.
+TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfigWithItsVersion) {
   const fs::path config = dir_ / "config";
   fs::create_directories(config);
   fs::copy(fs::path(BENCH_SOURCE_DIR) / "configs/devices", config / "devices",
@@ -98,6 +101,18 @@ TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
       bench({"run", std::string(BENCH_SOURCE_DIR) + "/tests/procedures/fixtures/store-v4.yaml",
              "--bench", (config / "bench.yaml").string(), "--out", (dir_ / "run").string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
+  const test_process::RunResult printed = bench({"--version"});
+  ASSERT_EQ(printed.exit_code, 0) << printed.err;
+  ASSERT_THAT(printed.out, testing::StartsWith("bench "));
+  const std::string version = printed.out.substr(6, printed.out.size() - 7);  // less the '\n'
+  const fs::path store = dir_ / "run/bench.sqlite";
+  EXPECT_EQ(test_store::sql_text(store, "SELECT software_version FROM campaigns WHERE id = 1"),
+            version);
+  EXPECT_THAT(file_text(dir_ / "run/report.md"),
+              HasSubstr("\n- Software version: " + version + "\n"));
+  EXPECT_THAT(file_text(dir_ / "run/report.html"), HasSubstr("Software version: " + version));
+  EXPECT_EQ(json::parse(file_text(dir_ / "run/report.json"))["campaign"]["software_version"],
+            version);
   // What `bench run` wrote is what the store reports, with no campaign file.
   const fs::path first = report("first");
   expect_same_report(dir_ / "run", first);
@@ -131,36 +146,14 @@ TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfig) {
   expect_same_report(first, report("edited"));
   fs::remove_all(config);
   expect_same_report(first, report("deleted"));
-}
 
-// The campaign stores the version of the software that ran it (bench --version's), and every
-// report of it shows the stored version: the run's own, and one written later by `bench report`
-// from the store (here with the stored version changed, as an older build would have left it).
-TEST_F(ReportFromStore, ShowsTheSoftwareVersionThatRanTheCampaign) {
-  const test_process::RunResult printed = bench({"--version"});
-  ASSERT_EQ(printed.exit_code, 0) << printed.err;
-  ASSERT_THAT(printed.out, testing::StartsWith("bench "));
-  const std::string version = printed.out.substr(6, printed.out.size() - 7);  // less the '\n'
-  const test_process::RunResult run =
-      bench({"run", std::string(BENCH_SOURCE_DIR) + "/tests/golden/campaign.yaml", "--bench",
-             std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out",
-             (dir_ / "run").string()});
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  const fs::path store = dir_ / "run/bench.sqlite";
-  EXPECT_EQ(test_store::sql_text(store, "SELECT software_version FROM campaigns WHERE id = 1"),
-            version);
-  EXPECT_THAT(file_text(dir_ / "run/report.md"),
-              HasSubstr("\n- Software version: " + version + "\n"));
-  EXPECT_THAT(file_text(dir_ / "run/report.html"), HasSubstr("Software version: " + version));
-  EXPECT_EQ(json::parse(file_text(dir_ / "run/report.json"))["campaign"]["software_version"],
-            version);
-
+  // The version a report shows is the stored one.
   const std::string older = "0.0.9 (commit 0123456789ab)";
   test_store::sql_text(store,
                        "UPDATE campaigns SET software_version = '" + older + "' WHERE id = 1");
   ASSERT_EQ(test_store::sql_text(store, "SELECT software_version FROM campaigns WHERE id = 1"),
             older);
-  const fs::path again = report("again");
+  const fs::path again = report("older-version");
   EXPECT_THAT(file_text(again / "report.md"), HasSubstr("\n- Software version: " + older + "\n"));
   EXPECT_EQ(json::parse(file_text(again / "report.json"))["campaign"]["software_version"], older);
 }

@@ -22,6 +22,7 @@
 #include "bench/version.hpp"
 #include "devices/can/candump_log.hpp"
 #include "devices/recording/sample_csv.hpp"
+#include "devices/sim/simulated_bench.hpp"
 #include "procedures/store/coefficient_files.hpp"
 #include "procedures/trial.hpp"
 #include "reports/exports.hpp"
