@@ -37,7 +37,7 @@ function(bench_test name)
     set_property(GLOBAL PROPERTY bench_test_pch_owner ${name})
   endif()
   # A hung test fails after 5 minutes instead of stalling the run.
-  set(properties TIMEOUT 300 ${arg_PROPERTIES})
+  set(properties TIMEOUT 300)
   if(arg_LABELS)
     list(APPEND properties LABELS "${arg_LABELS}")
   endif()
@@ -46,6 +46,7 @@ function(bench_test name)
   if("slow" IN_LIST arg_LABELS OR "daemon" IN_LIST arg_LABELS OR arg_ONE_PROCESS)
     list(APPEND properties COST 1000)
   endif()
+  list(APPEND properties ${arg_PROPERTIES})  # last: they override the defaults above
   if(arg_ONE_PROCESS)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES ${properties})
@@ -207,6 +208,7 @@ bench_test(paper_all_tests
   SOURCES procedures/paper_all_test.cpp
   LIBS bench::cli
   LABELS slow
+  PROPERTIES COST 2000  # the longest of the release-only tests: it starts first
   DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(bench)
