@@ -327,7 +327,9 @@ json ControlApi::results(const json& request) const {
           {"campaign", campaign->name},
           {"state", procedures::to_string(campaign->state)},
           {"message", campaign->message},
-          {"software_version", campaign->software_version},
+          // null: not recorded (a store written before schema version 6), as in report.json
+          {"software_version",
+           campaign->software_version.empty() ? json(nullptr) : json(campaign->software_version)},
           {"bench_duration_s", campaign->bench_duration_s},
           {"wall_duration_s", campaign->wall_duration_s},
           {"report", fs::exists(report) ? json(report.string()) : json(nullptr)},
