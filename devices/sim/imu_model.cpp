@@ -29,6 +29,24 @@ Eigen::Vector3d nominal_warmup_amplitude(const ImuErrorModel& m) {
 
 }  // namespace
 
+Eigen::Matrix3d ImuErrorModel::default_accel_k() {
+  // Scale factors +40, -25, +60 ppm; misalignments 2e-5 to 5e-5 rad (4 to 10 arcsec).
+  Eigen::Matrix3d k;
+  k << 40e-6, 2.0e-5, -1.5e-5,  //
+      3.0e-5, -25e-6, 2.5e-5,   //
+      -1.0e-5, 4.0e-5, 60e-6;
+  return k;
+}
+
+Eigen::Matrix3d ImuErrorModel::default_gyro_k() {
+  // Scale factors +8, -5, +12 ppm; misalignments 1e-5 to 3e-5 rad (2 to 6 arcsec).
+  Eigen::Matrix3d k;
+  k << 8e-6, 1.5e-5, -2.0e-5,  //
+      -1.0e-5, -5e-6, 3.0e-5,  //
+      2.5e-5, -1.2e-5, 12e-6;
+  return k;
+}
+
 ImuErrorModel ImuErrorModel::ideal() {
   ImuErrorModel m;
   m.gyro_drift_sigma = 0.0;
@@ -44,6 +62,8 @@ ImuErrorModel ImuErrorModel::ideal() {
   m.warmup_tau_spread = 0.0;
   m.warmup_ambient_coefficient = 0.0;
   m.temperature_noise_c = 0.0;
+  m.accel_k.setZero();
+  m.gyro_k.setZero();
   return m;
 }
 
@@ -175,6 +195,9 @@ alignment::ImuSample ImuModel::sample(const Eigen::Matrix3d& c_bn_begin,
   // for an IMU at the centre of rotation).
   const Eigen::Vector3d f_n(0.0, 0.0, gravity_);
   s.dv = 0.5 * (c_bn_begin.transpose() + c_bn_end.transpose()) * f_n * dt;
+  // What the triads sense of it: their scale factors and misalignments.
+  s.dtheta += model_.gyro_k * s.dtheta;
+  s.dv += model_.accel_k * s.dv;
 
   ++counter_;
   step_thermal(dt, ambient_c);

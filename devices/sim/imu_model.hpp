@@ -57,6 +57,17 @@ struct ImuErrorModel {
   double self_heating_tau_s = 600.0;   ///< its time constant [s]
   double case_tau_s = 1800.0;          ///< time constant of the case following the air [s]
   double temperature_noise_c = 0.003;  ///< white noise of the temperature reading [deg C]
+  /// Scale-factor errors and axis misalignments of each triad, fixed for the IMU (its serial
+  /// number's): output = (I + k) truth + bias, k's diagonal the scale-factor errors, k(i, j) the
+  /// sensitivity of axis i to the input along j (non-orthogonality and mounting) [1]. The
+  /// defaults are a navigation-grade IMU's residuals after its factory calibration, 4 to 10
+  /// arcsec and 5 to 60 ppm (docs/imu-model.md): what a bench calibration has to find.
+  Eigen::Matrix3d accel_k = default_accel_k();
+  Eigen::Matrix3d gyro_k = default_gyro_k();
+
+  /// The defaults above.
+  static Eigen::Matrix3d default_accel_k();
+  static Eigen::Matrix3d default_gyro_k();
 
   /// An IMU without errors or noise (the thermal lags stay), for checks against theory.
   static ImuErrorModel ideal();

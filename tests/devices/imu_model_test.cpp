@@ -33,6 +33,29 @@ TEST(ImuModel, AnIdealImuAtRestSensesTheEarthRateAndGravity) {
   EXPECT_DOUBLE_EQ(s.t_s, dt);
 }
 
+TEST(ImuModel, ScaleFactorsAndMisalignmentsActOnTheTrueInputs) {
+  // Only the triads' k errors on: each output is (I + k) times what the body senses, at any
+  // attitude, and the defaults are the documented navigation-grade sizes.
+  ImuErrorModel model = ImuErrorModel::ideal();
+  model.accel_k = ImuErrorModel::default_accel_k();
+  model.gyro_k = ImuErrorModel::default_gyro_k();
+  EXPECT_LT(model.accel_k.cwiseAbs().maxCoeff(), 1e-4);
+  EXPECT_GT(model.accel_k.cwiseAbs().minCoeff(), 1e-6);
+  EXPECT_LT(model.gyro_k.cwiseAbs().maxCoeff(), 5e-5);
+  EXPECT_GT(model.gyro_k.cwiseAbs().minCoeff(), 1e-6);
+  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler({47.0 * deg, 80.0 * deg, -12.0 * deg});
+  ImuModel imu(model, site, rate_hz, 1, 20.0);
+  imu.set_power(true);
+  const auto s = imu.sample(c_bn, 20.0);
+  const Vector3d w = c_bn.transpose() * alignment::earth_rate_n(site);
+  const Vector3d f = c_bn.transpose() * alignment::static_specific_force_n(site);
+  const Eigen::Matrix3d i3 = Eigen::Matrix3d::Identity();
+  EXPECT_NEAR((s.dtheta / dt - (i3 + model.gyro_k) * w).norm(), 0.0, 1e-18);
+  EXPECT_NEAR((s.dv / dt - (i3 + model.accel_k) * f).norm(), 0.0, 1e-13);
+  // They are errors the size of a bias a bench calibration finds: tens of micro-g, not zero.
+  EXPECT_GT((s.dv / dt - f).norm(), 10e-6 * g0);
+}
+
 TEST(ImuModel, IsDeterministicForASeed) {
   const Eigen::Matrix3d c_bn = alignment::dcm_from_euler({1.0, 0.0, 0.0});
   ImuModel a(ImuErrorModel{}, site, rate_hz, 42, 20.0);
