@@ -6,6 +6,7 @@ add_library(bench_alignment
   earth.cpp
   error_theory.cpp
   fine_alignment.cpp
+  sensor_model.cpp
   strapdown.cpp)
 add_library(bench::alignment ALIAS bench_alignment)
 target_include_directories(bench_alignment PUBLIC ${PROJECT_SOURCE_DIR})

@@ -15,7 +15,7 @@ enum class Status {
   non_finite,          ///< a NaN or an infinity in the input
   not_static,          ///< mean specific force or rate does not look like a base at rest
   no_heading,          ///< the horizontal Earth rate is too small (too close to a pole)
-  too_few_distinct,    ///< a fit has fewer distinct abscissae than coefficients
+  too_few_distinct,    ///< fewer distinct points (or observations) than a fit or statistic needs
   ill_conditioned,     ///< a fit's normal matrix is too badly conditioned to trust
 };
 
@@ -39,7 +39,7 @@ constexpr std::string_view describe(Status s) {
     case Status::no_heading:
       return "the horizontal Earth rate is too small to find north";
     case Status::too_few_distinct:
-      return "too few distinct abscissae for a cubic fit";
+      return "too few distinct points or observations for the fit";
     case Status::ill_conditioned:
       return "the fit is ill-conditioned";
   }

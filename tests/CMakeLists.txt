@@ -62,6 +62,7 @@ bench_test(alignment_tests
     alignment/earth_test.cpp
     alignment/error_theory_test.cpp
     alignment/fine_alignment_test.cpp
+    alignment/sensor_model_test.cpp
     alignment/strapdown_test.cpp
   LIBS bench::alignment bench::devices)
 
