@@ -86,15 +86,16 @@ BiasBins::BiasBins(CalibrationArgument argument, const CalibrationBinning& binni
     : argument_(argument), binning_(binning) {}
 
 Status BiasBins::add(std::span<const ImuSample> samples, double interval_s,
-                     const Eigen::Vector3d& specific_force_b, const AccelCompensation& known,
+                     const Eigen::Vector3d& specific_force_b, const ImuCompensation& known,
                      double air_c) {
   if (!(interval_s > 0.0) || !(binning_.width_c > 0.0)) return Status::invalid_config;
   Status status = Status::ok;
+  const SensorCorrection triad(known.accel_triad.value_or(SensorModel{}));
   for (const ImuSample& sample : samples) {
     const double x =
         argument_ == CalibrationArgument::temperature ? sample.temp_c : sample.temp_c - air_c;
-    const Eigen::Vector3d error =
-        sample.dv / interval_s - specific_force_b - predicted_bias(known, sample.temp_c, air_c);
+    const Eigen::Vector3d error = triad(sample.dv / interval_s) - specific_force_b -
+                                  predicted_bias(known, sample.temp_c, air_c);
     if (!std::isfinite(x) || !error.allFinite()) {
       status = Status::non_finite;
       continue;
@@ -197,7 +198,7 @@ SharedShapeFit BiasBins::fit_shared_shape() const {
 }
 
 AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationArgument argument,
-                        const AccelCompensation& known, const CalibrationBinning& binning) {
+                        const ImuCompensation& known, const CalibrationBinning& binning) {
   BiasBins bins(argument, binning);
   for (const CalibrationRecord& record : records) {
     const std::span<const ImuSample> s = record.samples;
@@ -230,7 +231,7 @@ const char* describe(SlopeUse use) noexcept {
   return "";
 }
 
-SlopeUse slope_use(const AccelCompensation& c, double first_temp_c, double air_c) {
+SlopeUse slope_use(const ImuCompensation& c, double first_temp_c, double air_c) {
   if (!c.slope) return SlopeUse::no_set;
   if (!(air_c >= c.slope_air_min_c && air_c <= c.slope_air_max_c)) return SlopeUse::air_outside;
   const Cubic& any = (*c.slope)[0];
@@ -240,7 +241,7 @@ SlopeUse slope_use(const AccelCompensation& c, double first_temp_c, double air_c
   return SlopeUse::applied;
 }
 
-Eigen::Vector3d predicted_bias(const AccelCompensation& c, double temp_c, double air_c,
+Eigen::Vector3d predicted_bias(const ImuCompensation& c, double temp_c, double air_c,
                                bool slope) {
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (std::size_t axis = 0; axis < 3; ++axis) {
@@ -251,12 +252,23 @@ Eigen::Vector3d predicted_bias(const AccelCompensation& c, double temp_c, double
   return bias;
 }
 
-SlopeUse compensate(std::span<ImuSample> samples, const AccelCompensation& c, double air_c) {
+SlopeUse compensate(std::span<ImuSample> samples, const ImuCompensation& c, double air_c) {
   if (samples.empty()) return c.slope ? SlopeUse::below_range : SlopeUse::no_set;
   const SlopeUse use = slope_use(c, samples.front().temp_c, air_c);
-  if (samples.size() < 2 || (!c.temperature && !c.slope)) return use;
+  if (samples.size() < 2) return use;
   const double interval =
       (samples.back().t_s - samples.front().t_s) / static_cast<double>(samples.size() - 1);
+  if (c.gyro_triad) {
+    const SensorCorrection gyro(*c.gyro_triad);
+    for (ImuSample& s : samples)
+      s.dtheta = gyro(s.dtheta / interval) * interval;
+  }
+  if (c.accel_triad) {
+    const SensorCorrection accel(*c.accel_triad);
+    for (ImuSample& s : samples)
+      s.dv = accel(s.dv / interval) * interval;
+  }
+  if (!c.temperature && !c.slope) return use;
   const bool slope = use == SlopeUse::applied;
   for (ImuSample& s : samples)
     s.dv -= predicted_bias(c, s.temp_c, air_c, slope) * interval;

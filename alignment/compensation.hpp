@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "alignment/imu_sample.hpp"
+#include "alignment/sensor_model.hpp"
 #include "alignment/status.hpp"
 
 namespace alignment {
@@ -45,8 +46,14 @@ inline constexpr double max_fit_condition = 1e7;
 /// (empty_input) and a design matrix above max_fit_condition (ill_conditioned).
 CubicFit fit_cubic(std::span<const double> x, std::span<const double> y);
 
-/// Accelerometer compensation of one IMU, per axis; either part may be absent.
-struct AccelCompensation {
+/// Compensation of one IMU; every part may be absent. The triads' linear models (a
+/// multi-position and a rate calibration, docs/characterisation.md) come first, then eq. 15 and
+/// eq. 16 on the corrected accelerometers.
+struct ImuCompensation {
+  /// Bias, scale factors and misalignments of the accelerometers [m/s^2] and of the gyros
+  /// [rad/s]: each sample becomes (I + k)^-1 (output - bias).
+  std::optional<SensorModel> accel_triad;
+  std::optional<SensorModel> gyro_triad;
   /// Eq. 15: bias against the sensor temperature [m/s^2 vs deg C].
   std::optional<std::array<Cubic, 3>> temperature;
   /// Eq. 16: the warm-up (slope) bias left after eq. 15 against the sensor's rise above the
@@ -75,7 +82,7 @@ const char* describe(SlopeUse use) noexcept;
 
 /// Whether the eq. 16 part of `c` corrects a window whose first sample is `first_temp_c` with the
 /// chamber air at `air_c`.
-SlopeUse slope_use(const AccelCompensation& c, double first_temp_c, double air_c);
+SlopeUse slope_use(const ImuCompensation& c, double first_temp_c, double air_c);
 
 /// An IMU at rest at a known attitude, recorded for a calibration.
 struct CalibrationRecord {
@@ -114,7 +121,8 @@ struct SharedShapeFit {
 };
 
 /// The binned accelerometer error of an IMU at rest, accumulated sample by sample: the output
-/// less the specific force it must sense and less the `known` compensation, summed in bins of
+/// (corrected by the `known` accelerometer triad) less the specific force it must sense and less
+/// the `known` eq. 15/16 compensation, summed in bins of
 /// the argument. A calibration that runs for hours feeds it as the samples come, and can save
 /// and restore its bins (a resumed calibration).
 class BiasBins {
@@ -132,7 +140,7 @@ class BiasBins {
   /// `air_c`. Status::non_finite for a NaN or infinite value (nothing of that sample is added),
   /// invalid_config for a bad interval.
   Status add(std::span<const ImuSample> samples, double interval_s,
-             const Eigen::Vector3d& specific_force_b, const AccelCompensation& known, double air_c);
+             const Eigen::Vector3d& specific_force_b, const ImuCompensation& known, double air_c);
   /// Adds a bin's sums (restoring saved bins); its key is the bin of its mean argument.
   void add_bin(const Bin& bin);
   /// The bins by key (argument / width, rounded).
@@ -157,16 +165,17 @@ class BiasBins {
 /// fit()). Binning gives every temperature the same weight, however long the record dwelt
 /// there (a warm-up rises fast and settles slowly).
 AxisFits fit_accel_bias(std::span<const CalibrationRecord> records, CalibrationArgument argument,
-                        const AccelCompensation& known, const CalibrationBinning& binning = {});
+                        const ImuCompensation& known, const CalibrationBinning& binning = {});
 
 /// The bias the compensation predicts at a sensor temperature with the chamber air at `air_c`;
 /// the slope part only when `slope` [m/s^2].
-Eigen::Vector3d predicted_bias(const AccelCompensation& c, double temp_c, double air_c,
+Eigen::Vector3d predicted_bias(const ImuCompensation& c, double temp_c, double air_c,
                                bool slope = true);
 
-/// Removes the predicted bias from every velocity increment (bias x sample interval), the
-/// eq. 16 part only where slope_use() says it applies to the window. The interval is the mean
-/// one of the samples; fewer than two samples are left as they are. Returns the slope use.
-SlopeUse compensate(std::span<ImuSample> samples, const AccelCompensation& c, double air_c);
+/// Corrects every sample by the triads' models, then removes the predicted bias from every
+/// velocity increment (bias x sample interval), the eq. 16 part only where slope_use() says it
+/// applies to the window. The interval is the mean one of the samples; fewer than two samples
+/// are left as they are. Returns the slope use.
+SlopeUse compensate(std::span<ImuSample> samples, const ImuCompensation& c, double air_c);
 
 }  // namespace alignment

@@ -24,8 +24,12 @@ struct CoefficientsOptions {
 void export_sets(const CoefficientsOptions& o) {
   const procedures::Store store(o.store);
   std::vector<procedures::CoefficientSet> sets;
-  for (const procedures::CoefficientKind kind :
-       {procedures::CoefficientKind::temperature, procedures::CoefficientKind::slope}) {
+  // The triads first: imported in this order, they are stored before the eq. 15 set that was
+  // fitted over them, as to_compensation() expects.
+  using procedures::CoefficientKind;
+  for (const CoefficientKind kind :
+       {CoefficientKind::accelerometer_triad, CoefficientKind::gyro_triad,
+        CoefficientKind::temperature, CoefficientKind::slope}) {
     if (auto set = store.latest_coefficients(o.serial, kind)) sets.push_back(std::move(*set));
   }
   if (sets.empty()) {

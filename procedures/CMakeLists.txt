@@ -3,6 +3,7 @@ find_package(SQLite3 REQUIRED)  # CMake's FindSQLite3: target SQLite::SQLite3
 add_library(bench_procedures
   bench.cpp
   calibration.cpp
+  characterisation.cpp
   campaign.cpp
   plan.cpp
   records.cpp

@@ -268,6 +268,25 @@ void Bench::move_to(const Position& position) {
   turntable_state_ = turntable_->read();
 }
 
+void Bench::run_outer_rate(double rate) {
+  if (turntable_ == nullptr) return;
+  if (turntable_->lifecycle() != devices::Lifecycle::active) turntable_->activate();
+  const devices::AxisLimits& axis = config_.turntable_limits.axes[0];
+  // The ramp from rest or from the opposite rate, twice over, and a minute.
+  const double ramp = 2.0 * std::abs(rate) / axis.max_accel;
+  await(turntable_->run_rate(devices::Axis::outer, rate), 2.0 * ramp + 60.0,
+        "turntable: running the outer axis at rate");
+  turntable_state_ = turntable_->read();
+}
+
+void Bench::stop_outer() {
+  if (turntable_ == nullptr) return;
+  const devices::AxisLimits& axis = config_.turntable_limits.axes[0];
+  await(turntable_->stop(devices::Axis::outer), 2.0 * axis.max_rate / axis.max_accel + 60.0,
+        "turntable: stopping the outer axis");
+  turntable_state_ = turntable_->read();
+}
+
 void Bench::rest_turntable() {
   if (turntable_ != nullptr && turntable_->lifecycle() == devices::Lifecycle::active) {
     turntable_->deactivate();

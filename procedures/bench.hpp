@@ -88,6 +88,11 @@ class Bench {
   /// Moves the turntable to a position and waits until it has settled there (activating it
   /// first if needed).
   void move_to(const Position& position);
+  /// Runs the outer (heading) axis at `rate` [rad/s] and waits until it is at that rate
+  /// (activating the table first if needed).
+  void run_outer_rate(double rate);
+  /// Brings the outer axis to a controlled stop and waits until it is at rest.
+  void stop_outer();
   /// Switches the turntable's servos off (long soaks: no motor heat, nothing to watch).
   void rest_turntable();
   /// Switches the IMU's power and waits for the feedback. Switching on restarts the stream

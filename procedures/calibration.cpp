@@ -21,7 +21,7 @@ namespace {
 class RecordBins {
  public:
   RecordBins(Bench& bench, alignment::CalibrationArgument argument,
-             const Eigen::Vector3d& specific_force_b, const alignment::AccelCompensation& known)
+             const Eigen::Vector3d& specific_force_b, const alignment::ImuCompensation& known)
       : bins_(argument),
         specific_force_b_(specific_force_b),
         known_(known),
@@ -61,7 +61,7 @@ class RecordBins {
  private:
   alignment::BiasBins bins_;
   Eigen::Vector3d specific_force_b_;
-  alignment::AccelCompensation known_;
+  alignment::ImuCompensation known_;
   double interval_s_;
   double air_c_;  // the chamber air at the record's start: the chamber holds it
   std::size_t refused_ = 0;
@@ -157,13 +157,16 @@ CoefficientSet coefficient_set(const alignment::AxisFits& fits, CoefficientKind 
           step_name + ": the " + std::string(1, static_cast<char>('x' + axis)) +
           " axis fit failed: " + std::string(alignment::describe(fits.axes[axis].status)));
     }
-    set.axes.push_back({axis, fits.axes[axis].cubic});
+    set.axes.push_back({axis, fits.axes[axis].cubic, {}});
   }
   return set;
 }
 
 CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationStep& step,
+                                     const std::optional<alignment::SensorModel>& accel_triad,
                                      CalibrationRecords& records) {
+  alignment::ImuCompensation triad;
+  triad.accel_triad = accel_triad;
   bool prepared = false;
   for (std::size_t record = 0; record < record_count(step); ++record) {
     if (record < records.committed) continue;
@@ -178,7 +181,7 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
       prepared = true;
     }
     RecordBins bins(bench, alignment::CalibrationArgument::temperature,
-                    bench.rest_specific_force_b(), {});
+                    bench.rest_specific_force_b(), triad);
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_chamber(step.profile_c[record], true);
     bench.hold(step.dwell_s);
@@ -191,9 +194,10 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
 }
 
 CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
-                               const alignment::AccelCompensation& temperature,
+                               const alignment::ImuCompensation& temperature,
                                CalibrationRecords& records) {
-  alignment::AccelCompensation known;
+  alignment::ImuCompensation known;
+  known.accel_triad = temperature.accel_triad;
   known.temperature = temperature.temperature;
   for (std::size_t record = 0; record < record_count(step); ++record) {
     if (record < records.committed) continue;

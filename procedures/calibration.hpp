@@ -54,17 +54,19 @@ Eigen::Vector3d warm_level(const std::vector<CalibrationPoint>& points, std::siz
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;
 std::size_t record_count(const SlopeCalibrationStep& step) noexcept;
 
-/// Runs the records of an eq. 15 calibration not yet done and fits the cubics from all of them.
+/// Runs the records of an eq. 15 calibration not yet done and fits the cubics from all of them,
+/// to the accelerometers as `accel_triad` corrects them (the IMU's latest triad, if any).
 /// \throws std::runtime_error when a fit fails (too narrow a temperature range, bad data).
 CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationStep& step,
+                                     const std::optional<alignment::SensorModel>& accel_triad,
                                      CalibrationRecords& records);
 
 /// Runs the cold starts of an eq. 16 calibration not yet done and fits the cubics of the error
-/// left after `temperature` (eq. 15) against the sensor's rise above the chamber air; the set's
+/// left after `temperature` (its accelerometer triad and eq. 15) against the sensor's rise above the chamber air; the set's
 /// air domain is the step's chamber temperatures.
 /// \throws std::runtime_error when a fit fails.
 CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
-                               const alignment::AccelCompensation& temperature,
+                               const alignment::ImuCompensation& temperature,
                                CalibrationRecords& records);
 
 /// The `source` of the coefficient set a calibration step fits: "step NAME".

@@ -381,6 +381,104 @@ Step slope_calibration_of(const YamlNode& n, const BenchSetup& bench) {
   return s;
 }
 
+Step multiposition_calibration_of(const YamlNode& n, const BenchSetup& bench) {
+  n.allow_only({"kind", "name", "positions", "ambient_c", "preheat_s", "dwell_s"});
+  require(n["kind"], "a multi-position calibration",
+          {Device::chamber, Device::turntable, Device::power}, bench);
+  MultipositionCalibrationStep s;
+  s.name = name_of(n["name"]);
+  if (const auto p = n.optional("positions")) {
+    s.positions = static_cast<std::size_t>(p->as_int(1, 1000));
+    if (s.positions != 6 && s.positions != 18 && s.positions != 24) {
+      p->fail(std::to_string(s.positions) +
+              " positions: the schemes are 6 (each axis up and down), 18 and 24; fewer than six "
+              "cannot separate the twelve parameters");
+    }
+  }
+  s.ambient_c = set_point_or(n, "ambient_c", s.ambient_c, bench);
+  s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s, true);
+  s.dwell_s = seconds_or(n, "dwell_s", s.dwell_s);
+  for (const Position& p : multiposition_scheme(s.positions)) {
+    checked_angle(n["kind"], Axis::middle, p.middle_rad, bench);
+    checked_angle(n["kind"], Axis::inner, p.inner_rad, bench);
+  }
+  return s;
+}
+
+Step rate_calibration_of(const YamlNode& n, const BenchSetup& bench) {
+  n.allow_only({"kind", "name", "rate_dps", "revolutions", "ambient_c", "preheat_s"});
+  require(n["kind"], "a rate calibration", {Device::chamber, Device::turntable, Device::power},
+          bench);
+  RateCalibrationStep s;
+  s.name = name_of(n["name"]);
+  if (const auto r = n.optional("rate_dps")) {
+    s.rate_dps = r->as_double();
+    const double max_dps = bench.turntable_limits.axes[0].max_rate / deg;
+    // A run slower than 1 deg/s is mostly Earth rate and takes hours a turn.
+    if (!(s.rate_dps >= 1.0 && s.rate_dps <= max_dps)) {
+      r->fail(fmt(s.rate_dps) + " deg/s is outside 1.." + fmt(max_dps) +
+              " deg/s (the outer axis' rate limit)");
+    }
+  }
+  if (const auto k = n.optional("revolutions"))
+    s.revolutions = static_cast<std::size_t>(k->as_int(1, 100));
+  s.ambient_c = set_point_or(n, "ambient_c", s.ambient_c, bench);
+  s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s, true);
+  for (const Position& p : rate_scheme()) {
+    checked_angle(n["kind"], Axis::middle, p.middle_rad, bench);
+    checked_angle(n["kind"], Axis::inner, p.inner_rad, bench);
+  }
+  return s;
+}
+
+Step static_record_of(const YamlNode& n, const BenchSetup& bench) {
+  n.allow_only({"kind", "name", "position", "start", "ambient_c", "cold_soak_s", "preheat_s",
+                "duration_s", "cluster_times_s", "warmup_band_ug", "averaging_s"});
+  require(n["kind"], "a static record", {Device::chamber, Device::turntable, Device::power},
+          bench);
+  StaticRecordStep s;
+  s.name = name_of(n["name"]);
+  s.position = position_of(n.optional("position"), n, bench);
+  if (const auto start = n.optional("start")) {
+    s.start = enum_of<Start>(*start);
+    if (s.start == Start::restart) start->fail("a static record starts cold or warm");
+  }
+  s.ambient_c = set_point_or(n, "ambient_c", s.ambient_c, bench);
+  if (s.start == Start::cold) {
+    refuse(n, "preheat_s", "a cold record starts at power-on, without a preheat");
+    s.cold_soak_s = seconds_or(n, "cold_soak_s", s.cold_soak_s);
+  } else {
+    refuse(n, "cold_soak_s", "a warm record has no unpowered soak");
+    refuse(n, "warmup_band_ug", "the warm-up time is read from a cold record (start: cold)");
+    s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s, true);
+  }
+  s.duration_s = seconds_or(n, "duration_s", s.duration_s);
+  if (const auto list = n.optional("cluster_times_s")) {
+    for (const YamlNode& item : list->items()) {
+      const double tau = seconds_of(item, false);
+      // Nine clusters give the deviation a 25 % error (alignment/allan.hpp).
+      if (tau * 9.0 > s.duration_s) {
+        item.fail("a cluster time of " + fmt(tau) + " s needs a record of at least " +
+                  fmt(9.0 * tau) + " s (nine clusters); duration_s is " + fmt(s.duration_s) + " s");
+      }
+      s.cluster_times_s.push_back(tau);
+    }
+  }
+  if (const auto b = n.optional("warmup_band_ug")) {
+    s.warmup_band_ug = b->as_double();
+    if (!(s.warmup_band_ug > 0.0 && s.warmup_band_ug <= 10000.0))
+      b->fail(fmt(s.warmup_band_ug) + " micro-g is outside (0, 10000]");
+  }
+  const auto averaging = n.optional("averaging_s");
+  s.averaging_s = seconds_or(n, "averaging_s", s.averaging_s);
+  if (s.averaging_s * 2.0 > s.duration_s) {
+    (averaging ? *averaging : n)
+        .fail("averaging_s " + fmt(s.averaging_s) + " s needs a record of at least two means: " +
+              "duration_s is " + fmt(s.duration_s) + " s");
+  }
+  return s;
+}
+
 /// One `kind:` step.
 Step step_of(const YamlNode& n, const BenchSetup& bench) {
   using Parse = Step (*)(const YamlNode&, const BenchSetup&);
@@ -391,6 +489,9 @@ Step step_of(const YamlNode& n, const BenchSetup& bench) {
       {SeriesStep{}, series_of},
       {TemperatureCalibrationStep{}, temperature_calibration_of},
       {SlopeCalibrationStep{}, slope_calibration_of},
+      {MultipositionCalibrationStep{}, multiposition_calibration_of},
+      {RateCalibrationStep{}, rate_calibration_of},
+      {StaticRecordStep{}, static_record_of},
   }};
   const YamlNode kind = n["kind"];
   const std::string text = kind.as_string();
@@ -401,6 +502,11 @@ Step step_of(const YamlNode& n, const BenchSetup& bench) {
   }
   kind.fail("unknown step kind " + kind.shown(text) + " (known: " + known +
             "or a step `include: FILE`)");
+}
+
+// The table angles (outer, middle, inner) [deg] of a position.
+Position degrees_position(double outer, double middle, double inner) {
+  return {outer * deg, middle * deg, inner * deg};
 }
 
 /// Reads campaign files: one per campaign, plus the files it includes and its calibrations.
@@ -584,6 +690,41 @@ class Reader {
 };
 
 }  // namespace
+
+std::vector<Position> multiposition_scheme(std::size_t positions) {
+  // Pitch (middle) and roll (inner) put each body axis up and down: level, upside down, pitch
+  // +-90 (y up, down), roll -+90 (x up, down).
+  const std::vector<Position> six{degrees_position(0, 0, 0),  degrees_position(0, 0, 180),
+                                  degrees_position(0, 90, 0), degrees_position(0, -90, 0),
+                                  degrees_position(0, 0, -90), degrees_position(0, 0, 90)};
+  if (positions == 6) return six;
+  std::vector<Position> out;
+  if (positions == 24) {
+    // The six at four headings: the same specific forces, the Earth rate turned.
+    for (const double heading : {0.0, 90.0, 180.0, 270.0}) {
+      for (const Position& p : six)
+        out.push_back({heading * deg, p.middle_rad, p.inner_rad});
+    }
+    return out;
+  }
+  if (positions != 18) return {};
+  out = six;
+  // The twelve edges of the cube between them: the y-z, x-z and x-y diagonals.
+  for (const double pitch : {45.0, -45.0}) {
+    out.push_back(degrees_position(0, pitch, 0));
+    out.push_back(degrees_position(0, pitch, 180));
+    out.push_back(degrees_position(0, pitch, 90));
+    out.push_back(degrees_position(0, pitch, -90));
+  }
+  for (const double roll : {45.0, -45.0, 135.0, -135.0})
+    out.push_back(degrees_position(0, 0, roll));
+  return out;
+}
+
+std::vector<Position> rate_scheme() {
+  // z, y and x up; each run turns the outer (vertical) axis about the axis that is up.
+  return {degrees_position(0, 0, 0), degrees_position(0, 90, 0), degrees_position(0, 0, -90)};
+}
 
 Campaign load_campaign(const std::filesystem::path& file, const BenchSetup& bench) {
   Reader reader(&bench, nullptr);

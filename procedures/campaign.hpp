@@ -85,12 +85,62 @@ struct SlopeCalibrationStep {
   double record_s = 1800.0;      ///< recorded time from power-on [s]
 };
 
+/// `calibrate-static-multiposition`: the accelerometer triad's bias, scale factors and
+/// misalignments (alignment::SensorModel) from a static tumble of the table, IMU powered and
+/// warm (docs/characterisation.md).
+struct MultipositionCalibrationStep {
+  std::string name;
+  /// The scheme: 6 (each body axis up and down), 18 (and the 12 diagonals between them) or 24
+  /// (the six at four headings each).
+  std::size_t positions = 6;
+  double ambient_c = 20.0;   ///< chamber set point [deg C]
+  double preheat_s = 3600.0; ///< powered before the first position [s]
+  double dwell_s = 300.0;    ///< recorded at each position once settled [s]
+};
+
+/// `calibrate-rate`: the gyro triad's bias, scale factors and misalignments from rate runs of
+/// the outer (vertical) axis in both directions, with each body axis up in turn.
+struct RateCalibrationStep {
+  std::string name;
+  double rate_dps = 10.0;         ///< table rate of every run [deg/s]
+  std::size_t revolutions = 2;    ///< whole turns recorded per run
+  double ambient_c = 20.0;        ///< chamber set point [deg C]
+  double preheat_s = 3600.0;      ///< powered before the first run [s]
+};
+
+/// `static-record`: a long record at rest for the Allan deviation, the in-run bias stability
+/// and, from a cold start, the warm-up time.
+struct StaticRecordStep {
+  std::string name;
+  Position position;
+  Start start = Start::warm;      ///< cold: recorded from power-on after an unpowered soak
+  double ambient_c = 20.0;        ///< chamber set point [deg C]
+  double cold_soak_s = 14400.0;   ///< cold: unpowered soak once the chamber is stable [s]
+  double preheat_s = 1800.0;      ///< warm: powered before the record [s]
+  double duration_s = 3600.0;     ///< recorded [s]
+  /// Cluster times the record must resolve [s]: each at most duration_s / 9 (nine clusters, a
+  /// 25 % error of the deviation there).
+  std::vector<double> cluster_times_s;
+  double warmup_band_ug = 10.0;   ///< cold: the accelerometer band of the warm-up time [micro-g]
+  double averaging_s = 100.0;     ///< the means of the in-run bias stability [s]
+};
+
+/// The table positions of a multi-position scheme of 6, 18 or 24 positions (empty for another
+/// count): each body axis up and down; with 18, the twelve diagonals between them; with 24, the
+/// six at headings 0, 90, 180 and 270 deg.
+std::vector<Position> multiposition_scheme(std::size_t positions);
+/// The orientations of a rate calibration's runs, z, y and x up: each is run at +rate and
+/// -rate about the outer axis.
+std::vector<Position> rate_scheme();
+
 /// One step of a campaign.
 using Step =
-    std::variant<SoakStep, AlignStep, SeriesStep, TemperatureCalibrationStep, SlopeCalibrationStep>;
+    std::variant<SoakStep, AlignStep, SeriesStep, TemperatureCalibrationStep, SlopeCalibrationStep,
+                 MultipositionCalibrationStep, RateCalibrationStep, StaticRecordStep>;
 
 /// The kind of a step as campaign files name it: "soak", "align", "series",
-/// "calibrate-temperature" or "calibrate-slope".
+/// "calibrate-temperature", "calibrate-slope", "calibrate-static-multiposition",
+/// "calibrate-rate" or "static-record".
 const char* step_kind(const Step& step) noexcept;
 /// The step's name (unique in its campaign).
 const std::string& step_name(const Step& step) noexcept;
@@ -104,7 +154,7 @@ using SourceTexts = std::map<std::string, std::string>;
 constexpr std::size_t max_campaign_bytes = std::size_t{2} << 20;
 
 /// A loaded campaign. `include:` steps are expanded in place (relative to the including
-/// file), so `steps` holds only the five kinds above.
+/// file), so `steps` holds only the kinds above.
 struct Campaign {
   std::filesystem::path file;
   std::string name;

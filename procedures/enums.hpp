@@ -29,7 +29,7 @@ enum class CompensationSet {
 };
 
 /// Calibration kinds a campaign may need.
-enum class CoefficientKind { temperature, slope };
+enum class CoefficientKind { temperature, slope, accelerometer_triad, gyro_triad };
 
 /// Outcome of a trial or one of its alignments (OpenHTF's phase outcomes).
 enum class Outcome {
@@ -77,8 +77,11 @@ struct EnumNames<CompensationSet> {
 };
 template <>
 struct EnumNames<CoefficientKind> {
-  static constexpr std::array values{std::pair{CoefficientKind::temperature, "temperature"},
-                                     std::pair{CoefficientKind::slope, "slope"}};
+  static constexpr std::array values{
+      std::pair{CoefficientKind::temperature, "temperature"},
+      std::pair{CoefficientKind::slope, "slope"},
+      std::pair{CoefficientKind::accelerometer_triad, "accelerometer-triad"},
+      std::pair{CoefficientKind::gyro_triad, "gyro-triad"}};
 };
 template <>
 struct EnumNames<Outcome> {
@@ -128,7 +131,13 @@ std::string known_names() {
 
 /// The step kinds as campaign files name them, in the order of the alternatives of
 /// procedures::Step (campaign.hpp checks the count).
-constexpr std::array<const char*, 5> step_kind_names{"soak", "align", "series",
-                                                     "calibrate-temperature", "calibrate-slope"};
+constexpr std::array<const char*, 8> step_kind_names{"soak",
+                                                     "align",
+                                                     "series",
+                                                     "calibrate-temperature",
+                                                     "calibrate-slope",
+                                                     "calibrate-static-multiposition",
+                                                     "calibrate-rate",
+                                                     "static-record"};
 
 }  // namespace procedures

@@ -13,6 +13,7 @@
 #include "alignment/units.hpp"
 #include "devices/input_error.hpp"
 #include "procedures/calibration.hpp"
+#include "procedures/characterisation.hpp"
 
 namespace procedures {
 namespace {
@@ -37,6 +38,8 @@ class Estimator {
  public:
   explicit Estimator(const BenchSetup& bench)
       : bench_(bench), chamber_c_(bench.chamber_limits.safe_set_point_c) {}
+
+  const BenchSetup& bench() const noexcept { return bench_; }
 
   // Time for the chamber to ramp at the bench's ramp limit and be stable there.
   double chamber(double set_point_c) {
@@ -141,6 +144,54 @@ PlannedStep plan_step(const SlopeCalibrationStep& s, Estimator& e) {
   return p;
 }
 
+PlannedStep plan_step(const MultipositionCalibrationStep& s, Estimator& e) {
+  PlannedStep p;
+  const std::vector<Position> scheme = multiposition_scheme(s.positions);
+  p.estimated_s = e.chamber(s.ambient_c) + s.preheat_s;
+  p.details.push_back("preheat " + format_duration(s.preheat_s) + " at " +
+                      one_decimal(s.ambient_c) + " C");
+  for (std::size_t i = 0; i < scheme.size(); ++i) {
+    p.estimated_s += e.move(scheme[i]) + s.dwell_s;
+    p.details.push_back("record " + std::to_string(i + 1) + ": at " + position_text(scheme[i]) +
+                        ", dwell " + format_duration(s.dwell_s));
+  }
+  return p;
+}
+
+PlannedStep plan_step(const RateCalibrationStep& s, Estimator& e) {
+  const BenchSetup& bench = e.bench();
+  PlannedStep p;
+  p.estimated_s = e.chamber(s.ambient_c) + s.preheat_s;
+  p.details.push_back("preheat " + format_duration(s.preheat_s) + " at " +
+                      one_decimal(s.ambient_c) + " C");
+  const double rate = s.rate_dps * alignment::deg;
+  const double turns_s = static_cast<double>(s.revolutions) * 360.0 / s.rate_dps;
+  const double ramp_s = bench.has_turntable
+                            ? 2.0 * rate / bench.turntable_limits.axes[0].max_accel + 1.0
+                            : 0.0;
+  for (std::size_t run = 0; run < record_count(s); ++run) {
+    const Position at = rate_run_position(run);
+    p.estimated_s += e.move(at) + turns_s + ramp_s;
+    p.details.push_back("record " + std::to_string(run + 1) + ": at " + position_text(at) +
+                        ", outer axis at " + one_decimal(rate_run_sign(run) * s.rate_dps) +
+                        " deg/s for " + std::to_string(s.revolutions) + " turns (" +
+                        format_duration(turns_s) + ")");
+  }
+  return p;
+}
+
+PlannedStep plan_step(const StaticRecordStep& s, Estimator& e) {
+  PlannedStep p;
+  p.estimated_s = e.chamber(s.ambient_c) + e.move(s.position) + s.duration_s +
+                  (s.start == Start::cold ? s.cold_soak_s : s.preheat_s);
+  p.details.push_back(
+      std::string("record 1: ") + to_string(s.start) + " at " + position_text(s.position) + ": " +
+      (s.start == Start::cold ? "unpowered soak " + format_duration(s.cold_soak_s)
+                              : "preheat " + format_duration(s.preheat_s)) +
+      ", record " + format_duration(s.duration_s));
+  return p;
+}
+
 }  // namespace
 
 std::size_t units_of(const Step& step) noexcept {
@@ -180,6 +231,10 @@ std::vector<CoefficientKind> makes(const Step& step) {
     return {CoefficientKind::temperature};
   }
   if (std::holds_alternative<SlopeCalibrationStep>(step)) return {CoefficientKind::slope};
+  if (std::holds_alternative<MultipositionCalibrationStep>(step)) {
+    return {CoefficientKind::accelerometer_triad};
+  }
+  if (std::holds_alternative<RateCalibrationStep>(step)) return {CoefficientKind::gyro_triad};
   return {};
 }
 

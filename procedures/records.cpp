@@ -46,8 +46,14 @@ void check_coefficients(const CoefficientSet& set) {
     }
     seen[axis.axis] = true;
     const alignment::Cubic& c = axis.cubic;
-    for (const double value :
-         {c.k[0], c.k[1], c.k[2], c.k[3], c.x_min, c.x_max, c.rms_residual, c.max_residual}) {
+    const TriadRow& t = axis.triad;
+    const std::vector<double> values =
+        is_triad(set.kind)
+            ? std::vector<double>{t.bias, t.k[0], t.k[1], t.k[2], t.bias_sigma, t.k_sigma[0],
+                                  t.k_sigma[1], t.k_sigma[2], t.rms_residual, t.max_residual}
+            : std::vector<double>{c.k[0], c.k[1], c.k[2], c.k[3], c.x_min, c.x_max,
+                                  c.rms_residual, c.max_residual};
+    for (const double value : values) {
       if (!std::isfinite(value)) {
         throw std::invalid_argument(what + ": a value of axis " + axis_names[axis.axis] +
                                     " is not finite");
@@ -60,9 +66,41 @@ void check_coefficients(const CoefficientSet& set) {
   }
 }
 
-alignment::AccelCompensation to_compensation(const std::optional<CoefficientSet>& temperature,
-                                             const std::optional<CoefficientSet>& slope) {
-  alignment::AccelCompensation compensation;
+alignment::SensorModel sensor_model(const CoefficientSet& set) {
+  if (!is_triad(set.kind)) {
+    throw std::invalid_argument(std::string(to_string(set.kind)) + " coefficients of IMU '" +
+                                set.imu_serial + "' given as a triad model");
+  }
+  check_coefficients(set);
+  alignment::SensorModel model;
+  for (const AxisCoefficients& axis : set.axes) {
+    const auto i = static_cast<Eigen::Index>(axis.axis);
+    model.bias(i) = axis.triad.bias;
+    for (Eigen::Index j = 0; j < 3; ++j)
+      model.k(i, j) = axis.triad.k[j];
+  }
+  return model;
+}
+
+alignment::ImuCompensation to_compensation(const std::optional<CoefficientSet>& temperature,
+                                           const std::optional<CoefficientSet>& slope,
+                                           const std::optional<CoefficientSet>& accel_triad,
+                                           const std::optional<CoefficientSet>& gyro_triad) {
+  alignment::ImuCompensation compensation;
+  if (accel_triad && (!temperature || accel_triad->id < temperature->id)) {
+    if (accel_triad->kind != CoefficientKind::accelerometer_triad) {
+      throw std::invalid_argument(std::string(to_string(accel_triad->kind)) +
+                                  " coefficients given as the accelerometer triad's");
+    }
+    compensation.accel_triad = sensor_model(*accel_triad);
+  }
+  if (gyro_triad) {
+    if (gyro_triad->kind != CoefficientKind::gyro_triad) {
+      throw std::invalid_argument(std::string(to_string(gyro_triad->kind)) +
+                                  " coefficients given as the gyro triad's");
+    }
+    compensation.gyro_triad = sensor_model(*gyro_triad);
+  }
   if (temperature) {
     compensation.temperature = cubics_by_axis(*temperature, CoefficientKind::temperature);
   }

@@ -85,10 +85,24 @@ struct MonitorRecord {
   double position_deg[3] = {0.0, 0.0, 0.0};  ///< turntable encoders (outer, middle, inner)
 };
 
-/// One fitted axis of a calibration.
+/// One output axis's row of a triad's linear model, measured = bias + (I + k) truth
+/// (alignment::SensorModel): its bias, its row of k, their 1-sigma and the fit's residuals.
+/// Accelerometers in [m/s^2], gyros in [rad/s]; k dimensionless.
+struct TriadRow {
+  double bias = 0.0;
+  double k[3] = {0.0, 0.0, 0.0};
+  double bias_sigma = 0.0;
+  double k_sigma[3] = {0.0, 0.0, 0.0};
+  double rms_residual = 0.0;
+  double max_residual = 0.0;
+};
+
+/// One fitted axis of a calibration: its cubic (the eq. 15 and eq. 16 kinds) or its row of the
+/// triad model (the triad kinds); the other part stays zero.
 struct AxisCoefficients {
   std::size_t axis = 0;    ///< 0 = x, 1 = y, 2 = z (body)
   alignment::Cubic cubic;  ///< bias [m/s^2] against temperature or temperature rise [deg C]
+  TriadRow triad;          ///< (schema version 7)
 };
 
 /// A calibration's coefficients for one IMU.
@@ -114,9 +128,23 @@ inline constexpr std::array<const char*, 3> axis_names{"x", "y", "z"};
 /// \throws std::invalid_argument naming the set and the axis.
 void check_coefficients(const CoefficientSet& set);
 
-/// The compensation that the latest stored sets of an IMU make (absent parts stay absent).
-/// \throws std::invalid_argument for a set of the other kind or without each axis once.
-alignment::AccelCompensation to_compensation(const std::optional<CoefficientSet>& temperature,
-                                             const std::optional<CoefficientSet>& slope);
+/// Whether sets of `kind` hold a triad model (else cubics).
+constexpr bool is_triad(CoefficientKind kind) noexcept {
+  return kind == CoefficientKind::accelerometer_triad || kind == CoefficientKind::gyro_triad;
+}
+
+/// A triad set's model. \throws std::invalid_argument for a set that is not a triad's or
+/// without each axis once.
+alignment::SensorModel sensor_model(const CoefficientSet& set);
+
+/// The compensation that the latest stored sets of an IMU make (absent parts stay absent). The
+/// accelerometer triad goes in when there is no eq. 15 set, or when it was stored before the
+/// eq. 15 set (a smaller id): an eq. 15 calibration is fitted over the triad stored before it,
+/// and a later triad would be applied under cubics that already hold its bias.
+/// \throws std::invalid_argument for a set of another kind or without each axis once.
+alignment::ImuCompensation to_compensation(
+    const std::optional<CoefficientSet>& temperature, const std::optional<CoefficientSet>& slope,
+    const std::optional<CoefficientSet>& accel_triad = std::nullopt,
+    const std::optional<CoefficientSet>& gyro_triad = std::nullopt);
 
 }  // namespace procedures

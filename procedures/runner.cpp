@@ -11,6 +11,7 @@
 #include "devices/imu_framing.hpp"
 #include "devices/input_error.hpp"
 #include "devices/status.hpp"
+#include "procedures/characterisation.hpp"
 #include "procedures/store/coefficient_files.hpp"
 #include "procedures/trial.hpp"
 #include "procedures/verdict.hpp"
@@ -55,6 +56,11 @@ double recorded_s(const Step& step, const BenchSetup& bench) {
   if (const auto* a = std::get_if<AlignStep>(&step)) return a->align.duration_s;
   if (const auto* s = std::get_if<SeriesStep>(&step)) return s->align.duration_s;
   if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) return s->record_s;
+  if (const auto* m = std::get_if<MultipositionCalibrationStep>(&step)) return m->dwell_s;
+  if (const auto* r = std::get_if<RateCalibrationStep>(&step)) {
+    return static_cast<double>(r->revolutions) * 360.0 / r->rate_dps;
+  }
+  if (const auto* r = std::get_if<StaticRecordStep>(&step)) return r->duration_s;
   if (const auto* t = std::get_if<TemperatureCalibrationStep>(&step)) {
     // A record is the ramp from the last set point, the wait until stable, and the dwell.
     const devices::ChamberLimits& l = bench.chamber_limits;
@@ -578,7 +584,13 @@ void CampaignRunner::run_step(std::size_t index) {
     run_series(index, *series);
   } else if (const auto* t = std::get_if<TemperatureCalibrationStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
-    CoefficientSet set = calibrate_temperature(bench_, *t, records);
+    // Fitted over the latest accelerometer triad, which to_compensation() then applies under it.
+    std::optional<alignment::SensorModel> triad;
+    if (const auto latest = store_.latest_coefficients(bench_.config().imu.serial,
+                                                       CoefficientKind::accelerometer_triad)) {
+      triad = sensor_model(*latest);
+    }
+    CoefficientSet set = calibrate_temperature(bench_, *t, triad, records);
     set.campaign_id = id_;
     store_.add_coefficients(set);
     event("calibration", "eq. 15 coefficients stored for IMU " + set.imu_serial);
@@ -588,6 +600,21 @@ void CampaignRunner::run_step(std::size_t index) {
     set.campaign_id = id_;
     store_.add_coefficients(set);
     event("calibration", "eq. 16 coefficients stored for IMU " + set.imu_serial);
+  } else if (const auto* m = std::get_if<MultipositionCalibrationStep>(&step)) {
+    CalibrationRecords records = calibration_records(index);
+    CoefficientSet set = calibrate_multiposition(bench_, *m, records);
+    set.campaign_id = id_;
+    store_.add_coefficients(set);
+    event("calibration", "accelerometer triad stored for IMU " + set.imu_serial);
+  } else if (const auto* r = std::get_if<RateCalibrationStep>(&step)) {
+    CalibrationRecords records = calibration_records(index);
+    CoefficientSet set = calibrate_rate(bench_, *r, records);
+    set.campaign_id = id_;
+    store_.add_coefficients(set);
+    event("calibration", "gyro triad stored for IMU " + set.imu_serial);
+  } else if (const auto* record = std::get_if<StaticRecordStep>(&step)) {
+    CalibrationRecords records = calibration_records(index);
+    run_static_record(bench_, *record, records);
   }
 }
 
@@ -684,7 +711,7 @@ std::vector<Outcome> CampaignRunner::verdicts(std::size_t index) const {
   return out;
 }
 
-alignment::AccelCompensation CampaignRunner::coefficients() const {
+alignment::ImuCompensation CampaignRunner::coefficients() const {
   return latest_compensation(store_, bench_.config().imu.serial);
 }
 

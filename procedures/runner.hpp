@@ -186,7 +186,7 @@ class CampaignRunner {
   void event(const std::string& kind, const std::string& message);
   void flush_log();
   void report_progress(bool force);
-  alignment::AccelCompensation coefficients() const;
+  alignment::ImuCompensation coefficients() const;
   /// The verdicts of step `index`'s series, one per compensation set (none for other kinds).
   std::vector<Outcome> verdicts(std::size_t index) const;
   std::filesystem::path recording(std::size_t step, std::size_t unit) const;

@@ -175,6 +175,6 @@ class Store {
 
 /// The compensation the latest stored sets of an IMU make (to_compensation of each kind's
 /// latest_coefficients): what a campaign applies, and what its report shows it with.
-alignment::AccelCompensation latest_compensation(const Store& store, const std::string& imu_serial);
+alignment::ImuCompensation latest_compensation(const Store& store, const std::string& imu_serial);
 
 }  // namespace procedures

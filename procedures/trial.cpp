@@ -16,7 +16,7 @@ double angle_error_deg(double estimate_rad, double truth_rad) {
 }
 
 std::string missing_coefficients(CompensationSet set,
-                                 const alignment::AccelCompensation& coefficients) {
+                                 const alignment::ImuCompensation& coefficients) {
   if (set == CompensationSet::none) return {};
   if (!coefficients.temperature) return "no temperature (eq. 15) coefficients for this IMU";
   if (set == CompensationSet::temperature_slope && !coefficients.slope) {
@@ -27,9 +27,9 @@ std::string missing_coefficients(CompensationSet set,
 
 }  // namespace
 
-alignment::AccelCompensation coefficients_of(CompensationSet set,
-                                             const alignment::AccelCompensation& all) {
-  alignment::AccelCompensation c;
+alignment::ImuCompensation coefficients_of(CompensationSet set,
+                                             const alignment::ImuCompensation& all) {
+  alignment::ImuCompensation c;
   if (set != CompensationSet::none) c.temperature = all.temperature;
   if (set == CompensationSet::temperature_slope) c.slope = all.slope;
   return c;
@@ -43,7 +43,7 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
                                           const alignment::Site& site,
                                           const AlignSettings& settings,
                                           std::span<const CompensationSet> sets,
-                                          const alignment::AccelCompensation& coefficients,
+                                          const alignment::ImuCompensation& coefficients,
                                           double air_c, const alignment::Euler& truth) {
   alignment::FineAlignmentConfig config;
   config.window_s = settings.duration_s;
@@ -94,7 +94,7 @@ alignment::Euler attitude_of(const devices::TurntableState& table) {
 TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
                              std::span<const CompensationSet> sets, const Position& position,
                              const std::filesystem::path& recording,
-                             const alignment::AccelCompensation& coefficients, bool power_on) {
+                             const alignment::ImuCompensation& coefficients, bool power_on) {
   TrialRecord t;
   t.position_deg[0] = alignment::degrees(position.outer_rad);
   t.position_deg[1] = alignment::degrees(position.middle_rad);
@@ -147,7 +147,7 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
 
 TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t trial_index,
                              const std::filesystem::path& recording,
-                             const alignment::AccelCompensation& coefficients) {
+                             const alignment::ImuCompensation& coefficients) {
   const Position& position = series.positions.at(trial_index / series.repeats);
   if (series.start == Start::cold) {
     // Cold: unpowered in the stable chamber until the IMU has the chamber's temperature, then

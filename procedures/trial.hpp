@@ -18,8 +18,8 @@
 namespace procedures {
 
 /// The part of an IMU's coefficients that a compensation set applies (none, eq. 15, or both).
-alignment::AccelCompensation coefficients_of(CompensationSet set,
-                                             const alignment::AccelCompensation& all);
+alignment::ImuCompensation coefficients_of(CompensationSet set,
+                                             const alignment::ImuCompensation& all);
 
 /// Aligns one recorded window once per compensation set, each from its own copy of the raw
 /// samples, with the chamber air at `air_c` (eq. 16's reference). A set whose coefficients are
@@ -29,7 +29,7 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
                                           const alignment::Site& site,
                                           const AlignSettings& settings,
                                           std::span<const CompensationSet> sets,
-                                          const alignment::AccelCompensation& coefficients,
+                                          const alignment::ImuCompensation& coefficients,
                                           double air_c, const alignment::Euler& truth);
 
 /// The IMU's attitude on the table (the mounting convention of docs/device-profiles.md) from
@@ -42,7 +42,7 @@ alignment::Euler attitude_of(const devices::TurntableState& table);
 /// repeated).
 TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t trial_index,
                              const std::filesystem::path& recording,
-                             const alignment::AccelCompensation& coefficients);
+                             const alignment::ImuCompensation& coefficients);
 
 /// Records one window at the bench's current state and aligns it: what a series trial does
 /// after its start, and what an `align` step is. With `power_on`, the window starts at
@@ -50,7 +50,7 @@ TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t
 TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
                              std::span<const CompensationSet> sets, const Position& position,
                              const std::filesystem::path& recording,
-                             const alignment::AccelCompensation& coefficients, bool power_on);
+                             const alignment::ImuCompensation& coefficients, bool power_on);
 
 /// Samples in a window of `duration_s` at `rate_hz`, both ends included.
 std::size_t window_samples(double duration_s, double rate_hz);

@@ -39,6 +39,22 @@ const procedures::AlignSettings& align_settings(const procedures::Campaign& camp
 struct GivenSets {
   std::optional<procedures::CoefficientSet> temperature;
   std::optional<procedures::CoefficientSet> slope;
+  std::optional<procedures::CoefficientSet> accel_triad;
+  std::optional<procedures::CoefficientSet> gyro_triad;
+
+  std::optional<procedures::CoefficientSet>& of(procedures::CoefficientKind kind) {
+    switch (kind) {
+      case procedures::CoefficientKind::temperature:
+        return temperature;
+      case procedures::CoefficientKind::slope:
+        return slope;
+      case procedures::CoefficientKind::accelerometer_triad:
+        return accel_triad;
+      case procedures::CoefficientKind::gyro_triad:
+        break;
+    }
+    return gyro_triad;
+  }
 };
 
 GivenSets given_sets(const std::vector<procedures::CoefficientSet>& sets,
@@ -46,9 +62,9 @@ GivenSets given_sets(const std::vector<procedures::CoefficientSet>& sets,
   GivenSets given;
   for (const auto& set : sets) {
     if (set.imu_serial != imu_serial) continue;
-    (set.kind == procedures::CoefficientKind::temperature ? given.temperature : given.slope) = set;
+    given.of(set.kind) = set;
   }
-  if (!given.temperature && !given.slope) {
+  if (!given.temperature && !given.slope && !given.accel_triad && !given.gyro_triad) {
     throw devices::InputError(
         file.string(), "",
         "holds no coefficient set of IMU " + imu_serial + " (the campaign's IMU)");
@@ -60,7 +76,7 @@ GivenSets given_sets(const std::vector<procedures::CoefficientSet>& sets,
 // was not aligned (a data fault voids its window; it failed before it could align).
 std::optional<procedures::TrialRecord> realign_trial(
     const procedures::TrialRecord& trial, const ReportSources& sources,
-    const alignment::AccelCompensation& coefficients) {
+    const alignment::ImuCompensation& coefficients) {
   if (trial.outcome == Outcome::error || trial.outcome == Outcome::aborted ||
       trial.alignments.empty() || trial.recording.empty()) {
     return std::nullopt;
@@ -218,11 +234,11 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
   report.coefficients_file = coefficients_file.string();
   report.accuracy_deg = sources.accuracy_deg;
   const GivenSets given = given_sets(sets, report.campaign.imu_serial, coefficients_file);
-  for (const auto* set : {&given.temperature, &given.slope}) {
+  for (const auto* set : {&given.accel_triad, &given.gyro_triad, &given.temperature, &given.slope}) {
     if (*set) report.sets.push_back(**set);
   }
-  const alignment::AccelCompensation coefficients =
-      procedures::to_compensation(given.temperature, given.slope);
+  const alignment::ImuCompensation coefficients = procedures::to_compensation(
+      given.temperature, given.slope, given.accel_triad, given.gyro_triad);
 
   const auto steps = store.steps(campaign_id);
   const auto trials = store.trials(campaign_id);

@@ -19,7 +19,7 @@ std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
                                                 const procedures::TrialRecord& trial);
 
 /// The compensation a trial's alignment with a set used (the coefficient sets it recorded).
-using TrialCompensation = std::function<alignment::AccelCompensation(const procedures::TrialRecord&,
+using TrialCompensation = std::function<alignment::ImuCompensation(const procedures::TrialRecord&,
                                                                      procedures::CompensationSet)>;
 
 /// The one-second accelerometer traces of the PASS trials of each cold series, raw and with the

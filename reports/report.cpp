@@ -386,7 +386,7 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
   if (!resolved.dir.empty() && resolved.imu != nullptr) {
     // Each trace is compensated with the sets its alignment recorded; an alignment of an older
     // store recorded none, and gets the IMU's latest (said).
-    const alignment::AccelCompensation latest =
+    const alignment::ImuCompensation latest =
         procedures::latest_compensation(store, report.campaign.imu_serial);
     bool used_latest = false;
     const auto compensation_of = [&](const procedures::TrialRecord& trial, CompensationSet set) {

@@ -25,8 +25,9 @@ namespace fs = std::filesystem;
 using devices::config::YamlNode;
 
 constexpr std::string_view coefficients_format = "bench-coefficients";
-// Version 2 adds a slope set's air domain (air_min_c, air_max_c); version 1 files still read.
-constexpr int coefficients_version = 2;
+// Version 2 adds a slope set's air domain (air_min_c, air_max_c), version 3 the triad kinds;
+// older files still read.
+constexpr int coefficients_version = 3;
 
 enum class FileType { yaml, json };
 
@@ -67,6 +68,23 @@ std::string yaml_text(const std::vector<CoefficientSet>& sets) {
       const alignment::Cubic& c = axis.cubic;
       out << YAML::BeginMap;
       out << YAML::Key << "axis" << YAML::Value << axis_names[axis.axis];
+      if (is_triad(set.kind)) {
+        const TriadRow& t = axis.triad;
+        const auto triple = [&](const char* key, const double (&v)[3]) {
+          out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+          for (const double x : v)
+            out << exact_text(x);
+          out << YAML::EndSeq;
+        };
+        out << YAML::Key << "bias" << YAML::Value << exact_text(t.bias);
+        triple("k", t.k);
+        out << YAML::Key << "bias_sigma" << YAML::Value << exact_text(t.bias_sigma);
+        triple("k_sigma", t.k_sigma);
+        out << YAML::Key << "rms_residual" << YAML::Value << exact_text(t.rms_residual);
+        out << YAML::Key << "max_residual" << YAML::Value << exact_text(t.max_residual);
+        out << YAML::EndMap;
+        continue;
+      }
       out << YAML::Key << "k" << YAML::Value << YAML::Flow << YAML::BeginSeq;
       for (const double k : c.k)
         out << exact_text(k);
@@ -105,6 +123,17 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
       const alignment::Cubic& c = axis.cubic;
       nlohmann::ordered_json a;
       a["axis"] = axis_names[axis.axis];
+      if (is_triad(set.kind)) {
+        const TriadRow& t = axis.triad;
+        a["bias"] = t.bias;
+        a["k"] = t.k;
+        a["bias_sigma"] = t.bias_sigma;
+        a["k_sigma"] = t.k_sigma;
+        a["rms_residual"] = t.rms_residual;
+        a["max_residual"] = t.max_residual;
+        item["axes"].push_back(std::move(a));
+        continue;
+      }
       a["k"] = c.k;
       a["x_min_c"] = c.x_min;
       a["x_max_c"] = c.x_max;
@@ -120,9 +149,22 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
   return root.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
-AxisCoefficients read_axis(const YamlNode& node, std::array<bool, 3>& seen) {
-  node.allow_only(
-      {"axis", "k", "x_min_c", "x_max_c", "rms_residual_mps2", "max_residual_mps2", "points"});
+// Three numbers at `key` of `node`.
+void read_triple(const YamlNode& node, const char* key, double (&out)[3]) {
+  const YamlNode list = node[key];
+  const std::vector<YamlNode> items = list.items();
+  if (items.size() != 3) list.fail("expected three numbers (x, y, z)");
+  for (std::size_t i = 0; i < 3; ++i)
+    out[i] = items[i].as_double();
+}
+
+AxisCoefficients read_axis(const YamlNode& node, bool triad, std::array<bool, 3>& seen) {
+  if (triad) {
+    node.allow_only({"axis", "bias", "k", "bias_sigma", "k_sigma", "rms_residual", "max_residual"});
+  } else {
+    node.allow_only(
+        {"axis", "k", "x_min_c", "x_max_c", "rms_residual_mps2", "max_residual_mps2", "points"});
+  }
   AxisCoefficients a;
   const YamlNode name = node["axis"];
   const auto it = std::find(axis_names.begin(), axis_names.end(), name.as_string());
@@ -130,6 +172,15 @@ AxisCoefficients read_axis(const YamlNode& node, std::array<bool, 3>& seen) {
   a.axis = static_cast<std::size_t>(it - axis_names.begin());
   if (seen[a.axis]) name.fail("axis given twice");
   seen[a.axis] = true;
+  if (triad) {
+    a.triad.bias = node["bias"].as_double();
+    read_triple(node, "k", a.triad.k);
+    a.triad.bias_sigma = node["bias_sigma"].as_double();
+    read_triple(node, "k_sigma", a.triad.k_sigma);
+    a.triad.rms_residual = node["rms_residual"].as_double();
+    a.triad.max_residual = node["max_residual"].as_double();
+    return a;
+  }
   const YamlNode k = node["k"];
   const std::vector<YamlNode> ks = k.items();
   if (ks.size() != a.cubic.k.size()) k.fail("expected the four coefficients k0..k3");
@@ -150,7 +201,7 @@ CoefficientSet read_set(const YamlNode& node) {
   set.imu_serial = node["imu_serial"].as_string();
   const YamlNode kind = node["kind"];
   const std::optional<CoefficientKind> parsed = from_name<CoefficientKind>(kind.as_string());
-  if (!parsed) kind.fail("expected temperature or slope");
+  if (!parsed) kind.fail("expected " + known_names<CoefficientKind>());
   set.kind = *parsed;
   set.source = node["source"].as_string();
   if (const auto lo = node.optional("air_min_c")) {
@@ -161,7 +212,7 @@ CoefficientSet read_set(const YamlNode& node) {
   const YamlNode axes = node["axes"];
   std::array<bool, 3> seen{};
   for (const YamlNode& item : axes.items())
-    set.axes.push_back(read_axis(item, seen));
+    set.axes.push_back(read_axis(item, is_triad(set.kind), seen));
   if (set.axes.size() != seen.size()) axes.fail("expected the three axes x, y and z");
   return set;
 }

@@ -154,6 +154,23 @@ constexpr Column<AxisCoefficients> cubic_k(const char* name) {
   > (name, "ANY");
 }
 
+/// A member of an axis' triad row (schema version `since`).
+template <auto member>
+constexpr Column<AxisCoefficients> triad(const char* name, int since) {
+  return field < AxisCoefficients, [](auto& a) -> auto& {
+    return a.triad.*member;
+  }
+  > (name, "ANY", since);
+}
+/// Element i of an array member of an axis' triad row.
+template <auto member, std::size_t i>
+constexpr Column<AxisCoefficients> triad_k(const char* name, int since) {
+  return field < AxisCoefficients, [](auto& a) -> auto& {
+    return (a.triad.*member)[i];
+  }
+  > (name, "ANY", since);
+}
+
 inline constexpr std::array axis_keys{"set_id"};
 inline constexpr std::array axis_columns{
     column<&AxisCoefficients::axis>("axis", "INTEGER NOT NULL"),
@@ -166,6 +183,16 @@ inline constexpr std::array axis_columns{
     cubic<&alignment::Cubic::rms_residual>("rms_residual_mps2", "ANY"),
     cubic<&alignment::Cubic::max_residual>("max_residual_mps2", "ANY"),
     cubic<&alignment::Cubic::points>("points", "INTEGER NOT NULL"),
+    triad<&TriadRow::bias>("triad_bias", 7),
+    triad_k<&TriadRow::k, 0>("triad_k_x", 7),
+    triad_k<&TriadRow::k, 1>("triad_k_y", 7),
+    triad_k<&TriadRow::k, 2>("triad_k_z", 7),
+    triad<&TriadRow::bias_sigma>("triad_bias_sigma", 7),
+    triad_k<&TriadRow::k_sigma, 0>("triad_k_x_sigma", 7),
+    triad_k<&TriadRow::k_sigma, 1>("triad_k_y_sigma", 7),
+    triad_k<&TriadRow::k_sigma, 2>("triad_k_z_sigma", 7),
+    triad<&TriadRow::rms_residual>("triad_rms_residual", 7),
+    triad<&TriadRow::max_residual>("triad_max_residual", 7),
 };
 inline constexpr Table<AxisCoefficients> coefficients_table{"coefficients", axis_keys,
                                                             axis_columns};

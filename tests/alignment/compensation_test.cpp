@@ -109,7 +109,7 @@ alignment::Cubic exact_cubic(const std::array<double, 4>& k, double lo, double h
 }
 
 TEST(Compensation, RemovesThePredictedTemperatureAndSlopeBias) {
-  alignment::AccelCompensation c;
+  alignment::ImuCompensation c;
   c.temperature = {exact_cubic(known, -40, 60), exact_cubic({0, 1e-4, 0, 0}, -40, 60),
                    exact_cubic({-1e-3, 0, 0, 0}, -40, 60)};
   c.slope = {exact_cubic({0, 0, 0, 0}, 0, 3), exact_cubic({0, 2e-4, -3e-5, 0}, 0, 3),
@@ -132,7 +132,7 @@ TEST(Compensation, RemovesThePredictedTemperatureAndSlopeBias) {
 }
 
 TEST(Compensation, AppliesEq16OnlyInsideItsDomain) {
-  alignment::AccelCompensation c;
+  alignment::ImuCompensation c;
   c.slope = {exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1), exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1),
              exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1)};
   c.slope_air_min_c = 0.0;

@@ -91,7 +91,7 @@ ImuErrorModel ramp_only() {
 /// mean warm-up; 60 records bring its error to 7 % / sqrt(60) = 1 % of the ramp. Every record
 /// spans the same time so that each bin averages the same records' turn-on biases. The
 /// information is in the bias against time, not in the rate: 50 Hz keeps the test quick.
-alignment::AccelCompensation slope_calibration(double record_s) {
+alignment::ImuCompensation slope_calibration(double record_s) {
   constexpr int records = 60;
   constexpr double calibration_rate_hz = 50.0;
   const Euler level{0.0, 0.0, 0.0};
@@ -108,7 +108,7 @@ alignment::AccelCompensation slope_calibration(double record_s) {
   const auto fits = alignment::fit_accel_bias(
       calibration, alignment::CalibrationArgument::rise_above_air, {}, {0.01, 50});
   EXPECT_EQ(fits.status, alignment::Status::ok);
-  alignment::AccelCompensation c;
+  alignment::ImuCompensation c;
   c.slope = {fits.axes[0].cubic, fits.axes[1].cubic, fits.axes[2].cubic};
   c.slope_air_min_c = ambient_c;
   c.slope_air_max_c = ambient_c;
@@ -145,7 +145,7 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
     ramp_response[h] = heading_error(start(ramp_only(), 1, truth, Kind::cold), truth) -
                        heading_error(start(ramp_only(), 1, truth, Kind::warm), truth);
   }
-  const alignment::AccelCompensation compensation = slope_calibration(1800.0);
+  const alignment::ImuCompensation compensation = slope_calibration(1800.0);
 
   std::vector<double> warm_errors;
   std::vector<double> warm_indicators;
@@ -245,7 +245,7 @@ TEST(WarmColdStatistics, CompensationNeverHurtsWarmStartsOrRestarts) {
   // warm end acts on warm starts (a 10 s restart, at 0.98 deg C, is then inside the range
   // and rightly corrected for the 1.65 % of a warm-up it has: not a warm start any more).
   for (const double record_s : {1800.0, 4200.0}) {
-    const alignment::AccelCompensation compensation = slope_calibration(record_s);
+    const alignment::ImuCompensation compensation = slope_calibration(record_s);
     double worst_heading = 0.0;
     double worst_tilt = 0.0;
     for (int seed = 1; seed <= 40; ++seed) {

@@ -59,7 +59,7 @@ std::vector<double> errors(const reports::SeriesReport& s) {
 // The compensated drift of the simulated IMU's accelerometers over the first 300 s after a cold
 // start in chamber air at `ambient_c` [m/s^2], and the raw one.
 std::pair<Eigen::Vector3d, Eigen::Vector3d> warm_up_drift(
-    const alignment::AccelCompensation& compensation, double ambient_c,
+    const alignment::ImuCompensation& compensation, double ambient_c,
     const alignment::Site& site) {
   const BiasHistory h = cold_start_bias(ambient_c, 300.0, site);
   const Eigen::Vector3d raw = h.bias.back() - h.bias.front();
@@ -116,7 +116,7 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   // amplitude, 3 % of time constant: 4.6 % of the change), so to 1.9 %, 3 sigma 5.7 %; and the
   // nominal warm-up at ambient T is 0.3 %/deg C x |20 - T| from the mean of 0, 20 and 40 C the
   // fit saw (docs/imu-model.md); plus 2 micro-g of white noise in a 300 s slope.
-  const alignment::AccelCompensation compensation =
+  const alignment::ImuCompensation compensation =
       procedures::latest_compensation(store, "SIM-0001");
   ASSERT_TRUE(compensation.temperature && compensation.slope);
   for (const double ambient : {0.0, 20.0, 40.0}) {

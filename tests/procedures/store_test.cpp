@@ -1088,7 +1088,7 @@ TEST(Records, StepKindAndNameOfEveryStep) {
 
 TEST(Records, CompensationTakesEachCubicByItsAxis) {
   const CoefficientSet slope = make_set("IMU-1", CoefficientKind::slope, 0, 1.0, true);
-  const alignment::AccelCompensation c = procedures::to_compensation(std::nullopt, slope);
+  const alignment::ImuCompensation c = procedures::to_compensation(std::nullopt, slope);
   EXPECT_FALSE(c.temperature.has_value());
   ASSERT_TRUE(c.slope.has_value());
   for (const AxisCoefficients& axis : slope.axes) {

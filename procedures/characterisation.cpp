@@ -1,0 +1,274 @@
+#include "procedures/characterisation.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "alignment/attitude.hpp"
+#include "alignment/units.hpp"
+#include "procedures/trial.hpp"
+
+namespace procedures {
+namespace {
+
+// The means of one record's samples: the specific force and the angular rate (each summed
+// increment over the record's time) and the sensor temperature.
+class RecordMeans {
+ public:
+  explicit RecordMeans(double interval_s) : interval_s_(interval_s) {}
+
+  Bench::SampleSink sink() {
+    return [this](std::span<const alignment::ImuSample> samples) {
+      for (const alignment::ImuSample& s : samples) {
+        if (!s.dv.allFinite() || !s.dtheta.allFinite() || !std::isfinite(s.temp_c)) {
+          ++refused_;
+          continue;
+        }
+        dv_ += s.dv;
+        dtheta_ += s.dtheta;
+        temp_sum_ += s.temp_c;
+        ++count_;
+      }
+    };
+  }
+
+  // The stored point of record `record`: `error` is the mean output less `truth`.
+  CalibrationPoint point(std::size_t record, const Eigen::Vector3d& mean_output,
+                         const Eigen::Vector3d& truth, const std::string& step) const {
+    if (refused_ > 0 || count_ == 0) {
+      throw std::runtime_error(step + ": record " + std::to_string(record + 1) + ": " +
+                               (count_ == 0 ? std::string("no samples")
+                                            : std::to_string(refused_) + " samples not finite"));
+    }
+    CalibrationPoint p;
+    p.record = record;
+    p.argument_c = temp_sum_ / static_cast<double>(count_);
+    for (Eigen::Index axis = 0; axis < 3; ++axis)
+      p.bias[axis] = mean_output(axis) - truth(axis);
+    p.samples = count_;
+    return p;
+  }
+
+  Eigen::Vector3d specific_force() const { return dv_ / seconds(); }
+  Eigen::Vector3d rate() const { return dtheta_ / seconds(); }
+
+ private:
+  double seconds() const { return static_cast<double>(count_) * interval_s_; }
+
+  double interval_s_;
+  Eigen::Vector3d dv_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d dtheta_ = Eigen::Vector3d::Zero();
+  double temp_sum_ = 0.0;
+  std::uint64_t count_ = 0;
+  std::size_t refused_ = 0;
+};
+
+Eigen::Matrix3d c_bn_of(const Position& p) {
+  return alignment::dcm_from_euler({p.outer_rad, p.middle_rad, p.inner_rad});
+}
+
+// Commits a record's point, keeping it for the fit.
+void commit(CalibrationRecords& records, const CalibrationPoint& point) {
+  records.commit(point.record, {point});
+  records.done.push_back(point);
+  records.committed = point.record + 1;
+}
+
+// The observation of one record: its nominal truth and its stored error. The a-priori sigma is
+// a unit (the sigmas are scaled by the residuals, triad_set()).
+alignment::SensorObservation observation(const Eigen::Vector3d& truth, const CalibrationPoint& p) {
+  alignment::SensorObservation o;
+  o.truth = truth;
+  o.measured = truth + Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]);
+  o.sigma = 1.0;
+  return o;
+}
+
+}  // namespace
+
+std::size_t record_count(const MultipositionCalibrationStep& step) noexcept {
+  return step.positions;
+}
+
+std::size_t record_count(const RateCalibrationStep&) noexcept {
+  return 2 * rate_scheme().size();
+}
+
+std::size_t record_count(const StaticRecordStep&) noexcept {
+  return 1;
+}
+
+Position rate_run_position(std::size_t run) {
+  return rate_scheme().at(run / 2);
+}
+
+double rate_run_sign(std::size_t run) {
+  return run % 2 == 0 ? 1.0 : -1.0;
+}
+
+Eigen::Vector3d specific_force_at(const Position& position, const alignment::Site& site) {
+  return c_bn_of(position).transpose() * alignment::static_specific_force_n(site);
+}
+
+Eigen::Vector3d turning_rate_at(const Position& position, double rate,
+                                const alignment::Site& site) {
+  // The body axis about which a positive outer rate turns the IMU, from the attitudes a small
+  // heading step apart (whatever the sign conventions of the mounting).
+  constexpr double step = 1e-6;
+  Position turned = position;
+  turned.outer_rad += step;
+  const Eigen::Vector3d axis_b =
+      alignment::rotation_vector_from_dcm(c_bn_of(position).transpose() * c_bn_of(turned)) / step;
+  const Eigen::Vector3d vertical_earth_rate(0.0, 0.0, alignment::earth_rate_n(site).z());
+  return axis_b * rate + c_bn_of(position).transpose() * vertical_earth_rate;
+}
+
+std::vector<alignment::SensorObservation> multiposition_observations(
+    const MultipositionCalibrationStep& step, std::span<const CalibrationPoint> points,
+    const alignment::Site& site) {
+  const std::vector<Position> scheme = multiposition_scheme(step.positions);
+  std::vector<alignment::SensorObservation> out;
+  for (const CalibrationPoint& p : points) {
+    if (p.record < scheme.size())
+      out.push_back(observation(specific_force_at(scheme[p.record], site), p));
+  }
+  return out;
+}
+
+std::vector<alignment::SensorObservation> rate_observations(
+    const RateCalibrationStep& step, std::span<const CalibrationPoint> points,
+    const alignment::Site& site) {
+  std::vector<alignment::SensorObservation> out;
+  const double rate = step.rate_dps * alignment::deg;
+  for (const CalibrationPoint& p : points) {
+    if (p.record >= record_count(step)) continue;
+    out.push_back(observation(
+        turning_rate_at(rate_run_position(p.record), rate_run_sign(p.record) * rate, site), p));
+  }
+  return out;
+}
+
+CoefficientSet triad_set(const alignment::SensorFit& fit, CoefficientKind kind,
+                         const std::string& imu_serial, const std::string& step_name) {
+  if (fit.status != alignment::Status::ok) {
+    throw std::runtime_error(step_name + ": the triad fit failed: " +
+                             std::string(alignment::describe(fit.status)));
+  }
+  // With no degree of freedom left there is nothing to scale by: the sigmas stay NaN.
+  const double scale = std::sqrt(fit.chi2_per_dof);
+  CoefficientSet set;
+  set.imu_serial = imu_serial;
+  set.kind = kind;
+  set.source = step_source(step_name);
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const auto i = static_cast<Eigen::Index>(axis);
+    AxisCoefficients a;
+    a.axis = axis;
+    a.triad.bias = fit.model.bias(i);
+    a.triad.bias_sigma = fit.bias_sigma(i) * scale;
+    for (Eigen::Index j = 0; j < 3; ++j) {
+      a.triad.k[j] = fit.model.k(i, j);
+      a.triad.k_sigma[j] = fit.k_sigma(i, j) * scale;
+    }
+    a.triad.rms_residual = fit.rms_residual(i);
+    a.triad.max_residual = fit.max_residual(i);
+    set.axes.push_back(a);
+  }
+  return set;
+}
+
+CoefficientSet calibrate_multiposition(Bench& bench, const MultipositionCalibrationStep& step,
+                                       CalibrationRecords& records) {
+  const std::vector<Position> scheme = multiposition_scheme(step.positions);
+  const double interval_s = 1.0 / bench.config().imu.rate_hz;
+  bool prepared = false;
+  for (std::size_t record = records.committed; record < scheme.size(); ++record) {
+    if (!prepared) {
+      // Powered and warm at the step's set point, from the first position not yet recorded.
+      bench.move_to(scheme[record]);
+      bench.set_sink({});
+      bench.set_imu_power(true);
+      bench.set_chamber(step.ambient_c, true);
+      bench.hold(step.preheat_s);
+      prepared = true;
+    }
+    bench.move_to(scheme[record]);
+    RecordMeans means(interval_s);
+    Recording rec(bench, records.recording(record), means.sink());
+    bench.collect(window_samples(step.dwell_s, bench.config().imu.rate_hz));
+    rec.finish();
+    commit(records, means.point(record, means.specific_force(),
+                                specific_force_at(scheme[record], bench.site()), step.name));
+  }
+  const auto observations = multiposition_observations(step, records.done, bench.site());
+  return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::accelerometer_triad,
+                   bench.config().imu.serial, step.name);
+}
+
+CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
+                              CalibrationRecords& records) {
+  const double rate_hz = bench.config().imu.rate_hz;
+  const double rate = step.rate_dps * alignment::deg;
+  // Whole turns: the horizontal Earth rate, turning with the table, sums to zero over them.
+  const double turns_s = static_cast<double>(step.revolutions) * 2.0 * std::numbers::pi / rate;
+  const auto samples = static_cast<std::size_t>(std::llround(turns_s * rate_hz));
+  bool prepared = false;
+  for (std::size_t run = records.committed; run < record_count(step); ++run) {
+    const Position at = rate_run_position(run);
+    if (!prepared) {
+      bench.move_to(at);
+      bench.set_sink({});
+      bench.set_imu_power(true);
+      bench.set_chamber(step.ambient_c, true);
+      bench.hold(step.preheat_s);
+      prepared = true;
+    }
+    bench.move_to(at);
+    bench.run_outer_rate(rate_run_sign(run) * rate);
+    // The samples of the ramp still queued are drained before the record starts.
+    bench.hold(1.0);
+    RecordMeans means(1.0 / rate_hz);
+    Recording rec(bench, records.recording(run), means.sink());
+    bench.collect(samples);
+    rec.finish();
+    bench.stop_outer();
+    commit(records, means.point(run, means.rate(),
+                                turning_rate_at(at, rate_run_sign(run) * rate, bench.site()),
+                                step.name));
+  }
+  const auto observations = rate_observations(step, records.done, bench.site());
+  return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::gyro_triad,
+                   bench.config().imu.serial, step.name);
+}
+
+void run_static_record(Bench& bench, const StaticRecordStep& step, CalibrationRecords& records) {
+  if (records.committed >= record_count(step)) return;
+  const double rate_hz = bench.config().imu.rate_hz;
+  RecordMeans means(1.0 / rate_hz);
+  if (step.start == Start::cold) {
+    // Unpowered and soaked at the set point, then recorded from power-on.
+    bench.set_imu_power(false);
+    bench.set_chamber(step.ambient_c, true);
+    bench.move_to(step.position);
+    bench.rest_turntable();
+    bench.hold(step.cold_soak_s);
+    bench.move_to(step.position);
+    Recording rec(bench, records.recording(0), means.sink());
+    bench.set_imu_power(true);
+    bench.collect(window_samples(step.duration_s, rate_hz));
+    rec.finish();
+  } else {
+    bench.move_to(step.position);
+    bench.set_sink({});
+    bench.set_imu_power(true);
+    bench.set_chamber(step.ambient_c, true);
+    bench.hold(step.preheat_s);
+    Recording rec(bench, records.recording(0), means.sink());
+    bench.collect(window_samples(step.duration_s, rate_hz));
+    rec.finish();
+  }
+  commit(records, means.point(0, means.specific_force(),
+                              specific_force_at(step.position, bench.site()), step.name));
+}
+
+}  // namespace procedures
