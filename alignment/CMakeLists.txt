@@ -1,5 +1,6 @@
 # Pure maths on Eigen: no I/O, no clock, no logging (see README.md).
 add_library(bench_alignment
+  allan.cpp
   attitude.cpp
   coarse_alignment.cpp
   compensation.cpp

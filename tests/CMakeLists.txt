@@ -57,6 +57,7 @@ endfunction()
 
 bench_test(alignment_tests
   SOURCES
+    alignment/allan_test.cpp
     alignment/attitude_test.cpp
     alignment/compensation_test.cpp
     alignment/earth_test.cpp
