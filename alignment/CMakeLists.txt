@@ -2,6 +2,7 @@
 add_library(bench_alignment
   allan.cpp
   attitude.cpp
+  bias_figures.cpp
   coarse_alignment.cpp
   compensation.cpp
   earth.cpp

@@ -59,6 +59,7 @@ bench_test(alignment_tests
   SOURCES
     alignment/allan_test.cpp
     alignment/attitude_test.cpp
+    alignment/bias_figures_test.cpp
     alignment/compensation_test.cpp
     alignment/earth_test.cpp
     alignment/error_theory_test.cpp
