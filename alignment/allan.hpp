@@ -22,8 +22,9 @@ inline constexpr std::size_t min_allan_clusters = 9;
 /// rate fits.
 class AllanAccumulator {
  public:
-  /// `interval_s`: the sample interval [s]; `cap`: the most cumulative sums kept (at least 16;
-  /// rounded up to an even number).
+  /// `interval_s`: the sample interval [s]; `cap`: the most increments kept (at least 16,
+  /// rounded up to an even number; 24 bytes each, so the default's 4 Mi take 100 MB, an
+  /// unmerged 5.8 h at 200 Hz).
   explicit AllanAccumulator(double interval_s, std::size_t cap = std::size_t{1} << 22);
 
   /// Adds one sample's increment. A NaN or infinity is refused (Status::non_finite) and counted
@@ -43,7 +44,7 @@ class AllanAccumulator {
   std::size_t samples() const noexcept { return samples_; }
   /// Samples refused as non-finite.
   std::size_t rejected() const noexcept { return rejected_; }
-  /// Whether the sample interval and the cap are usable.
+  /// Whether the sample interval is usable (finite and positive).
   bool valid() const noexcept { return interval_s_ > 0.0; }
   /// The cumulative sums theta_0 = 0, theta_1, ... at the base interval, less a linear trend
   /// (the Allan variance does not see one, and it keeps the sums small).
