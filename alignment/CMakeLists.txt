@@ -1,6 +1,8 @@
 # Pure maths on Eigen: no I/O, no clock, no logging (see README.md).
 add_library(bench_alignment
+  allan.cpp
   attitude.cpp
+  bias_figures.cpp
   coarse_alignment.cpp
   compensation.cpp
   earth.cpp
