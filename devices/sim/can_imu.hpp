@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "alignment/attitude.hpp"
 #include "devices/can/imu_protocol.hpp"
 #include "devices/can/transport.hpp"
 #include "devices/sim/frame_faults.hpp"
@@ -19,8 +20,10 @@ namespace devices::sim {
 class ImuEnvironment {
  public:
   virtual ~ImuEnvironment() = default;
-  /// Attitude of the IMU's body frame, C_b^n.
-  virtual Eigen::Matrix3d c_bn() const = 0;
+  /// The turntable's true axis angles as the IMU's heading, pitch and roll (the mounting
+  /// convention of docs/device-profiles.md; C_b^n = alignment::dcm_from_euler of them), a
+  /// continuous axis unwrapped [rad].
+  virtual alignment::Euler table_angles() const = 0;
   /// Air temperature around the IMU [deg C].
   virtual double air_temp_c() const = 0;
   /// Whether the IMU's power is on.
@@ -65,7 +68,11 @@ class SimulatedCanImu {
   const ImuModel& model() const { return imu_; }
 
  private:
-  void emit_sample();
+  // The table's angles the fraction `f` of the way from `from` to `to`.
+  static alignment::Euler interpolated(const alignment::Euler& from, const alignment::Euler& to,
+                                       double f);
+  // Emits the sample that ends with the table at `angles`.
+  void emit_sample(const alignment::Euler& angles);
 
   ImuModel imu_;
   const ImuEnvironment& world_;
@@ -74,8 +81,12 @@ class SimulatedCanImu {
   can::IncrementQuantizer quantizer_;
   FrameFaultInjector faults_;
   double now_s_ = 0.0;
+  // The table's angles at the last call of advance_to(), and its time.
+  alignment::Euler from_angles_{};
+  double from_s_ = 0.0;
   std::uint64_t silent_samples_ = 0;  // samples still to be kept off the bus
-  Eigen::Matrix3d last_c_bn_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d last_c_bn_ = Eigen::Matrix3d::Identity();  // of the last sample's end
+  alignment::Euler last_angles_{};                            // the angles it came from
   std::vector<can::Frame> out_;
   std::uint64_t silenced_ = 0;
   std::uint64_t frames_sent_ = 0;

@@ -21,7 +21,7 @@ namespace devices::sim {
 class WorldImuEnvironment final : public ImuEnvironment {
  public:
   explicit WorldImuEnvironment(const World& world) : world_(world) {}
-  Eigen::Matrix3d c_bn() const override { return world_.c_bn(); }
+  alignment::Euler table_angles() const override { return world_.table_angles(); }
   double air_temp_c() const override { return world_.air_temp_c(); }
   bool imu_powered() const override { return world_.imu_powered(); }
 

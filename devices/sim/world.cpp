@@ -348,10 +348,13 @@ AxisTruth World::axis(std::size_t axis) const {
   return truth(axes_.at(axis));
 }
 
-Eigen::Matrix3d World::c_bn() const {
+alignment::Euler World::table_angles() const {
   const std::lock_guard lock(mutex_);
-  return alignment::dcm_from_euler(
-      {axes_[outer_axis].x, axes_[middle_axis].x, axes_[inner_axis].x});
+  return {axes_[outer_axis].x, axes_[middle_axis].x, axes_[inner_axis].x};
+}
+
+Eigen::Matrix3d World::c_bn() const {
+  return alignment::dcm_from_euler(table_angles());
 }
 
 void World::step_air(double dt) {

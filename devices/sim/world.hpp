@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "alignment/attitude.hpp"
+
 /// The simulated world: the truth that every simulated device shows (turntable axes, chamber
 /// air, relay coils). Simulators are real servers; this is what they serve.
 namespace devices::sim {
@@ -76,7 +78,8 @@ struct AxisTruth {
 /// (right side down).
 ///
 /// The IMU's own case and sensor temperatures are not here: devices/sim/imu_model has that
-/// thermal model; the simulated IMU reads c_bn(), air_temp_c() and imu_powered() each step.
+/// thermal model; the simulated IMU reads table_angles(), air_temp_c() and imu_powered() each
+/// step.
 class World {
  public:
   explicit World(WorldConfig config = {});
@@ -124,7 +127,10 @@ class World {
   bool watchdog_expired() const;
   /// The state of one axis.
   AxisTruth axis(std::size_t axis) const;
-  /// C_b^n of the IMU on the table, from the true axis angles (mounting convention above).
+  /// The true axis angles as the IMU's heading, pitch and roll (mounting convention above), a
+  /// continuous axis unwrapped [rad].
+  alignment::Euler table_angles() const;
+  /// C_b^n of the IMU on the table, from the true axis angles.
   Eigen::Matrix3d c_bn() const;
 
   // --- chamber -----------------------------------------------------------------------------

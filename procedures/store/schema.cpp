@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -214,6 +215,31 @@ ALTER TABLE coefficient_sets ADD COLUMN air_min_c ANY;
 ALTER TABLE coefficient_sets ADD COLUMN air_max_c ANY;
 )sql"};
 
+// Scripts of the versions after the released ones, run after the columns their version adds:
+// a table rebuilt for a CHECK (SQLite's documented way, with foreign keys off: migrate()).
+// Like a released script, one is never edited once released.
+const std::map<int, std::string> later_scripts{
+    {7, R"sql(
+-- The triad kinds of coefficient sets (docs/characterisation.md).
+CREATE TABLE coefficient_sets_v7 (
+  id INTEGER PRIMARY KEY,
+  imu_serial TEXT NOT NULL,
+  kind TEXT NOT NULL
+    CHECK (kind IN ('temperature', 'slope', 'accelerometer-triad', 'gyro-triad')),
+  campaign_id INTEGER REFERENCES campaigns (id),
+  source TEXT NOT NULL,
+  created_utc TEXT NOT NULL,
+  air_min_c ANY,
+  air_max_c ANY
+) STRICT;
+INSERT INTO coefficient_sets_v7 SELECT * FROM coefficient_sets;
+DROP TABLE coefficient_sets;
+ALTER TABLE coefficient_sets_v7 RENAME TO coefficient_sets;
+CREATE INDEX coefficient_sets_by_imu ON coefficient_sets (imu_serial, kind, id);
+CREATE INDEX coefficient_sets_by_campaign ON coefficient_sets (campaign_id, id);
+)sql"},
+};
+
 // The columns that migration `version` adds, from each table's `since`: "ALTER TABLE t ADD
 // COLUMN name declaration;" for every column of a version after the released scripts.
 template <typename Record>
@@ -246,6 +272,7 @@ int latest_version() {
     for (const auto& c : table.columns)
       version = std::max(version, c.since);
   });
+  if (!later_scripts.empty()) version = std::max(version, later_scripts.rbegin()->first);
   return version;
 }
 
@@ -256,6 +283,8 @@ std::string migration(int version) {
   }
   std::string sql;
   for_each_table([&](const auto& table) { add_columns(sql, table, version); });
+  if (const auto script = later_scripts.find(version); script != later_scripts.end())
+    sql += script->second;
   return sql;
 }
 

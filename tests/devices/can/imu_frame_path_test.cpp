@@ -31,15 +31,14 @@ constexpr double rate_hz = 200.0;
 /// A world at rest: a fixed attitude, still air, a power switch.
 class StillWorld final : public devices::sim::ImuEnvironment {
  public:
-  explicit StillWorld(const alignment::Euler& attitude)
-      : c_bn_(alignment::dcm_from_euler(attitude)) {}
-  Eigen::Matrix3d c_bn() const override { return c_bn_; }
+  explicit StillWorld(const alignment::Euler& attitude) : attitude_(attitude) {}
+  alignment::Euler table_angles() const override { return attitude_; }
   double air_temp_c() const override { return 20.0; }
   bool imu_powered() const override { return powered; }
   std::atomic<bool> powered{true};
 
  private:
-  Eigen::Matrix3d c_bn_;
+  alignment::Euler attitude_;
 };
 
 class ImuFramePath : public ::testing::TestWithParam<bool> {
