@@ -154,13 +154,14 @@ constexpr Column<AxisCoefficients> cubic_k(const char* name) {
   > (name, "ANY");
 }
 
-/// A member of an axis' triad row (schema version `since`).
+/// A member of an axis' triad row (schema version `since`): 0 in the rows of the sets stored
+/// before, which are all cubics.
 template <auto member>
 constexpr Column<AxisCoefficients> triad(const char* name, int since) {
   return field < AxisCoefficients, [](auto& a) -> auto& {
     return a.triad.*member;
   }
-  > (name, "ANY", since);
+  > (name, "ANY NOT NULL DEFAULT 0", since);
 }
 /// Element i of an array member of an axis' triad row.
 template <auto member, std::size_t i>
@@ -168,7 +169,7 @@ constexpr Column<AxisCoefficients> triad_k(const char* name, int since) {
   return field < AxisCoefficients, [](auto& a) -> auto& {
     return (a.triad.*member)[i];
   }
-  > (name, "ANY", since);
+  > (name, "ANY NOT NULL DEFAULT 0", since);
 }
 
 inline constexpr std::array axis_keys{"set_id"};

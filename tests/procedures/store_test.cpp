@@ -194,6 +194,21 @@ CoefficientSet make_set(const std::string& serial, CoefficientKind kind, std::in
     const double a = seed + static_cast<double>(axis);
     AxisCoefficients c;
     c.axis = axis;
+    if (procedures::is_triad(kind)) {
+      // A triad's row: its bias, its row of k and their sigmas, with the awkward doubles.
+      c.triad.bias = -2e-5 * a;
+      c.triad.k[0] = third * 1e-5 * a;
+      c.triad.k[1] = negative_zero;
+      c.triad.k[2] = std::nextafter(4e-5 * a, 1.0);
+      c.triad.bias_sigma = subnormal * a;
+      c.triad.k_sigma[0] = 7e-7 / a;
+      c.triad.k_sigma[1] = 8e-7;
+      c.triad.k_sigma[2] = 9e-7 * a;
+      c.triad.rms_residual = 1e-6 * a;
+      c.triad.max_residual = 3e-6 * a;
+      set.axes.push_back(c);
+      continue;
+    }
     c.cubic.k = {1.5e-3 * a, -third * 1e-5 * a, negative_zero, std::nextafter(4e-9 * a, 1.0)};
     c.cubic.x_min = -40.0 + third;
     c.cubic.x_max = 60.0 + a;
@@ -210,6 +225,9 @@ std::vector<double> doubles_of(const CoefficientSet& set) {
   for (const AxisCoefficients& a : set.axes) {
     v.insert(v.end(), a.cubic.k.begin(), a.cubic.k.end());
     v.insert(v.end(), {a.cubic.x_min, a.cubic.x_max, a.cubic.rms_residual, a.cubic.max_residual});
+    const procedures::TriadRow& t = a.triad;
+    v.insert(v.end(), {t.bias, t.k[0], t.k[1], t.k[2], t.bias_sigma, t.k_sigma[0], t.k_sigma[1],
+                       t.k_sigma[2], t.rms_residual, t.max_residual});
   }
   return v;
 }
@@ -341,6 +359,7 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   drop_later(procedures::store::campaigns_table);
   drop_later(procedures::store::steps_table);
   drop_later(procedures::store::alignments_table);
+  drop_later(procedures::store::coefficients_table);
   Sqlite(file_).exec(later);
   Sqlite(file_).exec(
       "DROP TABLE monitor; DROP TABLE queue; "
@@ -787,6 +806,53 @@ TEST_F(StoreTest, LatestCoefficientsAreTheNewestOfThatImuAndKind) {
   expect_same_values(make_set("IMU-2", CoefficientKind::temperature, id, 4.0), fitted[2]);
 }
 
+TEST_F(StoreTest, TriadSetsRoundTripAndAVersion6StoreTakesThem) {
+  std::int64_t id = 0;
+  {
+    Store store(file_);
+    id = create_campaign(store);
+    store.add_coefficients(make_set("IMU-1", CoefficientKind::temperature, id, 1.0));
+  }
+  // A store as version 6 left it: no triad columns, and a CHECK that knows two kinds.
+  std::string sql;
+  for (const auto& c : procedures::store::coefficients_table.columns) {
+    if (c.since == 7) sql += std::string("ALTER TABLE coefficients DROP COLUMN ") + c.name + ";";
+  }
+  sql += R"sql(
+CREATE TABLE coefficient_sets_v6 (
+  id INTEGER PRIMARY KEY,
+  imu_serial TEXT NOT NULL,
+  kind TEXT NOT NULL CHECK (kind IN ('temperature', 'slope')),
+  campaign_id INTEGER REFERENCES campaigns (id),
+  source TEXT NOT NULL,
+  created_utc TEXT NOT NULL,
+  air_min_c ANY,
+  air_max_c ANY
+) STRICT;
+INSERT INTO coefficient_sets_v6 SELECT * FROM coefficient_sets;
+DROP TABLE coefficient_sets;
+ALTER TABLE coefficient_sets_v6 RENAME TO coefficient_sets;
+PRAGMA user_version = 6;)sql";
+  Sqlite(file_).exec("PRAGMA foreign_keys = OFF;" + sql);
+  Store store(file_);
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(Store::schema_version()));
+  // The set stored before is kept, and both triad kinds now store and read back bit for bit.
+  const auto temperature = store.latest_coefficients("IMU-1", CoefficientKind::temperature);
+  ASSERT_TRUE(temperature);
+  expect_same_values(make_set("IMU-1", CoefficientKind::temperature, id, 1.0), *temperature);
+  for (const CoefficientKind kind :
+       {CoefficientKind::accelerometer_triad, CoefficientKind::gyro_triad}) {
+    store.add_coefficients(make_set("IMU-1", kind, id, 5.0, true));
+    const auto back = store.latest_coefficients("IMU-1", kind);
+    ASSERT_TRUE(back);
+    expect_same_values(by_axis(make_set("IMU-1", kind, id, 5.0, true)), *back);
+  }
+  // A triad with a non-finite value is refused like a cubic.
+  CoefficientSet broken = make_set("IMU-1", CoefficientKind::gyro_triad, id, 5.0);
+  broken.axes[1].triad.k_sigma[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(store.add_coefficients(broken), std::invalid_argument);
+}
+
 TEST_F(StoreTest, RefusesCoefficientsWithoutThreeDistinctAxes) {
   Store store(file_);
   CoefficientSet two_axes = make_set("IMU-1", CoefficientKind::temperature, 0, 1.0);
@@ -897,10 +963,18 @@ std::vector<CoefficientSet> random_sets(std::uint64_t seed) {
     }
   };
   std::vector<CoefficientSet> sets{make_set("0012", CoefficientKind::temperature, 3, 1.0),
-                                   make_set("null", CoefficientKind::slope, 4, 2.0, true)};
+                                   make_set("null", CoefficientKind::slope, 4, 2.0, true),
+                                   make_set("0012", CoefficientKind::accelerometer_triad, 3, 3.0),
+                                   make_set("0012", CoefficientKind::gyro_triad, 3, 4.0, true)};
   sets[1].source = "";
   for (CoefficientSet& set : sets) {
     for (AxisCoefficients& axis : set.axes) {
+      if (procedures::is_triad(set.kind)) {
+        for (double& k : axis.triad.k)
+          k = any_finite();
+        axis.triad.bias = any_finite();
+        continue;
+      }
       for (double& k : axis.cubic.k)
         k = any_finite();
       axis.cubic.x_max = any_finite();

@@ -46,3 +46,22 @@ steps:
     compensation: [none, temperature, temperature+slope]
     preheat_s: 600
     off_s: 10
+  # The characterisation steps last: their triads would otherwise be applied under the
+  # calibrations above (docs/characterisation.md).
+  - kind: calibrate-static-multiposition
+    name: tumble
+    positions: 6
+    preheat_s: 0
+    dwell_s: 60
+  - kind: calibrate-rate
+    name: rate-runs
+    rate_dps: 20
+    revolutions: 1
+    preheat_s: 0
+  - kind: static-record
+    name: record
+    start: warm
+    preheat_s: 0
+    duration_s: 600
+    cluster_times_s: [1, 10]
+    averaging_s: 60
