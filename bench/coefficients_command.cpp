@@ -1,5 +1,6 @@
 // `bench coefficients export|import`: calibration coefficients between a store and a file, for
 // another bench, an archive, or a campaign's `coefficients:` key.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -24,14 +25,15 @@ struct CoefficientsOptions {
 void export_sets(const CoefficientsOptions& o) {
   const procedures::Store store(o.store);
   std::vector<procedures::CoefficientSet> sets;
-  // The triads first: imported in this order, they are stored before the eq. 15 set that was
-  // fitted over them, as to_compensation() expects.
   using procedures::CoefficientKind;
   for (const CoefficientKind kind :
-       {CoefficientKind::accelerometer_triad, CoefficientKind::gyro_triad,
-        CoefficientKind::temperature, CoefficientKind::slope}) {
+       {CoefficientKind::temperature, CoefficientKind::slope, CoefficientKind::accelerometer_triad,
+        CoefficientKind::gyro_triad}) {
     if (auto set = store.latest_coefficients(o.serial, kind)) sets.push_back(std::move(*set));
   }
+  // In the order they were stored: imported in it, an accelerometer triad comes before the
+  // eq. 15 set again exactly when that set was fitted over it (procedures::to_compensation).
+  std::sort(sets.begin(), sets.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
   if (sets.empty()) {
     throw devices::InputError(o.store, "", "holds no coefficients for IMU " + o.serial);
   }

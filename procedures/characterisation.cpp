@@ -1,7 +1,9 @@
 #include "procedures/characterisation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 #include "alignment/attitude.hpp"
@@ -11,15 +13,23 @@
 namespace procedures {
 namespace {
 
-// The means of one record's samples: the specific force and the angular rate (each summed
-// increment over the record's time) and the sensor temperature.
+// The means of the first `count` samples of a record (the bench delivers whole batches, so a
+// record ends a little after them): the specific force and the angular rate (each summed
+// increment over the record's time) and the sensor temperature. A gap in the samples' times is
+// counted as lost samples.
 class RecordMeans {
  public:
-  explicit RecordMeans(double interval_s) : interval_s_(interval_s) {}
+  RecordMeans(double interval_s, std::size_t count) : interval_s_(interval_s), limit_(count) {}
 
   Bench::SampleSink sink() {
     return [this](std::span<const alignment::ImuSample> samples) {
       for (const alignment::ImuSample& s : samples) {
+        if (count_ + refused_ >= limit_) return;
+        if (last_t_s_ && std::abs(s.t_s - *last_t_s_ - interval_s_) > 0.5 * interval_s_) {
+          lost_ += static_cast<std::size_t>(
+              std::max(0.0, std::round((s.t_s - *last_t_s_) / interval_s_) - 1.0));
+        }
+        last_t_s_ = s.t_s;
         if (!s.dv.allFinite() || !s.dtheta.allFinite() || !std::isfinite(s.temp_c)) {
           ++refused_;
           continue;
@@ -35,11 +45,15 @@ class RecordMeans {
   // The stored point of record `record`: `error` is the mean output less `truth`.
   CalibrationPoint point(std::size_t record, const Eigen::Vector3d& mean_output,
                          const Eigen::Vector3d& truth, const std::string& step) const {
-    if (refused_ > 0 || count_ == 0) {
-      throw std::runtime_error(step + ": record " + std::to_string(record + 1) + ": " +
-                               (count_ == 0 ? std::string("no samples")
-                                            : std::to_string(refused_) + " samples not finite"));
+    // A mean over a record with holes is not the mean over its turns or its dwell: refused,
+    // never stored as a number.
+    const std::string at = step + ": record " + std::to_string(record + 1) + ": ";
+    if (count_ < limit_) {
+      throw std::runtime_error(at + std::to_string(count_) + " samples of " +
+                               std::to_string(limit_));
     }
+    if (refused_ > 0) throw std::runtime_error(at + std::to_string(refused_) + " samples not finite");
+    if (lost_ > 0) throw std::runtime_error(at + std::to_string(lost_) + " samples lost");
     CalibrationPoint p;
     p.record = record;
     p.argument_c = temp_sum_ / static_cast<double>(count_);
@@ -56,6 +70,9 @@ class RecordMeans {
   double seconds() const { return static_cast<double>(count_) * interval_s_; }
 
   double interval_s_;
+  std::size_t limit_;
+  std::optional<double> last_t_s_;
+  std::size_t lost_ = 0;
   Eigen::Vector3d dv_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d dtheta_ = Eigen::Vector3d::Zero();
   double temp_sum_ = 0.0;
@@ -193,9 +210,10 @@ CoefficientSet calibrate_multiposition(Bench& bench, const MultipositionCalibrat
       prepared = true;
     }
     bench.move_to(scheme[record]);
-    RecordMeans means(interval_s);
+    const std::size_t samples = window_samples(step.dwell_s, bench.config().imu.rate_hz);
+    RecordMeans means(interval_s, samples);
     Recording rec(bench, records.recording(record), means.sink());
-    bench.collect(window_samples(step.dwell_s, bench.config().imu.rate_hz));
+    bench.collect(samples);
     rec.finish();
     commit(records, means.point(record, means.specific_force(),
                                 specific_force_at(scheme[record], bench.site()), step.name));
@@ -227,7 +245,7 @@ CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
     bench.run_outer_rate(rate_run_sign(run) * rate);
     // The samples of the ramp still queued are drained before the record starts.
     bench.hold(1.0);
-    RecordMeans means(1.0 / rate_hz);
+    RecordMeans means(1.0 / rate_hz, samples);
     Recording rec(bench, records.recording(run), means.sink());
     bench.collect(samples);
     rec.finish();
@@ -244,7 +262,8 @@ CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
 void run_static_record(Bench& bench, const StaticRecordStep& step, CalibrationRecords& records) {
   if (records.committed >= record_count(step)) return;
   const double rate_hz = bench.config().imu.rate_hz;
-  RecordMeans means(1.0 / rate_hz);
+  const std::size_t samples = window_samples(step.duration_s, rate_hz);
+  RecordMeans means(1.0 / rate_hz, samples);
   if (step.start == Start::cold) {
     // Unpowered and soaked at the set point, then recorded from power-on.
     bench.set_imu_power(false);
@@ -255,7 +274,7 @@ void run_static_record(Bench& bench, const StaticRecordStep& step, CalibrationRe
     bench.move_to(step.position);
     Recording rec(bench, records.recording(0), means.sink());
     bench.set_imu_power(true);
-    bench.collect(window_samples(step.duration_s, rate_hz));
+    bench.collect(samples);
     rec.finish();
   } else {
     bench.move_to(step.position);
@@ -264,7 +283,7 @@ void run_static_record(Bench& bench, const StaticRecordStep& step, CalibrationRe
     bench.set_chamber(step.ambient_c, true);
     bench.hold(step.preheat_s);
     Recording rec(bench, records.recording(0), means.sink());
-    bench.collect(window_samples(step.duration_s, rate_hz));
+    bench.collect(samples);
     rec.finish();
   }
   commit(records, means.point(0, means.specific_force(),

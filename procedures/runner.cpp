@@ -605,13 +605,13 @@ void CampaignRunner::run_step(std::size_t index) {
     CoefficientSet set = calibrate_multiposition(bench_, *m, records);
     set.campaign_id = id_;
     store_.add_coefficients(set);
-    event("calibration", "accelerometer triad stored for IMU " + set.imu_serial);
+    event("calibration", "accelerometer-triad coefficients stored for IMU " + set.imu_serial);
   } else if (const auto* r = std::get_if<RateCalibrationStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
     CoefficientSet set = calibrate_rate(bench_, *r, records);
     set.campaign_id = id_;
     store_.add_coefficients(set);
-    event("calibration", "gyro triad stored for IMU " + set.imu_serial);
+    event("calibration", "gyro-triad coefficients stored for IMU " + set.imu_serial);
   } else if (const auto* record = std::get_if<StaticRecordStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
     run_static_record(bench_, *record, records);

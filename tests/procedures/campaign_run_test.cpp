@@ -162,8 +162,30 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
     }
   }
   EXPECT_EQ(started, store.steps(id).size());
-  EXPECT_EQ(started, 7U);
-  EXPECT_EQ(calibrations, 2U);
+  EXPECT_EQ(started, 10U);
+  EXPECT_EQ(calibrations, 4U);
+
+  // The characterisation steps: six positions and six rate runs committed, each a point, and
+  // both triads fitted from them (their accuracy: characterisation_test.cpp). The triads came
+  // after the eq. 15 set: they are not applied under it (procedures::to_compensation).
+  const auto accel_triad = store.latest_coefficients("SIM-0001", CoefficientKind::accelerometer_triad);
+  const auto gyro_triad = store.latest_coefficients("SIM-0001", CoefficientKind::gyro_triad);
+  ASSERT_TRUE(accel_triad && gyro_triad);
+  EXPECT_EQ(accel_triad->source, "step tumble");
+  EXPECT_EQ(gyro_triad->source, "step rate-runs");
+  const alignment::ImuCompensation latest = procedures::latest_compensation(store, "SIM-0001");
+  EXPECT_FALSE(latest.accel_triad);
+  EXPECT_TRUE(latest.gyro_triad);
+  const auto steps = store.steps(id);
+  for (std::size_t i = 7; i < steps.size(); ++i) {
+    EXPECT_EQ(steps[i].done_trials, steps[i].total_trials) << steps[i].name;
+    EXPECT_EQ(store.calibration_points(id, i).size(), steps[i].total_trials) << steps[i].name;
+  }
+  EXPECT_EQ(steps[7].total_trials, 6U);
+  EXPECT_EQ(steps[8].total_trials, 6U);
+  EXPECT_EQ(steps[9].total_trials, 1U);
+  EXPECT_EQ(store.calibration_points(id, 9).at(0).samples,
+            procedures::window_samples(600.0, every_step_rate_hz));
 
   // `bench coefficients` moves them to another store, exactly.
   const std::string json = (dir.path() / "exported.json").string();
@@ -183,6 +205,17 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
       EXPECT_EQ(copied->axes[axis].cubic.k, slope->axes[axis].cubic.k);
       EXPECT_EQ(copied->axes[axis].cubic.rms_residual, slope->axes[axis].cubic.rms_residual);
     }
+    const auto triad = other.latest_coefficients("SIM-0001", CoefficientKind::gyro_triad);
+    ASSERT_TRUE(triad);
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      for (std::size_t j = 0; j < 3; ++j)
+        EXPECT_EQ(triad->axes[axis].triad.k[j], gyro_triad->axes[axis].triad.k[j]);
+      EXPECT_EQ(triad->axes[axis].triad.bias_sigma, gyro_triad->axes[axis].triad.bias_sigma);
+    }
+    // Imported in the order they were stored: the triads after the eq. 15 set, as they were
+    // fitted, so the copy does not apply the accelerometer triad under it either.
+    EXPECT_GT(triad->id, other.latest_coefficients("SIM-0001", CoefficientKind::temperature)->id);
+    EXPECT_FALSE(procedures::latest_compensation(other, "SIM-0001").accel_triad);
   }
 
   // The coefficients, exported, serve another campaign in another store instead of calibrating.
