@@ -207,6 +207,13 @@ bench_test(campaign_determinism_tests
   DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The overnight campaign on the simulated bench, its calibrations included (a minute and a half).
+bench_test(characterisation_tests
+  SOURCES procedures/characterisation_test.cpp
+  LIBS bench::cli
+  LABELS slow
+  ONE_PROCESS  # one campaign run for all its tests
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 bench_test(paper_all_tests
   SOURCES procedures/paper_all_test.cpp
   LIBS bench::cli
