@@ -4,6 +4,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CMARK_GFM REQUIRED IMPORTED_TARGET libcmark-gfm)
 
 add_library(bench_reports
+  characterisation.cpp
   exports.cpp
   figures.cpp
   format.cpp

@@ -73,6 +73,12 @@ bench_test(alignment_statistics_tests
   LIBS bench::alignment bench::devices
   LABELS slow)
 
+# A 4-hour static record of the simulated IMU through the characterisation figures.
+bench_test(characterisation_statistics_tests
+  SOURCES alignment/characterisation_statistics_test.cpp
+  LIBS bench::reports bench::devices
+  LABELS slow)
+
 bench_test(devices_tests
   SOURCES
     devices/atomic_file_test.cpp
@@ -163,6 +169,7 @@ target_compile_definitions(store_tests PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURC
 
 bench_test(report_tests
   SOURCES
+    reports/characterisation_test.cpp
     reports/report_test.cpp
     reports/results_csv_test.cpp
     reports/svg_plot_test.cpp
