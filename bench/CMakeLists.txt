@@ -19,7 +19,7 @@ add_dependencies(bench_version bench_version_source)
 target_include_directories(bench_version PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(bench_version PRIVATE bench_options)
 
-add_library(bench_cli STATIC align_command.cpp bench_devices.cpp bench_setup.cpp
+add_library(bench_cli STATIC align_command.cpp allan_command.cpp bench_devices.cpp bench_setup.cpp
                              campaign_session.cpp coefficients_command.cpp
                              daemon_commands.cpp devsim_command.cpp realign_command.cpp
                              recordings.cpp report_command.cpp run_command.cpp sim_imu_command.cpp

@@ -13,6 +13,9 @@ void add_sim_imu_command(CLI::App& app);
 /// `bench align`: aligns a recording offline.
 void add_align_command(CLI::App& app);
 
+/// `bench allan`: the Allan deviation and noise figures of a static recording, offline.
+void add_allan_command(CLI::App& app);
+
 /// `bench devsim`: runs the simulated devices of a bench config as servers.
 void add_devsim_command(CLI::App& app);
 

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
                        "Print the version and the source commit, and exit");
   bench::add_sim_imu_command(app);
   bench::add_align_command(app);
+  bench::add_allan_command(app);
   bench::add_devsim_command(app);
   bench::add_run_command(app);
   bench::add_coefficients_command(app);

@@ -1,6 +1,7 @@
 #include "bench/recordings.hpp"
 
 #include <charconv>
+#include <cstdio>
 
 #include <CLI/CLI.hpp>
 
@@ -64,7 +65,14 @@ void add_site_options(CLI::App& cmd, double& latitude_deg, double& height_m) {
 std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
                                                  const CanLogOptions& can, double rate_hz) {
   if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file);
-  const devices::can::ImuLog log = devices::can::read_imu_log(file, framing_of(can), rate_hz);
+  return read_recording(file, framing_of(can), rate_hz);
+}
+
+std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
+                                                 const devices::ImuFraming& framing,
+                                                 double rate_hz) {
+  if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file);
+  const devices::can::ImuLog log = devices::can::read_imu_log(file, framing, rate_hz);
   const auto& n = log.counts;
   if (n.lost_samples + n.crc_errors + n.out_of_order + n.malformed_frames > 0) {
     throw devices::InputError(
@@ -76,8 +84,10 @@ std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& fi
             std::to_string(n.malformed_frames) + " malformed frames): the recording has gaps");
   }
   if (log.samples.empty()) {
+    char id[16];
+    std::snprintf(id, sizeof id, "0x%x", static_cast<unsigned>(framing.base_id));
     throw devices::InputError(file.string(), "",
-                              "no IMU frames at CAN id " + can.base_id + " (see --can-id)");
+                              std::string("no IMU frames at CAN id ") + id + " (see --can-id)");
   }
   return log.samples;
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "alignment/imu_sample.hpp"
+#include "devices/imu_framing.hpp"
 
 namespace CLI {  // NOLINT(readability-identifier-naming): CLI11's own namespace
 class App;
@@ -32,6 +33,11 @@ void add_site_options(CLI::App& cmd, double& latitude_deg, double& height_m);
 /// silently wrong. \throws devices::InputError naming the file and the reason.
 std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
                                                  const CanLogOptions& can, double rate_hz);
+
+/// As above, with the framing of a bench config's IMU (procedures::ImuSetup::framing).
+std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
+                                                 const devices::ImuFraming& framing,
+                                                 double rate_hz);
 
 /// Writes a recording in the format its extension names (`.csv` or `.log`).
 void write_recording(const std::filesystem::path& file,

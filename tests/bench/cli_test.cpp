@@ -311,6 +311,7 @@ TEST_F(BenchCli, HelpWorksOnEveryCommand) {
       {{"--help"}, "sim-imu"},
       {{"sim-imu", "--help"}, "--heading"},
       {{"align", "--help"}, "--input"},
+      {{"allan", "--help"}, "--tau"},
   };
   for (const auto& [args, option] : cases) {
     SCOPED_TRACE(testing::PrintToString(args));
@@ -443,6 +444,81 @@ TEST_F(BenchCli, DaemonCommandsWithoutADaemonSayWhereTheyLooked) {
   const RunResult missing = run({"submit", path("none.yaml").string(), "--socket", socket});
   expect_one_line_refusal(missing);
   EXPECT_THAT(missing.err, HasSubstr("none.yaml"));
+}
+
+}  // namespace
+
+namespace {
+
+// `bench allan` on 20 minutes of the simulated IMU's CAN log at 50 Hz (warm: its noise only).
+// The random walks are read at tau = 1 s on a line whose best point has 60000 clusters (0.3 %):
+// 10 % of the simulator's 0.001 deg/sqrt(h) and 10 micro-g/sqrt(Hz) catches a unit or factor
+// slip. Twenty minutes cannot show the floor of either triad (docs/characterisation.md): the
+// gyros' bias instability must be flagged, not printed.
+TEST_F(BenchCli, AllanReadsTheSimulatorsRandomWalksAndFlagsWhatItCannotRead) {
+  const fs::path file = path("static.log");
+  ASSERT_NO_FATAL_FAILURE(
+      simulate({"--heading", "30", "--duration", "1200", "--rate", "50", "--seed", "3"}, file));
+  const RunResult r =
+      run({"allan", "--input", file.string(), "--rate", "50", "--latitude", latitude_deg,
+           "--attitude", "30", "0", "0", "--tau", "1", "--tau", "100", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  ASSERT_EQ(line_count(r.out), 1u) << r.out;
+  json j;
+  ASSERT_NO_THROW(j = json::parse(r.out)) << r.out;
+  EXPECT_EQ(j["samples"].get<std::size_t>(), 60000u);
+  EXPECT_EQ(j["rate_hz"].get<double>(), 50.0);
+  ASSERT_EQ(j["gyro"]["terms"].size(), 3u);
+  for (std::size_t a = 0; a < 3; ++a) {
+    SCOPED_TRACE(a);
+    const json& arw = j["gyro"]["terms"][a]["arw_deg_per_sqrt_h"];
+    const json& vrw = j["accel"]["terms"][a]["vrw_ug_per_sqrt_hz"];
+    ASSERT_TRUE(arw["found"].get<bool>()) << arw;
+    ASSERT_TRUE(vrw["found"].get<bool>()) << vrw;
+    EXPECT_NEAR(arw["value"].get<double>(), 0.001, 0.0001);
+    EXPECT_NEAR(vrw["value"].get<double>(), 10.0, 1.0);
+    EXPECT_EQ(arw["tau_s"].get<double>(), 1.0);
+    const json& instability = j["gyro"]["terms"][a]["bias_instability_dph"];
+    EXPECT_FALSE(instability["found"].get<bool>());
+    EXPECT_TRUE(instability["value"].is_null());
+    EXPECT_THAT(instability["note"].get<std::string>(), HasSubstr("still falls"));
+    // The biases against the Earth rate and gravity at the attitude: the simulator's turn-on
+    // drift (0.0045 deg/h 1-sigma) and accelerometer bias (20 micro-g) plus its scale factors
+    // on g (up to 60 ppm): far inside these bounds, while a missing Earth rate (15 deg/h) or
+    // gravity would be far outside.
+    EXPECT_LT(std::abs(j["gyro"]["bias_dph"][a].get<double>()), 0.05);
+    EXPECT_LT(std::abs(j["accel"]["bias_ug"][a].get<double>()), 200.0);
+  }
+  EXPECT_EQ(j["in_run_means"].get<std::size_t>(), 12u);
+  const auto warnings = j["warnings"].get<std::vector<std::string>>();
+  EXPECT_THAT(warnings, testing::Contains(HasSubstr("gyro x: bias instability not found")));
+
+  // The text form: the tables, the terms in their units, and the warnings.
+  const RunResult text =
+      run({"allan", "--input", file.string(), "--rate", "50", "--latitude", latitude_deg});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("gyro Allan deviation [deg/h]"));
+  EXPECT_THAT(text.out, HasSubstr("ARW [deg/sqrt(h)]"));
+  EXPECT_THAT(text.out, HasSubstr("VRW [micro-g/sqrt(Hz)]"));
+  EXPECT_THAT(text.out, HasSubstr("biases: not given without --attitude"));
+  EXPECT_THAT(text.out, HasSubstr("warning: gyro x: bias instability not found"));
+}
+
+// A cluster time the record cannot resolve is an error naming the file and the tau.
+TEST_F(BenchCli, AllanRefusesARecordTooShortForATau) {
+  const fs::path file = path("short.csv");
+  ASSERT_NO_FATAL_FAILURE(simulate({"--heading", "0", "--duration", "600", "--rate", "20"}, file));
+  // The CSV's rate is its time stamps' (20 Hz), whatever --rate says.
+  const RunResult r = run({"allan", "--input", file.string(), "--latitude", latitude_deg, "--tau",
+                           "10", "--tau", "100"});
+  expect_one_line_refusal(r);
+  EXPECT_THAT(r.err, HasSubstr(file.string()));
+  EXPECT_THAT(r.err, HasSubstr("cannot resolve the cluster time 100 s (--tau)"));
+  // Neither a site nor a bench config: refused before reading anything.
+  const RunResult no_site = run({"allan", "--input", file.string()});
+  expect_one_line_refusal(no_site);
+  EXPECT_THAT(no_site.err, HasSubstr("--latitude (or --bench) is required"));
 }
 
 }  // namespace

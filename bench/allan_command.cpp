@@ -1,0 +1,321 @@
+// `bench allan`: the Allan deviation, noise terms, biases and in-run stability of a static
+// recording, offline (docs/characterisation.md).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "alignment/attitude.hpp"
+#include "alignment/earth.hpp"
+#include "alignment/units.hpp"
+#include "bench/bench_setup.hpp"
+#include "bench/commands.hpp"
+#include "bench/recordings.hpp"
+#include "devices/config/bench_config.hpp"
+#include "devices/input_error.hpp"
+#include "reports/characterisation.hpp"
+
+namespace bench {
+namespace {
+
+using alignment::deg;
+using alignment::hour;
+
+struct AllanOptions {
+  std::string input;
+  std::string bench;
+  std::optional<double> latitude_deg;
+  double height_m = 0.0;
+  std::vector<double> attitude_deg;  // heading, pitch, roll, or none
+  double rate_hz = 200.0;
+  CanLogOptions can;
+  std::vector<double> taus_s;
+  double averaging_s = 100.0;
+  std::optional<double> warmup_band_ug;
+  bool json = false;
+};
+
+// The units people quote each figure in, as factors from SI.
+constexpr double dph = deg / hour;                 // [rad/s] per deg/h
+constexpr double micro_g = 1e-6 * alignment::g0;   // [m/s^2] per micro-g
+constexpr double arw_unit = deg / 60.0;            // [rad/sqrt(s)] per deg/sqrt(h)
+constexpr double rrw_unit = dph / 60.0;            // [rad/s/sqrt(s)] per deg/h/sqrt(h)
+constexpr double vrw_unit = micro_g;               // [m/s/sqrt(s)] per micro-g/sqrt(Hz)
+constexpr double accel_rrw_unit = micro_g / 60.0;  // [m/s^2/sqrt(s)] per micro-g/sqrt(h)
+
+/// One sensor's names and units for the tables.
+struct Sensor {
+  const char* name;
+  const char* adev_unit;
+  double adev_scale;
+  const char* random_walk;
+  const char* random_walk_unit;
+  double random_walk_scale;
+  const char* instability_unit;
+  const char* rate_random_walk;
+  const char* rate_random_walk_unit;
+  double rate_random_walk_scale;
+};
+
+constexpr Sensor gyro{"gyro",   "deg/h", dph,   "ARW",           "deg/sqrt(h)",
+                      arw_unit, "deg/h", "RRW", "deg/h/sqrt(h)", rrw_unit};
+constexpr Sensor accel{
+    "accel",   "micro-g", micro_g,           "VRW",         "micro-g/sqrt(Hz)", vrw_unit,
+    "micro-g", "AcRW",    "micro-g/sqrt(h)", accel_rrw_unit};
+
+struct Site {
+  alignment::Site site;
+  double rate_hz;
+};
+
+std::string cell(const alignment::NoiseTerm& t, double scale) {
+  if (!t.found) return "not found";
+  char text[64];
+  std::snprintf(text, sizeof text, "%.4g +-%.1f%% @%gs", t.value / scale, 100.0 * t.relative_error,
+                t.tau_s);
+  return text;
+}
+
+void print_sensor(const Sensor& s, const std::vector<alignment::AllanPoint>& adev,
+                  const std::array<alignment::NoiseTerms, 3>& terms) {
+  std::printf("\n%s Allan deviation [%s]\n", s.name, s.adev_unit);
+  std::printf("%12s %10s %12s %12s %12s %8s\n", "tau [s]", "clusters", "x", "y", "z", "+-");
+  for (const alignment::AllanPoint& p : adev) {
+    std::printf("%12.4g %10.0f %12.5g %12.5g %12.5g %7.1f%%\n", p.tau_s, p.clusters,
+                p.adev.x() / s.adev_scale, p.adev.y() / s.adev_scale, p.adev.z() / s.adev_scale,
+                100.0 * p.relative_error);
+  }
+  std::printf("%s noise terms (+- 1-sigma, @ the cluster time read at)\n", s.name);
+  const auto row = [&](std::string label, const char* unit, double scale, auto member) {
+    label += std::string(" [") + unit + "]";
+    std::printf("  %-32s", label.c_str());
+    std::printf(" %-26s %-26s %s\n", cell(terms[0].*member, scale).c_str(),
+                cell(terms[1].*member, scale).c_str(), cell(terms[2].*member, scale).c_str());
+  };
+  std::printf("  %-32s %-26s %-26s %s\n", "", "x", "y", "z");
+  row(s.random_walk, s.random_walk_unit, s.random_walk_scale, &alignment::NoiseTerms::random_walk);
+  row("bias instability", s.instability_unit, s.adev_scale,
+      &alignment::NoiseTerms::bias_instability);
+  row(s.rate_random_walk, s.rate_random_walk_unit, s.rate_random_walk_scale,
+      &alignment::NoiseTerms::rate_random_walk);
+}
+
+void print_text(const AllanOptions& o, const reports::StaticRecordFigures& f, double rate_hz,
+                bool biases) {
+  std::printf("%s: %zu samples, %.3f h at %g Hz", o.input.c_str(), f.samples, f.hours, rate_hz);
+  if (f.rejected > 0) std::printf(", %zu left out", f.rejected);
+  std::printf("\n");
+  print_sensor(gyro, f.gyro_adev, f.gyro_terms);
+  print_sensor(accel, f.accel_adev, f.accel_terms);
+  std::printf("\n");
+  const auto triple = [](const char* label, const Eigen::Vector3d& v, double scale,
+                         const char* unit) {
+    std::printf("%-36s %12.5g %12.5g %12.5g %s\n", label, v.x() / scale, v.y() / scale,
+                v.z() / scale, unit);
+  };
+  if (biases) {
+    triple("gyro bias", f.gyro_bias, dph, "deg/h");
+    triple("accel bias", f.accel_bias, micro_g, "micro-g");
+  } else {
+    std::printf("biases: not given without --attitude (the Earth rate and gravity in body axes)\n");
+  }
+  if (f.in_run_means >= 2) {
+    char label[64];
+    std::snprintf(label, sizeof label, "gyro in-run stability (%zu x %gs)", f.in_run_means,
+                  o.averaging_s);
+    triple(label, f.gyro_in_run_sigma, dph, "deg/h 1-sigma");
+    std::snprintf(label, sizeof label, "accel in-run stability (%zu x %gs)", f.in_run_means,
+                  o.averaging_s);
+    triple(label, f.accel_in_run_sigma, micro_g, "micro-g 1-sigma");
+  }
+  if (f.warmup && f.warmup->status == alignment::Status::ok) {
+    std::printf("warm-up time %.0f s (band +-%g micro-g)%s\n", f.warmup->time_s, *o.warmup_band_ug,
+                f.warmup->settled ? "" : ": not settled, a lower bound");
+  }
+  for (const std::string& w : f.warnings)
+    std::printf("warning: %s\n", w.c_str());
+}
+
+nlohmann::json term_json(const alignment::NoiseTerm& t, double scale) {
+  nlohmann::json j = {{"found", t.found}};
+  if (t.found) {
+    j["value"] = t.value / scale;
+    j["tau_s"] = t.tau_s;
+    j["relative_error"] = t.relative_error;
+  } else {
+    j["value"] = nullptr;
+    j["note"] = t.note;
+  }
+  return j;
+}
+
+nlohmann::json triple_json(const Eigen::Vector3d& v, double scale) {
+  return {v.x() / scale, v.y() / scale, v.z() / scale};
+}
+
+nlohmann::json sensor_json(const Sensor& s, const std::vector<alignment::AllanPoint>& adev,
+                           const std::array<alignment::NoiseTerms, 3>& terms, const char* keys[3]) {
+  nlohmann::json points = nlohmann::json::array();
+  for (const alignment::AllanPoint& p : adev) {
+    points.push_back({{"tau_s", p.tau_s},
+                      {"clusters", p.clusters},
+                      {"relative_error", p.relative_error},
+                      {"adev", triple_json(p.adev, s.adev_scale)}});
+  }
+  nlohmann::json axes = nlohmann::json::array();
+  for (std::size_t a = 0; a < 3; ++a) {
+    axes.push_back({{keys[0], term_json(terms[a].random_walk, s.random_walk_scale)},
+                    {keys[1], term_json(terms[a].bias_instability, s.adev_scale)},
+                    {keys[2], term_json(terms[a].rate_random_walk, s.rate_random_walk_scale)}});
+  }
+  return {{"adev_unit", s.adev_unit}, {"adev", points}, {"terms", axes}};
+}
+
+void print_json(const AllanOptions& o, const reports::StaticRecordFigures& f, double rate_hz,
+                bool biases) {
+  const char* gyro_keys[3] = {"arw_deg_per_sqrt_h", "bias_instability_dph", "rrw_dph_per_sqrt_h"};
+  const char* accel_keys[3] = {"vrw_ug_per_sqrt_hz", "bias_instability_ug",
+                               "acceleration_random_walk_ug_per_sqrt_h"};
+  nlohmann::json j = {{"input", o.input},
+                      {"samples", f.samples},
+                      {"hours", f.hours},
+                      {"rate_hz", rate_hz},
+                      {"rejected", f.rejected},
+                      {"gyro", sensor_json(gyro, f.gyro_adev, f.gyro_terms, gyro_keys)},
+                      {"accel", sensor_json(accel, f.accel_adev, f.accel_terms, accel_keys)},
+                      {"averaging_s", o.averaging_s},
+                      {"in_run_means", f.in_run_means},
+                      {"warnings", f.warnings}};
+  j["gyro"]["bias_dph"] = biases ? triple_json(f.gyro_bias, dph) : nlohmann::json(nullptr);
+  j["accel"]["bias_ug"] = biases ? triple_json(f.accel_bias, micro_g) : nlohmann::json(nullptr);
+  const bool in_run = f.in_run_means >= 2;
+  j["gyro"]["in_run_sigma_dph"] =
+      in_run ? triple_json(f.gyro_in_run_sigma, dph) : nlohmann::json(nullptr);
+  j["accel"]["in_run_sigma_ug"] =
+      in_run ? triple_json(f.accel_in_run_sigma, micro_g) : nlohmann::json(nullptr);
+  if (f.warmup && f.warmup->status == alignment::Status::ok) {
+    j["warmup"] = {{"time_s", f.warmup->time_s},
+                   {"settled", f.warmup->settled},
+                   {"band_ug", *o.warmup_band_ug},
+                   {"final_level_ug", triple_json(f.warmup->final_level, micro_g)}};
+  } else {
+    j["warmup"] = nullptr;
+  }
+  std::cout << j.dump() << '\n';
+}
+
+void run_allan(const AllanOptions& o) {
+  // The IMU's framing and rate, and the site: a bench config's, or the options'.
+  std::vector<alignment::ImuSample> samples;
+  double rate_hz = o.rate_hz;
+  alignment::Site site;
+  if (!o.bench.empty()) {
+    const procedures::BenchSetup setup = bench_setup(devices::config::load_bench_config(o.bench));
+    rate_hz = setup.imu.rate_hz;
+    site = {setup.latitude_rad, setup.height_m};
+    if (o.latitude_deg) site = {*o.latitude_deg * deg, o.height_m};
+    samples = read_recording(o.input, setup.imu.framing, rate_hz);
+  } else {
+    if (!o.latitude_deg) throw CLI::RequiredError("--latitude (or --bench)");
+    site = {*o.latitude_deg * deg, o.height_m};
+    samples = read_recording(o.input, o.can, rate_hz);
+  }
+
+  // A CSV carries its time stamps: its rate is theirs (a lost sample still shows as an
+  // irregular step); --rate is a .log's, whose frames carry only a counter.
+  if (std::filesystem::path(o.input).extension() == ".csv" && samples.size() >= 2 &&
+      samples.back().t_s > samples.front().t_s) {
+    rate_hz = static_cast<double>(samples.size() - 1) / (samples.back().t_s - samples.front().t_s);
+  }
+
+  reports::StaticRecordOptions options;
+  options.averaging_s = o.averaging_s;
+  options.cluster_times_s = o.taus_s;
+  if (o.warmup_band_ug) options.warmup_band_mps2 = *o.warmup_band_ug * micro_g;
+  const bool biases = o.attitude_deg.size() == 3;
+  if (biases) {
+    const alignment::Euler attitude{o.attitude_deg[0] * deg, o.attitude_deg[1] * deg,
+                                    o.attitude_deg[2] * deg};
+    const Eigen::Matrix3d c_nb = alignment::dcm_from_euler(attitude).transpose();
+    options.specific_force_b = c_nb * alignment::static_specific_force_n(site);
+    options.rate_b = c_nb * alignment::earth_rate_n(site);
+  }
+  const reports::StaticRecordFigures f = reports::static_record_figures(samples, rate_hz, options);
+  // A cluster time asked for is a requirement: a record too short for it is an error.
+  if (!f.unresolved_cluster_times_s.empty()) {
+    const double tau = f.unresolved_cluster_times_s.front();
+    char reason[200];
+    std::snprintf(reason, sizeof reason,
+                  "a record of %.3f h cannot resolve the cluster time %g s (--tau): it needs %zu "
+                  "clusters, %.3f h",
+                  f.hours, tau, alignment::min_allan_clusters,
+                  static_cast<double>(alignment::min_allan_clusters) * tau / hour);
+    throw devices::InputError(o.input, "", reason);
+  }
+  if (f.samples == 0) throw devices::InputError(o.input, "", "no usable samples");
+  if (o.json) {
+    print_json(o, f, rate_hz, biases);
+  } else {
+    print_text(o, f, rate_hz, biases);
+  }
+}
+
+}  // namespace
+
+void add_allan_command(CLI::App& app) {
+  auto options = std::make_shared<AllanOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "allan",
+      "Allan deviation, noise terms, biases and in-run stability of a static recording "
+      "(offline, docs/characterisation.md)");
+  cmd->add_option("--input", options->input,
+                  "Recording: .csv samples (docs/recording-format.md) or a .log candump of the "
+                  "IMU's CAN frames (docs/can-protocol.md)")
+      ->required();
+  CLI::Option* bench = cmd->add_option(
+      "--bench", options->bench,
+      "Bench config: the IMU's rate and CAN framing, and the site (instead of --rate, --can-id, "
+      "--can-extended; --latitude still overrides the site)");
+  bench->check(CLI::ExistingFile);
+  cmd->add_option("--latitude", options->latitude_deg,
+                  "Site latitude [deg], for the Earth rate (required without --bench)")
+      ->check(CLI::Range(-89.0, 89.0));
+  cmd->add_option("--height", options->height_m, "Site height above the ellipsoid [m]")
+      ->check(CLI::Range(-500.0, 10000.0))
+      ->capture_default_str();
+  cmd->add_option("--attitude", options->attitude_deg,
+                  "The IMU's heading, pitch and roll on the table [deg]: the biases are the mean "
+                  "output less the Earth rate and gravity there (none without it)")
+      ->expected(3)
+      ->check(CLI::Range(-360.0, 360.0));
+  CLI::Option* rate =
+      cmd->add_option("--rate", options->rate_hz,
+                      "IMU sample rate of a .log recording [Hz] (a .csv's is its time stamps')")
+          ->check(CLI::Range(10.0, 4000.0))
+          ->capture_default_str();
+  add_can_log_options(*cmd, options->can, false);
+  rate->excludes(bench);
+  for (const char* name : {"--can-id", "--can-extended"})
+    cmd->get_option(name)->excludes(bench);
+  cmd->add_option("--tau", options->taus_s,
+                  "A cluster time the record must resolve [s] (nine clusters of it), repeatable: "
+                  "a record too short for one is an error")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--averaging", options->averaging_s, "Means of the in-run bias stability [s]")
+      ->check(CLI::Range(0.01, 86400.0))
+      ->capture_default_str();
+  cmd->add_option("--warmup-band", options->warmup_band_ug,
+                  "Cold records: the accelerometer band of the warm-up time [micro-g]")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", options->json, "Print one JSON object");
+  cmd->callback([options] { run_allan(*options); });
+}
+
+}  // namespace bench
