@@ -67,6 +67,9 @@ class BlockMeans {
   std::vector<double> centres_;
 };
 
+/// A rate random walk read from points no better than this (fewer than ~50 clusters) is flagged.
+constexpr double few_clusters_error = 0.10;
+
 /// One warning per noise term of each axis that was not found, with its note.
 void warn_terms(const std::array<alignment::NoiseTerms, 3>& terms, std::string_view sensor,
                 const char* random_walk, const char* rate_random_walk,
@@ -82,6 +85,15 @@ void warn_terms(const std::array<alignment::NoiseTerms, 3>& terms, std::string_v
     warn(terms[a].random_walk, random_walk);
     warn(terms[a].bias_instability, "bias instability");
     warn(terms[a].rate_random_walk, rate_random_walk);
+    // The rising side of a Gauss-Markov drift's hump has the same +1/2 slope over an octave or
+    // two: read only from the few-cluster end of a record, the term may be that and not a walk.
+    const alignment::NoiseTerm& rrw = terms[a].rate_random_walk;
+    if (rrw.found && rrw.relative_error > few_clusters_error) {
+      warnings.push_back(format(
+          "%s %s: %s read only from cluster times with few clusters (+-%.0f %%): a correlated "
+          "drift rises the same way; confirm it on a longer record",
+          std::string(sensor).c_str(), axes[a], rate_random_walk, 100.0 * rrw.relative_error));
+    }
   }
 }
 
@@ -175,6 +187,7 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
 
   for (const double tau : options.cluster_times_s) {
     const alignment::Status status = alignment::check_cluster_time(gyro, tau);
+    if (status != alignment::Status::ok) f.unresolved_cluster_times_s.push_back(tau);
     if (status == alignment::Status::too_short) {
       f.warnings.push_back(format(
           "cluster time %g s not resolvable: the %.2f h record holds fewer than %zu clusters of "

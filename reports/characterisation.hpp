@@ -55,6 +55,8 @@ struct StaticRecordFigures {
   std::size_t in_run_means = 0;  ///< the means behind them
   /// The accelerometers' warm-up time from 10 s means, when warmup_band_mps2 was given.
   std::optional<alignment::WarmupTime> warmup;
+  /// The requested cluster times the record cannot resolve [s], each also in `warnings`.
+  std::vector<double> unresolved_cluster_times_s;
   /// Every flagged figure, in words a technician reads.
   std::vector<std::string> warnings;
 };

@@ -124,9 +124,10 @@ TEST_F(CharacterisationStatistics, RandomWalksWithinTenPercent) {
   }
 }
 
-// The minimum of the curve: its points have 14 to 220 clusters there (tau ~ 60..1000 s), 5 to
-// 20 % each, and the minimum of noisy points is biased low; 30 % covers that, a factor error
-// (the 0.664 left out is 50 %) does not pass. The default accelerometers' floor is at ~250 s.
+// The minimum of the curve: the octave points about the floor (tau 164, 328, 655 s) have 87, 43
+// and 21 clusters, 8 to 16 % each, and the minimum of noisy points is biased low; 30 % covers
+// that, a factor error (the 0.664 left out is 50 %) does not pass. The default accelerometers'
+// floor is at ~220 s (measured: 1.31 to 1.53 micro-g against the truth's 1.50).
 TEST_F(CharacterisationStatistics, AccelBiasInstabilityWithinThirtyPercentOfTheCurvesFloor) {
   const Floor floor = first_minimum(model.velocity_random_walk, model.accel_instability_sigma,
                                     model.accel_instability_tau_s, 0.0);
@@ -142,10 +143,11 @@ TEST_F(CharacterisationStatistics, AccelBiasInstabilityWithinThirtyPercentOfTheC
 }
 
 // The default gyros' floor is at ~22000 s (its white noise and Gauss-Markov drift fall until the
-// rate random walk takes over): a 4-hour record's longest cluster time is 1600 s (nine clusters),
+// rate random walk takes over): a 4-hour record's longest octave point is 1311 s (ten clusters),
 // so the curve still falls there and the bias instability must be flagged not found, not read
 // off the last point. The same record with a 40 times larger rate random walk has its floor at
-// ~300 s, and there the gyro figure is read within 30 % like the accelerometers'.
+// ~300 s, and there the gyro figure is read within 30 % like the accelerometers' (measured:
+// 0.0074 to 0.0079 deg/h against the truth's 0.0075).
 TEST_F(CharacterisationStatistics, GyroBiasInstabilityFlaggedBeyondTheRecordAndFoundWithin) {
   const Floor far = first_minimum(model.angle_random_walk, model.gyro_instability_sigma,
                                   model.gyro_instability_tau_s, model.gyro_rate_random_walk);
@@ -175,6 +177,22 @@ TEST_F(CharacterisationStatistics, AFourHourRecordResolvesItsClusterTimes) {
   for (const std::string& w : figures->warnings) {
     EXPECT_EQ(w.find("not resolvable"), std::string::npos) << w;
     EXPECT_EQ(w.find("irregular"), std::string::npos) << w;
+  }
+}
+
+// The simulated accelerometers have no acceleration random walk, yet the rise of their
+// Gauss-Markov hump (655 to 1311 s) can pass for one on some axes: any that is read there comes
+// with its warning; the default gyros, whose curve still falls, read none.
+TEST_F(CharacterisationStatistics, ARateRandomWalkFromFewClustersIsFlagged) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    SCOPED_TRACE(a);
+    EXPECT_FALSE(figures->gyro_terms[a].rate_random_walk.found);
+    const alignment::NoiseTerm& accel = figures->accel_terms[a].rate_random_walk;
+    if (!accel.found) continue;
+    std::string flag = "accel x: acceleration random walk read only from";
+    flag[6] = static_cast<char>('x' + a);
+    EXPECT_TRUE(std::any_of(figures->warnings.begin(), figures->warnings.end(),
+                            [&](const std::string& w) { return w.find(flag) == 0; }));
   }
 }
 
