@@ -66,6 +66,11 @@ void check_coefficients(const CoefficientSet& set) {
   }
 }
 
+bool accel_triad_applies(const std::optional<CoefficientSet>& temperature,
+                         const CoefficientSet& accel_triad) noexcept {
+  return !temperature || accel_triad.id < temperature->id;
+}
+
 alignment::SensorModel sensor_model(const CoefficientSet& set) {
   if (!is_triad(set.kind)) {
     throw std::invalid_argument(std::string(to_string(set.kind)) + " coefficients of IMU '" +
@@ -87,7 +92,7 @@ alignment::ImuCompensation to_compensation(const std::optional<CoefficientSet>& 
                                            const std::optional<CoefficientSet>& accel_triad,
                                            const std::optional<CoefficientSet>& gyro_triad) {
   alignment::ImuCompensation compensation;
-  if (accel_triad && (!temperature || accel_triad->id < temperature->id)) {
+  if (accel_triad && accel_triad_applies(temperature, *accel_triad)) {
     if (accel_triad->kind != CoefficientKind::accelerometer_triad) {
       throw std::invalid_argument(std::string(to_string(accel_triad->kind)) +
                                   " coefficients given as the accelerometer triad's");

@@ -39,6 +39,10 @@ struct AlignmentRecord {
   /// in stores older than schema version 5, which did not record them).
   std::int64_t temperature_set_id = 0;
   std::int64_t slope_set_id = 0;
+  /// The triads it was corrected with first, for `temperature` and `temperature+slope`; 0 for
+  /// none (and in stores older than schema version 7).
+  std::int64_t accel_triad_set_id = 0;
+  std::int64_t gyro_triad_set_id = 0;
 };
 
 /// One trial: a recorded alignment window and its alignments, one per compensation set.
@@ -133,14 +137,18 @@ constexpr bool is_triad(CoefficientKind kind) noexcept {
   return kind == CoefficientKind::accelerometer_triad || kind == CoefficientKind::gyro_triad;
 }
 
+/// Whether an accelerometer triad is applied under an eq. 15 set: when there is none, or when
+/// the triad was stored before it (a smaller id), since an eq. 15 calibration is fitted over the
+/// triad stored before it and a later triad would be applied under cubics that hold its bias.
+bool accel_triad_applies(const std::optional<CoefficientSet>& temperature,
+                         const CoefficientSet& accel_triad) noexcept;
+
 /// A triad set's model. \throws std::invalid_argument for a set that is not a triad's or
 /// without each axis once.
 alignment::SensorModel sensor_model(const CoefficientSet& set);
 
-/// The compensation that the latest stored sets of an IMU make (absent parts stay absent). The
-/// accelerometer triad goes in when there is no eq. 15 set, or when it was stored before the
-/// eq. 15 set (a smaller id): an eq. 15 calibration is fitted over the triad stored before it,
-/// and a later triad would be applied under cubics that already hold its bias.
+/// The compensation that the latest stored sets of an IMU make (absent parts stay absent), the
+/// accelerometer triad only where accel_triad_applies().
 /// \throws std::invalid_argument for a set of another kind or without each axis once.
 alignment::ImuCompensation to_compensation(
     const std::optional<CoefficientSet>& temperature, const std::optional<CoefficientSet>& slope,

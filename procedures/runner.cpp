@@ -673,11 +673,14 @@ void CampaignRunner::store_trial(std::size_t index, TrialRecord trial) {
   const std::string& serial = bench_.config().imu.serial;
   const auto temperature = store_.latest_coefficients(serial, CoefficientKind::temperature);
   const auto slope = store_.latest_coefficients(serial, CoefficientKind::slope);
+  const auto accel = store_.latest_coefficients(serial, CoefficientKind::accelerometer_triad);
+  const auto gyro = store_.latest_coefficients(serial, CoefficientKind::gyro_triad);
   for (AlignmentRecord& a : trial.alignments) {
-    if (a.compensation != CompensationSet::none && temperature) {
-      a.temperature_set_id = temperature->id;
-    }
+    if (a.compensation == CompensationSet::none) continue;
+    if (temperature) a.temperature_set_id = temperature->id;
     if (a.compensation == CompensationSet::temperature_slope && slope) a.slope_set_id = slope->id;
+    if (accel && accel_triad_applies(temperature, *accel)) a.accel_triad_set_id = accel->id;
+    if (gyro) a.gyro_triad_set_id = gyro->id;
   }
   trial.step_index = index;
   store_.add_trial(trial);

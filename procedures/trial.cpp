@@ -30,8 +30,15 @@ std::string missing_coefficients(CompensationSet set,
 alignment::ImuCompensation coefficients_of(CompensationSet set,
                                              const alignment::ImuCompensation& all) {
   alignment::ImuCompensation c;
-  if (set != CompensationSet::none) c.temperature = all.temperature;
-  if (set == CompensationSet::temperature_slope) c.slope = all.slope;
+  if (set == CompensationSet::none) return c;
+  c.accel_triad = all.accel_triad;
+  c.gyro_triad = all.gyro_triad;
+  c.temperature = all.temperature;
+  if (set == CompensationSet::temperature_slope) {
+    c.slope = all.slope;
+    c.slope_air_min_c = all.slope_air_min_c;
+    c.slope_air_max_c = all.slope_air_max_c;
+  }
   return c;
 }
 

@@ -17,9 +17,10 @@
 /// align it once per compensation set.
 namespace procedures {
 
-/// The part of an IMU's coefficients that a compensation set applies (none, eq. 15, or both).
+/// The part of an IMU's coefficients that a compensation set applies: none; or the triads and
+/// eq. 15; or the triads, eq. 15 and eq. 16 (with its air domain).
 alignment::ImuCompensation coefficients_of(CompensationSet set,
-                                             const alignment::ImuCompensation& all);
+                                           const alignment::ImuCompensation& all);
 
 /// Aligns one recorded window once per compensation set, each from its own copy of the raw
 /// samples, with the chamber air at `air_c` (eq. 16's reference). A set whose coefficients are

@@ -815,9 +815,14 @@ TEST_F(StoreTest, TriadSetsRoundTripAndAVersion6StoreTakesThem) {
   }
   // A store as version 6 left it: no triad columns, and a CHECK that knows two kinds.
   std::string sql;
-  for (const auto& c : procedures::store::coefficients_table.columns) {
-    if (c.since == 7) sql += std::string("ALTER TABLE coefficients DROP COLUMN ") + c.name + ";";
-  }
+  const auto drop_7 = [&](const auto& table) {
+    for (const auto& c : table.columns) {
+      if (c.since == 7)
+        sql += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
+    }
+  };
+  drop_7(procedures::store::coefficients_table);
+  drop_7(procedures::store::alignments_table);
   sql += R"sql(
 CREATE TABLE coefficient_sets_v6 (
   id INTEGER PRIMARY KEY,
