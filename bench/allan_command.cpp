@@ -70,11 +70,6 @@ constexpr Sensor accel{
     "accel",   "micro-g", micro_g,           "VRW",         "micro-g/sqrt(Hz)", vrw_unit,
     "micro-g", "AcRW",    "micro-g/sqrt(h)", accel_rrw_unit};
 
-struct Site {
-  alignment::Site site;
-  double rate_hz;
-};
-
 std::string cell(const alignment::NoiseTerm& t, double scale) {
   if (!t.found) return "not found";
   char text[64];
