@@ -164,7 +164,7 @@ NoiseTerms axis_terms(const std::vector<AllanPoint>& p, Eigen::Index axis) {
   } else {
     NoiseTerm& b = terms.bias_instability;
     b.found = true;
-    b.value = p[lowest].adev(axis) / std::sqrt(2.0 * std::log(2.0) / pi);  // / 0.664
+    b.value = p[lowest].adev(axis) / bias_instability_factor;
     b.tau_s = p[lowest].tau_s;
     b.relative_error = p[lowest].relative_error;
   }

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <array>
+#include <cmath>
+#include <numbers>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -81,6 +83,10 @@ std::vector<AllanPoint> allan_deviation(const AllanAccumulator& accumulator);
 /// fewer than min_allan_clusters clusters of it, invalid_config for tau_s not positive or below
 /// the accumulator's base interval (its resolution after merging).
 Status check_cluster_time(const AllanAccumulator& accumulator, double tau_s);
+
+/// IEEE Std 952's factor between the bias instability B and the flat floor of the Allan
+/// deviation it makes: floor = B sqrt(2 ln 2 / pi) = 0.664 B.
+inline const double bias_instability_factor = std::sqrt(2.0 * std::log(2.0) / std::numbers::pi);
 
 /// A noise coefficient read off an Allan deviation curve.
 struct NoiseTerm {

@@ -42,43 +42,13 @@ struct AllanOptions {
   bool json = false;
 };
 
-// The units people quote each figure in, as factors from SI.
-constexpr double dph = deg / hour;                 // [rad/s] per deg/h
-constexpr double micro_g = 1e-6 * alignment::g0;   // [m/s^2] per micro-g
-constexpr double arw_unit = deg / 60.0;            // [rad/sqrt(s)] per deg/sqrt(h)
-constexpr double rrw_unit = dph / 60.0;            // [rad/s/sqrt(s)] per deg/h/sqrt(h)
-constexpr double vrw_unit = micro_g;               // [m/s/sqrt(s)] per micro-g/sqrt(Hz)
-constexpr double accel_rrw_unit = micro_g / 60.0;  // [m/s^2/sqrt(s)] per micro-g/sqrt(h)
+using reports::accel_units;
+using reports::deg_per_hour;
+using reports::gyro_units;
+using reports::micro_g;
+using reports::SensorUnits;
 
-/// One sensor's names and units for the tables.
-struct Sensor {
-  const char* name;
-  const char* adev_unit;
-  double adev_scale;
-  const char* random_walk;
-  const char* random_walk_unit;
-  double random_walk_scale;
-  const char* instability_unit;
-  const char* rate_random_walk;
-  const char* rate_random_walk_unit;
-  double rate_random_walk_scale;
-};
-
-constexpr Sensor gyro{"gyro",   "deg/h", dph,   "ARW",           "deg/sqrt(h)",
-                      arw_unit, "deg/h", "RRW", "deg/h/sqrt(h)", rrw_unit};
-constexpr Sensor accel{
-    "accel",   "micro-g", micro_g,           "VRW",         "micro-g/sqrt(Hz)", vrw_unit,
-    "micro-g", "AcRW",    "micro-g/sqrt(h)", accel_rrw_unit};
-
-std::string cell(const alignment::NoiseTerm& t, double scale) {
-  if (!t.found) return "not found";
-  char text[64];
-  std::snprintf(text, sizeof text, "%.4g +-%.1f%% @%gs", t.value / scale, 100.0 * t.relative_error,
-                t.tau_s);
-  return text;
-}
-
-void print_sensor(const Sensor& s, const std::vector<alignment::AllanPoint>& adev,
+void print_sensor(const SensorUnits& s, const std::vector<alignment::AllanPoint>& adev,
                   const std::array<alignment::NoiseTerms, 3>& terms) {
   std::printf("\n%s Allan deviation [%s]\n", s.name, s.adev_unit);
   std::printf("%12s %10s %12s %12s %12s %8s\n", "tau [s]", "clusters", "x", "y", "z", "+-");
@@ -91,12 +61,12 @@ void print_sensor(const Sensor& s, const std::vector<alignment::AllanPoint>& ade
   const auto row = [&](std::string label, const char* unit, double scale, auto member) {
     label += std::string(" [") + unit + "]";
     std::printf("  %-32s", label.c_str());
-    std::printf(" %-26s %-26s %s\n", cell(terms[0].*member, scale).c_str(),
-                cell(terms[1].*member, scale).c_str(), cell(terms[2].*member, scale).c_str());
+    std::printf(" %-26s %-26s %s\n", reports::term_text(terms[0].*member, scale).c_str(),
+                reports::term_text(terms[1].*member, scale).c_str(), reports::term_text(terms[2].*member, scale).c_str());
   };
   std::printf("  %-32s %-26s %-26s %s\n", "", "x", "y", "z");
   row(s.random_walk, s.random_walk_unit, s.random_walk_scale, &alignment::NoiseTerms::random_walk);
-  row("bias instability", s.instability_unit, s.adev_scale,
+  row("bias instability", s.adev_unit, s.adev_scale,
       &alignment::NoiseTerms::bias_instability);
   row(s.rate_random_walk, s.rate_random_walk_unit, s.rate_random_walk_scale,
       &alignment::NoiseTerms::rate_random_walk);
@@ -107,8 +77,8 @@ void print_text(const AllanOptions& o, const reports::StaticRecordFigures& f, do
   std::printf("%s: %zu samples, %.3f h at %g Hz", o.input.c_str(), f.samples, f.hours, rate_hz);
   if (f.rejected > 0) std::printf(", %zu left out", f.rejected);
   std::printf("\n");
-  print_sensor(gyro, f.gyro_adev, f.gyro_terms);
-  print_sensor(accel, f.accel_adev, f.accel_terms);
+  print_sensor(gyro_units, f.gyro_adev, f.gyro_terms);
+  print_sensor(accel_units, f.accel_adev, f.accel_terms);
   std::printf("\n");
   const auto triple = [](const char* label, const Eigen::Vector3d& v, double scale,
                          const char* unit) {
@@ -116,7 +86,7 @@ void print_text(const AllanOptions& o, const reports::StaticRecordFigures& f, do
                 v.z() / scale, unit);
   };
   if (biases) {
-    triple("gyro bias", f.gyro_bias, dph, "deg/h");
+    triple("gyro bias", f.gyro_bias, deg_per_hour, "deg/h");
     triple("accel bias", f.accel_bias, micro_g, "micro-g");
   } else {
     std::printf("biases: not given without --attitude (the Earth rate and gravity in body axes)\n");
@@ -125,7 +95,7 @@ void print_text(const AllanOptions& o, const reports::StaticRecordFigures& f, do
     char label[64];
     std::snprintf(label, sizeof label, "gyro in-run stability (%zu x %gs)", f.in_run_means,
                   o.averaging_s);
-    triple(label, f.gyro_in_run_sigma, dph, "deg/h 1-sigma");
+    triple(label, f.gyro_in_run_sigma, deg_per_hour, "deg/h 1-sigma");
     std::snprintf(label, sizeof label, "accel in-run stability (%zu x %gs)", f.in_run_means,
                   o.averaging_s);
     triple(label, f.accel_in_run_sigma, micro_g, "micro-g 1-sigma");
@@ -138,71 +108,10 @@ void print_text(const AllanOptions& o, const reports::StaticRecordFigures& f, do
     std::printf("warning: %s\n", w.c_str());
 }
 
-nlohmann::json term_json(const alignment::NoiseTerm& t, double scale) {
-  nlohmann::json j = {{"found", t.found}};
-  if (t.found) {
-    j["value"] = t.value / scale;
-    j["tau_s"] = t.tau_s;
-    j["relative_error"] = t.relative_error;
-  } else {
-    j["value"] = nullptr;
-    j["note"] = t.note;
-  }
-  return j;
-}
-
-nlohmann::json triple_json(const Eigen::Vector3d& v, double scale) {
-  return {v.x() / scale, v.y() / scale, v.z() / scale};
-}
-
-nlohmann::json sensor_json(const Sensor& s, const std::vector<alignment::AllanPoint>& adev,
-                           const std::array<alignment::NoiseTerms, 3>& terms, const char* keys[3]) {
-  nlohmann::json points = nlohmann::json::array();
-  for (const alignment::AllanPoint& p : adev) {
-    points.push_back({{"tau_s", p.tau_s},
-                      {"clusters", p.clusters},
-                      {"relative_error", p.relative_error},
-                      {"adev", triple_json(p.adev, s.adev_scale)}});
-  }
-  nlohmann::json axes = nlohmann::json::array();
-  for (std::size_t a = 0; a < 3; ++a) {
-    axes.push_back({{keys[0], term_json(terms[a].random_walk, s.random_walk_scale)},
-                    {keys[1], term_json(terms[a].bias_instability, s.adev_scale)},
-                    {keys[2], term_json(terms[a].rate_random_walk, s.rate_random_walk_scale)}});
-  }
-  return {{"adev_unit", s.adev_unit}, {"adev", points}, {"terms", axes}};
-}
-
-void print_json(const AllanOptions& o, const reports::StaticRecordFigures& f, double rate_hz,
-                bool biases) {
-  const char* gyro_keys[3] = {"arw_deg_per_sqrt_h", "bias_instability_dph", "rrw_dph_per_sqrt_h"};
-  const char* accel_keys[3] = {"vrw_ug_per_sqrt_hz", "bias_instability_ug",
-                               "acceleration_random_walk_ug_per_sqrt_h"};
-  nlohmann::json j = {{"input", o.input},
-                      {"samples", f.samples},
-                      {"hours", f.hours},
-                      {"rate_hz", rate_hz},
-                      {"rejected", f.rejected},
-                      {"gyro", sensor_json(gyro, f.gyro_adev, f.gyro_terms, gyro_keys)},
-                      {"accel", sensor_json(accel, f.accel_adev, f.accel_terms, accel_keys)},
-                      {"averaging_s", o.averaging_s},
-                      {"in_run_means", f.in_run_means},
-                      {"warnings", f.warnings}};
-  j["gyro"]["bias_dph"] = biases ? triple_json(f.gyro_bias, dph) : nlohmann::json(nullptr);
-  j["accel"]["bias_ug"] = biases ? triple_json(f.accel_bias, micro_g) : nlohmann::json(nullptr);
-  const bool in_run = f.in_run_means >= 2;
-  j["gyro"]["in_run_sigma_dph"] =
-      in_run ? triple_json(f.gyro_in_run_sigma, dph) : nlohmann::json(nullptr);
-  j["accel"]["in_run_sigma_ug"] =
-      in_run ? triple_json(f.accel_in_run_sigma, micro_g) : nlohmann::json(nullptr);
-  if (f.warmup && f.warmup->status == alignment::Status::ok) {
-    j["warmup"] = {{"time_s", f.warmup->time_s},
-                   {"settled", f.warmup->settled},
-                   {"band_ug", *o.warmup_band_ug},
-                   {"final_level_ug", triple_json(f.warmup->final_level, micro_g)}};
-  } else {
-    j["warmup"] = nullptr;
-  }
+void print_json(const AllanOptions& o, const reports::StaticRecordFigures& f,
+                const reports::StaticRecordOptions& options, double rate_hz, bool biases) {
+  nlohmann::ordered_json j = {{"input", o.input}, {"rate_hz", rate_hz}};
+  j.update(reports::static_record_json(f, options, biases));
   std::cout << j.dump() << '\n';
 }
 
@@ -256,7 +165,7 @@ void run_allan(const AllanOptions& o) {
   }
   if (f.samples == 0) throw devices::InputError(o.input, "", "no usable samples");
   if (o.json) {
-    print_json(o, f, rate_hz, biases);
+    print_json(o, f, options, rate_hz, biases);
   } else {
     print_text(o, f, rate_hz, biases);
   }

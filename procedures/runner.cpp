@@ -112,6 +112,12 @@ StepRecord step_record(const Step& step) {
     s.temperatures_c = slope->temperatures_c;
     s.starts_per_temperature = slope->starts_per_temperature;
     s.record_s = slope->record_s;
+  } else if (const auto* record = std::get_if<StaticRecordStep>(&step)) {
+    s.start = record->start;
+    s.position_deg[0] = record->position.outer_rad / alignment::deg;
+    s.position_deg[1] = record->position.middle_rad / alignment::deg;
+    s.position_deg[2] = record->position.inner_rad / alignment::deg;
+    s.record_s = record->duration_s;
   }
   return s;
 }
@@ -553,17 +559,9 @@ void CampaignRunner::mark_interrupted(std::size_t index) {
   const std::size_t unit = store_.steps(id_).at(index).done_trials;
   // The unit's last attempt that has a recording not yet marked. A path that cannot be looked
   // at (too long, a symlink loop) counts as absent: this runs on the ways out.
-  fs::path last;
-  std::error_code ec;
-  for (std::size_t attempt = 1;; ++attempt) {
-    const fs::path file = recording_name(index, unit, attempt);
-    if (fs::exists(file, ec)) {
-      last = file;
-    } else if (!fs::exists(interrupted_name(file), ec)) {
-      break;
-    }
-  }
+  const fs::path last = last_recording(dir_, id_, step_name(campaign_.steps[index]), unit);
   if (last.empty()) return;
+  std::error_code ec;
   fs::rename(last, interrupted_name(last), ec);
   event("recording",
         last.filename().string() +
@@ -718,12 +716,30 @@ alignment::ImuCompensation CampaignRunner::coefficients() const {
   return latest_compensation(store_, bench_.config().imu.serial);
 }
 
-fs::path CampaignRunner::recording_name(std::size_t step, std::size_t unit,
-                                        std::size_t attempt) const {
+fs::path recording_file(const fs::path& dir, std::int64_t campaign_id,
+                        const std::string& step_name, std::size_t unit, std::size_t attempt) {
   char name[64];
   std::snprintf(name, sizeof name, "-%03zu-a%zu.log", unit + 1, attempt);
-  return dir_ / "recordings" /
-         ("c" + std::to_string(id_) + "-" + step_name(campaign_.steps[step]) + name);
+  return dir / "recordings" / ("c" + std::to_string(campaign_id) + "-" + step_name + name);
+}
+
+fs::path last_recording(const fs::path& dir, std::int64_t campaign_id,
+                             const std::string& step_name, std::size_t unit) {
+  fs::path last;
+  std::error_code ec;
+  for (std::size_t attempt = 1;; ++attempt) {
+    const fs::path file = recording_file(dir, campaign_id, step_name, unit, attempt);
+    if (fs::exists(file, ec)) {
+      last = file;
+    } else if (!fs::exists(interrupted_name(file), ec)) {
+      return last;
+    }
+  }
+}
+
+fs::path CampaignRunner::recording_name(std::size_t step, std::size_t unit,
+                                        std::size_t attempt) const {
+  return recording_file(dir_, id_, step_name(campaign_.steps[step]), unit, attempt);
 }
 
 fs::path CampaignRunner::recording(std::size_t step, std::size_t unit) const {

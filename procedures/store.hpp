@@ -57,7 +57,7 @@ struct StepRecord {
   /// What the report takes from the step (schema version 5; empty in a store written before):
   /// a series' or align step's table, start (none for an align step) and compensation list;
   /// a slope calibration's position, temperatures, starts per temperature and record time
-  /// (its cross-validation).
+  /// (its cross-validation); a static record's start, position and duration (its figures).
   std::string table;
   std::optional<Start> start;
   std::vector<CompensationSet> compensation;

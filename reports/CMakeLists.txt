@@ -22,6 +22,8 @@ target_include_directories(bench_reports PUBLIC ${PROJECT_SOURCE_DIR})
 # The recordings are read by the CAN codec's IMU log reader (devices/can/imu_log.hpp, plain
 # types in its header); nothing of the transports, drivers or simulators. Re-alignment runs on
 # a worker per core.
+# nlohmann's JSON is in the figures' interface (characterisation.hpp: bench allan --json).
 target_link_libraries(bench_reports PUBLIC bench::procedures bench::devices_api
-                                    PRIVATE bench::devices_can_codec nlohmann_json::nlohmann_json
+                                           nlohmann_json::nlohmann_json
+                                    PRIVATE bench::devices_can_codec
                                             PkgConfig::CMARK_GFM Threads::Threads bench_options)

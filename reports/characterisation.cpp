@@ -5,8 +5,13 @@
 #include <cstdarg>
 #include <cstdio>
 #include <string_view>
+#include <variant>
 
+#include "alignment/attitude.hpp"
+#include "alignment/earth.hpp"
 #include "alignment/units.hpp"
+#include "devices/can/imu_log.hpp"
+#include "procedures/runner.hpp"
 
 namespace reports {
 namespace {
@@ -236,6 +241,195 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
     f.warmup = w;
   }
   return f;
+}
+
+}  // namespace reports
+
+namespace reports {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+Json triple_json(const Eigen::Vector3d& v, double scale) {
+  return {v.x() / scale, v.y() / scale, v.z() / scale};
+}
+
+Json term_json(const alignment::NoiseTerm& t, double scale) {
+  Json j = {{"found", t.found}};
+  if (t.found) {
+    j["value"] = t.value / scale;
+    j["tau_s"] = t.tau_s;
+    j["relative_error"] = t.relative_error;
+  } else {
+    j["value"] = nullptr;
+    j["note"] = t.note;
+  }
+  return j;
+}
+
+Json sensor_json(const SensorUnits& s, const std::vector<alignment::AllanPoint>& adev,
+                 const std::array<alignment::NoiseTerms, 3>& terms,
+                 const std::array<const char*, 3>& keys) {
+  Json points = Json::array();
+  for (const alignment::AllanPoint& p : adev) {
+    points.push_back({{"tau_s", p.tau_s},
+                      {"clusters", p.clusters},
+                      {"relative_error", p.relative_error},
+                      {"adev", triple_json(p.adev, s.adev_scale)}});
+  }
+  Json axes = Json::array();
+  for (std::size_t a = 0; a < 3; ++a) {
+    axes.push_back({{keys[0], term_json(terms[a].random_walk, s.random_walk_scale)},
+                    {keys[1], term_json(terms[a].bias_instability, s.adev_scale)},
+                    {keys[2], term_json(terms[a].rate_random_walk, s.rate_random_walk_scale)}});
+  }
+  return {{"adev_unit", s.adev_unit}, {"adev", points}, {"terms", axes}};
+}
+
+// What an IMU at rest at `attitude` senses on `site`: gravity's reaction and the Earth rate, in
+// body axes.
+void truth_at(const alignment::Euler& attitude, const alignment::Site& site, Eigen::Vector3d& f_b,
+              Eigen::Vector3d& w_b) {
+  const Eigen::Matrix3d c_nb = alignment::dcm_from_euler(attitude).transpose();
+  f_b = c_nb * alignment::static_specific_force_n(site);
+  w_b = c_nb * alignment::earth_rate_n(site);
+}
+
+}  // namespace
+
+std::string term_text(const alignment::NoiseTerm& term, double scale) {
+  if (!term.found) return "not found";
+  return format("%.4g ±%.2g %% at %.4g s", term.value / scale, 100.0 * term.relative_error,
+                term.tau_s);
+}
+
+nlohmann::ordered_json static_record_json(const StaticRecordFigures& f,
+                                          const StaticRecordOptions& o, bool biases) {
+  Json j = {{"samples", f.samples},
+            {"hours", f.hours},
+            {"rejected", f.rejected},
+            {"gyro", sensor_json(gyro_units, f.gyro_adev, f.gyro_terms,
+                                 {"arw_deg_per_sqrt_h", "bias_instability_dph",
+                                  "rrw_dph_per_sqrt_h"})},
+            {"accel", sensor_json(accel_units, f.accel_adev, f.accel_terms,
+                                  {"vrw_ug_per_sqrt_hz", "bias_instability_ug",
+                                   "acceleration_random_walk_ug_per_sqrt_h"})},
+            {"averaging_s", o.averaging_s},
+            {"in_run_means", f.in_run_means},
+            {"warnings", f.warnings}};
+  j["gyro"]["bias_dph"] = biases ? triple_json(f.gyro_bias, deg_per_hour) : Json(nullptr);
+  j["accel"]["bias_ug"] = biases ? triple_json(f.accel_bias, micro_g) : Json(nullptr);
+  const bool in_run = f.in_run_means >= 2;
+  j["gyro"]["in_run_sigma_dph"] =
+      in_run ? triple_json(f.gyro_in_run_sigma, deg_per_hour) : Json(nullptr);
+  j["accel"]["in_run_sigma_ug"] = in_run ? triple_json(f.accel_in_run_sigma, micro_g) : Json(nullptr);
+  if (f.warmup && f.warmup->status == alignment::Status::ok && o.warmup_band_mps2) {
+    j["warmup"] = {{"time_s", f.warmup->time_s},
+                   {"settled", f.warmup->settled},
+                   {"band_ug", *o.warmup_band_mps2 / micro_g},
+                   {"final_level_ug", triple_json(f.warmup->final_level, micro_g)}};
+  } else {
+    j["warmup"] = nullptr;
+  }
+  return j;
+}
+
+std::vector<StaticRecordReport> static_record_reports(
+    const std::vector<procedures::StepRecord>& steps, std::int64_t campaign_id,
+    const std::filesystem::path& dir, const procedures::ImuSetup& imu,
+    const alignment::Site& site, const procedures::Campaign* campaign,
+    std::vector<std::string>& missing) {
+  std::vector<StaticRecordReport> out;
+  for (const procedures::StepRecord& step : steps) {
+    if (step.kind != "static-record" || step.done_trials == 0) continue;
+    StaticRecordReport r;
+    r.step = step.name;
+    r.start = step.start.value_or(procedures::Start::warm);
+    const procedures::StaticRecordStep* given = nullptr;
+    if (campaign != nullptr) {
+      for (const procedures::Step& s : campaign->steps) {
+        const auto* record = std::get_if<procedures::StaticRecordStep>(&s);
+        if (record != nullptr && record->name == step.name) given = record;
+      }
+    }
+    if (given != nullptr) {
+      r.options.averaging_s = given->averaging_s;
+      r.options.cluster_times_s = given->cluster_times_s;
+      if (given->start == procedures::Start::cold)
+        r.options.warmup_band_mps2 = given->warmup_band_ug * micro_g;
+    } else {
+      missing.push_back("the options of static record " + step.name +
+                        ": not in the campaign file, its figures use the defaults");
+      if (r.start == procedures::Start::cold)
+        r.options.warmup_band_mps2 = procedures::StaticRecordStep{}.warmup_band_ug * micro_g;
+    }
+    truth_at({step.position_deg[0] * alignment::deg, step.position_deg[1] * alignment::deg,
+              step.position_deg[2] * alignment::deg},
+             site, r.options.specific_force_b, r.options.rate_b);
+    const std::filesystem::path file = procedures::last_recording(dir, campaign_id, step.name, 0);
+    if (file.empty()) {
+      missing.push_back("the recording of static record " + step.name + ": no figures of it");
+      continue;
+    }
+    r.recording = file.filename().string();
+    const std::vector<alignment::ImuSample> samples =
+        devices::can::read_imu_log(file, imu.framing, imu.rate_hz).samples;
+    r.figures = static_record_figures(samples, imu.rate_hz, r.options);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::vector<RepeatabilityReport> repeatability_reports(
+    const std::vector<procedures::StepRecord>& steps,
+    const std::vector<procedures::TrialRecord>& trials, const std::filesystem::path& dir,
+    const procedures::ImuSetup& imu, const alignment::Site& site,
+    std::vector<std::string>& missing) {
+  std::vector<RepeatabilityReport> out;
+  for (const procedures::StepRecord& step : steps) {
+    if (step.kind != "series" || step.start != procedures::Start::warm) continue;
+    std::vector<Eigen::Vector3d> gyro;
+    std::vector<Eigen::Vector3d> accel;
+    double window_s = 0.0;
+    for (const procedures::TrialRecord& t : trials) {
+      if (t.step_index != step.index || t.recording.empty() || t.samples < 2 ||
+          t.outcome == procedures::Outcome::error || t.outcome == procedures::Outcome::aborted) {
+        continue;
+      }
+      const std::filesystem::path file = dir / "recordings" / t.recording;
+      if (!std::filesystem::exists(file)) {
+        missing.push_back("the recording " + t.recording + ": left out of the repeatability");
+        continue;
+      }
+      const std::vector<alignment::ImuSample> samples =
+          devices::can::read_imu_log(file, imu.framing, imu.rate_hz).samples;
+      // The trial's window: the recording's first `samples` samples, as it was aligned.
+      const std::size_t n = std::min<std::size_t>(samples.size(), t.samples);
+      Eigen::Vector3d dtheta = Eigen::Vector3d::Zero();
+      Eigen::Vector3d dv = Eigen::Vector3d::Zero();
+      for (std::size_t i = 0; i < n; ++i) {
+        dtheta += samples[i].dtheta;
+        dv += samples[i].dv;
+      }
+      const double seconds = static_cast<double>(n) / imu.rate_hz;
+      Eigen::Vector3d f_b;
+      Eigen::Vector3d w_b;
+      truth_at({t.truth_heading_deg * alignment::deg, t.truth_pitch_deg * alignment::deg,
+                t.truth_roll_deg * alignment::deg},
+               site, f_b, w_b);
+      gyro.push_back(dtheta / seconds - w_b);
+      accel.push_back(dv / seconds - f_b);
+      window_s = seconds;
+    }
+    if (gyro.size() < 2) continue;
+    RepeatabilityReport r;
+    r.series = step.name;
+    r.window_s = window_s;
+    r.gyro = alignment::turn_on_repeatability(gyro, repeatability_confidence);
+    r.accel = alignment::turn_on_repeatability(accel, repeatability_confidence);
+    out.push_back(std::move(r));
+  }
+  return out;
 }
 
 }  // namespace reports

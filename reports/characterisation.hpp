@@ -1,6 +1,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <filesystem>
 #include <cstddef>
 #include <optional>
 #include <span>
@@ -8,10 +10,16 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include "alignment/allan.hpp"
 #include "alignment/bias_figures.hpp"
+#include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
+#include "alignment/units.hpp"
+#include "procedures/bench_setup.hpp"
+#include "procedures/campaign.hpp"
+#include "procedures/store.hpp"
 
 /// The figures of an IMU characterisation's records (docs/characterisation.md).
 namespace reports {
@@ -69,5 +77,80 @@ struct StaticRecordFigures {
 /// (otherwise a warning and nothing else).
 StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> samples,
                                           double rate_hz, const StaticRecordOptions& options);
+
+
+/// The units a data sheet quotes a triad's figures in, as factors from SI.
+struct SensorUnits {
+  const char* name;              ///< "gyro", "accel"
+  const char* adev_unit;         ///< of the deviation, the bias and its instability
+  double adev_scale;             ///< SI per unit
+  const char* random_walk;       ///< "ARW", "VRW"
+  const char* random_walk_unit;
+  double random_walk_scale;
+  const char* rate_random_walk;  ///< "RRW", and the accelerometers' analogue
+  const char* rate_random_walk_unit;
+  double rate_random_walk_scale;
+};
+inline constexpr double deg_per_hour = alignment::deg / alignment::hour;  ///< [rad/s]
+inline constexpr double micro_g = 1e-6 * alignment::g0;                  ///< [m/s^2]
+/// Gyros: deg/h, ARW in deg/sqrt(h), RRW in deg/h/sqrt(h).
+inline constexpr SensorUnits gyro_units{
+    "gyro", "deg/h", deg_per_hour, "ARW", "deg/sqrt(h)", alignment::deg / 60.0,
+    "RRW",  "deg/h/sqrt(h)", deg_per_hour / 60.0};
+/// Accelerometers: micro-g, VRW in micro-g/sqrt(Hz), its random walk in micro-g/sqrt(h).
+inline constexpr SensorUnits accel_units{
+    "accel", "micro-g", micro_g, "VRW", "micro-g/sqrt(Hz)", micro_g,
+    "AcRW",  "micro-g/sqrt(h)", micro_g / 60.0};
+
+/// A noise term as "0.0010 ±0.6 % at 1.3 s" in `scale`'s unit, or "not found".
+std::string term_text(const alignment::NoiseTerm& term, double scale);
+
+/// The figures as JSON in the units above (docs/characterisation.md "JSON"): the deviations and
+/// noise terms per sensor, the biases (null unless `biases`: they need the attitude), the in-run
+/// stability, the warm-up and the warnings.
+nlohmann::ordered_json static_record_json(const StaticRecordFigures& figures,
+                                          const StaticRecordOptions& options, bool biases);
+
+/// A campaign's `static-record` step and the figures of its recording.
+struct StaticRecordReport {
+  std::string step;
+  procedures::Start start = procedures::Start::warm;
+  std::string recording;  ///< its file name in DIR/recordings/
+  StaticRecordOptions options;
+  StaticRecordFigures figures;
+};
+
+/// The two-sided confidence of the repeatability's interval.
+inline constexpr double repeatability_confidence = 0.95;
+
+/// Turn-on-to-turn-on bias repeatability (IEEE Std 952 / 1293) of a warm series' power-ons:
+/// the spread of each trial's mean bias over its window, the output less what the IMU senses at
+/// the table's attitude (raw: no compensation).
+struct RepeatabilityReport {
+  std::string series;  ///< the step's name
+  double window_s = 0.0;  ///< what each bias is the mean over [s]
+  alignment::Repeatability gyro;   ///< [rad/s]
+  alignment::Repeatability accel;  ///< [m/s^2]
+};
+
+/// The static records of a campaign's `steps`: each committed one's recording (in
+/// DIR/recordings/, decoded as `imu` frames it), with the options of `campaign`'s step of that
+/// name when it has one, else the defaults (said in `missing`), and the truth at the step's
+/// stored position on `site`. A recording that is not there is skipped and named in `missing`.
+/// \throws devices::InputError for a recording that cannot be read.
+std::vector<StaticRecordReport> static_record_reports(
+    const std::vector<procedures::StepRecord>& steps, std::int64_t campaign_id,
+    const std::filesystem::path& dir, const procedures::ImuSetup& imu,
+    const alignment::Site& site, const procedures::Campaign* campaign,
+    std::vector<std::string>& missing);
+
+/// The repeatability of every warm series of `steps` from its trials' recordings (those not
+/// ERROR or ABORTED; at least two). A recording that is not there is skipped and named in
+/// `missing`. \throws devices::InputError for a recording that cannot be read.
+std::vector<RepeatabilityReport> repeatability_reports(
+    const std::vector<procedures::StepRecord>& steps,
+    const std::vector<procedures::TrialRecord>& trials, const std::filesystem::path& dir,
+    const procedures::ImuSetup& imu, const alignment::Site& site,
+    std::vector<std::string>& missing);
 
 }  // namespace reports

@@ -13,6 +13,7 @@
 
 #include "alignment/units.hpp"
 #include "procedures/calibration.hpp"
+#include "reports/format.hpp"
 #include "reports/svg_plot.hpp"
 
 namespace reports {
@@ -260,6 +261,66 @@ figcaption { font-size: 13px; margin-top: 0.3em; }
 }
 )css";
 
+// The Allan deviation of one sensor of a static record on log-log axes (log10 of tau and of the
+// deviation: the plot's axes are linear), per axis, with the lines of its noise terms read off
+// the x axis: the random walk N / sqrt(tau), the bias instability's floor 0.664 B and the rate
+// random walk K sqrt(tau / 3), each over the curve's range.
+void allan_figure(const StaticRecordReport& record, const SensorUnits& s,
+                  const std::vector<alignment::AllanPoint>& adev,
+                  const std::array<alignment::NoiseTerms, 3>& terms, std::vector<Figure>& out) {
+  if (adev.empty()) return;
+  Plot plot;
+  plot.title = std::string("Allan deviation, ") + s.name + ", static record " + record.step;
+  plot.x_label = "log10 of the cluster time τ (s)";
+  plot.y_label = std::string("log10 of the Allan deviation (") + s.adev_unit + ")";
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    PlotSeries series;
+    series.label = axis_name(axis);
+    series.style = PlotSeries::Style::line_and_markers;
+    for (const alignment::AllanPoint& p : adev) {
+      series.x.push_back(std::log10(p.tau_s));
+      series.y.push_back(std::log10(p.adev(static_cast<Eigen::Index>(axis)) / s.adev_scale));
+    }
+    plot.series.push_back(std::move(series));
+  }
+  const double tau_first = adev.front().tau_s;
+  const double tau_last = adev.back().tau_s;
+  const auto line = [&](const std::string& label, const auto& sigma_at) {
+    PlotSeries l;
+    l.label = label;
+    for (const double tau : {tau_first, tau_last}) {
+      l.x.push_back(std::log10(tau));
+      l.y.push_back(std::log10(sigma_at(tau) / s.adev_scale));
+    }
+    plot.series.push_back(std::move(l));
+  };
+  // The x axis' terms (the others' are in the report's table).
+  const alignment::NoiseTerms& x = terms[0];
+  if (x.random_walk.found) {
+    line(std::string("x: ") + s.random_walk + " line",
+         [&](double tau) { return x.random_walk.value / std::sqrt(tau); });
+  }
+  if (x.bias_instability.found) {
+    line("x: bias instability floor",
+         [&](double) { return alignment::bias_instability_factor * x.bias_instability.value; });
+  }
+  if (x.rate_random_walk.found) {
+    line(std::string("x: ") + s.rate_random_walk + " line",
+         [&](double tau) { return x.rate_random_walk.value * std::sqrt(tau / 3.0); });
+  }
+  out.push_back({"allan-" + slug(record.step) + "-" + s.name,
+                 std::string("Allan deviation of the ") + s.name + " axes of static record " +
+                     record.step + " (log-log), with the lines of the x axis' noise terms",
+                 svg(plot)});
+}
+
+void allan_figures(const CampaignReport& report, std::vector<Figure>& out) {
+  for (const StaticRecordReport& r : report.static_records) {
+    allan_figure(r, gyro_units, r.figures.gyro_adev, r.figures.gyro_terms, out);
+    allan_figure(r, accel_units, r.figures.accel_adev, r.figures.accel_terms, out);
+  }
+}
+
 }  // namespace
 
 std::vector<Figure> report_figures(const CampaignReport& report) {
@@ -268,6 +329,7 @@ std::vector<Figure> report_figures(const CampaignReport& report) {
   temperature_figure(report, figures);
   calibration_figures(report, figures);
   cold_start_figures(report, figures);
+  allan_figures(report, figures);
   // Names that slug to the same id (two tables "T 1" and "T-1") get a number.
   for (std::size_t i = 0; i < figures.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {

@@ -408,6 +408,13 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
     std::vector<std::string> absent;
     report.cold_starts =
         cold_start_traces(report.series, trials, resolved, compensation_of, absent);
+    if (resolved.site) {
+      report.static_records =
+          static_record_reports(steps, campaign_id, resolved.dir, *resolved.imu, *resolved.site,
+                                sources.campaign, report.missing);
+      report.repeatability = repeatability_reports(steps, trials, resolved.dir, *resolved.imu,
+                                                   *resolved.site, report.missing);
+    }
     if (!absent.empty()) {
       report.missing.push_back("the recordings of " + std::to_string(absent.size()) +
                                " cold starts (first: " + absent.front() +

@@ -14,6 +14,7 @@
 #include "procedures/records.hpp"
 #include "procedures/store.hpp"
 #include "procedures/verdict.hpp"
+#include "reports/characterisation.hpp"
 
 /// Campaign reports: the paper-style tables (docs/report-format.md) from the store, as
 /// Markdown, HTML, CSV and JSON. This header is the report's model, its building from the store
@@ -123,6 +124,11 @@ struct CampaignReport {
   /// The steps' names by index (monitor records name their step by index).
   std::vector<std::string> step_names;
   std::vector<ColdStartTrace> cold_starts;
+  /// The IMU characterisation (docs/characterisation.md): the figures of every static record,
+  /// and the turn-on repeatability of every warm series, from their recordings (both need the
+  /// campaign's directory, the IMU's framing and the site). The triads are in `calibrations`.
+  std::vector<StaticRecordReport> static_records;
+  std::vector<RepeatabilityReport> repeatability;
   /// What the store did not keep that the report needed, and what it did instead (a campaign
   /// of a store older than schema version 5); empty for a campaign that stored everything.
   std::vector<std::string> missing;

@@ -66,6 +66,18 @@ Json json(const CampaignReport& report) {
   for (const auto& set : report.calibrations) {
     Json axes = Json::array();
     for (const auto& axis : set.axes) {
+      if (procedures::is_triad(set.kind)) {
+        // SI: m/s^2 or rad/s; k dimensionless.
+        const procedures::TriadRow& t = axis.triad;
+        axes.push_back({{"axis", axis_name(axis.axis)},
+                        {"bias", t.bias},
+                        {"k", t.k},
+                        {"bias_sigma", t.bias_sigma},
+                        {"k_sigma", t.k_sigma},
+                        {"rms_residual", t.rms_residual},
+                        {"max_residual", t.max_residual}});
+        continue;
+      }
       const auto& cubic = axis.cubic;
       axes.push_back({{"axis", axis_name(axis.axis)},
                       {"coefficients", cubic.k},
@@ -106,6 +118,35 @@ Json json(const CampaignReport& report) {
     calibrations.push_back(std::move(entry));
   }
   root["calibrations"] = std::move(calibrations);
+  Json records = Json::array();
+  for (const StaticRecordReport& r : report.static_records) {
+    records.push_back({{"step", r.step},
+                       {"start", procedures::to_string(r.start)},
+                       {"recording", r.recording},
+                       {"figures", static_record_json(r.figures, r.options, true)}});
+  }
+  Json repeatability = Json::array();
+  const auto spread = [](const alignment::Repeatability& r, double scale) {
+    const auto triple = [scale](const Eigen::Vector3d& v) {
+      return Json{v.x() / scale, v.y() / scale, v.z() / scale};
+    };
+    return Json{{"mean", triple(r.mean)},
+                {"sigma", triple(r.sigma)},
+                {"sigma_low", triple(r.sigma_low)},
+                {"sigma_high", triple(r.sigma_high)}};
+  };
+  for (const RepeatabilityReport& r : report.repeatability) {
+    repeatability.push_back({{"series", r.series},
+                             {"power_ons", r.gyro.n},
+                             {"window_s", r.window_s},
+                             {"hours", static_cast<double>(r.gyro.n) * r.window_s / 3600.0},
+                             {"confidence", repeatability_confidence},
+                             {"gyro_dph", spread(r.gyro, deg_per_hour)},
+                             {"accel_ug", spread(r.accel, micro_g)}});
+  }
+  root["characterisation"] = {{"imu_serial", c.imu_serial},
+                              {"static_records", std::move(records)},
+                              {"repeatability", std::move(repeatability)}};
   Json events = Json::array();
   for (const auto& event : report.events) {
     events.push_back({{"id", event.id},

@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "alignment/units.hpp"
+#include "reports/characterisation.hpp"
 #include "reports/format.hpp"
 
 namespace reports {
@@ -324,9 +325,43 @@ void write_cross_validation(std::string& md, const CrossValidation& cv, double a
   md += "\n";
 }
 
+// "value ±sigma" in `scale`'s unit.
+std::string with_sigma(double value, double sigma, double scale) {
+  return significant4(value / scale) + " ± " + significant4(sigma / scale);
+}
+
+// A triad's linear model: its bias and its row of k per axis, each with its 1-sigma.
+void write_triad(std::string& md, const procedures::CoefficientSet& set) {
+  const bool gyro = set.kind == procedures::CoefficientKind::gyro_triad;
+  const SensorUnits& units = gyro ? gyro_units : accel_units;
+  md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
+        "\n\n";
+  md += "Source: " + md_cell(set.source) +
+        ". The triad's linear model, output = bias + (I + k) input: k's diagonal is each axis' "
+        "scale-factor error, k(i, j) axis i's sensitivity to the input along j (misalignment "
+        "and non-orthogonality). k in ppm (1 ppm = 1 µrad = 0.206 arcsec); ± 1-sigma, from the "
+        "fit's residuals (docs/characterisation.md).\n\n";
+  md += std::string("| Axis | Bias (") + units.adev_unit +
+        ") | k(i, x) (ppm) | k(i, y) (ppm) | k(i, z) (ppm) | RMS residual (" + units.adev_unit +
+        ") | Max residual (" + units.adev_unit + ") |\n|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& axis : set.axes) {
+    const procedures::TriadRow& t = axis.triad;
+    md += "| " + axis_name(axis.axis) + " | " + with_sigma(t.bias, t.bias_sigma, units.adev_scale);
+    for (std::size_t j = 0; j < 3; ++j)
+      md += " | " + with_sigma(t.k[j], t.k_sigma[j], 1e-6);
+    md += " | " + significant4(t.rms_residual / units.adev_scale) + " | " +
+          significant4(t.max_residual / units.adev_scale) + " |\n";
+  }
+  md += "\n";
+}
+
 void write_calibration(std::string& md, const procedures::CoefficientSet& set,
                        const std::optional<CalibrationSpread>& spread,
                        const std::optional<CrossValidation>& cv, double accuracy_deg) {
+  if (procedures::is_triad(set.kind)) {
+    write_triad(md, set);
+    return;
+  }
   const bool slope = set.kind == procedures::CoefficientKind::slope;
   md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
         "\n\n";
@@ -370,6 +405,108 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
   }
   md += "\n";
   if (cv) write_cross_validation(md, *cv, accuracy_deg);
+}
+
+// One sensor's noise terms per axis.
+void write_terms(std::string& md, const SensorUnits& s,
+                 const std::array<alignment::NoiseTerms, 3>& terms) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    md += std::string("| ") + s.name + " | " + axis_name(a) + " | " +
+          term_text(terms[a].random_walk, s.random_walk_scale) + " | " +
+          term_text(terms[a].bias_instability, s.adev_scale) + " | " +
+          term_text(terms[a].rate_random_walk, s.rate_random_walk_scale) + " |\n";
+  }
+}
+
+// One sensor's Allan deviation.
+void write_adev(std::string& md, const SensorUnits& s,
+                const std::vector<alignment::AllanPoint>& adev) {
+  md += std::string("Allan deviation, ") + s.name + " (" + s.adev_unit + "):\n\n";
+  md += "| τ (s) | Clusters | x | y | z | ± (1σ) |\n|---:|---:|---:|---:|---:|---:|\n";
+  for (const alignment::AllanPoint& p : adev) {
+    char row[160];
+    std::snprintf(row, sizeof row, "| %.4g | %.0f | %.4g | %.4g | %.4g | %.1f %% |\n", p.tau_s,
+                  p.clusters, p.adev.x() / s.adev_scale, p.adev.y() / s.adev_scale,
+                  p.adev.z() / s.adev_scale, 100.0 * p.relative_error);
+    md += row;
+  }
+  md += "\n";
+}
+
+std::string triple_text(const Eigen::Vector3d& v, double scale) {
+  return significant4(v.x() / scale) + ", " + significant4(v.y() / scale) + ", " +
+         significant4(v.z() / scale);
+}
+
+void write_static_record(std::string& md, const StaticRecordReport& r) {
+  const StaticRecordFigures& f = r.figures;
+  md += "### Static record: " + md_cell(r.step) + "\n\n";
+  char head[160];
+  std::snprintf(head, sizeof head, "%s start, %zu samples over %.3f h", procedures::to_string(r.start),
+                f.samples, f.hours);
+  md += std::string(head) + " (recording " + md_cell(r.recording) + ").\n\n";
+  md += "Noise terms read off the Allan deviation (IEEE Std 952 / 1293), ± the relative 1-sigma "
+        "of the point they were read at, and that point's cluster time:\n\n";
+  md += std::string("| Sensor | Axis | Random walk (") + gyro_units.random_walk_unit + "; " +
+        accel_units.random_walk_unit + ") | Bias instability (" + gyro_units.adev_unit + "; " +
+        accel_units.adev_unit + ") | Rate random walk (" + gyro_units.rate_random_walk_unit +
+        "; " + accel_units.rate_random_walk_unit + ") |\n|---|---|---|---|---|\n";
+  write_terms(md, gyro_units, f.gyro_terms);
+  write_terms(md, accel_units, f.accel_terms);
+  md += "\n";
+  md += "- Mean bias at the table's attitude (x, y, z): gyros " +
+        triple_text(f.gyro_bias, deg_per_hour) + " deg/h; accelerometers " +
+        triple_text(f.accel_bias, micro_g) + " µg\n";
+  if (f.in_run_means >= 2) {
+    char means[96];
+    std::snprintf(means, sizeof means, "%zu means of %g s", f.in_run_means, r.options.averaging_s);
+    md += std::string("- In-run bias stability (1σ of ") + means + "): gyros " +
+          triple_text(f.gyro_in_run_sigma, deg_per_hour) + " deg/h; accelerometers " +
+          triple_text(f.accel_in_run_sigma, micro_g) + " µg\n";
+  }
+  if (f.warmup && f.warmup->status == alignment::Status::ok && r.options.warmup_band_mps2) {
+    char text[200];
+    std::snprintf(text, sizeof text, "- Warm-up time: %.0f s after power-on, the accelerometer "
+                  "bias then within ±%.4g µg of its final level%s\n",
+                  f.warmup->time_s, *r.options.warmup_band_mps2 / micro_g,
+                  f.warmup->settled ? "" : " (not settled before the end: a lower bound)");
+    md += text;
+  }
+  for (const std::string& w : f.warnings)
+    md += "- Warning: " + md_cell(w) + "\n";
+  md += "\n";
+  write_adev(md, gyro_units, f.gyro_adev);
+  write_adev(md, accel_units, f.accel_adev);
+}
+
+// "σ [low, high]" per axis, in `scale`'s unit.
+std::string spread_cell(const alignment::Repeatability& r, double scale) {
+  std::string cell;
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    cell += (a > 0 ? "; " : "") + significant4(r.sigma(a) / scale) + " [" +
+            significant4(r.sigma_low(a) / scale) + ", " + significant4(r.sigma_high(a) / scale) +
+            "]";
+  }
+  return cell;
+}
+
+void write_repeatability(std::string& md, const std::vector<RepeatabilityReport>& list,
+                         const std::string& serial) {
+  md += "### Turn-on repeatability, IMU " + md_cell(serial) + "\n\n";
+  md += "The spread (1σ, n - 1) of the bias of each power-on of a warm series, its mean over the "
+        "trial's window less what the IMU senses at the table's attitude, raw; x; y; z, with the "
+        "interval of a standard deviation from n - 1 degrees of freedom at " +
+        significant4(100.0 * repeatability_confidence) +
+        " % confidence. It includes the window's white noise (ARW / sqrt(window)).\n\n";
+  md += "| Series | Power-ons | Window (s) | Hours | Gyros (deg/h) | Accelerometers (µg) |\n"
+        "|---|---:|---:|---:|---|---|\n";
+  for (const RepeatabilityReport& r : list) {
+    md += "| " + md_cell(r.series) + " | " + std::to_string(r.gyro.n) + " | " +
+          significant4(r.window_s) + " | " +
+          fixed3(static_cast<double>(r.gyro.n) * r.window_s / 3600.0) + " | " +
+          spread_cell(r.gyro, deg_per_hour) + " | " + spread_cell(r.accel, micro_g) + " |\n";
+  }
+  md += "\n";
 }
 
 }  // namespace
@@ -440,6 +577,14 @@ std::string report_md(const CampaignReport& report) {
         md, report.calibrations[i], i < report.spreads.size() ? report.spreads[i] : std::nullopt,
         i < report.cross_validations.size() ? report.cross_validations[i] : std::nullopt,
         report.accuracy_deg);
+  }
+
+  if (!report.static_records.empty() || !report.repeatability.empty()) {
+    md += "## IMU characterisation\n\n";
+    for (const StaticRecordReport& r : report.static_records)
+      write_static_record(md, r);
+    if (!report.repeatability.empty())
+      write_repeatability(md, report.repeatability, campaign.imu_serial);
   }
 
   md += "## Events\n\n";
