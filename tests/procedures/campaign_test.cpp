@@ -3,8 +3,12 @@
 // refused with its file, line and key named.
 #include "procedures/campaign.hpp"
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <string>
 #include <utility>
@@ -15,10 +19,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "alignment/attitude.hpp"
 #include "bench/bench_setup.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text_file.hpp"
+#include "procedures/plan.hpp"
 #include "tests/text.hpp"
 
 namespace {
@@ -29,10 +35,14 @@ using procedures::AlignStep;
 using procedures::Campaign;
 using procedures::CompensationSet;
 using procedures::load_campaign;
+using procedures::MultipositionCalibrationStep;
+using procedures::Position;
+using procedures::RateCalibrationStep;
 using procedures::SeriesStep;
 using procedures::SlopeCalibrationStep;
 using procedures::SoakStep;
 using procedures::Start;
+using procedures::StaticRecordStep;
 using procedures::TemperatureCalibrationStep;
 using testing::ElementsAre;
 using testing::HasSubstr;
@@ -773,6 +783,341 @@ TEST_F(CampaignFiles, ErrorsQuoteNoLineOfAFileThatIsNoCampaign) {
       EXPECT_THAT(e.what(), testing::Not(HasSubstr(secret))) << e.what();
     }
   }
+}
+
+// --- The characterisation steps (docs/campaigns.md, docs/characterisation.md) ---
+
+/// The body axis that is up at a table position: C_n^b times the ENU up.
+Eigen::Vector3d up_of(const Position& p) {
+  return alignment::dcm_from_euler({p.outer_rad, p.middle_rad, p.inner_rad}).transpose() *
+         Eigen::Vector3d::UnitZ();
+}
+
+// The table angles are multiples of 45 deg converted once, so an up direction is its exact
+// value to a few ulps of the products of sines and cosines.
+constexpr double direction_tolerance = 1e-12;
+
+/// How many of `positions` have `direction` up.
+std::size_t count_up(const std::vector<Position>& positions, const Eigen::Vector3d& direction) {
+  return static_cast<std::size_t>(std::count_if(
+      positions.begin(), positions.end(),
+      [&](const Position& p) { return (up_of(p) - direction).norm() < direction_tolerance; }));
+}
+
+/// The six body axes, + and -.
+std::vector<Eigen::Vector3d> axis_directions() {
+  std::vector<Eigen::Vector3d> out;
+  for (int i = 0; i < 3; ++i) {
+    for (const double sign : {1.0, -1.0})
+      out.push_back(sign * Eigen::Vector3d::Unit(i));
+  }
+  return out;
+}
+
+TEST(CharacterisationSchemes, SixPositionsPutEachAxisUpAndDownOnce) {
+  const std::vector<Position> six = procedures::multiposition_scheme(6);
+  ASSERT_EQ(six.size(), 6U);
+  for (const Eigen::Vector3d& d : axis_directions())
+    EXPECT_EQ(count_up(six, d), 1U) << d.transpose();
+}
+
+TEST(CharacterisationSchemes, EighteenPositionsAddTheTwelveDiagonalsBetweenTheAxes) {
+  const std::vector<Position> scheme = procedures::multiposition_scheme(18);
+  ASSERT_EQ(scheme.size(), 18U);
+  std::vector<Eigen::Vector3d> expected = axis_directions();
+  // (+-1, +-1, 0) / sqrt 2 and its permutations: the midpoints of the cube's twelve edges.
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i + 1; j < 3; ++j) {
+      for (const double si : {1.0, -1.0}) {
+        for (const double sj : {1.0, -1.0}) {
+          expected.push_back((si * Eigen::Vector3d::Unit(i) + sj * Eigen::Vector3d::Unit(j)) /
+                             std::sqrt(2.0));
+        }
+      }
+    }
+  }
+  ASSERT_EQ(expected.size(), 18U);
+  // Each expected direction once among 18 positions: all distinct, none missing.
+  for (const Eigen::Vector3d& d : expected)
+    EXPECT_EQ(count_up(scheme, d), 1U) << d.transpose();
+}
+
+TEST(CharacterisationSchemes, TwentyFourPositionsAreTheSixAtFourHeadings) {
+  const std::vector<Position> scheme = procedures::multiposition_scheme(24);
+  ASSERT_EQ(scheme.size(), 24U);
+  for (const Eigen::Vector3d& d : axis_directions()) {
+    EXPECT_EQ(count_up(scheme, d), 4U) << d.transpose();
+    std::vector<double> headings_deg;
+    for (const Position& p : scheme) {
+      if ((up_of(p) - d).norm() < direction_tolerance)
+        headings_deg.push_back(std::round(p.outer_rad / deg));
+    }
+    std::sort(headings_deg.begin(), headings_deg.end());
+    EXPECT_THAT(headings_deg, ElementsAre(0.0, 90.0, 180.0, 270.0)) << d.transpose();
+  }
+}
+
+TEST(CharacterisationSchemes, OtherCountsHaveNoScheme) {
+  for (const std::size_t n : {0, 1, 5, 7, 12, 19, 25})
+    EXPECT_TRUE(procedures::multiposition_scheme(n).empty()) << n;
+}
+
+TEST(CharacterisationSchemes, RateRunsPutZThenYThenXUp) {
+  const std::vector<Position> scheme = procedures::rate_scheme();
+  ASSERT_EQ(scheme.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Eigen::Vector3d expected = Eigen::Vector3d::Unit(static_cast<Eigen::Index>(2 - i));
+    EXPECT_LT((up_of(scheme[i]) - expected).norm(), direction_tolerance) << i;
+  }
+}
+
+TEST(ShippedCampaigns, ImuCalibrationIsTheTumbleTheRateRunsTwoRecordsAndTurnOns) {
+  const Campaign c = load_campaign(shipped / "imu-calibration.yaml", sim_bench());
+  ASSERT_EQ(c.steps.size(), 5U);
+  const auto& tumble = step<MultipositionCalibrationStep>(c, 0);
+  EXPECT_EQ(tumble.positions, 18U);
+  EXPECT_DOUBLE_EQ(tumble.preheat_s, 3600.0);
+  EXPECT_DOUBLE_EQ(tumble.dwell_s, 300.0);
+  const auto& rate = step<RateCalibrationStep>(c, 1);
+  EXPECT_DOUBLE_EQ(rate.rate_dps, 10.0);
+  EXPECT_EQ(rate.revolutions, 4U);
+  EXPECT_DOUBLE_EQ(rate.preheat_s, 0.0);
+  const auto& allan = step<StaticRecordStep>(c, 2);
+  EXPECT_EQ(allan.start, Start::warm);
+  EXPECT_DOUBLE_EQ(allan.duration_s, 14400.0);
+  EXPECT_THAT(allan.cluster_times_s, ElementsAre(1.0, 100.0, 1000.0));
+  const auto& warmup = step<StaticRecordStep>(c, 3);
+  EXPECT_EQ(warmup.start, Start::cold);
+  EXPECT_DOUBLE_EQ(warmup.cold_soak_s, 14400.0);
+  EXPECT_DOUBLE_EQ(warmup.warmup_band_ug, 20.0);
+  const auto& turn_on = step<SeriesStep>(c, 4);
+  EXPECT_EQ(turn_on.repeats, 6U);
+
+  const procedures::BenchSetup& bench = sim_bench();
+  const procedures::Plan plan = procedures::make_plan(c, bench);
+  ASSERT_EQ(plan.steps.size(), 5U);
+  std::vector<std::size_t> units;
+  for (const auto& s : plan.steps)
+    units.push_back(s.units);
+  EXPECT_THAT(units, ElementsAre(18U, 6U, 1U, 1U, 6U));
+  EXPECT_EQ(plan.units, 32U);
+
+  // The duration from the steps, with the plan's model of the bench (procedures/plan.hpp): a
+  // move takes its slowest axis' distance at the rate limit, a ramp to it and back, and the
+  // settle time; the chamber ramps at its limit from the safe set point and is stable after its
+  // stable time, once per step (all five at 20 C).
+  const devices::TurntableLimits& table = bench.turntable_limits;
+  const devices::ChamberLimits& chamber = bench.chamber_limits;
+  Position at;
+  const auto move = [&](const Position& to) {
+    const std::array<double, 3> from{at.outer_rad, at.middle_rad, at.inner_rad};
+    const std::array<double, 3> target{to.outer_rad, to.middle_rad, to.inner_rad};
+    double slowest = 0.0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const devices::AxisLimits& a = table.axes[i];
+      double d = std::abs(target[i] - from[i]);
+      if (a.continuous) d = std::abs(std::remainder(target[i] - from[i], 2.0 * std::numbers::pi));
+      if (d > 0.0) {
+        slowest = std::max(slowest, d / a.max_rate + a.max_rate / a.max_accel +
+                                        std::chrono::duration<double>(a.settle_time).count());
+      }
+    }
+    at = to;
+    return slowest;
+  };
+  const double stable_s = std::chrono::duration<double>(chamber.stable_time).count();
+  double expected_s =
+      std::abs(20.0 - chamber.safe_set_point_c) / (chamber.max_ramp_c_per_min / 60.0) +
+      5.0 * stable_s;
+  expected_s += tumble.preheat_s;
+  for (const Position& p : procedures::multiposition_scheme(tumble.positions))
+    expected_s += move(p) + tumble.dwell_s;
+  expected_s += rate.preheat_s;
+  for (std::size_t run = 0; run < 6; ++run) {
+    // Whole turns, and the ramp up and down at the outer axis' acceleration with 1 s to drain.
+    expected_s += move(procedures::rate_scheme()[run / 2]) +
+                  static_cast<double>(rate.revolutions) * 360.0 / rate.rate_dps +
+                  2.0 * rate.rate_dps * deg / table.axes[0].max_accel + 1.0;
+  }
+  expected_s += move(allan.position) + allan.preheat_s + allan.duration_s;
+  expected_s += move(warmup.position) + warmup.cold_soak_s + warmup.duration_s;
+  for (std::size_t trial = 0; trial < 6; ++trial) {
+    expected_s += move(turn_on.positions[0]) + turn_on.restart_off_s + turn_on.preheat_s +
+                  turn_on.align.duration_s;
+  }
+  // The same sums in another order: a few ulps of 15 h.
+  EXPECT_NEAR(plan.estimated_s, expected_s, 1e-6);
+  // The waits alone are 54,924 s; moves, ramps and the chamber's stable times come on top.
+  EXPECT_GT(plan.estimated_s, 54924.0);
+  EXPECT_THAT(procedures::format_plan(plan),
+              HasSubstr("total: 32 trials and records, about " +
+                        procedures::format_duration(expected_s) + " on the bench\n"));
+}
+
+TEST_F(CampaignFiles, CharacterisationStepsLoadInSiUnits) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: calibrate-static-multiposition, name: m, positions: 24, ambient_c: 25, preheat_s: 600, dwell_s: 120}
+  - {kind: calibrate-rate, name: r, rate_dps: 15, revolutions: 3, ambient_c: 30, preheat_s: 0}
+  - kind: static-record
+    name: warm
+    start: warm
+    position: {outer_deg: 30, middle_deg: 10}
+    ambient_c: 25
+    preheat_s: 900
+    duration_s: 7200
+    cluster_times_s: [1, 10, 800]
+    averaging_s: 60
+  - {kind: static-record, name: cold, start: cold, cold_soak_s: 3600, duration_s: 1800, warmup_band_ug: 15}
+)");
+  const Campaign c = load_campaign(p, sim_bench());
+  ASSERT_EQ(c.steps.size(), 4U);
+  const auto& m = step<MultipositionCalibrationStep>(c, 0);
+  EXPECT_EQ(m.name, "m");
+  EXPECT_EQ(m.positions, 24U);
+  EXPECT_DOUBLE_EQ(m.ambient_c, 25.0);
+  EXPECT_DOUBLE_EQ(m.preheat_s, 600.0);
+  EXPECT_DOUBLE_EQ(m.dwell_s, 120.0);
+  const auto& r = step<RateCalibrationStep>(c, 1);
+  EXPECT_DOUBLE_EQ(r.rate_dps, 15.0);
+  EXPECT_EQ(r.revolutions, 3U);
+  EXPECT_DOUBLE_EQ(r.ambient_c, 30.0);
+  EXPECT_DOUBLE_EQ(r.preheat_s, 0.0);
+  const auto& w = step<StaticRecordStep>(c, 2);
+  EXPECT_EQ(w.start, Start::warm);
+  EXPECT_NEAR(w.position.outer_rad, 30 * deg, angle_tolerance_rad);
+  EXPECT_NEAR(w.position.middle_rad, 10 * deg, angle_tolerance_rad);
+  EXPECT_DOUBLE_EQ(w.position.inner_rad, 0.0);
+  EXPECT_DOUBLE_EQ(w.ambient_c, 25.0);
+  EXPECT_DOUBLE_EQ(w.preheat_s, 900.0);
+  EXPECT_DOUBLE_EQ(w.duration_s, 7200.0);
+  EXPECT_THAT(w.cluster_times_s, ElementsAre(1.0, 10.0, 800.0));
+  EXPECT_DOUBLE_EQ(w.averaging_s, 60.0);
+  const auto& k = step<StaticRecordStep>(c, 3);
+  EXPECT_EQ(k.start, Start::cold);
+  EXPECT_DOUBLE_EQ(k.cold_soak_s, 3600.0);
+  EXPECT_DOUBLE_EQ(k.duration_s, 1800.0);
+  EXPECT_DOUBLE_EQ(k.warmup_band_ug, 15.0);
+}
+
+TEST_F(CampaignFiles, CharacterisationStepDefaults) {
+  const fs::path p = write("c.yaml", R"(name: c
+steps:
+  - {kind: calibrate-static-multiposition, name: m}
+  - {kind: calibrate-rate, name: r}
+  - {kind: static-record, name: s}
+)");
+  const Campaign c = load_campaign(p, sim_bench());
+  ASSERT_EQ(c.steps.size(), 3U);
+  const auto& m = step<MultipositionCalibrationStep>(c, 0);
+  EXPECT_EQ(m.positions, 6U);
+  EXPECT_DOUBLE_EQ(m.ambient_c, 20.0);
+  EXPECT_DOUBLE_EQ(m.preheat_s, 3600.0);
+  EXPECT_DOUBLE_EQ(m.dwell_s, 300.0);
+  const auto& r = step<RateCalibrationStep>(c, 1);
+  EXPECT_DOUBLE_EQ(r.rate_dps, 10.0);
+  EXPECT_EQ(r.revolutions, 2U);
+  EXPECT_DOUBLE_EQ(r.ambient_c, 20.0);
+  EXPECT_DOUBLE_EQ(r.preheat_s, 3600.0);
+  const auto& s = step<StaticRecordStep>(c, 2);
+  EXPECT_EQ(s.start, Start::warm);
+  EXPECT_DOUBLE_EQ(s.position.outer_rad, 0.0);
+  EXPECT_DOUBLE_EQ(s.position.middle_rad, 0.0);
+  EXPECT_DOUBLE_EQ(s.position.inner_rad, 0.0);
+  EXPECT_DOUBLE_EQ(s.ambient_c, 20.0);
+  EXPECT_DOUBLE_EQ(s.preheat_s, 1800.0);
+  EXPECT_DOUBLE_EQ(s.duration_s, 3600.0);
+  EXPECT_TRUE(s.cluster_times_s.empty());
+  EXPECT_DOUBLE_EQ(s.warmup_band_ug, 10.0);
+  EXPECT_DOUBLE_EQ(s.averaging_s, 100.0);
+}
+
+TEST_F(CampaignFiles, BadCharacterisationKeysAreRefusedNamingTheKey) {
+  // Each case: the step (on line 3), then where and what the message says after "FILE:3:steps[0]".
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"{kind: calibrate-static-multiposition, name: m, positions: 5}",
+       ".positions: 5 positions: the schemes are 6 (each axis up and down), 18 and 24; fewer than "
+       "six cannot separate the twelve parameters"},
+      {"{kind: calibrate-static-multiposition, name: m, positions: 7}",
+       ".positions: 7 positions: the schemes are 6"},
+      {"{kind: calibrate-static-multiposition, name: m, positions: 12}",
+       ".positions: 12 positions: the schemes are 6"},
+      {"{kind: calibrate-static-multiposition, name: m, dwell: 300}", ".dwell: unknown key"},
+      {"{kind: calibrate-static-multiposition, name: m, revolutions: 2}",
+       ".revolutions: unknown key"},
+      {"{kind: calibrate-rate, name: r, rate_dps: 0.5}",
+       ".rate_dps: 0.5 deg/s is outside 1..20 deg/s (the outer axis' rate limit)"},
+      {"{kind: calibrate-rate, name: r, rate_dps: 25}",
+       ".rate_dps: 25 deg/s is outside 1..20 deg/s (the outer axis' rate limit)"},
+      {"{kind: calibrate-rate, name: r, revolutions: 0}", ".revolutions: 0 is out of range 1..100"},
+      {"{kind: calibrate-rate, name: r, rate: 10}", ".rate: unknown key"},
+      {"{kind: static-record, name: s, duration_s: 900, cluster_times_s: [10, 101]}",
+       ".cluster_times_s[1]: a cluster time of 101 s needs a record of at least 909 s (nine "
+       "clusters); duration_s is 900 s"},
+      {"{kind: static-record, name: s, duration_s: 1000, averaging_s: 600}",
+       ".averaging_s: averaging_s 600 s needs a record of at least two means: duration_s is "
+       "1000 s"},
+      // The default averaging_s (100 s) with a record too short for two means: at the step.
+      {"{kind: static-record, name: s, duration_s: 150}",
+       ": averaging_s 100 s needs a record of at least two means: duration_s is 150 s"},
+      {"{kind: static-record, name: s, start: warm, warmup_band_ug: 20}",
+       ".warmup_band_ug: the warm-up time is read from a cold record (start: cold)"},
+      // A record is warm by default.
+      {"{kind: static-record, name: s, warmup_band_ug: 20}",
+       ".warmup_band_ug: the warm-up time is read from a cold record (start: cold)"},
+      {"{kind: static-record, name: s, start: cold, warmup_band_ug: 0}",
+       ".warmup_band_ug: 0 micro-g is outside (0, 10000]"},
+      {"{kind: static-record, name: s, start: cold, preheat_s: 600}",
+       ".preheat_s: a cold record starts at power-on, without a preheat"},
+      {"{kind: static-record, name: s, start: warm, cold_soak_s: 600}",
+       ".cold_soak_s: a warm record has no unpowered soak"},
+      {"{kind: static-record, name: s, start: restart}",
+       ".start: a static record starts cold or warm"},
+      {"{kind: static-record, name: s, cluster_time_s: [1]}", ".cluster_time_s: unknown key"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const auto& [text, expected] = cases[i];
+    const fs::path p =
+        write("c" + std::to_string(i) + ".yaml", "name: c\nsteps:\n  - " + text + "\n");
+    EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":3:steps[0]" + expected)) << text;
+  }
+}
+
+TEST_F(CampaignFiles, CharacterisationStepsNeedTheChamberTheTurntableAndThePower) {
+  const std::vector<std::pair<std::string, std::string>> kinds{
+      {"calibrate-static-multiposition", "a multi-position calibration"},
+      {"calibrate-rate", "a rate calibration"},
+      {"static-record", "a static record"},
+  };
+  const std::vector<std::pair<bool procedures::BenchSetup::*, std::string>> devices{
+      {&procedures::BenchSetup::has_chamber, "the chamber"},
+      {&procedures::BenchSetup::has_turntable, "the turntable"},
+      {&procedures::BenchSetup::has_power, "the IMU power switch (devices.power)"},
+  };
+  for (const auto& [kind, what] : kinds) {
+    const fs::path p =
+        write(kind + ".yaml", "name: c\nsteps:\n  - {kind: " + kind + ", name: s}\n");
+    for (const auto& [present, device] : devices) {
+      procedures::BenchSetup bench = sim_bench();
+      bench.*present = false;
+      EXPECT_THAT(error_of(p, bench),
+                  HasSubstr(p.string() + ":3:steps[0].kind: " + what + " needs " + device +
+                            ", and the bench config " + bench.file + " has none"))
+          << kind << " without " << device;
+    }
+  }
+}
+
+TEST_F(CampaignFiles, ASchemeBeyondTheTableRangeIsRefusedAtItsStep) {
+  // The six-position scheme pitches to +-90 deg: a middle axis of +-60 deg cannot reach it.
+  procedures::BenchSetup bench = sim_bench();
+  bench.turntable_limits.axes[1].min_rad = -60 * deg;
+  bench.turntable_limits.axes[1].max_rad = 60 * deg;
+  const fs::path p =
+      write("c.yaml", "name: c\nsteps:\n  - {kind: calibrate-static-multiposition, name: m}\n");
+  const std::string msg = error_of(p, bench);
+  EXPECT_THAT(msg, HasSubstr(p.string() + ":3:steps[0].kind: "));
+  EXPECT_THAT(msg, HasSubstr("middle"));
 }
 
 }  // namespace
