@@ -2,8 +2,8 @@
 
 #include <array>
 #include <cmath>
-#include <numbers>
 #include <cstddef>
+#include <numbers>
 #include <string>
 #include <vector>
 

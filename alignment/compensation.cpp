@@ -241,8 +241,7 @@ SlopeUse slope_use(const ImuCompensation& c, double first_temp_c, double air_c) 
   return SlopeUse::applied;
 }
 
-Eigen::Vector3d predicted_bias(const ImuCompensation& c, double temp_c, double air_c,
-                               bool slope) {
+Eigen::Vector3d predicted_bias(const ImuCompensation& c, double temp_c, double air_c, bool slope) {
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (std::size_t axis = 0; axis < 3; ++axis) {
     const auto i = static_cast<Eigen::Index>(axis);

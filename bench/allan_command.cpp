@@ -62,12 +62,12 @@ void print_sensor(const SensorUnits& s, const std::vector<alignment::AllanPoint>
     label += std::string(" [") + unit + "]";
     std::printf("  %-32s", label.c_str());
     std::printf(" %-26s %-26s %s\n", reports::term_text(terms[0].*member, scale).c_str(),
-                reports::term_text(terms[1].*member, scale).c_str(), reports::term_text(terms[2].*member, scale).c_str());
+                reports::term_text(terms[1].*member, scale).c_str(),
+                reports::term_text(terms[2].*member, scale).c_str());
   };
   std::printf("  %-32s %-26s %-26s %s\n", "", "x", "y", "z");
   row(s.random_walk, s.random_walk_unit, s.random_walk_scale, &alignment::NoiseTerms::random_walk);
-  row("bias instability", s.adev_unit, s.adev_scale,
-      &alignment::NoiseTerms::bias_instability);
+  row("bias instability", s.adev_unit, s.adev_scale, &alignment::NoiseTerms::bias_instability);
   row(s.rate_random_walk, s.rate_random_walk_unit, s.rate_random_walk_scale,
       &alignment::NoiseTerms::rate_random_walk);
 }

@@ -64,7 +64,8 @@ void add_coefficients_command(CLI::App& app) {
       "file into a store (docs/store.md)");
   cmd->require_subcommand(1);
   auto o = std::make_shared<CoefficientsOptions>();
-  CLI::App* out = cmd->add_subcommand("export", "Write the IMU's latest eq. 15 and eq. 16 sets");
+  CLI::App* out = cmd->add_subcommand(
+      "export", "Write the IMU's latest set of each kind (eq. 15, eq. 16, the two triads)");
   out->add_option("--store", o->store, "Store file (DIR/bench.sqlite of a run)")
       ->required()
       ->check(CLI::ExistingFile);

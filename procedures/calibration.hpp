@@ -62,9 +62,9 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
                                      CalibrationRecords& records);
 
 /// Runs the cold starts of an eq. 16 calibration not yet done and fits the cubics of the error
-/// left after `temperature` (its accelerometer triad and eq. 15) against the sensor's rise above the chamber air; the set's
-/// air domain is the step's chamber temperatures.
-/// \throws std::runtime_error when a fit fails.
+/// left after `temperature` (its accelerometer triad and eq. 15) against the sensor's rise above
+/// the chamber air; the set's air domain is the step's chamber temperatures. \throws
+/// std::runtime_error when a fit fails.
 CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
                                const alignment::ImuCompensation& temperature,
                                CalibrationRecords& records);

@@ -434,8 +434,7 @@ Step rate_calibration_of(const YamlNode& n, const BenchSetup& bench) {
 Step static_record_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "position", "start", "ambient_c", "cold_soak_s", "preheat_s",
                 "duration_s", "cluster_times_s", "warmup_band_ug", "averaging_s"});
-  require(n["kind"], "a static record", {Device::chamber, Device::turntable, Device::power},
-          bench);
+  require(n["kind"], "a static record", {Device::chamber, Device::turntable, Device::power}, bench);
   StaticRecordStep s;
   s.name = name_of(n["name"]);
   s.position = position_of(n.optional("position"), n, bench);
@@ -694,8 +693,8 @@ class Reader {
 std::vector<Position> multiposition_scheme(std::size_t positions) {
   // Pitch (middle) and roll (inner) put each body axis up and down: level, upside down, pitch
   // +-90 (y up, down), roll -+90 (x up, down).
-  const std::vector<Position> six{degrees_position(0, 0, 0),  degrees_position(0, 0, 180),
-                                  degrees_position(0, 90, 0), degrees_position(0, -90, 0),
+  const std::vector<Position> six{degrees_position(0, 0, 0),   degrees_position(0, 0, 180),
+                                  degrees_position(0, 90, 0),  degrees_position(0, -90, 0),
                                   degrees_position(0, 0, -90), degrees_position(0, 0, 90)};
   if (positions == 6) return six;
   std::vector<Position> out;

@@ -93,19 +93,19 @@ struct MultipositionCalibrationStep {
   /// The scheme: 6 (each body axis up and down), 18 (and the 12 diagonals between them) or 24
   /// (the six at four headings each).
   std::size_t positions = 6;
-  double ambient_c = 20.0;   ///< chamber set point [deg C]
-  double preheat_s = 3600.0; ///< powered before the first position [s]
-  double dwell_s = 300.0;    ///< recorded at each position once settled [s]
+  double ambient_c = 20.0;    ///< chamber set point [deg C]
+  double preheat_s = 3600.0;  ///< powered before the first position [s]
+  double dwell_s = 300.0;     ///< recorded at each position once settled [s]
 };
 
 /// `calibrate-rate`: the gyro triad's bias, scale factors and misalignments from rate runs of
 /// the outer (vertical) axis in both directions, with each body axis up in turn.
 struct RateCalibrationStep {
   std::string name;
-  double rate_dps = 10.0;         ///< table rate of every run [deg/s]
-  std::size_t revolutions = 2;    ///< whole turns recorded per run
-  double ambient_c = 20.0;        ///< chamber set point [deg C]
-  double preheat_s = 3600.0;      ///< powered before the first run [s]
+  double rate_dps = 10.0;       ///< table rate of every run [deg/s]
+  std::size_t revolutions = 2;  ///< whole turns recorded per run
+  double ambient_c = 20.0;      ///< chamber set point [deg C]
+  double preheat_s = 3600.0;    ///< powered before the first run [s]
 };
 
 /// `static-record`: a long record at rest for the Allan deviation, the in-run bias stability
@@ -113,16 +113,16 @@ struct RateCalibrationStep {
 struct StaticRecordStep {
   std::string name;
   Position position;
-  Start start = Start::warm;      ///< cold: recorded from power-on after an unpowered soak
-  double ambient_c = 20.0;        ///< chamber set point [deg C]
-  double cold_soak_s = 14400.0;   ///< cold: unpowered soak once the chamber is stable [s]
-  double preheat_s = 1800.0;      ///< warm: powered before the record [s]
-  double duration_s = 3600.0;     ///< recorded [s]
+  Start start = Start::warm;     ///< cold: recorded from power-on after an unpowered soak
+  double ambient_c = 20.0;       ///< chamber set point [deg C]
+  double cold_soak_s = 14400.0;  ///< cold: unpowered soak once the chamber is stable [s]
+  double preheat_s = 1800.0;     ///< warm: powered before the record [s]
+  double duration_s = 3600.0;    ///< recorded [s]
   /// Cluster times the record must resolve [s]: each at most duration_s / 9 (nine clusters, a
   /// 25 % error of the deviation there).
   std::vector<double> cluster_times_s;
-  double warmup_band_ug = 10.0;   ///< cold: the accelerometer band of the warm-up time [micro-g]
-  double averaging_s = 100.0;     ///< the means of the in-run bias stability [s]
+  double warmup_band_ug = 10.0;  ///< cold: the accelerometer band of the warm-up time [micro-g]
+  double averaging_s = 100.0;    ///< the means of the in-run bias stability [s]
 };
 
 /// The table positions of a multi-position scheme of 6, 18 or 24 positions (empty for another

@@ -52,7 +52,8 @@ class RecordMeans {
       throw std::runtime_error(at + std::to_string(count_) + " samples of " +
                                std::to_string(limit_));
     }
-    if (refused_ > 0) throw std::runtime_error(at + std::to_string(refused_) + " samples not finite");
+    if (refused_ > 0)
+      throw std::runtime_error(at + std::to_string(refused_) + " samples not finite");
     if (lost_ > 0) throw std::runtime_error(at + std::to_string(lost_) + " samples lost");
     CalibrationPoint p;
     p.record = record;
@@ -168,8 +169,8 @@ std::vector<alignment::SensorObservation> rate_observations(
 CoefficientSet triad_set(const alignment::SensorFit& fit, CoefficientKind kind,
                          const std::string& imu_serial, const std::string& step_name) {
   if (fit.status != alignment::Status::ok) {
-    throw std::runtime_error(step_name + ": the triad fit failed: " +
-                             std::string(alignment::describe(fit.status)));
+    throw std::runtime_error(
+        step_name + ": the triad fit failed: " + std::string(alignment::describe(fit.status)));
   }
   // With no degree of freedom left there is nothing to scale by: the sigmas stay NaN.
   const double scale = std::sqrt(fit.chi2_per_dof);
@@ -250,9 +251,9 @@ CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
     bench.collect(samples);
     rec.finish();
     bench.stop_outer();
-    commit(records, means.point(run, means.rate(),
-                                turning_rate_at(at, rate_run_sign(run) * rate, bench.site()),
-                                step.name));
+    commit(records,
+           means.point(run, means.rate(),
+                       turning_rate_at(at, rate_run_sign(run) * rate, bench.site()), step.name));
   }
   const auto observations = rate_observations(step, records.done, bench.site());
   return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::gyro_triad,

@@ -166,9 +166,8 @@ PlannedStep plan_step(const RateCalibrationStep& s, Estimator& e) {
                       one_decimal(s.ambient_c) + " C");
   const double rate = s.rate_dps * alignment::deg;
   const double turns_s = static_cast<double>(s.revolutions) * 360.0 / s.rate_dps;
-  const double ramp_s = bench.has_turntable
-                            ? 2.0 * rate / bench.turntable_limits.axes[0].max_accel + 1.0
-                            : 0.0;
+  const double ramp_s =
+      bench.has_turntable ? 2.0 * rate / bench.turntable_limits.axes[0].max_accel + 1.0 : 0.0;
   for (std::size_t run = 0; run < record_count(s); ++run) {
     const Position at = rate_run_position(run);
     p.estimated_s += e.move(at) + turns_s + ramp_s;
@@ -184,11 +183,11 @@ PlannedStep plan_step(const StaticRecordStep& s, Estimator& e) {
   PlannedStep p;
   p.estimated_s = e.chamber(s.ambient_c) + e.move(s.position) + s.duration_s +
                   (s.start == Start::cold ? s.cold_soak_s : s.preheat_s);
-  p.details.push_back(
-      std::string("record 1: ") + to_string(s.start) + " at " + position_text(s.position) + ": " +
-      (s.start == Start::cold ? "unpowered soak " + format_duration(s.cold_soak_s)
-                              : "preheat " + format_duration(s.preheat_s)) +
-      ", record " + format_duration(s.duration_s));
+  p.details.push_back(std::string("record 1: ") + to_string(s.start) + " at " +
+                      position_text(s.position) + ": " +
+                      (s.start == Start::cold ? "unpowered soak " + format_duration(s.cold_soak_s)
+                                              : "preheat " + format_duration(s.preheat_s)) +
+                      ", record " + format_duration(s.duration_s));
   return p;
 }
 

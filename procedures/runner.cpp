@@ -716,15 +716,15 @@ alignment::ImuCompensation CampaignRunner::coefficients() const {
   return latest_compensation(store_, bench_.config().imu.serial);
 }
 
-fs::path recording_file(const fs::path& dir, std::int64_t campaign_id,
-                        const std::string& step_name, std::size_t unit, std::size_t attempt) {
+fs::path recording_file(const fs::path& dir, std::int64_t campaign_id, const std::string& step_name,
+                        std::size_t unit, std::size_t attempt) {
   char name[64];
   std::snprintf(name, sizeof name, "-%03zu-a%zu.log", unit + 1, attempt);
   return dir / "recordings" / ("c" + std::to_string(campaign_id) + "-" + step_name + name);
 }
 
-fs::path last_recording(const fs::path& dir, std::int64_t campaign_id,
-                             const std::string& step_name, std::size_t unit) {
+fs::path last_recording(const fs::path& dir, std::int64_t campaign_id, const std::string& step_name,
+                        std::size_t unit) {
   fs::path last;
   std::error_code ec;
   for (std::size_t attempt = 1;; ++attempt) {

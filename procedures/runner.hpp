@@ -85,9 +85,8 @@ std::filesystem::path recording_file(const std::filesystem::path& dir, std::int6
 /// The recording of a unit's last attempt, not marked interrupted (the runner renames an
 /// interrupted one NAME.interrupted.log and starts a new attempt): for a committed unit, the
 /// one its results came from. Empty when there is none.
-std::filesystem::path last_recording(const std::filesystem::path& dir,
-                                          std::int64_t campaign_id, const std::string& step_name,
-                                          std::size_t unit);
+std::filesystem::path last_recording(const std::filesystem::path& dir, std::int64_t campaign_id,
+                                     const std::string& step_name, std::size_t unit);
 
 /// The operator's requests to a running campaign, from any thread (the daemon's control API).
 class RunControl {

@@ -28,7 +28,7 @@ std::string missing_coefficients(CompensationSet set,
 }  // namespace
 
 alignment::ImuCompensation coefficients_of(CompensationSet set,
-                                             const alignment::ImuCompensation& all) {
+                                           const alignment::ImuCompensation& all) {
   alignment::ImuCompensation c;
   if (set == CompensationSet::none) return c;
   c.accel_triad = all.accel_triad;

@@ -305,24 +305,25 @@ std::string term_text(const alignment::NoiseTerm& term, double scale) {
 
 nlohmann::ordered_json static_record_json(const StaticRecordFigures& f,
                                           const StaticRecordOptions& o, bool biases) {
-  Json j = {{"samples", f.samples},
-            {"hours", f.hours},
-            {"rejected", f.rejected},
-            {"gyro", sensor_json(gyro_units, f.gyro_adev, f.gyro_terms,
-                                 {"arw_deg_per_sqrt_h", "bias_instability_dph",
-                                  "rrw_dph_per_sqrt_h"})},
-            {"accel", sensor_json(accel_units, f.accel_adev, f.accel_terms,
-                                  {"vrw_ug_per_sqrt_hz", "bias_instability_ug",
-                                   "acceleration_random_walk_ug_per_sqrt_h"})},
-            {"averaging_s", o.averaging_s},
-            {"in_run_means", f.in_run_means},
-            {"warnings", f.warnings}};
+  Json j = {
+      {"samples", f.samples},
+      {"hours", f.hours},
+      {"rejected", f.rejected},
+      {"gyro", sensor_json(gyro_units, f.gyro_adev, f.gyro_terms,
+                           {"arw_deg_per_sqrt_h", "bias_instability_dph", "rrw_dph_per_sqrt_h"})},
+      {"accel", sensor_json(accel_units, f.accel_adev, f.accel_terms,
+                            {"vrw_ug_per_sqrt_hz", "bias_instability_ug",
+                             "acceleration_random_walk_ug_per_sqrt_h"})},
+      {"averaging_s", o.averaging_s},
+      {"in_run_means", f.in_run_means},
+      {"warnings", f.warnings}};
   j["gyro"]["bias_dph"] = biases ? triple_json(f.gyro_bias, deg_per_hour) : Json(nullptr);
   j["accel"]["bias_ug"] = biases ? triple_json(f.accel_bias, micro_g) : Json(nullptr);
   const bool in_run = f.in_run_means >= 2;
   j["gyro"]["in_run_sigma_dph"] =
       in_run ? triple_json(f.gyro_in_run_sigma, deg_per_hour) : Json(nullptr);
-  j["accel"]["in_run_sigma_ug"] = in_run ? triple_json(f.accel_in_run_sigma, micro_g) : Json(nullptr);
+  j["accel"]["in_run_sigma_ug"] =
+      in_run ? triple_json(f.accel_in_run_sigma, micro_g) : Json(nullptr);
   if (f.warmup && f.warmup->status == alignment::Status::ok && o.warmup_band_mps2) {
     j["warmup"] = {{"time_s", f.warmup->time_s},
                    {"settled", f.warmup->settled},
@@ -336,9 +337,8 @@ nlohmann::ordered_json static_record_json(const StaticRecordFigures& f,
 
 std::vector<StaticRecordReport> static_record_reports(
     const std::vector<procedures::StepRecord>& steps, std::int64_t campaign_id,
-    const std::filesystem::path& dir, const procedures::ImuSetup& imu,
-    const alignment::Site& site, const procedures::Campaign* campaign,
-    std::vector<std::string>& missing) {
+    const std::filesystem::path& dir, const procedures::ImuSetup& imu, const alignment::Site& site,
+    const procedures::Campaign* campaign, std::vector<std::string>& missing) {
   std::vector<StaticRecordReport> out;
   for (const procedures::StepRecord& step : steps) {
     if (step.kind != "static-record" || step.done_trials == 0) continue;

@@ -1,9 +1,9 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
-#include <cstddef>
 #include <optional>
 #include <span>
 #include <string>
@@ -78,13 +78,12 @@ struct StaticRecordFigures {
 StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> samples,
                                           double rate_hz, const StaticRecordOptions& options);
 
-
 /// The units a data sheet quotes a triad's figures in, as factors from SI.
 struct SensorUnits {
-  const char* name;              ///< "gyro", "accel"
-  const char* adev_unit;         ///< of the deviation, the bias and its instability
-  double adev_scale;             ///< SI per unit
-  const char* random_walk;       ///< "ARW", "VRW"
+  const char* name;         ///< "gyro", "accel"
+  const char* adev_unit;    ///< of the deviation, the bias and its instability
+  double adev_scale;        ///< SI per unit
+  const char* random_walk;  ///< "ARW", "VRW"
   const char* random_walk_unit;
   double random_walk_scale;
   const char* rate_random_walk;  ///< "RRW", and the accelerometers' analogue
@@ -92,15 +91,15 @@ struct SensorUnits {
   double rate_random_walk_scale;
 };
 inline constexpr double deg_per_hour = alignment::deg / alignment::hour;  ///< [rad/s]
-inline constexpr double micro_g = 1e-6 * alignment::g0;                  ///< [m/s^2]
+inline constexpr double micro_g = 1e-6 * alignment::g0;                   ///< [m/s^2]
 /// Gyros: deg/h, ARW in deg/sqrt(h), RRW in deg/h/sqrt(h).
-inline constexpr SensorUnits gyro_units{
-    "gyro", "deg/h", deg_per_hour, "ARW", "deg/sqrt(h)", alignment::deg / 60.0,
-    "RRW",  "deg/h/sqrt(h)", deg_per_hour / 60.0};
+inline constexpr SensorUnits gyro_units{"gyro", "deg/h",         deg_per_hour,
+                                        "ARW",  "deg/sqrt(h)",   alignment::deg / 60.0,
+                                        "RRW",  "deg/h/sqrt(h)", deg_per_hour / 60.0};
 /// Accelerometers: micro-g, VRW in micro-g/sqrt(Hz), its random walk in micro-g/sqrt(h).
-inline constexpr SensorUnits accel_units{
-    "accel", "micro-g", micro_g, "VRW", "micro-g/sqrt(Hz)", micro_g,
-    "AcRW",  "micro-g/sqrt(h)", micro_g / 60.0};
+inline constexpr SensorUnits accel_units{"accel", "micro-g",          micro_g,
+                                         "VRW",   "micro-g/sqrt(Hz)", micro_g,
+                                         "AcRW",  "micro-g/sqrt(h)",  micro_g / 60.0};
 
 /// A noise term as "0.0010 ±0.6 % at 1.3 s" in `scale`'s unit, or "not found".
 std::string term_text(const alignment::NoiseTerm& term, double scale);
@@ -127,8 +126,8 @@ inline constexpr double repeatability_confidence = 0.95;
 /// the spread of each trial's mean bias over its window, the output less what the IMU senses at
 /// the table's attitude (raw: no compensation).
 struct RepeatabilityReport {
-  std::string series;  ///< the step's name
-  double window_s = 0.0;  ///< what each bias is the mean over [s]
+  std::string series;              ///< the step's name
+  double window_s = 0.0;           ///< what each bias is the mean over [s]
   alignment::Repeatability gyro;   ///< [rad/s]
   alignment::Repeatability accel;  ///< [m/s^2]
 };
@@ -140,9 +139,8 @@ struct RepeatabilityReport {
 /// \throws devices::InputError for a recording that cannot be read.
 std::vector<StaticRecordReport> static_record_reports(
     const std::vector<procedures::StepRecord>& steps, std::int64_t campaign_id,
-    const std::filesystem::path& dir, const procedures::ImuSetup& imu,
-    const alignment::Site& site, const procedures::Campaign* campaign,
-    std::vector<std::string>& missing);
+    const std::filesystem::path& dir, const procedures::ImuSetup& imu, const alignment::Site& site,
+    const procedures::Campaign* campaign, std::vector<std::string>& missing);
 
 /// The repeatability of every warm series of `steps` from its trials' recordings (those not
 /// ERROR or ABORTED; at least two). A recording that is not there is skipped and named in

@@ -234,7 +234,8 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
   report.coefficients_file = coefficients_file.string();
   report.accuracy_deg = sources.accuracy_deg;
   const GivenSets given = given_sets(sets, report.campaign.imu_serial, coefficients_file);
-  for (const auto* set : {&given.accel_triad, &given.gyro_triad, &given.temperature, &given.slope}) {
+  for (const auto* set :
+       {&given.accel_triad, &given.gyro_triad, &given.temperature, &given.slope}) {
     if (*set) report.sets.push_back(**set);
   }
   const alignment::ImuCompensation coefficients = procedures::to_compensation(

@@ -20,7 +20,7 @@ std::vector<alignment::ImuSample> trial_samples(const ReportSources& sources,
 
 /// The compensation a trial's alignment with a set used (the coefficient sets it recorded).
 using TrialCompensation = std::function<alignment::ImuCompensation(const procedures::TrialRecord&,
-                                                                     procedures::CompensationSet)>;
+                                                                   procedures::CompensationSet)>;
 
 /// The one-second accelerometer traces of the PASS trials of each cold series, raw and with the
 /// compensation of the step's last series (its most compensated set), as `compensation_of`

@@ -401,9 +401,9 @@ CampaignReport build_report(const procedures::Store& store, std::int64_t campaig
         return id == 0 ? std::nullopt : store.coefficient_set(id);
       };
       return procedures::coefficients_of(
-          set, procedures::to_compensation(by_id(a->temperature_set_id), by_id(a->slope_set_id),
-                                           by_id(a->accel_triad_set_id),
-                                           by_id(a->gyro_triad_set_id)));
+          set,
+          procedures::to_compensation(by_id(a->temperature_set_id), by_id(a->slope_set_id),
+                                      by_id(a->accel_triad_set_id), by_id(a->gyro_triad_set_id)));
     };
     std::vector<std::string> absent;
     report.cold_starts =

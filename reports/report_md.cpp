@@ -442,15 +442,16 @@ void write_static_record(std::string& md, const StaticRecordReport& r) {
   const StaticRecordFigures& f = r.figures;
   md += "### Static record: " + md_cell(r.step) + "\n\n";
   char head[160];
-  std::snprintf(head, sizeof head, "%s start, %zu samples over %.3f h", procedures::to_string(r.start),
-                f.samples, f.hours);
+  std::snprintf(head, sizeof head, "%s start, %zu samples over %.3f h",
+                procedures::to_string(r.start), f.samples, f.hours);
   md += std::string(head) + " (recording " + md_cell(r.recording) + ").\n\n";
-  md += "Noise terms read off the Allan deviation (IEEE Std 952 / 1293), ± the relative 1-sigma "
-        "of the point they were read at, and that point's cluster time:\n\n";
+  md +=
+      "Noise terms read off the Allan deviation (IEEE Std 952 / 1293), ± the relative 1-sigma "
+      "of the point they were read at, and that point's cluster time:\n\n";
   md += std::string("| Sensor | Axis | Random walk (") + gyro_units.random_walk_unit + "; " +
         accel_units.random_walk_unit + ") | Bias instability (" + gyro_units.adev_unit + "; " +
-        accel_units.adev_unit + ") | Rate random walk (" + gyro_units.rate_random_walk_unit +
-        "; " + accel_units.rate_random_walk_unit + ") |\n|---|---|---|---|---|\n";
+        accel_units.adev_unit + ") | Rate random walk (" + gyro_units.rate_random_walk_unit + "; " +
+        accel_units.rate_random_walk_unit + ") |\n|---|---|---|---|---|\n";
   write_terms(md, gyro_units, f.gyro_terms);
   write_terms(md, accel_units, f.accel_terms);
   md += "\n";
@@ -466,7 +467,8 @@ void write_static_record(std::string& md, const StaticRecordReport& r) {
   }
   if (f.warmup && f.warmup->status == alignment::Status::ok && r.options.warmup_band_mps2) {
     char text[200];
-    std::snprintf(text, sizeof text, "- Warm-up time: %.0f s after power-on, the accelerometer "
+    std::snprintf(text, sizeof text,
+                  "- Warm-up time: %.0f s after power-on, the accelerometer "
                   "bias then within ±%.4g µg of its final level%s\n",
                   f.warmup->time_s, *r.options.warmup_band_mps2 / micro_g,
                   f.warmup->settled ? "" : " (not settled before the end: a lower bound)");
@@ -493,13 +495,15 @@ std::string spread_cell(const alignment::Repeatability& r, double scale) {
 void write_repeatability(std::string& md, const std::vector<RepeatabilityReport>& list,
                          const std::string& serial) {
   md += "### Turn-on repeatability, IMU " + md_cell(serial) + "\n\n";
-  md += "The spread (1σ, n - 1) of the bias of each power-on of a warm series, its mean over the "
-        "trial's window less what the IMU senses at the table's attitude, raw; x; y; z, with the "
-        "interval of a standard deviation from n - 1 degrees of freedom at " +
-        significant4(100.0 * repeatability_confidence) +
-        " % confidence. It includes the window's white noise (ARW / sqrt(window)).\n\n";
-  md += "| Series | Power-ons | Window (s) | Hours | Gyros (deg/h) | Accelerometers (µg) |\n"
-        "|---|---:|---:|---:|---|---|\n";
+  md +=
+      "The spread (1σ, n - 1) of the bias of each power-on of a warm series, its mean over the "
+      "trial's window less what the IMU senses at the table's attitude, raw; x; y; z, with the "
+      "interval of a standard deviation from n - 1 degrees of freedom at " +
+      significant4(100.0 * repeatability_confidence) +
+      " % confidence. It includes the window's white noise (ARW / sqrt(window)).\n\n";
+  md +=
+      "| Series | Power-ons | Window (s) | Hours | Gyros (deg/h) | Accelerometers (µg) |\n"
+      "|---|---:|---:|---:|---|---|\n";
   for (const RepeatabilityReport& r : list) {
     md += "| " + md_cell(r.series) + " | " + std::to_string(r.gyro.n) + " | " +
           significant4(r.window_s) + " | " +

@@ -63,8 +63,8 @@ alignment::Euler SimulatedCanImu::interpolated(const alignment::Euler& from,
 }
 
 void SimulatedCanImu::emit_sample(const alignment::Euler& angles) {
-  const bool still = angles.heading == last_angles_.heading &&
-                     angles.pitch == last_angles_.pitch && angles.roll == last_angles_.roll;
+  const bool still = angles.heading == last_angles_.heading && angles.pitch == last_angles_.pitch &&
+                     angles.roll == last_angles_.roll;
   const Eigen::Matrix3d c_bn = still ? last_c_bn_ : alignment::dcm_from_euler(angles);
   last_angles_ = angles;
   const alignment::ImuSample s = imu_.sample(last_c_bn_, c_bn, world_.air_temp_c());

@@ -84,9 +84,9 @@ class SimulatedCanImu {
   // The table's angles at the last call of advance_to(), and its time.
   alignment::Euler from_angles_{};
   double from_s_ = 0.0;
-  std::uint64_t silent_samples_ = 0;  // samples still to be kept off the bus
+  std::uint64_t silent_samples_ = 0;                         // samples still to be kept off the bus
   Eigen::Matrix3d last_c_bn_ = Eigen::Matrix3d::Identity();  // of the last sample's end
-  alignment::Euler last_angles_{};                            // the angles it came from
+  alignment::Euler last_angles_{};                           // the angles it came from
   std::vector<can::Frame> out_;
   std::uint64_t silenced_ = 0;
   std::uint64_t frames_sent_ = 0;

@@ -70,7 +70,7 @@ std::string yaml_text(const std::vector<CoefficientSet>& sets) {
       out << YAML::Key << "axis" << YAML::Value << axis_names[axis.axis];
       if (is_triad(set.kind)) {
         const TriadRow& t = axis.triad;
-        const auto triple = [&](const char* key, const double (&v)[3]) {
+        const auto triple = [&](const char* key, const double(&v)[3]) {
           out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
           for (const double x : v)
             out << exact_text(x);

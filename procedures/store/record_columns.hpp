@@ -108,10 +108,10 @@ inline constexpr std::array alignment_columns{
                                                     "INTEGER REFERENCES coefficient_sets (id)", 5),
     reference<&AlignmentRecord::slope_set_id>("slope_set_id",
                                               "INTEGER REFERENCES coefficient_sets (id)", 5),
-    reference<&AlignmentRecord::accel_triad_set_id>(
-        "accel_triad_set_id", "INTEGER REFERENCES coefficient_sets (id)", 7),
-    reference<&AlignmentRecord::gyro_triad_set_id>(
-        "gyro_triad_set_id", "INTEGER REFERENCES coefficient_sets (id)", 7),
+    reference<&AlignmentRecord::accel_triad_set_id>("accel_triad_set_id",
+                                                    "INTEGER REFERENCES coefficient_sets (id)", 7),
+    reference<&AlignmentRecord::gyro_triad_set_id>("gyro_triad_set_id",
+                                                   "INTEGER REFERENCES coefficient_sets (id)", 7),
 };
 inline constexpr Table<AlignmentRecord> alignments_table{"alignments", alignment_keys,
                                                          alignment_columns};

@@ -396,12 +396,12 @@ std::vector<MonitorRecord> Store::monitor(std::int64_t campaign_id) const {
   return out;
 }
 
-alignment::ImuCompensation latest_compensation(const Store& store,
-                                                 const std::string& imu_serial) {
-  return to_compensation(store.latest_coefficients(imu_serial, CoefficientKind::temperature),
-                         store.latest_coefficients(imu_serial, CoefficientKind::slope),
-                         store.latest_coefficients(imu_serial, CoefficientKind::accelerometer_triad),
-                         store.latest_coefficients(imu_serial, CoefficientKind::gyro_triad));
+alignment::ImuCompensation latest_compensation(const Store& store, const std::string& imu_serial) {
+  return to_compensation(
+      store.latest_coefficients(imu_serial, CoefficientKind::temperature),
+      store.latest_coefficients(imu_serial, CoefficientKind::slope),
+      store.latest_coefficients(imu_serial, CoefficientKind::accelerometer_triad),
+      store.latest_coefficients(imu_serial, CoefficientKind::gyro_triad));
 }
 
 }  // namespace procedures

@@ -168,7 +168,8 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   // The characterisation steps: six positions and six rate runs committed, each a point, and
   // both triads fitted from them (their accuracy: characterisation_test.cpp). The triads came
   // after the eq. 15 set: they are not applied under it (procedures::to_compensation).
-  const auto accel_triad = store.latest_coefficients("SIM-0001", CoefficientKind::accelerometer_triad);
+  const auto accel_triad =
+      store.latest_coefficients("SIM-0001", CoefficientKind::accelerometer_triad);
   const auto gyro_triad = store.latest_coefficients("SIM-0001", CoefficientKind::gyro_triad);
   ASSERT_TRUE(accel_triad && gyro_triad);
   EXPECT_EQ(accel_triad->source, "step tumble");

@@ -59,8 +59,7 @@ std::vector<double> errors(const reports::SeriesReport& s) {
 // The compensated drift of the simulated IMU's accelerometers over the first 300 s after a cold
 // start in chamber air at `ambient_c` [m/s^2], and the raw one.
 std::pair<Eigen::Vector3d, Eigen::Vector3d> warm_up_drift(
-    const alignment::ImuCompensation& compensation, double ambient_c,
-    const alignment::Site& site) {
+    const alignment::ImuCompensation& compensation, double ambient_c, const alignment::Site& site) {
   const BiasHistory h = cold_start_bias(ambient_c, 300.0, site);
   const Eigen::Vector3d raw = h.bias.back() - h.bias.front();
   const Eigen::Vector3d end =

@@ -515,7 +515,13 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
     return names;
   };
   using Keys = std::set<std::string>;
-  ASSERT_EQ(keys(json), (Keys{"campaign", "series", "calibrations", "events", "missing"}));
+  ASSERT_EQ(keys(json),
+            (Keys{"campaign", "series", "calibrations", "characterisation", "events", "missing"}));
+  // No recordings here: a characterisation with nothing in it, and its keys.
+  EXPECT_EQ(keys(json["characterisation"]),
+            (Keys{"imu_serial", "static_records", "repeatability"}));
+  EXPECT_TRUE(json["characterisation"]["static_records"].empty());
+  EXPECT_TRUE(json["characterisation"]["repeatability"].empty());
   // This test's campaign record keeps none of a run's framing, site or accuracy: said.
   ASSERT_TRUE(json["missing"].is_array());
   EXPECT_FALSE(json["missing"].empty());
