@@ -693,9 +693,9 @@ class Reader {
 std::vector<Position> multiposition_scheme(std::size_t positions) {
   // Pitch (middle) and roll (inner) put each body axis up and down: level, upside down, pitch
   // +-90 (y up, down), roll -+90 (x up, down).
-  const std::vector<Position> six{degrees_position(0, 0, 0),   degrees_position(0, 0, 180),
-                                  degrees_position(0, 90, 0),  degrees_position(0, -90, 0),
-                                  degrees_position(0, 0, -90), degrees_position(0, 0, 90)};
+  std::vector<Position> six{degrees_position(0, 0, 0),   degrees_position(0, 0, 180),
+                            degrees_position(0, 90, 0),  degrees_position(0, -90, 0),
+                            degrees_position(0, 0, -90), degrees_position(0, 0, 90)};
   if (positions == 6) return six;
   std::vector<Position> out;
   if (positions == 24) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
@@ -64,6 +65,13 @@ class RecordMeans {
     return p;
   }
 
+  // Refuses the record when `fault` says its input was not the nominal one.
+  static void refuse_if(const std::string& fault, std::size_t record, const std::string& step) {
+    if (!fault.empty()) {
+      throw std::runtime_error(step + ": record " + std::to_string(record + 1) + ": " + fault);
+    }
+  }
+
   Eigen::Vector3d specific_force() const { return dv_ / seconds(); }
   Eigen::Vector3d rate() const { return dtheta_ / seconds(); }
 
@@ -103,6 +111,19 @@ alignment::SensorObservation observation(const Eigen::Vector3d& truth, const Cal
 }
 
 }  // namespace
+
+std::string input_fault(const Eigen::Vector3d& measured, const Eigen::Vector3d& nominal,
+                        double tolerance, const char* what, const char* unit, double unit_scale) {
+  const double off = measured.norm() - nominal.norm();
+  if (std::abs(off) <= tolerance) return {};
+  char text[240];
+  std::snprintf(text, sizeof text,
+                "the mean %s is %.4g %s from the %.6g %s expected (at most %.4g): the table was "
+                "not where the step puts it, or the base moved",
+                what, off / unit_scale, unit, nominal.norm() / unit_scale, unit,
+                tolerance / unit_scale);
+  return text;
+}
 
 std::size_t record_count(const MultipositionCalibrationStep& step) noexcept {
   return step.positions;
@@ -216,8 +237,18 @@ CoefficientSet calibrate_multiposition(Bench& bench, const MultipositionCalibrat
     Recording rec(bench, records.recording(record), means.sink());
     bench.collect(samples);
     rec.finish();
-    commit(records, means.point(record, means.specific_force(),
-                                specific_force_at(scheme[record], bench.site()), step.name));
+    const Eigen::Vector3d f_b = specific_force_at(scheme[record], bench.site());
+    const Eigen::Vector3d w_b =
+        c_bn_of(scheme[record]).transpose() * alignment::earth_rate_n(bench.site());
+    RecordMeans::refuse_if(
+        input_fault(means.specific_force(), f_b, max_static_force_error_g * alignment::g0,
+                    "specific force", "g", alignment::g0),
+        record, step.name);
+    RecordMeans::refuse_if(
+        input_fault(means.rate(), w_b, max_static_rate_error_dph * alignment::deg / alignment::hour,
+                    "rate", "deg/h", alignment::deg / alignment::hour),
+        record, step.name);
+    commit(records, means.point(record, means.specific_force(), f_b, step.name));
   }
   const auto observations = multiposition_observations(step, records.done, bench.site());
   return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::accelerometer_triad,
@@ -251,9 +282,11 @@ CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
     bench.collect(samples);
     rec.finish();
     bench.stop_outer();
-    commit(records,
-           means.point(run, means.rate(),
-                       turning_rate_at(at, rate_run_sign(run) * rate, bench.site()), step.name));
+    const Eigen::Vector3d truth = turning_rate_at(at, rate_run_sign(run) * rate, bench.site());
+    RecordMeans::refuse_if(input_fault(means.rate(), truth, max_rate_run_error * rate, "rate",
+                                       "deg/s", alignment::deg),
+                           run, step.name);
+    commit(records, means.point(run, means.rate(), truth, step.name));
   }
   const auto observations = rate_observations(step, records.done, bench.site());
   return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::gyro_triad,

@@ -38,6 +38,21 @@ Eigen::Vector3d specific_force_at(const Position& position, const alignment::Sit
 /// plus the vertical Earth rate along it; the horizontal Earth rate turns and averages out.
 Eigen::Vector3d turning_rate_at(const Position& position, double rate, const alignment::Site& site);
 
+/// How far a record's mean input may be from its nominal one, in magnitude, before the record
+/// is refused as not made where it should be: a static position's specific force from g
+/// (1e-3 g, twenty times the largest scale factor and misalignment a navigation-grade triad
+/// has, k ~ 5e-5) and its rate from the Earth rate (1 deg/h, a hundred times such a gyro's
+/// bias: a table creeping at 3e-4 deg/s); a rate run's rate from the table's, relative (1e-3).
+inline constexpr double max_static_force_error_g = 1e-3;
+inline constexpr double max_static_rate_error_dph = 1.0;
+inline constexpr double max_rate_run_error = 1e-3;
+
+/// Why a record's mean `measured` input is not its `nominal` one, beyond `tolerance` in
+/// magnitude ("the mean specific force is 0.5 m/s^2 from the 9.79 m/s^2 expected: the base
+/// moved"); empty when it is within. `what` names the input ("specific force", "rate").
+std::string input_fault(const Eigen::Vector3d& measured, const Eigen::Vector3d& nominal,
+                        double tolerance, const char* what, const char* unit, double unit_scale);
+
 /// The observations of a triad calibration from its stored points (one per record, `bias` the
 /// mean error against the record's nominal truth): truth and measured = truth + error.
 std::vector<alignment::SensorObservation> multiposition_observations(

@@ -24,6 +24,7 @@
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text_file.hpp"
+#include "procedures/characterisation.hpp"
 #include "procedures/plan.hpp"
 #include "tests/text.hpp"
 
@@ -1121,3 +1122,28 @@ TEST_F(CampaignFiles, ASchemeBeyondTheTableRangeIsRefusedAtItsStep) {
 }
 
 }  // namespace
+
+// A characterisation record whose mean input is not the nominal one is refused, never fitted:
+// a base that moved, a table that did not reach its position or its rate.
+TEST(CharacterisationRecords, AnInputOffItsNominalIsAFaultThatSaysWhy) {
+  const Eigen::Vector3d g(0.0, 0.0, alignment::g0);
+  const double tolerance = procedures::max_static_force_error_g * alignment::g0;
+  // The triad's own errors (k ~ 6e-5: 60 micro-g) are far inside the tolerance.
+  EXPECT_EQ(
+      procedures::input_fault(g * (1.0 + 6e-5), g, tolerance, "specific force", "g", alignment::g0),
+      "");
+  // A tilt does not change the magnitude; a base accelerating by 2 milli-g does.
+  const std::string fault =
+      procedures::input_fault(g + Eigen::Vector3d(0.0, 0.0, 2e-3 * alignment::g0), g, tolerance,
+                              "specific force", "g", alignment::g0);
+  EXPECT_THAT(fault, testing::HasSubstr("specific force is 0.002 g from the"));
+  EXPECT_THAT(fault, testing::HasSubstr("the base moved"));
+  // A rate run at 9.9 deg/s instead of 10 is a table that did not reach its rate.
+  const Eigen::Vector3d w(0.0, 0.0, 10.0 * alignment::deg);
+  EXPECT_NE(procedures::input_fault(w * 0.99, w, procedures::max_rate_run_error * w.norm(), "rate",
+                                    "deg/s", alignment::deg),
+            "");
+  EXPECT_EQ(procedures::input_fault(w * (1.0 + 3e-5), w, procedures::max_rate_run_error * w.norm(),
+                                    "rate", "deg/s", alignment::deg),
+            "");
+}
