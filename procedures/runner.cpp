@@ -588,32 +588,26 @@ void CampaignRunner::run_step(std::size_t index) {
                                                        CoefficientKind::accelerometer_triad)) {
       triad = sensor_model(*latest);
     }
-    CoefficientSet set = calibrate_temperature(bench_, *t, triad, records);
-    set.campaign_id = id_;
-    store_.add_coefficients(set);
-    event("calibration", "eq. 15 coefficients stored for IMU " + set.imu_serial);
+    store_fit(calibrate_temperature(bench_, *t, triad, records), "eq. 15");
   } else if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
-    CoefficientSet set = calibrate_slope(bench_, *s, coefficients(), records);
-    set.campaign_id = id_;
-    store_.add_coefficients(set);
-    event("calibration", "eq. 16 coefficients stored for IMU " + set.imu_serial);
+    store_fit(calibrate_slope(bench_, *s, coefficients(), records), "eq. 16");
   } else if (const auto* m = std::get_if<MultipositionCalibrationStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
-    CoefficientSet set = calibrate_multiposition(bench_, *m, records);
-    set.campaign_id = id_;
-    store_.add_coefficients(set);
-    event("calibration", "accelerometer-triad coefficients stored for IMU " + set.imu_serial);
+    store_fit(calibrate_multiposition(bench_, *m, records), "accelerometer-triad");
   } else if (const auto* r = std::get_if<RateCalibrationStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
-    CoefficientSet set = calibrate_rate(bench_, *r, records);
-    set.campaign_id = id_;
-    store_.add_coefficients(set);
-    event("calibration", "gyro-triad coefficients stored for IMU " + set.imu_serial);
+    store_fit(calibrate_rate(bench_, *r, records), "gyro-triad");
   } else if (const auto* record = std::get_if<StaticRecordStep>(&step)) {
     CalibrationRecords records = calibration_records(index);
     run_static_record(bench_, *record, records);
   }
+}
+
+void CampaignRunner::store_fit(CoefficientSet set, const std::string& what) {
+  set.campaign_id = id_;
+  store_.add_coefficients(set);
+  event("calibration", what + " coefficients stored for IMU " + set.imu_serial);
 }
 
 void CampaignRunner::run_align(std::size_t index, const AlignStep& step) {

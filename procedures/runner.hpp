@@ -193,6 +193,9 @@ class CampaignRunner {
   void run_align(std::size_t index, const AlignStep& step);
   CalibrationRecords calibration_records(std::size_t index);
   void store_trial(std::size_t index, TrialRecord trial);
+  // Stores a calibration step's fitted set as this campaign's, with its event ("WHAT
+  // coefficients stored for IMU ...").
+  void store_fit(CoefficientSet set, const std::string& what);
   // Commits the buffered monitor log (then each event follows the log before it).
   void event(const std::string& kind, const std::string& message);
   void flush_log();
