@@ -77,7 +77,8 @@ bench_test(alignment_statistics_tests
 bench_test(characterisation_statistics_tests
   SOURCES alignment/characterisation_statistics_test.cpp
   LIBS bench::reports bench::devices
-  LABELS slow)
+  LABELS slow
+  ONE_PROCESS)  # its two records are made once, for all its tests
 
 bench_test(devices_tests
   SOURCES
@@ -219,6 +220,7 @@ bench_test(characterisation_tests
   LIBS bench::cli
   LABELS slow
   ONE_PROCESS  # one campaign run for all its tests
+  PROPERTIES COST 1500  # the second longest of the release-only tests: it starts second
   DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 bench_test(paper_all_tests

@@ -3,6 +3,7 @@
 #include "reports/characterisation.hpp"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -110,7 +111,7 @@ TEST(StaticRecordFigures, WarnsOfAClusterTimeTheRecordCannotResolve) {
 TEST(StaticRecordFigures, LeavesOutNonFiniteSamplesAndWarnsOfLostOnes) {
   auto samples = record(300.0);
   samples[100].dv.x() = std::nan("");
-  samples[200].dtheta.z() = INFINITY;
+  samples[200].dtheta.z() = std::numeric_limits<double>::infinity();
   samples.erase(samples.begin() + 1000, samples.begin() + 1003);  // three samples lost
   const auto f = reports::static_record_figures(samples, rate_hz, options());
   EXPECT_EQ(f.rejected, 2u);
