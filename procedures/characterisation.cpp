@@ -240,6 +240,8 @@ CoefficientSet calibrate_multiposition(Bench& bench, const MultipositionCalibrat
     const Eigen::Vector3d f_b = specific_force_at(scheme[record], bench.site());
     const Eigen::Vector3d w_b =
         c_bn_of(scheme[record]).transpose() * alignment::earth_rate_n(bench.site());
+    // The samples first (none lost, all finite), then what they sensed.
+    const CalibrationPoint point = means.point(record, means.specific_force(), f_b, step.name);
     RecordMeans::refuse_if(
         input_fault(means.specific_force(), f_b, max_static_force_error_g * alignment::g0,
                     "specific force", "g", alignment::g0),
@@ -248,7 +250,7 @@ CoefficientSet calibrate_multiposition(Bench& bench, const MultipositionCalibrat
         input_fault(means.rate(), w_b, max_static_rate_error_dph * alignment::deg / alignment::hour,
                     "rate", "deg/h", alignment::deg / alignment::hour),
         record, step.name);
-    commit(records, means.point(record, means.specific_force(), f_b, step.name));
+    commit(records, point);
   }
   const auto observations = multiposition_observations(step, records.done, bench.site());
   return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::accelerometer_triad,
@@ -283,10 +285,11 @@ CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
     rec.finish();
     bench.stop_outer();
     const Eigen::Vector3d truth = turning_rate_at(at, rate_run_sign(run) * rate, bench.site());
+    const CalibrationPoint point = means.point(run, means.rate(), truth, step.name);
     RecordMeans::refuse_if(input_fault(means.rate(), truth, max_rate_run_error * rate, "rate",
                                        "deg/s", alignment::deg),
                            run, step.name);
-    commit(records, means.point(run, means.rate(), truth, step.name));
+    commit(records, point);
   }
   const auto observations = rate_observations(step, records.done, bench.site());
   return triad_set(alignment::fit_sensor_model(observations), CoefficientKind::gyro_triad,
