@@ -387,7 +387,10 @@ std::vector<RepeatabilityReport> repeatability_reports(
     std::vector<std::string>& missing) {
   std::vector<RepeatabilityReport> out;
   for (const procedures::StepRecord& step : steps) {
-    if (step.kind != "series" || step.start != procedures::Start::warm) continue;
+    if (step.kind != "series" || step.start != procedures::Start::warm ||
+        step.total_trials < min_power_ons) {
+      continue;
+    }
     std::vector<Eigen::Vector3d> gyro;
     std::vector<Eigen::Vector3d> accel;
     double window_s = 0.0;
@@ -421,7 +424,7 @@ std::vector<RepeatabilityReport> repeatability_reports(
       accel.push_back(dv / seconds - f_b);
       window_s = seconds;
     }
-    if (gyro.size() < 2) continue;
+    if (gyro.size() < min_power_ons) continue;
     RepeatabilityReport r;
     r.series = step.name;
     r.window_s = window_s;

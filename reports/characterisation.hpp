@@ -121,6 +121,10 @@ struct StaticRecordReport {
 
 /// The two-sided confidence of the repeatability's interval.
 inline constexpr double repeatability_confidence = 0.95;
+/// The fewest power-ons a repeatability is given for: with two, one degree of freedom, the 95 %
+/// interval of the spread runs from 0.45 to 32 times it, which is no figure (with three, 0.52
+/// to 6.3 times).
+inline constexpr std::size_t min_power_ons = 3;
 
 /// Turn-on-to-turn-on bias repeatability (IEEE Std 952 / 1293) of a warm series' power-ons:
 /// the spread of each trial's mean bias over its window, the output less what the IMU senses at
@@ -143,7 +147,8 @@ std::vector<StaticRecordReport> static_record_reports(
     const procedures::Campaign* campaign, std::vector<std::string>& missing);
 
 /// The repeatability of every warm series of `steps` from its trials' recordings (those not
-/// ERROR or ABORTED; at least two). A recording that is not there is skipped and named in
+/// ERROR or ABORTED; a series of fewer than min_power_ons trials has none, and its recordings are
+/// not read). A recording that is not there is skipped and named in
 /// `missing`. \throws devices::InputError for a recording that cannot be read.
 std::vector<RepeatabilityReport> repeatability_reports(
     const std::vector<procedures::StepRecord>& steps,
