@@ -90,12 +90,14 @@ Status BiasBins::add(std::span<const ImuSample> samples, double interval_s,
                      double air_c) {
   if (!(interval_s > 0.0) || !(binning_.width_c > 0.0)) return Status::invalid_config;
   Status status = Status::ok;
-  const SensorCorrection triad(known.accel_triad.value_or(SensorModel{}));
+  const std::optional<SensorCorrection> triad =
+      known.accel_triad ? std::optional(SensorCorrection(*known.accel_triad)) : std::nullopt;
   for (const ImuSample& sample : samples) {
     const double x =
         argument_ == CalibrationArgument::temperature ? sample.temp_c : sample.temp_c - air_c;
-    const Eigen::Vector3d error = triad(sample.dv / interval_s) - specific_force_b -
-                                  predicted_bias(known, sample.temp_c, air_c);
+    const Eigen::Vector3d f = sample.dv / interval_s;
+    const Eigen::Vector3d error =
+        (triad ? (*triad)(f) : f) - specific_force_b - predicted_bias(known, sample.temp_c, air_c);
     if (!std::isfinite(x) || !error.allFinite()) {
       status = Status::non_finite;
       continue;

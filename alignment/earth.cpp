@@ -24,4 +24,8 @@ Eigen::Vector3d static_specific_force_n(const Site& site) {
   return {0.0, 0.0, normal_gravity(site)};
 }
 
+RestInput rest_input(const Eigen::Matrix3d& c_bn, const Site& site) {
+  return {c_bn.transpose() * static_specific_force_n(site), c_bn.transpose() * earth_rate_n(site)};
+}
+
 }  // namespace alignment

@@ -33,4 +33,12 @@ Eigen::Vector3d earth_rate_n(const Site& site);
 /// Specific force sensed on a static base, ENU frame: [0, 0, +g] [m/s^2].
 Eigen::Vector3d static_specific_force_n(const Site& site);
 
+/// What an IMU at rest senses, in body axes.
+struct RestInput {
+  Eigen::Vector3d specific_force_b;  ///< C_n^b [0, 0, g] [m/s^2]
+  Eigen::Vector3d rate_b;            ///< C_n^b omega_ie^n [rad/s]
+};
+/// What an IMU at rest at attitude `c_bn` (C_b^n) senses on `site`.
+RestInput rest_input(const Eigen::Matrix3d& c_bn, const Site& site);
+
 }  // namespace alignment

@@ -147,9 +147,10 @@ void run_allan(const AllanOptions& o) {
   if (biases) {
     const alignment::Euler attitude{o.attitude_deg[0] * deg, o.attitude_deg[1] * deg,
                                     o.attitude_deg[2] * deg};
-    const Eigen::Matrix3d c_nb = alignment::dcm_from_euler(attitude).transpose();
-    options.specific_force_b = c_nb * alignment::static_specific_force_n(site);
-    options.rate_b = c_nb * alignment::earth_rate_n(site);
+    const alignment::RestInput rest =
+        alignment::rest_input(alignment::dcm_from_euler(attitude), site);
+    options.specific_force_b = rest.specific_force_b;
+    options.rate_b = rest.rate_b;
   }
   const reports::StaticRecordFigures f = reports::static_record_figures(samples, rate_hz, options);
   // A cluster time asked for is a requirement: a record too short for it is an error.

@@ -330,8 +330,8 @@ devices::TurntableState Bench::turntable_state() {
 }
 
 Eigen::Vector3d Bench::rest_specific_force_b() {
-  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(attitude_of(turntable_state()));
-  return c_bn.transpose() * alignment::static_specific_force_n(site());
+  return alignment::rest_input(alignment::dcm_from_euler(attitude_of(turntable_state())), site())
+      .specific_force_b;
 }
 
 double Bench::chamber_air_c() {

@@ -14,6 +14,16 @@
 namespace procedures {
 namespace {
 
+// Refuses record `record` of `step`, saying why.
+[[noreturn]] void refuse(const std::string& step, std::size_t record, const std::string& why) {
+  throw std::runtime_error(step + ": record " + std::to_string(record + 1) + ": " + why);
+}
+
+// Refuses the record when `fault` (input_fault()) says its input was not the nominal one.
+void refuse_if(const std::string& fault, std::size_t record, const std::string& step) {
+  if (!fault.empty()) refuse(step, record, fault);
+}
+
 // The means of the first `count` samples of a record (the bench delivers whole batches, so a
 // record ends a little after them): the specific force and the angular rate (each summed
 // increment over the record's time) and the sensor temperature. A gap in the samples' times is
@@ -48,14 +58,11 @@ class RecordMeans {
                          const Eigen::Vector3d& truth, const std::string& step) const {
     // A mean over a record with holes is not the mean over its turns or its dwell: refused,
     // never stored as a number.
-    const std::string at = step + ": record " + std::to_string(record + 1) + ": ";
     if (count_ < limit_) {
-      throw std::runtime_error(at + std::to_string(count_) + " samples of " +
-                               std::to_string(limit_));
+      refuse(step, record, std::to_string(count_) + " samples of " + std::to_string(limit_));
     }
-    if (refused_ > 0)
-      throw std::runtime_error(at + std::to_string(refused_) + " samples not finite");
-    if (lost_ > 0) throw std::runtime_error(at + std::to_string(lost_) + " samples lost");
+    if (refused_ > 0) refuse(step, record, std::to_string(refused_) + " samples not finite");
+    if (lost_ > 0) refuse(step, record, std::to_string(lost_) + " samples lost");
     CalibrationPoint p;
     p.record = record;
     p.argument_c = temp_sum_ / static_cast<double>(count_);
@@ -63,13 +70,6 @@ class RecordMeans {
       p.bias[axis] = mean_output(axis) - truth(axis);
     p.samples = count_;
     return p;
-  }
-
-  // Refuses the record when `fault` says its input was not the nominal one.
-  static void refuse_if(const std::string& fault, std::size_t record, const std::string& step) {
-    if (!fault.empty()) {
-      throw std::runtime_error(step + ": record " + std::to_string(record + 1) + ": " + fault);
-    }
   }
 
   Eigen::Vector3d specific_force() const { return dv_ / seconds(); }
@@ -146,7 +146,7 @@ double rate_run_sign(std::size_t run) {
 }
 
 Eigen::Vector3d specific_force_at(const Position& position, const alignment::Site& site) {
-  return c_bn_of(position).transpose() * alignment::static_specific_force_n(site);
+  return alignment::rest_input(c_bn_of(position), site).specific_force_b;
 }
 
 Eigen::Vector3d turning_rate_at(const Position& position, double rate,
@@ -237,16 +237,15 @@ CoefficientSet calibrate_multiposition(Bench& bench, const MultipositionCalibrat
     Recording rec(bench, records.recording(record), means.sink());
     bench.collect(samples);
     rec.finish();
-    const Eigen::Vector3d f_b = specific_force_at(scheme[record], bench.site());
-    const Eigen::Vector3d w_b =
-        c_bn_of(scheme[record]).transpose() * alignment::earth_rate_n(bench.site());
+    const alignment::RestInput rest = alignment::rest_input(c_bn_of(scheme[record]), bench.site());
+    const Eigen::Vector3d& f_b = rest.specific_force_b;
+    const Eigen::Vector3d& w_b = rest.rate_b;
     // The samples first (none lost, all finite), then what they sensed.
     const CalibrationPoint point = means.point(record, means.specific_force(), f_b, step.name);
-    RecordMeans::refuse_if(
-        input_fault(means.specific_force(), f_b, max_static_force_error_g * alignment::g0,
-                    "specific force", "g", alignment::g0),
-        record, step.name);
-    RecordMeans::refuse_if(
+    refuse_if(input_fault(means.specific_force(), f_b, max_static_force_error_g * alignment::g0,
+                          "specific force", "g", alignment::g0),
+              record, step.name);
+    refuse_if(
         input_fault(means.rate(), w_b, max_static_rate_error_dph * alignment::deg / alignment::hour,
                     "rate", "deg/h", alignment::deg / alignment::hour),
         record, step.name);
@@ -286,9 +285,9 @@ CoefficientSet calibrate_rate(Bench& bench, const RateCalibrationStep& step,
     bench.stop_outer();
     const Eigen::Vector3d truth = turning_rate_at(at, rate_run_sign(run) * rate, bench.site());
     const CalibrationPoint point = means.point(run, means.rate(), truth, step.name);
-    RecordMeans::refuse_if(input_fault(means.rate(), truth, max_rate_run_error * rate, "rate",
-                                       "deg/s", alignment::deg),
-                           run, step.name);
+    refuse_if(input_fault(means.rate(), truth, max_rate_run_error * rate, "rate", "deg/s",
+                          alignment::deg),
+              run, step.name);
     commit(records, point);
   }
   const auto observations = rate_observations(step, records.done, bench.site());

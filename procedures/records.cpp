@@ -11,14 +11,19 @@ static_assert(std::variant_size_v<procedures::Step> == procedures::step_kind_nam
 namespace procedures {
 namespace {
 
-// The cubics of a set placed by their `axis` index (check_coefficients() has refused a
-// missing or repeated axis, which would silently leave one accelerometer uncompensated).
-std::array<alignment::Cubic, 3> cubics_by_axis(const CoefficientSet& set, CoefficientKind kind) {
+// Refuses a set that is not of `kind` or not whole (check_coefficients()).
+void check_kind(const CoefficientSet& set, CoefficientKind kind) {
   if (set.kind != kind) {
     throw std::invalid_argument(std::string(to_string(set.kind)) + " coefficients of IMU '" +
                                 set.imu_serial + "' given as " + to_string(kind) + " coefficients");
   }
   check_coefficients(set);
+}
+
+// The cubics of a set placed by their `axis` index (check_coefficients() has refused a
+// missing or repeated axis, which would silently leave one accelerometer uncompensated).
+std::array<alignment::Cubic, 3> cubics_by_axis(const CoefficientSet& set, CoefficientKind kind) {
+  check_kind(set, kind);
   std::array<alignment::Cubic, 3> cubics;
   for (const AxisCoefficients& axis : set.axes)
     cubics[axis.axis] = axis.cubic;
@@ -72,12 +77,8 @@ bool accel_triad_applies(const std::optional<CoefficientSet>& temperature,
   return !temperature || accel_triad.id < temperature->id;
 }
 
-alignment::SensorModel sensor_model(const CoefficientSet& set) {
-  if (!is_triad(set.kind)) {
-    throw std::invalid_argument(std::string(to_string(set.kind)) + " coefficients of IMU '" +
-                                set.imu_serial + "' given as a triad model");
-  }
-  check_coefficients(set);
+alignment::SensorModel sensor_model(const CoefficientSet& set, CoefficientKind kind) {
+  check_kind(set, kind);
   alignment::SensorModel model;
   for (const AxisCoefficients& axis : set.axes) {
     const auto i = static_cast<Eigen::Index>(axis.axis);
@@ -94,19 +95,9 @@ alignment::ImuCompensation to_compensation(const std::optional<CoefficientSet>& 
                                            const std::optional<CoefficientSet>& gyro_triad) {
   alignment::ImuCompensation compensation;
   if (accel_triad && accel_triad_applies(temperature, *accel_triad)) {
-    if (accel_triad->kind != CoefficientKind::accelerometer_triad) {
-      throw std::invalid_argument(std::string(to_string(accel_triad->kind)) +
-                                  " coefficients given as the accelerometer triad's");
-    }
-    compensation.accel_triad = sensor_model(*accel_triad);
+    compensation.accel_triad = sensor_model(*accel_triad, CoefficientKind::accelerometer_triad);
   }
-  if (gyro_triad) {
-    if (gyro_triad->kind != CoefficientKind::gyro_triad) {
-      throw std::invalid_argument(std::string(to_string(gyro_triad->kind)) +
-                                  " coefficients given as the gyro triad's");
-    }
-    compensation.gyro_triad = sensor_model(*gyro_triad);
-  }
+  if (gyro_triad) compensation.gyro_triad = sensor_model(*gyro_triad, CoefficientKind::gyro_triad);
   if (temperature) {
     compensation.temperature = cubics_by_axis(*temperature, CoefficientKind::temperature);
   }

@@ -143,9 +143,9 @@ constexpr bool is_triad(CoefficientKind kind) noexcept {
 bool accel_triad_applies(const std::optional<CoefficientSet>& temperature,
                          const CoefficientSet& accel_triad) noexcept;
 
-/// A triad set's model. \throws std::invalid_argument for a set that is not a triad's or
-/// without each axis once.
-alignment::SensorModel sensor_model(const CoefficientSet& set);
+/// The model of a triad set of `kind`. \throws std::invalid_argument for a set of another kind
+/// or without each axis once.
+alignment::SensorModel sensor_model(const CoefficientSet& set, CoefficientKind kind);
 
 /// The compensation that the latest stored sets of an IMU make (absent parts stay absent), the
 /// accelerometer triad only where accel_triad_applies().

@@ -586,7 +586,7 @@ void CampaignRunner::run_step(std::size_t index) {
     std::optional<alignment::SensorModel> triad;
     if (const auto latest = store_.latest_coefficients(bench_.config().imu.serial,
                                                        CoefficientKind::accelerometer_triad)) {
-      triad = sensor_model(*latest);
+      triad = sensor_model(*latest, CoefficientKind::accelerometer_triad);
     }
     store_fit(calibrate_temperature(bench_, *t, triad, records), "eq. 15");
   } else if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) {

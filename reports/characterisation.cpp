@@ -231,12 +231,12 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
       f.warnings.push_back("no warm-up time: " + std::string(alignment::describe(w.status)) +
                            format(" (%zu means of %g s, band %g micro-g)",
                                   warmup_means.means().size(), warmup_mean_s,
-                                  *options.warmup_band_mps2 / (1e-6 * alignment::g0)));
+                                  *options.warmup_band_mps2 / micro_g));
     } else if (!w.settled) {
       f.warnings.push_back(format(
           "warm-up not settled: the accelerometer bias was still outside +-%g micro-g of its "
           "final level in the last quarter of the record; %.0f s is only a lower bound",
-          *options.warmup_band_mps2 / (1e-6 * alignment::g0), w.time_s));
+          *options.warmup_band_mps2 / micro_g, w.time_s));
     }
     f.warmup = w;
   }
@@ -286,13 +286,13 @@ Json sensor_json(const SensorUnits& s, const std::vector<alignment::AllanPoint>&
   return {{"adev_unit", s.adev_unit}, {"adev", points}, {"terms", axes}};
 }
 
-// What an IMU at rest at `attitude` senses on `site`: gravity's reaction and the Earth rate, in
-// body axes.
-void truth_at(const alignment::Euler& attitude, const alignment::Site& site, Eigen::Vector3d& f_b,
-              Eigen::Vector3d& w_b) {
-  const Eigen::Matrix3d c_nb = alignment::dcm_from_euler(attitude).transpose();
-  f_b = c_nb * alignment::static_specific_force_n(site);
-  w_b = c_nb * alignment::earth_rate_n(site);
+// What an IMU at rest at the table angles `deg` (outer, middle, inner) senses on `site`.
+alignment::RestInput rest_at(double heading_deg, double pitch_deg, double roll_deg,
+                             const alignment::Site& site) {
+  return alignment::rest_input(
+      alignment::dcm_from_euler(
+          {heading_deg * alignment::deg, pitch_deg * alignment::deg, roll_deg * alignment::deg}),
+      site);
 }
 
 }  // namespace
@@ -363,9 +363,10 @@ std::vector<StaticRecordReport> static_record_reports(
       if (r.start == procedures::Start::cold)
         r.options.warmup_band_mps2 = procedures::StaticRecordStep{}.warmup_band_ug * micro_g;
     }
-    truth_at({step.position_deg[0] * alignment::deg, step.position_deg[1] * alignment::deg,
-              step.position_deg[2] * alignment::deg},
-             site, r.options.specific_force_b, r.options.rate_b);
+    const alignment::RestInput rest =
+        rest_at(step.position_deg[0], step.position_deg[1], step.position_deg[2], site);
+    r.options.specific_force_b = rest.specific_force_b;
+    r.options.rate_b = rest.rate_b;
     const std::filesystem::path file = procedures::last_recording(dir, campaign_id, step.name, 0);
     if (file.empty()) {
       missing.push_back("the recording of static record " + step.name + ": no figures of it");
@@ -415,13 +416,10 @@ std::vector<RepeatabilityReport> repeatability_reports(
         dv += samples[i].dv;
       }
       const double seconds = static_cast<double>(n) / imu.rate_hz;
-      Eigen::Vector3d f_b;
-      Eigen::Vector3d w_b;
-      truth_at({t.truth_heading_deg * alignment::deg, t.truth_pitch_deg * alignment::deg,
-                t.truth_roll_deg * alignment::deg},
-               site, f_b, w_b);
-      gyro.push_back(dtheta / seconds - w_b);
-      accel.push_back(dv / seconds - f_b);
+      const alignment::RestInput rest =
+          rest_at(t.truth_heading_deg, t.truth_pitch_deg, t.truth_roll_deg, site);
+      gyro.push_back(dtheta / seconds - rest.rate_b);
+      accel.push_back(dv / seconds - rest.specific_force_b);
       window_s = seconds;
     }
     if (gyro.size() < min_power_ons) continue;

@@ -1080,6 +1080,50 @@ TEST_F(CoefficientsFile, YamlErrorsNameFileLineAndKey) {
                      "'three' is not a number");
 }
 
+// A triad set's axes in a file: a cubic's keys are refused there, three numbers for k, every
+// key present, every number finite.
+TEST_F(CoefficientsFile, TriadAxesAreCheckedLikeCubics) {
+  const auto triad = [](const std::string& y_line) {
+    std::string text =
+        "format: bench-coefficients\nversion: 3\nsets:\n  - imu_serial: \"IMU-7\"\n"
+        "    kind: gyro-triad\n    source: \"step r\"\n    axes:\n";
+    for (const std::string axis : {"x", "y", "z"}) {
+      text += "      - axis: " + axis + "\n";
+      text += axis == "y" ? y_line : "        k: [1.0e-5, 2.0e-5, 3.0e-5]\n";
+      text +=
+          "        bias: 1.0e-8\n        bias_sigma: 1.0e-9\n"
+          "        k_sigma: [1.0e-7, 1.0e-7, 1.0e-7]\n        rms_residual: 1.0e-8\n"
+          "        max_residual: 2.0e-8\n";
+    }
+    return text;
+  };
+  const fs::path good = write_text("good.yaml", triad("        k: [1.0e-5, 2.0e-5, 3.0e-5]\n"));
+  const std::vector<CoefficientSet> sets = procedures::import_coefficients(good);
+  ASSERT_EQ(sets.size(), 1U);
+  EXPECT_EQ(sets[0].kind, CoefficientKind::gyro_triad);
+  EXPECT_EQ(sets[0].axes[1].triad.k[2], 3.0e-5);
+
+  const std::string two = triad("        k: [1.0e-5, 2.0e-5]\n");
+  expect_input_error(
+      write_text("two.yaml", two),
+      std::to_string(line_of(two, "        k: [1.0e-5, 2.0e-5]")) + ":sets[0].axes[1].k",
+      "expected three numbers");
+  const std::string cubic = triad("        k: [1.0e-5, 2.0e-5, 3.0e-5]\n        points: 4\n");
+  expect_input_error(write_text("cubic.yaml", cubic),
+                     std::to_string(line_of(cubic, "        points")) + ":sets[0].axes[1].points",
+                     "unknown key");
+  const std::string none = triad("");
+  expect_input_error(write_text("none.yaml", none),
+                     std::to_string(line_of(none, "      - axis: y")) + ":sets[0].axes[1].k",
+                     "missing key");
+
+  const std::string infinite = triad("        k: [1.0e-5, .inf, 3.0e-5]\n");
+  expect_input_error(
+      write_text("infinite.yaml", infinite),
+      std::to_string(line_of(infinite, "        k: [1.0e-5, .inf")) + ":sets[0].axes[1].k[1]",
+      "is not a number");
+}
+
 // A valid JSON file, with `extra` (a member) added to axis y and key `drop` left out of it.
 std::string json_text(const std::string& extra = "", const std::string& drop = "") {
   std::string axes;
