@@ -31,6 +31,9 @@ void add_report_command(CLI::App& app);
 /// `bench realign`: a stored campaign re-aligned with other coefficients, side by side.
 void add_realign_command(CLI::App& app);
 
+/// `bench web`: the technician's web console over one or more daemons' control APIs.
+void add_web_command(CLI::App& app);
+
 /// `bench submit|list|status|pause|resume|abort|results`: a running benchd's control API.
 void add_daemon_commands(CLI::App& app);
 

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   bench::add_report_command(app);
   bench::add_realign_command(app);
   bench::add_daemon_commands(app);
+  bench::add_web_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {  // --help, --version

@@ -1,5 +1,6 @@
 #include "bench/daemon/api_client.hpp"
 
+#include <optional>
 #include <stdexcept>
 
 #include <asio/connect.hpp>
@@ -13,13 +14,27 @@
 namespace bench::daemon {
 namespace {
 
+// Writes the request line and reads the reply line, all within `timeout` of the io_context's
+// run: a daemon that accepted the connection but never answers (stopped, hung) is given up on.
 template <class Socket>
-nlohmann::json exchange(Socket& socket, const std::string& line, const std::string& where) {
-  asio::error_code ec;
-  asio::write(socket, asio::buffer(line), ec);
+nlohmann::json exchange(asio::io_context& io, Socket& socket, const std::string& line,
+                        const std::string& where, std::chrono::milliseconds timeout) {
   asio::streambuf reply;
-  if (!ec) asio::read_until(socket, reply, '\n', ec);
-  if (ec) throw std::runtime_error("benchd at " + where + ": " + ec.message());
+  std::optional<asio::error_code> result;
+  asio::async_write(socket, asio::buffer(line), [&](const asio::error_code& ec, std::size_t) {
+    if (ec) {
+      result = ec;
+      return;
+    }
+    asio::async_read_until(socket, reply, '\n',
+                           [&](const asio::error_code& read, std::size_t) { result = read; });
+  });
+  io.run_for(timeout);
+  if (!result) {
+    throw std::runtime_error("benchd at " + where + " did not answer within " +
+                             std::to_string(timeout.count()) + " ms");
+  }
+  if (*result) throw std::runtime_error("benchd at " + where + ": " + result->message());
   std::istream in(&reply);
   std::string text;
   std::getline(in, text);
@@ -32,7 +47,12 @@ nlohmann::json exchange(Socket& socket, const std::string& line, const std::stri
 
 }  // namespace
 
-nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request) {
+std::string describe(const DaemonAddress& address) {
+  return address.tcp.empty() ? address.socket : "tcp " + address.tcp;
+}
+
+nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request,
+                           std::chrono::milliseconds timeout) {
   asio::io_context io;
   if (!to.token.empty()) request["token"] = to.token;
   const std::string line = request.dump() + "\n";
@@ -47,7 +67,7 @@ nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request) {
     asio::connect(socket, resolver.resolve(to.tcp.substr(0, colon), to.tcp.substr(colon + 1), ec),
                   ec);
     if (ec) throw std::runtime_error("no benchd at tcp " + to.tcp + ": " + ec.message());
-    return exchange(socket, line, "tcp " + to.tcp);
+    return exchange(io, socket, line, describe(to), timeout);
   }
   asio::local::stream_protocol::socket socket(io);
   asio::error_code ec;
@@ -56,7 +76,7 @@ nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request) {
     throw std::runtime_error("no benchd at " + to.socket + ": " + ec.message() +
                              " (is benchd running? --socket names its socket)");
   }
-  return exchange(socket, line, to.socket);
+  return exchange(io, socket, line, describe(to), timeout);
 }
 
 }  // namespace bench::daemon

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <chrono>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -13,8 +14,17 @@ struct DaemonAddress {
   std::string token;
 };
 
+/// How long a call waits for its reply by default: benchd answers every call on its event loop
+/// (a submission after its validation, bounded to a few seconds), so a minute means it is stuck.
+inline constexpr std::chrono::milliseconds default_call_timeout{60000};
+
 /// Sends one request to the daemon and returns its reply (any "ok"). \throws std::runtime_error
-/// naming the address when it cannot connect or the connection ends before the reply.
-nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request);
+/// naming the address when it cannot connect, the connection ends before the reply, or no reply
+/// came within `timeout` (a daemon that is stopped or hung).
+nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request,
+                           std::chrono::milliseconds timeout = default_call_timeout);
+
+/// "the Unix socket PATH" or "tcp HOST:PORT": how messages name a daemon.
+std::string describe(const DaemonAddress& address);
 
 }  // namespace bench::daemon

@@ -27,6 +27,22 @@ fs::path path_of(const YamlNode& n, const fs::path& dir) {
 
 }  // namespace
 
+std::string token_of(const YamlNode& node) {
+  std::string token = node.as_string();
+  // Bytes of 0x80 and above are UTF-8 letters; the rest must be printable ASCII.
+  const auto blank = std::count_if(token.begin(), token.end(), [](char ch) {
+    const auto byte = static_cast<unsigned char>(ch);
+    return byte < 0x80 && std::isgraph(byte) == 0;
+  });
+  if (blank > 0 || token.size() < min_token_characters) {
+    node.fail("a token needs " + std::to_string(min_token_characters) +
+              " characters at least and no blank or control character (this one has " +
+              std::to_string(token.size()) + ", " + std::to_string(blank) +
+              " of them blank or control)");
+  }
+  return token;
+}
+
 std::size_t raise_descriptor_limit() {
   rlimit limit{};
   if (::getrlimit(RLIMIT_NOFILE, &limit) != 0) return FD_SETSIZE;
@@ -72,19 +88,7 @@ DaemonConfig load_daemon_config(const fs::path& file, std::size_t descriptor_lim
           "a TCP listener needs a token (loopback too: any local user could steer the "
           "bench)");
     }
-    t.token = (*tcp)["token"].as_string();
-    // Bytes of 0x80 and above are UTF-8 letters; the rest must be printable ASCII.
-    const auto blank = std::count_if(t.token.begin(), t.token.end(), [](char ch) {
-      const auto byte = static_cast<unsigned char>(ch);
-      return byte < 0x80 && std::isgraph(byte) == 0;
-    });
-    if (blank > 0 || t.token.size() < min_token_characters) {
-      (*tcp)["token"].fail("a token needs " + std::to_string(min_token_characters) +
-                           " characters at least and no blank or control character (this one "
-                           "has " +
-                           std::to_string(t.token.size()) + ", " + std::to_string(blank) +
-                           " of them blank or control)");
-    }
+    t.token = token_of((*tcp)["token"]);
     c.tcp = t;
   }
   c.log.file = c.data_dir / "benchd.log";

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "devices/config/yaml_node.hpp"
 #include "procedures/runner.hpp"
 
 /// The bench daemon `benchd`: its config, its services and its control API (docs/daemon.md).
@@ -60,6 +61,10 @@ inline constexpr std::size_t reserved_descriptors = 128;
 /// runs with: max_connections and reserved_descriptors must fit in it. \throws
 /// devices::InputError naming file:line:key, also for a TCP listener without a token.
 DaemonConfig load_daemon_config(const std::filesystem::path& file, std::size_t descriptor_limit);
+
+/// A token from a config (the TCP listener's, the web console's): 16 characters at least, none of
+/// them blank or a control character. \throws devices::InputError naming the node otherwise.
+std::string token_of(const devices::config::YamlNode& node);
 
 /// Sets the soft limit of open descriptors (RLIMIT_NOFILE) to the hard one, but never above
 /// FD_SETSIZE: libmodbus and the simulators wait with select(), which cannot watch a higher

@@ -1,0 +1,58 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bench/daemon/api_client.hpp"
+
+/// `bench web`: the technician's web console, a client of one or more benchd control APIs
+/// (docs/web-console.md).
+namespace bench::web {
+
+/// One bench the console shows: its daemon and the folder its campaigns are submitted from.
+struct BenchLink {
+  std::string name;  ///< shown on the page; unique
+  daemon::DaemonAddress daemon;
+  std::filesystem::path campaigns;  ///< the campaign files the queue page offers
+};
+
+/// A `bench web` config (docs/web-console.md), from its file and the command line.
+struct WebConfig {
+  std::string listen_host = "127.0.0.1";
+  std::uint16_t listen_port = 8080;  ///< 0: a free port (printed at start)
+  std::vector<BenchLink> benches;
+  std::string viewer_token;    ///< read-only pages; empty: no tokens (loopback only)
+  std::string operator_token;  ///< control as well
+  std::filesystem::path certificate;  ///< PEM: certificate and private key; empty: plain HTTP
+  bool insecure_http = false;  ///< plain HTTP off loopback, shown in a banner on every page
+  /// Event streams (open pages) at once; one more is refused with 503. Each holds a thread.
+  std::size_t max_streams = 64;
+  /// A request's head must arrive, and every later read or write progress, within this [s].
+  double request_timeout_s = 10.0;
+  /// A longer request body is refused (requests are a few keys of JSON).
+  std::size_t max_body_bytes = 64 << 10;
+  double poll_s = 0.5;       ///< how often each daemon's status is read
+  double history_h = 6.0;    ///< the temperature plot's span
+};
+
+/// Loads a config file: `listen`, `benches` (name, daemon, token, campaigns), `viewer_token`,
+/// `operator_token`, `tls.certificate`, `insecure_http`, the limits. Relative paths are
+/// relative to the file. \throws devices::InputError naming file:line:key.
+WebConfig load_web_config(const std::filesystem::path& file);
+
+/// A daemon's address from its command-line or config form: a Unix socket path, or HOST:PORT
+/// (TCP, with `token`). \throws devices::InputError naming `where` for an empty one.
+daemon::DaemonAddress daemon_address(const std::string& text, const std::string& token);
+
+/// Whether a listen host is a loopback address ("127.x.y.z", "::1", "localhost").
+bool is_loopback(const std::string& host);
+
+/// Refuses a config the console must not start with: no bench, two benches of one name, off
+/// loopback without both tokens, or off loopback in plain HTTP without insecure_http.
+/// \throws std::invalid_argument saying what is missing and how to give it.
+void check_web_config(const WebConfig& config);
+
+}  // namespace bench::web

@@ -1,0 +1,501 @@
+#include "bench/web/web_server.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <stdexcept>
+
+#include <civetweb.h>
+
+#include "bench/daemon/control_api.hpp"
+#include "devices/text.hpp"
+#include "procedures/campaign.hpp"
+
+namespace bench::web {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using std::chrono::milliseconds;
+
+// A submission waits this long for the daemon's validation (bounded to seconds by the plan's
+// limits, docs/daemon.md); the other calls are answered at once.
+constexpr milliseconds control_timeout{30000};
+// An event stream sends a comment this often when nothing changed, so that proxies and the
+// browser keep it open and a closed page is noticed.
+constexpr milliseconds keep_alive_period{15000};
+// Worker threads beyond the event streams: every other request is served by these.
+constexpr std::size_t spare_threads = 16;
+// Accepted connections waiting for a worker; more wait in the kernel's listen backlog.
+constexpr int connection_queue = 64;
+// The longest file of a report served (a report with its figures is a few MB).
+constexpr std::uintmax_t max_report_file_bytes = std::uintmax_t{64} << 20;
+
+// A refusal: its status and the sentence the page shows.
+struct HttpError : std::runtime_error {
+  HttpError(int code, const std::string& why) : std::runtime_error(why), status(code) {}
+  int status;
+};
+
+const std::string token_cookie = "bench_token";
+
+// Headers every response carries: nothing is framed, sniffed or sent to another site.
+void security_headers(mg_connection* conn) {
+  mg_response_header_add(conn, "X-Content-Type-Options", "nosniff", -1);
+  mg_response_header_add(conn, "X-Frame-Options", "DENY", -1);
+  mg_response_header_add(conn, "Referrer-Policy", "no-referrer", -1);
+}
+
+int send(mg_connection* conn, int status, const std::string& type, const std::string& body,
+         const std::string& csp, const std::vector<std::pair<std::string, std::string>>& extra = {}) {
+  mg_response_header_start(conn, status);
+  mg_response_header_add(conn, "Content-Type", type.c_str(), -1);
+  mg_response_header_add(conn, "Content-Length", std::to_string(body.size()).c_str(), -1);
+  mg_response_header_add(conn, "Cache-Control", "no-store", -1);
+  mg_response_header_add(conn, "Content-Security-Policy", csp.c_str(), -1);
+  security_headers(conn);
+  for (const auto& [name, value] : extra)
+    mg_response_header_add(conn, name.c_str(), value.c_str(), -1);
+  mg_response_header_send(conn);
+  if (!body.empty()) mg_write(conn, body.data(), body.size());
+  return status;
+}
+
+// The console's own pages: scripts and styles from itself only.
+const std::string page_csp =
+    "default-src 'self'; img-src 'self' data:; style-src 'self'; script-src 'self'; "
+    "connect-src 'self'; frame-ancestors 'none'; form-action 'self'";
+// A report is the daemon's HTML with inline figures and styles, shown sandboxed: no script.
+const std::string report_csp =
+    "sandbox allow-popups; default-src 'none'; style-src 'unsafe-inline'; img-src 'self' data:";
+
+int send_json(mg_connection* conn, int status, const json& body,
+              const std::vector<std::pair<std::string, std::string>>& extra = {}) {
+  return send(conn, status, "application/json; charset=utf-8",
+              body.dump(-1, ' ', false, json::error_handler_t::replace), "default-src 'none'",
+              extra);
+}
+
+std::string header(mg_connection* conn, const char* name) {
+  const char* value = mg_get_header(conn, name);
+  return value == nullptr ? "" : value;
+}
+
+// The value of `key` in a query string ("bench=0&campaign_id=3"), or empty.
+std::string query_value(const std::string& query, const std::string& key) {
+  std::vector<char> value(query.size() + 1);
+  const int n = mg_get_var(query.c_str(), query.size(), key.c_str(), value.data(), value.size());
+  return n < 0 ? "" : std::string(value.data(), static_cast<std::size_t>(n));
+}
+
+std::int64_t integer_of(const std::string& text, const std::string& what) {
+  if (text.empty() || text.size() > 12 || text.find_first_not_of("0123456789") != std::string::npos) {
+    throw HttpError(400, what + " must be a whole number");
+  }
+  return std::stoll(text);
+}
+
+// A request body: at most `limit` bytes of UTF-8 JSON, an object without a repeated key.
+json read_body(mg_connection* conn, std::size_t limit) {
+  const mg_request_info* info = mg_get_request_info(conn);
+  if (info->content_length < 0) throw HttpError(411, "a request body needs its Content-Length");
+  if (static_cast<std::uint64_t>(info->content_length) > limit) {
+    throw HttpError(413, "the request body is longer than " + std::to_string(limit) + " bytes");
+  }
+  std::string body(static_cast<std::size_t>(info->content_length), '\0');
+  std::size_t got = 0;
+  while (got < body.size()) {
+    const int n = mg_read(conn, body.data() + got, body.size() - got);
+    if (n <= 0) throw HttpError(400, "the request body ended early");
+    got += static_cast<std::size_t>(n);
+  }
+  if (const auto fault = devices::find_text_fault(body)) {
+    throw HttpError(400, "the request body holds " + fault->what + " at byte offset " +
+                             std::to_string(fault->offset) + ": it must be UTF-8 JSON");
+  }
+  // Each open object's keys so far: a repeated key is refused (which value would count?).
+  std::vector<std::set<std::string>> keys;
+  std::string repeated;
+  json parsed;
+  try {
+    parsed = json::parse(body, [&](int, json::parse_event_t event, json& value) {
+      if (event == json::parse_event_t::object_start) keys.emplace_back();
+      if (event == json::parse_event_t::object_end && !keys.empty()) keys.pop_back();
+      if (event == json::parse_event_t::key && !keys.empty() &&
+          !keys.back().insert(value.get<std::string>()).second && repeated.empty()) {
+        repeated = value.get<std::string>();
+      }
+      return true;
+    });
+  } catch (const json::parse_error& e) {
+    throw HttpError(400, std::string("the request body is not JSON: ") + e.what());
+  }
+  if (!repeated.empty()) throw HttpError(400, "the request body repeats the key '" + repeated + "'");
+  if (!parsed.is_object()) throw HttpError(400, "the request body must be a JSON object");
+  return parsed;
+}
+
+// The only keys a request takes.
+void allow_only(const json& body, std::initializer_list<const char*> allowed) {
+  for (const auto& [key, value] : body.items()) {
+    if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) {
+      throw HttpError(400, "the request takes no key '" + key.substr(0, 40) + "'");
+    }
+  }
+}
+
+// The daemon's reply, or its refusal as an error the page shows.
+json daemon_reply(const BenchMonitor& monitor, const json& request) {
+  json reply;
+  try {
+    reply = monitor.call(request, control_timeout);
+  } catch (const std::exception& e) {
+    throw HttpError(502, std::string("bench ") + monitor.link().name + " unreachable: " + e.what());
+  }
+  if (!reply.value("ok", false)) {
+    throw HttpError(400, "benchd refused: " + reply.value("error", std::string("no reason")));
+  }
+  return reply;
+}
+
+// The campaign files the queue page offers: regular YAML files directly in the folder.
+std::vector<std::string> campaign_files(const fs::path& folder) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const std::string ext = it->path().extension().string();
+    if ((ext == ".yaml" || ext == ".yml") && name.front() != '.' && it->is_regular_file(ec) &&
+        !devices::find_text_fault(name)) {
+      names.push_back(name);
+    }
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// A campaign named by the page: one of the folder's files, read with the console's rights, as
+// `bench submit` reads one (docs/daemon.md "submit").
+json submission(const BenchMonitor& monitor, const json& body) {
+  const auto file = body.find("file");
+  if (file == body.end() || !file->is_string()) throw HttpError(400, "no campaign \"file\"");
+  const std::string name = file->get<std::string>();
+  const std::vector<std::string> offered = campaign_files(monitor.link().campaigns);
+  if (std::find(offered.begin(), offered.end(), name) == offered.end()) {
+    throw HttpError(404, "no campaign file '" + devices::valid_utf8(name.substr(0, 80)) + "' in " +
+                             monitor.link().campaigns.string());
+  }
+  const fs::path path = monitor.link().campaigns / name;
+  json files = json::object();
+  try {
+    for (const auto& [p, text] : procedures::read_campaign_files(path))
+      files[p] = text;
+  } catch (const std::exception& e) {
+    throw HttpError(400, e.what());
+  }
+  return {{"call", "submit"}, {"file", path.string()}, {"files", files}};
+}
+
+std::string content_type(const fs::path& file) {
+  const std::string ext = file.extension().string();
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".svg") return "image/svg+xml";
+  if (ext == ".json") return "application/json; charset=utf-8";
+  if (ext == ".csv") return "text/csv; charset=utf-8";
+  if (ext == ".md" || ext == ".txt") return "text/plain; charset=utf-8";
+  return "application/octet-stream";
+}
+
+extern "C" int dispatch(mg_connection* conn, void* server) {
+  return static_cast<WebServer*>(server)->serve(conn);
+}
+
+extern "C" int log_message(const mg_connection*, const char* message) {
+  // civetweb's own errors (a failed TLS handshake, a bad request line): one line each.
+  std::fprintf(stderr, "bench web: %s\n", message);
+  return 1;
+}
+
+}  // namespace
+
+WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> assets)
+    : config_(config), assets_(std::move(assets)) {
+  check_web_config(config_);
+  for (const BenchLink& link : config_.benches)
+    monitors_.push_back(std::make_unique<BenchMonitor>(link, config_));
+  const bool tls = !config_.certificate.empty();
+  mg_init_library(tls ? MG_FEATURES_TLS : 0);
+  const std::string host = config_.listen_host.find(':') != std::string::npos
+                               ? "[" + config_.listen_host + "]"
+                               : config_.listen_host == "localhost" ? "127.0.0.1"
+                                                                    : config_.listen_host;
+  const std::string ports = host + ":" + std::to_string(config_.listen_port) + (tls ? "s" : "");
+  const std::string threads = std::to_string(config_.max_streams + spare_threads);
+  const std::string timeout =
+      std::to_string(static_cast<long>(config_.request_timeout_s * 1000.0));
+  const std::string queue = std::to_string(connection_queue);
+  const std::string certificate = config_.certificate.string();
+  std::vector<const char*> options = {"listening_ports", ports.c_str(),
+                                      "num_threads", threads.c_str(),
+                                      "request_timeout_ms", timeout.c_str(),
+                                      "enable_keep_alive", "no",
+                                      "connection_queue", queue.c_str(),
+                                      "max_request_size", "16384",
+                                      "enable_directory_listing", "no",
+                                      "decode_url", "yes"};
+  if (tls) {
+    options.insert(options.end(), {"ssl_certificate", certificate.c_str(),
+                                   "ssl_protocol_version", "4"});  // TLS 1.2 and later
+  }
+  options.push_back(nullptr);
+  mg_callbacks callbacks{};
+  callbacks.log_message = log_message;
+  mg_init_data init{&callbacks, this, options.data()};
+  char error[256] = "";
+  unsigned code = 0;
+  mg_error_data error_data{&code, error, sizeof error};
+  context_ = mg_start2(&init, &error_data);
+  if (context_ == nullptr) {
+    monitors_.clear();
+    throw std::runtime_error("bench web cannot listen on " + ports + ": " + error);
+  }
+  mg_set_request_handler(context_, "/", dispatch, this);
+  mg_server_port bound[4]{};
+  if (mg_get_server_ports(context_, 4, bound) > 0) port_ = bound[0].port;
+}
+
+WebServer::~WebServer() {
+  stopping_ = true;
+  // The streams wait on their monitors: stopping those first lets mg_stop join the threads.
+  monitors_.clear();
+  mg_stop(context_);
+}
+
+std::string WebServer::url() const {
+  const std::string host = config_.listen_host.find(':') != std::string::npos
+                               ? "[" + config_.listen_host + "]"
+                               : config_.listen_host;
+  return (config_.certificate.empty() ? "http://" : "https://") + host + ":" +
+         std::to_string(port_) + "/";
+}
+
+WebServer::Role WebServer::role_of(mg_connection* conn) const {
+  if (config_.viewer_token.empty()) return Role::operator_;  // loopback, no tokens configured
+  std::string token;
+  const std::string authorization = header(conn, "Authorization");
+  if (authorization.rfind("Bearer ", 0) == 0) {
+    token = authorization.substr(7);
+  } else {
+    const std::string cookies = header(conn, "Cookie");
+    std::vector<char> value(cookies.size() + 1);
+    const int n = mg_get_cookie(cookies.c_str(), token_cookie.c_str(), value.data(), value.size());
+    if (n > 0) token.assign(value.data(), static_cast<std::size_t>(n));
+  }
+  if (daemon::same_token(token, config_.operator_token)) return Role::operator_;
+  if (daemon::same_token(token, config_.viewer_token)) return Role::viewer;
+  return Role::none;
+}
+
+BenchMonitor& WebServer::bench_of(const std::string& query) const {
+  const std::string text = query_value(query, "bench");
+  const std::int64_t index = text.empty() ? 0 : integer_of(text, "bench");
+  if (index >= static_cast<std::int64_t>(monitors_.size())) {
+    throw HttpError(404, "no bench " + text + " (there are " + std::to_string(monitors_.size()) +
+                             ")");
+  }
+  return *monitors_[static_cast<std::size_t>(index)];
+}
+
+int WebServer::serve(mg_connection* conn) {
+  const mg_request_info* info = mg_get_request_info(conn);
+  const std::string method = info->request_method;
+  const std::string path = info->local_uri != nullptr ? info->local_uri : "/";
+  try {
+    if (stopping_) throw HttpError(503, "bench web is stopping");
+    if (devices::find_text_fault(path)) throw HttpError(400, "the path is not UTF-8");
+    // Without tokens the console answers loopback names only: a page of another site cannot
+    // reach it through a name that resolves to 127.0.0.1 (DNS rebinding).
+    if (config_.viewer_token.empty()) {
+      std::string host = header(conn, "Host");
+      if (!host.empty() && host.front() == '[') {
+        host = host.substr(1, host.find(']') == std::string::npos ? 0 : host.find(']') - 1);
+      } else if (host.find(':') != std::string::npos) {
+        host = host.substr(0, host.find(':'));
+      }
+      if (!is_loopback(host)) {
+        throw HttpError(403, "bench web without tokens answers loopback addresses only");
+      }
+    }
+    if (path.rfind("/api/", 0) == 0) return serve_api(conn, method, path, role_of(conn));
+    if (method != "GET" && method != "HEAD") throw HttpError(405, "only GET serves files");
+    if (path.rfind("/reports/", 0) == 0) {
+      if (role_of(conn) == Role::none) throw HttpError(401, "the report needs a token");
+      return serve_report(conn, path);
+    }
+    // The page and its scripts: from memory, by exact path; nothing else is a file here.
+    const auto asset = assets_.find(path == "/index.html" ? "/" : path);
+    if (asset == assets_.end()) throw HttpError(404, "no such page");
+    return send(conn, 200, asset->second.type, asset->second.body, page_csp);
+  } catch (const HttpError& e) {
+    return send_json(conn, e.status, {{"ok", false}, {"error", e.what()}});
+  } catch (const std::exception& e) {
+    return send_json(conn, 500, {{"ok", false}, {"error", e.what()}});
+  }
+}
+
+int WebServer::serve_api(mg_connection* conn, const std::string& method, const std::string& path,
+                         Role role) {
+  const mg_request_info* info = mg_get_request_info(conn);
+  const std::string query = info->query_string != nullptr ? info->query_string : "";
+  const std::string call = path.substr(5);
+  if (method == "POST") {
+    // A control request carries a header that no cross-site form can send, and JSON, which a
+    // form cannot either without the preflight this server never grants: no CSRF.
+    if (header(conn, "X-Bench-Console").empty()) {
+      throw HttpError(403, "a control request needs the X-Bench-Console header (send it from "
+                           "the console's page or a script)");
+    }
+    if (header(conn, "Content-Type").rfind("application/json", 0) != 0) {
+      throw HttpError(415, "a control request's body must be application/json");
+    }
+    const json body = read_body(conn, config_.max_body_bytes);
+    if (call == "login") {
+      allow_only(body, {"token"});
+      const auto token = body.find("token");
+      if (config_.viewer_token.empty()) return send_json(conn, 200, {{"ok", true}, {"role", "operator"}});
+      const std::string t = token != body.end() && token->is_string() ? token->get<std::string>() : "";
+      const bool op = daemon::same_token(t, config_.operator_token);
+      if (!op && !daemon::same_token(t, config_.viewer_token)) {
+        throw HttpError(401, "that is neither the viewer's nor the operator's token");
+      }
+      const std::string cookie = token_cookie + "=" + t + "; Path=/; HttpOnly; SameSite=Strict" +
+                                 (config_.certificate.empty() ? "" : "; Secure");
+      return send_json(conn, 200, {{"ok", true}, {"role", op ? "operator" : "viewer"}},
+                       {{"Set-Cookie", cookie}});
+    }
+    if (call == "logout") {
+      return send_json(conn, 200, {{"ok", true}},
+                       {{"Set-Cookie", token_cookie + "=; Path=/; Max-Age=0; HttpOnly; SameSite=Strict"}});
+    }
+    if (role == Role::none) throw HttpError(401, "this needs the operator's token");
+    if (role != Role::operator_) throw HttpError(403, "a viewer cannot control the bench");
+    BenchMonitor& monitor = bench_of(query);
+    json reply;
+    if (call == "pause" || call == "resume" || call == "abort") {
+      allow_only(body, {});
+      reply = daemon_reply(monitor, {{"call", call}});
+    } else if (call == "cancel") {
+      allow_only(body, {"queue_id"});
+      const auto id = body.find("queue_id");
+      if (id == body.end() || !id->is_number_integer()) throw HttpError(400, "no \"queue_id\"");
+      reply = daemon_reply(monitor, {{"call", "cancel"}, {"queue_id", *id}});
+    } else if (call == "plan" || call == "submit") {
+      allow_only(body, {"file"});
+      json request = submission(monitor, body);
+      if (call == "plan") request["dry_run"] = true;
+      reply = daemon_reply(monitor, request);
+    } else {
+      throw HttpError(404, "no control call '" + devices::valid_utf8(call.substr(0, 40)) + "'");
+    }
+    return send_json(conn, 200, reply);
+  }
+  if (method != "GET") throw HttpError(405, "the API takes GET and POST");
+  if (call == "session") {
+    json benches = json::array();
+    for (const auto& m : monitors_)
+      benches.push_back(m->link().name);
+    return send_json(conn, 200,
+                     {{"ok", true},
+                      {"role", role == Role::operator_ ? "operator"
+                               : role == Role::viewer  ? "viewer"
+                                                       : "none"},
+                      {"tokens", !config_.viewer_token.empty()},
+                      {"insecure_http", config_.certificate.empty() &&
+                                            !is_loopback(config_.listen_host)},
+                      {"benches", benches}});
+  }
+  if (role == Role::none) throw HttpError(401, "this needs the viewer's or the operator's token");
+  BenchMonitor& monitor = bench_of(query);
+  if (call == "events") return serve_events(conn, monitor);
+  if (call == "state") {
+    BenchMonitor::Cursor cursor;
+    return send_json(conn, 200, monitor.update(cursor));
+  }
+  if (call == "campaigns") {
+    return send_json(conn, 200,
+                     {{"ok", true},
+                      {"folder", monitor.link().campaigns.string()},
+                      {"files", campaign_files(monitor.link().campaigns)}});
+  }
+  if (call == "results") {
+    const std::int64_t id = integer_of(query_value(query, "campaign_id"), "campaign_id");
+    return send_json(conn, 200, daemon_reply(monitor, {{"call", "results"}, {"campaign_id", id}}));
+  }
+  throw HttpError(404, "no API call '" + devices::valid_utf8(call.substr(0, 40)) + "'");
+}
+
+int WebServer::serve_events(mg_connection* conn, BenchMonitor& monitor) {
+  // Counted before it is served: one stream over the cap is refused and holds nothing.
+  if (streams_.fetch_add(1) >= config_.max_streams) {
+    streams_.fetch_sub(1);
+    throw HttpError(503, "bench web serves at most " + std::to_string(config_.max_streams) +
+                             " open pages at once (max_streams); try again later");
+  }
+  struct Release {
+    std::atomic<std::size_t>& n;
+    ~Release() { n.fetch_sub(1); }
+  } release{streams_};
+  mg_response_header_start(conn, 200);
+  mg_response_header_add(conn, "Content-Type", "text/event-stream; charset=utf-8", -1);
+  mg_response_header_add(conn, "Cache-Control", "no-store", -1);
+  security_headers(conn);
+  mg_response_header_send(conn);
+  BenchMonitor::Cursor cursor;
+  // A write that cannot go on within request_timeout_s (a page that stopped reading) fails, and
+  // ends the stream: a slow page costs its own thread only.
+  const auto write = [conn](const std::string& text) {
+    return mg_write(conn, text.data(), text.size()) == static_cast<int>(text.size());
+  };
+  while (!stopping_) {
+    const std::uint64_t seen = monitor.version();
+    const json update = monitor.update(cursor);
+    if (!write("event: update\ndata: " +
+               update.dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n")) {
+      break;
+    }
+    if (!monitor.wait_for(seen, keep_alive_period) && !stopping_ && !write(": alive\n\n")) break;
+  }
+  return 200;
+}
+
+int WebServer::serve_report(mg_connection* conn, const std::string& path) {
+  // /reports/BENCH/CAMPAIGN/[FILE]: a file of the folder the daemon wrote the report to.
+  static const std::regex pattern(
+      R"(/reports/([0-9]{1,4})/([0-9]{1,12})/((?:[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}/)?[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99})?)");
+  std::smatch m;
+  if (!std::regex_match(path, m, pattern)) throw HttpError(404, "no such report file");
+  BenchMonitor& monitor = bench_of("bench=" + m[1].str());
+  const json results =
+      daemon_reply(monitor, {{"call", "results"}, {"campaign_id", std::stoll(m[2].str())}});
+  if (!results["report"].is_string()) throw HttpError(404, "campaign " + m[2].str() + " has no report yet");
+  const fs::path folder = fs::path(results["report"].get<std::string>()).parent_path();
+  const fs::path file = folder / (m[3].matched ? m[3].str() : "report.html");
+  // The pattern allows no "..": a symbolic link in the folder is the only way out, and the
+  // canonical path must still be inside the folder.
+  std::error_code ec;
+  const fs::path real = fs::canonical(file, ec);
+  const fs::path real_folder = fs::canonical(folder, ec);
+  if (ec || real.native().rfind(real_folder.native() + "/", 0) != 0 || !fs::is_regular_file(real) ||
+      fs::file_size(real, ec) > max_report_file_bytes) {
+    throw HttpError(404, "no such report file (the report is read where benchd wrote it: " +
+                             folder.string() + ")");
+  }
+  std::ifstream in(real, std::ios::binary);
+  std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in && !in.eof()) throw HttpError(404, "the report file could not be read");
+  return send(conn, 200, content_type(real), body, report_csp);
+}
+
+}  // namespace bench::web
