@@ -225,18 +225,19 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
   check_web_config(config_);
   for (const BenchLink& link : config_.benches)
     monitors_.push_back(std::make_unique<BenchMonitor>(link, config_));
+  // With TLS, the HTTP server listens on a loopback port of its own behind the TLS front.
   const bool tls = !config_.certificate.empty();
-  mg_init_library(tls ? MG_FEATURES_TLS : 0);
-  const std::string host = config_.listen_host.find(':') != std::string::npos
+  mg_init_library(0);
+  const std::string host = tls ? "127.0.0.1"
+                           : config_.listen_host.find(':') != std::string::npos
                                ? "[" + config_.listen_host + "]"
-                               : config_.listen_host == "localhost" ? "127.0.0.1"
-                                                                    : config_.listen_host;
-  const std::string ports = host + ":" + std::to_string(config_.listen_port) + (tls ? "s" : "");
+                           : config_.listen_host == "localhost" ? "127.0.0.1"
+                                                                : config_.listen_host;
+  const std::string ports = host + ":" + (tls ? "0" : std::to_string(config_.listen_port));
   const std::string threads = std::to_string(config_.max_streams + spare_threads);
   const std::string timeout =
       std::to_string(static_cast<long>(config_.request_timeout_s * 1000.0));
   const std::string queue = std::to_string(connection_queue);
-  const std::string certificate = config_.certificate.string();
   std::vector<const char*> options = {"listening_ports", ports.c_str(),
                                       "num_threads", threads.c_str(),
                                       "request_timeout_ms", timeout.c_str(),
@@ -244,11 +245,7 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
                                       "connection_queue", queue.c_str(),
                                       "max_request_size", "16384",
                                       "enable_directory_listing", "no",
-                                      "decode_url", "yes"};
-  if (tls) {
-    options.insert(options.end(), {"ssl_certificate", certificate.c_str(),
-                                   "ssl_protocol_version", "4"});  // TLS 1.2 and later
-  }
+                                      "decode_url", "no"};  // decoded here, NUL-checked
   options.push_back(nullptr);
   mg_callbacks callbacks{};
   callbacks.log_message = log_message;
@@ -264,10 +261,25 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
   mg_set_request_handler(context_, "/", dispatch, this);
   mg_server_port bound[4]{};
   if (mg_get_server_ports(context_, 4, bound) > 0) port_ = bound[0].port;
+  if (tls) {
+    try {
+      tls_ = std::make_unique<TlsFront>(
+          config_.listen_host, config_.listen_port, config_.certificate,
+          static_cast<unsigned short>(port_),
+          TlsFront::Limits{config_.max_streams + spare_threads + connection_queue,
+                           config_.request_timeout_s, 60.0});
+    } catch (...) {
+      mg_stop(context_);
+      monitors_.clear();
+      throw;
+    }
+    port_ = tls_->port();
+  }
 }
 
 WebServer::~WebServer() {
   stopping_ = true;
+  tls_.reset();
   // The streams wait on their monitors: stopping those first lets mg_stop join the threads.
   monitors_.clear();
   mg_stop(context_);
@@ -311,10 +323,18 @@ BenchMonitor& WebServer::bench_of(const std::string& query) const {
 int WebServer::serve(mg_connection* conn) {
   const mg_request_info* info = mg_get_request_info(conn);
   const std::string method = info->request_method;
-  const std::string path = info->local_uri != nullptr ? info->local_uri : "/";
+  const std::string raw = info->local_uri != nullptr ? info->local_uri : "/";
   try {
     if (stopping_) throw HttpError(503, "bench web is stopping");
-    if (devices::find_text_fault(path)) throw HttpError(400, "the path is not UTF-8");
+    // Decoded here rather than by civetweb, whose C string would end at an encoded NUL.
+    std::string path(raw.size() + 1, '\0');
+    const int decoded = mg_url_decode(raw.c_str(), static_cast<int>(raw.size()), path.data(),
+                                      static_cast<int>(path.size()), 0);
+    if (decoded < 0) throw HttpError(400, "the path is not URL-encoded text");
+    path.resize(static_cast<std::size_t>(decoded));
+    if (devices::find_text_fault(path) || raw.find("%00") != std::string::npos) {
+      throw HttpError(400, "the path is not UTF-8 or holds a NUL byte");
+    }
     // Without tokens the console answers loopback names only: a page of another site cannot
     // reach it through a name that resolves to 127.0.0.1 (DNS rebinding).
     if (config_.viewer_token.empty()) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "bench/web/bench_monitor.hpp"
+#include "bench/web/tls_front.hpp"
 #include "bench/web/web_config.hpp"
 
 struct mg_connection;
@@ -63,6 +64,7 @@ class WebServer {
   std::atomic<std::size_t> streams_{0};
   std::atomic<bool> stopping_{false};
   mg_context* context_ = nullptr;
+  std::unique_ptr<TlsFront> tls_;  ///< the HTTPS listener, with a certificate
   int port_ = 0;
 };
 

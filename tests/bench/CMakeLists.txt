@@ -20,6 +20,15 @@ bench_test(benchd_tests
           BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchd_tests bench benchd)
 
+# bench web against benchd as processes: access, hostile clients, a daemon that stops answering.
+bench_test(web_console_tests
+  SOURCES web_test.cpp
+  LIBS bench::cli bench::procedures PkgConfig::MODBUS
+  LABELS daemon
+  DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" "BENCHD_EXECUTABLE=\"$<TARGET_FILE:benchd>\""
+          BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(web_console_tests bench benchd)
+
 # benchd's API server in the test's process, with every file descriptor taken. UBSan's vptr check
 # probes an object's memory through a pipe, and with no descriptor left it reports each object it
 # checks as having an "invalid vptr": in the sanitizer build this program runs without that one

@@ -1,0 +1,421 @@
+// bench web against a real benchd (the in-process simulation, idle unless a test runs a
+// campaign): who may do what, what a hostile or careless client gets, and a daemon that stops
+// answering. The browser test (web_console_browser.py) drives the pages themselves.
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <nlohmann/json.hpp>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "tests/bench/daemon_fixture.hpp"
+#include "tests/process.hpp"
+#include "tests/text.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using daemon_test::source_dir;
+using nlohmann::json;
+using testing::HasSubstr;
+
+const std::string viewer_token = "viewer-token-0123456789";
+const std::string operator_token = "operator-token-0123456789";
+
+struct HttpReply {
+  int status = 0;  ///< 0: no reply within the timeout
+  std::string head;
+  std::string body;
+  json json_body() const { return json::parse(body, nullptr, false); }
+};
+
+// A TCP connection to 127.0.0.1:port, every wait bounded.
+class Connection {
+ public:
+  explicit Connection(int port) : fd_(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0)) {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+  }
+  ~Connection() { ::close(fd_); }
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  bool connected() const { return connected_; }
+  bool send(const std::string& bytes) const {
+    return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) ==
+           static_cast<ssize_t>(bytes.size());
+  }
+  // Everything until the server closes (keep-alive is off), or until `timeout`.
+  std::string receive_all(std::chrono::milliseconds timeout, bool* closed = nullptr) const {
+    std::string in;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      pollfd p{fd_, POLLIN, 0};
+      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+      char chunk[8192];
+      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+      if (n <= 0) {
+        if (closed != nullptr) *closed = true;
+        break;
+      }
+      in.append(chunk, static_cast<std::size_t>(n));
+    }
+    return in;
+  }
+  // Reads until `text` has arrived (or `timeout`).
+  std::string receive_until(const std::string& text, std::chrono::milliseconds timeout) const {
+    std::string in;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (in.find(text) == std::string::npos) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      pollfd p{fd_, POLLIN, 0};
+      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+      char chunk[8192];
+      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+      if (n <= 0) break;
+      in.append(chunk, static_cast<std::size_t>(n));
+    }
+    return in;
+  }
+
+ private:
+  int fd_;
+  bool connected_ = false;
+};
+
+HttpReply parse_reply(const std::string& raw) {
+  HttpReply r;
+  const auto end = raw.find("\r\n\r\n");
+  if (raw.rfind("HTTP/1.1 ", 0) != 0 || end == std::string::npos) return r;
+  r.status = std::stoi(raw.substr(9, 3));
+  r.head = raw.substr(0, end);
+  r.body = raw.substr(end + 4);
+  return r;
+}
+
+HttpReply http_exchange(int port, const std::string& request) {
+  Connection c(port);
+  if (!c.connected() || !c.send(request)) return {};
+  return parse_reply(c.receive_all(10s));
+}
+
+HttpReply get(int port, const std::string& path, const std::string& headers = "") {
+  return http_exchange(port, "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + headers + "\r\n");
+}
+
+// A control request as the console's page sends it, with `headers` instead when given.
+HttpReply post(int port, const std::string& path, const std::string& body,
+               const std::string& headers = "X-Bench-Console: 1\r\nContent-Type: application/json\r\n") {
+  return http_exchange(port, "POST " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + headers +
+                            "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+}
+
+std::string bearer(const std::string& token) { return "Authorization: Bearer " + token + "\r\n"; }
+
+class WebConsole : public daemon_test::BenchdFixture {
+ protected:
+  // benchd on the in-process simulation, idle.
+  void start_daemon() {
+    start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"), true);
+  }
+
+  // bench web on a free loopback port over that daemon; `config` is the text of its --config.
+  void start_web(const std::string& config = "", std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0",
+                                  "--daemon", address_.socket, "--campaigns",
+                                  source_dir + "/configs/campaigns"};
+    if (!config.empty()) {
+      test_text::write_text(dir_ / "web.yaml", config);
+      args.insert(args.end(), {"--config", (dir_ / "web.yaml").string()});
+    }
+    args.insert(args.end(), extra.begin(), extra.end());
+    web_ = std::make_unique<test_process::Child>(args);
+    const std::optional<std::string> line = web_->read_line(20s);
+    ASSERT_TRUE(line) << "bench web printed no address";
+    ASSERT_THAT(*line, testing::StartsWith("web "));
+    url_ = line->substr(4);
+    port_ = std::stoi(url_.substr(url_.rfind(':') + 1));
+  }
+
+  void TearDown() override {
+    web_.reset();
+    BenchdFixture::TearDown();
+  }
+
+  static std::string token_config() {
+    return "viewer_token: " + viewer_token + "\noperator_token: " + operator_token + "\n";
+  }
+
+  std::unique_ptr<test_process::Child> web_;
+  std::string url_;
+  int port_ = 0;
+};
+
+TEST_F(WebConsole, RefusesToListenOffLoopbackWithoutTokensOrEncryption) {
+  const test_process::RunResult open = test_process::run(
+      {BENCH_EXECUTABLE, "web", "--listen", "0.0.0.0:0", "--daemon", "/nonexistent.sock"});
+  EXPECT_EQ(open.exit_code, 2);
+  EXPECT_THAT(open.err, HasSubstr("needs viewer_token and operator_token"));
+  test_text::write_text(dir_ / "tokens.yaml", token_config());
+  const test_process::RunResult clear =
+      test_process::run({BENCH_EXECUTABLE, "web", "--listen", "0.0.0.0:0", "--daemon",
+                         "/nonexistent.sock", "--config", (dir_ / "tokens.yaml").string()});
+  EXPECT_EQ(clear.exit_code, 2);
+  EXPECT_THAT(clear.err, HasSubstr("tls.certificate"));
+  EXPECT_THAT(clear.err, HasSubstr("--insecure-http"));
+  test_text::write_text(dir_ / "short.yaml", "viewer_token: short\noperator_token: " +
+                                                 operator_token + "\n");
+  const test_process::RunResult weak = test_process::run(
+      {BENCH_EXECUTABLE, "web", "--config", (dir_ / "short.yaml").string()});
+  EXPECT_EQ(weak.exit_code, 2);
+  EXPECT_THAT(weak.err, HasSubstr("short.yaml:1:viewer_token"));
+}
+
+TEST_F(WebConsole, TokensDecideWhoMayWatchAndWhoMayControl) {
+  start_daemon();
+  start_web(token_config());
+  // The page itself holds nothing: it loads, and asks for a token.
+  EXPECT_EQ(get(port_, "/").status, 200);
+  EXPECT_EQ(get(port_, "/api/session").json_body()["role"], "none");
+  EXPECT_EQ(get(port_, "/api/state?bench=0").status, 401);
+  EXPECT_EQ(get(port_, "/api/events?bench=0").status, 401);
+  EXPECT_EQ(post(port_, "/api/pause?bench=0", "{}").status, 401);
+  EXPECT_EQ(get(port_, "/api/state?bench=0", bearer("wrong-token-0123456789")).status, 401);
+
+  // A viewer watches and cannot control.
+  const HttpReply state = get(port_, "/api/state?bench=0", bearer(viewer_token));
+  EXPECT_EQ(state.status, 200);
+  EXPECT_EQ(state.json_body()["bench"], "bench");
+  const HttpReply pause = post(port_, "/api/pause?bench=0", "{}",
+                               bearer(viewer_token) +
+                                   "X-Bench-Console: 1\r\nContent-Type: application/json\r\n");
+  EXPECT_EQ(pause.status, 403);
+  EXPECT_THAT(pause.json_body()["error"].get<std::string>(), HasSubstr("viewer cannot control"));
+  // The operator's request reaches the daemon, which says why it does nothing.
+  const HttpReply op = post(port_, "/api/pause?bench=0", "{}",
+                            bearer(operator_token) +
+                                "X-Bench-Console: 1\r\nContent-Type: application/json\r\n");
+  EXPECT_EQ(op.status, 400);
+  EXPECT_THAT(op.json_body()["error"].get<std::string>(), HasSubstr("no campaign is running"));
+
+  // Signing in sets an HttpOnly, same-site cookie, which then reads the pages.
+  EXPECT_EQ(post(port_, "/api/login", json{{"token", "wrong-token-0123456789"}}.dump()).status,
+            401);
+  const HttpReply login = post(port_, "/api/login", json{{"token", viewer_token}}.dump());
+  EXPECT_EQ(login.status, 200);
+  EXPECT_THAT(login.head, HasSubstr("Set-Cookie: bench_token=" + viewer_token +
+                                    "; Path=/; HttpOnly; SameSite=Strict"));
+  EXPECT_EQ(get(port_, "/api/state?bench=0", "Cookie: bench_token=" + viewer_token + "\r\n").status,
+            200);
+  // A cookie is never enough to control: a control request needs the console's header too.
+  EXPECT_EQ(post(port_, "/api/pause?bench=0", "{}",
+                 "Cookie: bench_token=" + operator_token + "\r\nContent-Type: application/json\r\n")
+                .status,
+            403);
+}
+
+TEST_F(WebConsole, RefusesCrossSiteRequests) {
+  start_daemon();
+  start_web();
+  // What a form on another site can send: no custom header, a form's content type.
+  const HttpReply form = post(port_, "/api/abort?bench=0", "x=1",
+                              "Content-Type: application/x-www-form-urlencoded\r\n");
+  EXPECT_EQ(form.status, 403);
+  EXPECT_THAT(form.json_body()["error"].get<std::string>(), HasSubstr("X-Bench-Console"));
+  EXPECT_EQ(post(port_, "/api/abort?bench=0", "x=1",
+                 "X-Bench-Console: 1\r\nContent-Type: text/plain\r\n")
+                .status,
+            415);
+  // Without tokens, a name that another site resolves to 127.0.0.1 (DNS rebinding) is refused.
+  const HttpReply rebound =
+      http_exchange(port_, "GET /api/state?bench=0 HTTP/1.1\r\nHost: attacker.example:80\r\n\r\n");
+  EXPECT_EQ(rebound.status, 403);
+  EXPECT_EQ(http_exchange(port_, "GET /api/state?bench=0 HTTP/1.1\r\nHost: localhost:1\r\n\r\n").status,
+            200);
+  // Every response forbids framing and sniffing.
+  const HttpReply page = get(port_, "/");
+  EXPECT_THAT(page.head, HasSubstr("X-Frame-Options: DENY"));
+  EXPECT_THAT(page.head, HasSubstr("Content-Security-Policy: default-src 'self'"));
+}
+
+TEST_F(WebConsole, ServesOnlyItsOwnFiles) {
+  start_daemon();
+  start_web();
+  for (const std::string path :
+       {"/../../../../etc/passwd", "/assets/../../../../etc/passwd", "/assets/%2e%2e/%2e%2e/etc/passwd",
+        "/reports/0/1/../../../../etc/passwd", "/reports/0/1/%2e%2e/%2e%2e/%2e%2e/etc/passwd",
+        "/reports/0/1/..%2f..%2f..%2fetc%2fpasswd", "//etc/passwd", "/assets/console.js%00.html",
+        "/reports/0/1/figures/../../../../../etc/passwd", "/reports/0/1/.hidden",
+        "/%2fetc%2fpasswd", "/assets/chart.js/../../../etc/passwd"}) {
+    Connection c(port_);
+    ASSERT_TRUE(c.send("GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+    const std::string raw = c.receive_all(10s);
+    EXPECT_THAT(raw, testing::Not(HasSubstr("root:"))) << path;
+    const HttpReply r = parse_reply(raw);
+    EXPECT_TRUE(r.status == 0 || r.status == 400 || r.status == 404) << path << ": " << r.status;
+  }
+  EXPECT_EQ(get(port_, "/assets/console.js").status, 200);
+  EXPECT_THAT(get(port_, "/assets/chart.js").head, HasSubstr("text/javascript"));
+}
+
+TEST_F(WebConsole, RefusesBadRequestBodies) {
+  start_daemon();
+  start_web();
+  const auto error_of = [](const HttpReply& r) {
+    return r.json_body().value("error", std::string());
+  };
+  const HttpReply huge = post(port_, "/api/pause?bench=0", std::string(100000, ' '));
+  EXPECT_EQ(huge.status, 413);
+  EXPECT_THAT(error_of(huge), HasSubstr("longer than 65536 bytes"));
+  const HttpReply latin1 = post(port_, "/api/submit?bench=0", "{\"file\": \"caf\xe9.yaml\"}");
+  EXPECT_EQ(latin1.status, 400);
+  EXPECT_THAT(error_of(latin1), HasSubstr("invalid UTF-8 byte 0xe9 at byte offset 13"));
+  const HttpReply twice =
+      post(port_, "/api/submit?bench=0", R"({"file": "paper-table1.yaml", "file": "x.yaml"})");
+  EXPECT_EQ(twice.status, 400);
+  EXPECT_THAT(error_of(twice), HasSubstr("repeats the key 'file'"));
+  EXPECT_EQ(post(port_, "/api/submit?bench=0", "[1]").status, 400);
+  EXPECT_EQ(post(port_, "/api/submit?bench=0", "{\"file\":").status, 400);
+  const HttpReply unknown = post(port_, "/api/pause?bench=0", R"({"force": true})");
+  EXPECT_THAT(error_of(unknown), HasSubstr("takes no key 'force'"));
+  // A campaign not among the folder's files, however it is spelled, is not read.
+  for (const std::string file : {"../../etc/passwd", "/etc/passwd", "paper-table1.yaml/..", ""}) {
+    const HttpReply r = post(port_, "/api/plan?bench=0", json{{"file", file}}.dump());
+    EXPECT_EQ(r.status, 404) << file;
+    EXPECT_THAT(error_of(r), HasSubstr("no campaign file")) << file;
+  }
+  EXPECT_EQ(post(port_, "/api/cancel?bench=0", R"({"queue_id": "1"})").status, 400);
+  EXPECT_EQ(get(port_, "/api/state?bench=7").status, 404);
+  EXPECT_EQ(get(port_, "/api/state?bench=-1").status, 400);
+  EXPECT_EQ(http_exchange(port_, "POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Bench-Console: 1\r\n"
+                            "Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
+                            "2\r\n{}\r\n0\r\n\r\n")
+                .status,
+            411);
+}
+
+TEST_F(WebConsole, ClientsThatNeverFinishStallNoOne) {
+  start_daemon();
+  start_web("request_timeout_s: 2\n");
+  // Forty connections that start a request and never finish it, and forty that say nothing.
+  std::vector<std::unique_ptr<Connection>> slow;
+  for (int i = 0; i < 80; ++i) {
+    slow.push_back(std::make_unique<Connection>(port_));
+    ASSERT_TRUE(slow.back()->connected());
+    if (i % 2 == 0) {
+      ASSERT_TRUE(slow.back()->send("GET /api/state?bench=0 HTTP/1.1\r\nHost: x\r\n"));
+    }
+  }
+  // The others are served all the while. Within the request timeout (2 s) a request may wait
+  // for a thread that a slow client holds; past it, those threads are free again.
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(get(port_, "/api/session").status, 200);
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 8s);
+  // And every slow connection is closed by the server.
+  for (const auto& c : slow) {
+    bool closed = false;
+    c->receive_all(6s, &closed);
+    EXPECT_TRUE(closed);
+  }
+}
+
+TEST_F(WebConsole, EventStreamsAreCappedAndEndWithTheirPage) {
+  start_daemon();
+  start_web("max_streams: 2\n");
+  std::vector<std::unique_ptr<Connection>> pages;
+  for (int i = 0; i < 2; ++i) {
+    pages.push_back(std::make_unique<Connection>(port_));
+    ASSERT_TRUE(pages.back()->send("GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+    const std::string first = pages.back()->receive_until("\n\n", 10s);
+    EXPECT_THAT(first, HasSubstr("text/event-stream"));
+    EXPECT_THAT(first, HasSubstr("event: update\ndata: {"));
+  }
+  const HttpReply third = get(port_, "/api/events?bench=0");
+  EXPECT_EQ(third.status, 503);
+  EXPECT_THAT(third.json_body()["error"].get<std::string>(), HasSubstr("at most 2 open pages"));
+  // A page that closes frees its place at the stream's next write (within a poll).
+  pages.pop_back();
+  bool served = false;
+  for (int i = 0; i < 50 && !served; ++i) {
+    Connection c(port_);
+    c.send("GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+    served = c.receive_until("event: update", 2s).find("event: update") != std::string::npos;
+    if (!served) std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_TRUE(served);
+}
+
+TEST_F(WebConsole, ShowsADaemonThatStopsAnsweringAndReconnects) {
+  start_daemon();
+  start_web("poll_s: 0.2\n");
+  const auto reachable = [this] {
+    return get(port_, "/api/state?bench=0").json_body()["reachable"];
+  };
+  for (int i = 0; i < 50 && reachable() != true; ++i)
+    std::this_thread::sleep_for(100ms);
+  ASSERT_EQ(reachable(), true);
+  // Stopped (SIGSTOP), benchd accepts connections and answers nothing: bench web gives up on
+  // each status after 3 s and says since when it is unreachable.
+  ::kill(benchd_->pid(), SIGSTOP);
+  const double stopped_ms = static_cast<double>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(
+          std::chrono::system_clock::now().time_since_epoch())
+          .count());
+  json state;
+  for (int i = 0; i < 100; ++i) {
+    state = get(port_, "/api/state?bench=0").json_body();
+    if (state["reachable"] == false) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  ::kill(benchd_->pid(), SIGCONT);
+  ASSERT_EQ(state["reachable"], false) << state.dump();
+  EXPECT_THAT(state["unreachable_why"].get<std::string>(), HasSubstr("did not answer within"));
+  // Since the first status that went unanswered: at most one poll before the stop.
+  EXPECT_NEAR(state["unreachable_since_ms"].get<double>(), stopped_ms, 1000.0);
+  // The page is served all the while, and the bench is back by itself.
+  for (int i = 0; i < 100 && reachable() != true; ++i)
+    std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(reachable(), true);
+}
+
+TEST_F(WebConsole, ServesHttpsWithTheConfiguredCertificate) {
+  start_daemon();
+  const fs::path pem = dir_ / "web.pem";
+  const test_process::RunResult made = test_process::run(
+      {"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-subj", "/CN=127.0.0.1",
+       "-days", "1", "-keyout", pem.string(), "-out", (dir_ / "cert.pem").string()});
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  test_text::write_text(pem, test_text::read_text(pem) + test_text::read_text(dir_ / "cert.pem"));
+  start_web("", {"--certificate", pem.string()});
+  EXPECT_THAT(url_, testing::StartsWith("https://127.0.0.1:"));
+  // Plain HTTP on the TLS port gets no page.
+  EXPECT_NE(get(port_, "/api/session").status, 200);
+  const test_process::RunResult fetched = test_process::run(
+      {"/usr/bin/python3", "-c",
+       "import ssl, sys, urllib.request\n"
+       "c = ssl.create_default_context(cafile=sys.argv[2])\n"
+       "c.check_hostname = False\n"
+       "print(urllib.request.urlopen(sys.argv[1] + 'api/session', context=c).read().decode())",
+       url_, (dir_ / "cert.pem").string()});
+  ASSERT_EQ(fetched.exit_code, 0) << fetched.err;
+  EXPECT_THAT(fetched.out, HasSubstr("\"ok\":true"));
+}
+
+}  // namespace
