@@ -60,3 +60,13 @@ target_compile_definitions(benchd_soak_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGE
                            BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(benchd_soak_tests bench benchd)
 set_property(GLOBAL APPEND PROPERTY bench_release_only benchd_soak_tests)
+
+# The web console in a real browser: headless Chromium driven by Selenium (Debian's chromium,
+# chromium-driver and python3-selenium) against two benchd and bench devsim; its screenshots at
+# 1280x800 and 800x1200 go to test-artifacts/web-console/ (docs/web-console.md).
+add_test(NAME web_console_browser
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/web_console_browser_test.py
+                 --bench $<TARGET_FILE:bench> --benchd $<TARGET_FILE:benchd>
+                 --source ${PROJECT_SOURCE_DIR}
+                 --artifacts ${CMAKE_BINARY_DIR}/test-artifacts/web-console)
+set_tests_properties(web_console_browser PROPERTIES LABELS "slow;browser" TIMEOUT 600 COST 2000)

@@ -1,0 +1,240 @@
+#!/usr/bin/python3
+"""The web console in a real browser (headless Chromium driven by Selenium), against two benchd
+on the simulated bench: one on the in-process simulation (paper-table1, fast on its virtual
+clock), one against `bench devsim` at 50 times real time (a chamber fault injected the way a
+third party would, through the simulator's Modbus fault block).
+
+The technician's night: open the bench page; submit paper-table1 through the queue page after
+reading its plan; see the trial numbers advance; pause and see the bench safe; resume; on the
+devsim bench see a chamber fault suspend the campaign with the chamber as its cause, clear it
+and see that campaign finish; see paper-table1 finish and open its report from the history page.
+Screenshots at 1280x800 and 800x1200 are written to --artifacts.
+
+Usage: console_browser_test.py --bench BIN --benchd BIN --source DIR --artifacts DIR
+"""
+import argparse
+import os
+import re
+import shutil
+import socket
+import struct
+import sys
+import tempfile
+import time
+
+from selenium import webdriver
+from selenium.common.exceptions import TimeoutException
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import Select, WebDriverWait
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_processes import Bench  # noqa: E402
+
+TIME_SCALE = 50
+
+
+def modbus_fault(port, kind):
+    """Writes the simulator's fault block (docs/device-profiles.md "Simulator control"): kind,
+    parameter, count 0 (until cleared), with Modbus TCP function 16 at register 0xFF00."""
+    values = [kind, 0, 0]
+    pdu = struct.pack(">BHHB", 16, 0xFF00, len(values), 2 * len(values))
+    pdu += b"".join(struct.pack(">H", v) for v in values)
+    frame = struct.pack(">HHHB", 1, 0, len(pdu) + 1, 1) + pdu
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+        s.sendall(frame)
+        reply = s.recv(260)
+    assert len(reply) >= 8 and reply[7] == 16, f"fault block not written: {reply!r}"
+
+
+class Console:
+    """The browser, with the waits a technician does by eye."""
+
+    def __init__(self, url, artifacts):
+        options = webdriver.ChromeOptions()
+        self.profile = tempfile.mkdtemp(prefix="bench-web-chromium-")
+        for a in ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage",
+                  f"--user-data-dir={self.profile}"]:
+            options.add_argument(a)
+        options.binary_location = "/usr/bin/chromium"
+        self.driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+        self.driver.set_window_size(1280, 800)
+        self.url = url
+        self.artifacts = artifacts
+
+    def close(self):
+        self.driver.quit()
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+    def text(self, element_id):
+        return self.driver.find_element(By.ID, element_id).text
+
+    def wait(self, condition, what, timeout=120):
+        try:
+            return WebDriverWait(self.driver, timeout, poll_frequency=0.1).until(
+                lambda d: condition())
+        except TimeoutException:
+            self.shot("failure")
+            raise AssertionError(f"timed out waiting for {what}; state '{self.text('state')}', "
+                                 f"trial '{self.text('trial')}', "
+                                 f"message '{self.text('message')}'") from None
+
+    def wait_state(self, state, timeout=120):
+        self.wait(lambda: self.text("state") == state, f"state {state}", timeout)
+
+    def view(self, name):
+        self.driver.find_element(By.CSS_SELECTOR, f'nav a[data-view="{name}"]').click()
+        self.wait(lambda: self.driver.find_element(By.ID, f"view-{name}").is_displayed(),
+                  f"the {name} view")
+
+    def bench(self, name):
+        select = Select(self.driver.find_element(By.ID, "bench-select"))
+        select.select_by_visible_text(name)
+
+    def confirm(self):
+        self.wait(lambda: self.driver.find_element(By.ID, "confirm").is_displayed(),
+                  "the confirmation")
+        self.driver.find_element(By.ID, "confirm-yes").click()
+
+    def click(self, element_id):
+        button = self.driver.find_element(By.ID, element_id)
+        self.wait(button.is_enabled, f"{element_id} enabled", 30)
+        button.click()
+
+    def shot(self, name, sizes=((1280, 800), (800, 1200))):
+        for w, h in sizes:
+            self.driver.set_window_size(w, h)
+            time.sleep(0.3)  # the charts redraw on resize
+            self.driver.save_screenshot(os.path.join(self.artifacts, f"{name}-{w}x{h}.png"))
+        self.driver.set_window_size(1280, 800)
+
+    def submit(self, campaign):
+        self.view("queue")
+        self.wait(lambda: campaign in [o.text for o in Select(
+            self.driver.find_element(By.ID, "campaign-file")).options], f"{campaign} offered")
+        Select(self.driver.find_element(By.ID, "campaign-file")).select_by_visible_text(campaign)
+        self.driver.find_element(By.ID, "btn-plan").click()
+        self.wait(lambda: "valid" in self.text("plan"), f"the plan of {campaign}", 60)
+        plan = self.text("plan")
+        self.driver.find_element(By.ID, "btn-submit").click()
+        self.confirm()
+        self.wait(lambda: "queued" in self.text("message"), f"{campaign} queued", 60)
+        return plan
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--bench", required=True)
+    p.add_argument("--benchd", required=True)
+    p.add_argument("--source", required=True)
+    p.add_argument("--artifacts", required=True)
+    a = p.parse_args()
+    os.makedirs(a.artifacts, exist_ok=True)
+    console = None
+    with Bench(a.bench, a.benchd, a.source) as bench:
+        try:
+            devsim_bench, ports = bench.devsim(TIME_SCALE)
+            sim = bench.daemon("sim", f"{a.source}/configs/bench.sim.yaml")
+            devsim = bench.daemon("devsim", devsim_bench, f"time_scale: {TIME_SCALE}\n"
+                                  "suspend: {clear_s: 20, probe_s: 2}\n")
+            _, url = bench.web(f"""listen: 127.0.0.1:0
+    poll_s: 0.25
+    benches:
+      - name: sim
+        daemon: {sim}
+        campaigns: {a.source}/configs/campaigns
+      - name: devsim
+        daemon: {devsim}
+        campaigns: {a.source}/tests/bench/campaigns
+    """)
+            console = Console(url, a.artifacts)
+            console.driver.get(url)
+            console.wait_state("idle", 30)
+            console.shot("bench-idle", sizes=((1280, 800),))
+
+            # paper-table1 through the queue page, after its plan.
+            plan = console.submit("paper-table1.yaml")
+            assert "paper-table1" in plan and "table1-cold" in plan and "table1-warm" in plan, plan
+            print(f"plan: {plan.splitlines()[0]}")
+            console.shot("queue-plan", sizes=((1280, 800),))
+            console.view("bench")
+            console.wait_state("running", 60)
+
+            # The trial numbers advance.
+            seen = []
+            def units():
+                m = re.match(r"(\d+) of (\d+)", console.text("units"))
+                return int(m.group(1)) if m else -1
+            console.wait(lambda: units() >= 4, "four trials and records done", 180)
+            seen.append(console.text("trial"))
+            start_units = units()
+            console.wait(lambda: units() > start_units, "one more trial", 120)
+            seen.append(console.text("trial"))
+            print(f"trials advance: {seen}, {console.text('units')}")
+            console.shot("bench-running")
+            console.view("plots")
+            time.sleep(1)
+            console.shot("plots")
+            console.view("bench")
+
+            # Pause: the bench is made safe and says since when.
+            console.click("btn-pause")
+            console.confirm()
+            console.wait_state("paused", 60)
+            # Every axis stopped (the bench's stop command, mode abort) or switched off.
+            console.wait(lambda: "moving" not in console.text("axes") and
+                         all(("abort" in row or "off" in row) for row in
+                             console.text("axes").splitlines()),
+                         "the turntable stopped", 30)
+            console.wait(lambda: "paused since" in console.text("suspension"), "paused since", 30)
+            print(f"paused: {console.text('suspension')}; turntable {console.text('axes')!r}")
+            console.shot("bench-paused")
+            console.click("btn-resume")
+            console.confirm()
+            console.wait_state("running", 60)
+
+            # The devsim bench: a chamber that stops answering suspends its campaign.
+            console.bench("devsim")
+            console.wait_state("idle", 30)
+            console.submit("daemon-warm.yaml")
+            console.view("bench")
+            console.wait_state("running", 60)
+            console.wait(lambda: console.text("trial").startswith("2 of"), "the second trial", 120)
+            modbus_fault(ports["chamber"], 1)
+            console.wait_state("suspended", 60)
+            cause = console.text("suspension")
+            assert "chamber" in cause, cause
+            print(f"suspended: {cause}")
+            console.shot("bench-suspended")
+            modbus_fault(ports["chamber"], 0)
+            console.wait_state("idle", 180)
+            console.view("history")
+            console.wait(lambda: "complete" in console.text("history-table"), "daemon-warm complete")
+
+            # paper-table1 finishes; its report opens from the history page.
+            console.bench("sim")
+            console.view("history")
+            console.wait(lambda: "complete" in console.text("history-table"),
+                         "paper-table1 complete", 300)
+            console.driver.find_element(By.CSS_SELECTOR, "button.details").click()
+            console.wait(lambda: "report" in console.text("history-detail"), "the campaign's details")
+            detail = console.text("history-detail")
+            assert "paper-table1" in detail and "complete" in detail, detail
+            console.shot("history")
+            console.driver.find_element(By.CSS_SELECTOR, "a.report-link").click()
+            console.driver.switch_to.window(console.driver.window_handles[-1])
+            console.wait(lambda: "paper-table1" in console.driver.page_source, "the report", 30)
+            assert "Table 1" in console.driver.page_source
+            console.shot("report", sizes=((1280, 800),))
+            print("report opened from the history page")
+            print("console browser test: passed")
+            return 0
+        finally:
+            if console is not None:
+                console.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
