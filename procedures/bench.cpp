@@ -32,6 +32,16 @@ double seconds(devices::Clock::duration d) {
   return std::chrono::duration<double>(d).count();
 }
 
+// The accelerometer error of `samples` IMU samples whose velocity increments sum to `dv_sum`:
+// their mean specific force (each increment spans one sample interval) less `rest`, what the
+// IMU senses at rest [m/s^2]; NaN without samples.
+Eigen::Vector3d accel_error(const Eigen::Vector3d& dv_sum, std::uint64_t samples, double rate_hz,
+                            const Eigen::Vector3d& rest) {
+  if (samples == 0) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double span_s = static_cast<double>(samples) / rate_hz;
+  return dv_sum / span_s - rest;
+}
+
 }  // namespace
 
 Bench::Bench(const BenchSetup& config, devices::Clock& clock, devices::Turntable* turntable,
@@ -129,11 +139,14 @@ BenchReadings Bench::readings() const {
   r.imu_temp_c = last_temp_c_;
   r.imu = imu_.stats();
   r.bench_time_s = now_s();
+  r.recording = static_cast<bool>(sink_);
+  r.window_accel_error_mps2 = window_accel_error_;
   return r;
 }
 
 void Bench::set_sink(SampleSink sink) {
   sink_ = std::move(sink);
+  window_accel_error_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
 }
 
 void Bench::set_monitor(std::function<void()> monitor) {
@@ -164,6 +177,15 @@ void Bench::pump() {
     chamber_state_ = chamber_->read();
     chamber_read_s_ = now_s();
   }
+  window_accel_error_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  // A resting turntable is not read (nor read here): its last reading still says where it is.
+  if (sink_ && turntable_state_) {
+    Eigen::Vector3d dv_sum = Eigen::Vector3d::Zero();
+    for (const alignment::ImuSample& s : buffer_)
+      dv_sum += s.dv;
+    window_accel_error_ =
+        accel_error(dv_sum, buffer_.size(), config_.imu.rate_hz, rest_specific_force_b());
+  }
   if (log_) log(buffer_);
   if (monitor_) monitor_();
 }
@@ -171,8 +193,7 @@ void Bench::pump() {
 void Bench::log(std::span<const alignment::ImuSample> samples) {
   for (const alignment::ImuSample& s : samples) {
     log_temp_sum_ += s.temp_c;
-    for (std::size_t i = 0; i < 3; ++i)
-      log_dv_sum_[i] += s.dv[static_cast<Eigen::Index>(i)];
+    log_dv_sum_ += s.dv;
   }
   log_samples_ += samples.size();
   const double now = now_s();
@@ -188,11 +209,10 @@ void Bench::log(std::span<const alignment::ImuSample> samples) {
   record.samples = log_samples_;
   // A resting turntable is not read; its last reading still says where it is.
   if (turntable_state_) {
-    // Each sample's increment spans one sample interval.
-    const double span_s = n / config_.imu.rate_hz;
-    const Eigen::Vector3d rest = rest_specific_force_b();
+    const Eigen::Vector3d error =
+        accel_error(log_dv_sum_, log_samples_, config_.imu.rate_hz, rest_specific_force_b());
     for (std::size_t i = 0; i < 3; ++i) {
-      record.accel_error_mps2[i] = log_samples_ > 0 ? log_dv_sum_[i] / span_s - rest[i] : nan;
+      record.accel_error_mps2[i] = error[static_cast<Eigen::Index>(i)];
       record.position_deg[i] = turntable_state_->axes[i].angle_rad / alignment::deg;
     }
   } else {
@@ -202,8 +222,7 @@ void Bench::log(std::span<const alignment::ImuSample> samples) {
   log_start_s_ = now;
   log_temp_sum_ = 0.0;
   log_samples_ = 0;
-  for (double& dv : log_dv_sum_)
-    dv = 0.0;
+  log_dv_sum_.setZero();
   log_(record);
 }
 

@@ -36,6 +36,14 @@ struct BenchReadings {
   double imu_temp_c = std::numeric_limits<double>::quiet_NaN();  ///< of the last sample
   devices::ImuStreamStats imu;
   double bench_time_s = 0.0;
+  /// Whether a window or record is being recorded (a sample sink is set).
+  bool recording = false;
+  /// While recording, the accelerometer error of the last drain's samples (half a second of
+  /// bench time) in body axes [m/s^2]: their mean specific force less what the IMU senses at
+  /// rest at the turntable's last read attitude, as the monitor log has it per minute; NaN when
+  /// not recording, when that drain had no sample or there is no turntable reading.
+  Eigen::Vector3d window_accel_error_mps2 =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 /// The devices a campaign runs on, and the operations its steps are made of.
@@ -134,10 +142,13 @@ class Bench {
   // The monitor log's current minute: its start and the sums of its samples.
   double log_start_s_ = std::numeric_limits<double>::quiet_NaN();
   double log_temp_sum_ = 0.0;
-  double log_dv_sum_[3] = {0.0, 0.0, 0.0};
+  Eigen::Vector3d log_dv_sum_ = Eigen::Vector3d::Zero();
   std::uint64_t log_samples_ = 0;
   std::vector<alignment::ImuSample> buffer_;
   double last_temp_c_ = std::numeric_limits<double>::quiet_NaN();
+  // The accelerometer error of the last drain's samples while a sink is set (readings()).
+  Eigen::Vector3d window_accel_error_ =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::size_t delivered_ = 0;  // samples given to the sink since the last collect()
   bool imu_on_ = false;
   double power_on_temp_c_ = std::numeric_limits<double>::quiet_NaN();

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -23,6 +24,7 @@
 #include "devices/can/candump_log.hpp"
 #include "devices/recording/sample_csv.hpp"
 #include "devices/sim/simulated_bench.hpp"
+#include "procedures/bench.hpp"
 #include "procedures/store/coefficient_files.hpp"
 #include "procedures/trial.hpp"
 #include "reports/exports.hpp"
@@ -736,6 +738,50 @@ TEST(CampaignSession, RunsOneCampaignAndWritesItsReport) {
   EXPECT_EQ(report.campaign.state, CampaignState::complete) << report.campaign.message;
   EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / "report.md"));
   EXPECT_TRUE(fs::is_regular_file(dir.path() / "report" / "report.json"));
+}
+
+// What a status display reads of a window being recorded: while a sample sink is set, the
+// accelerometer error of the last half second's samples (their mean specific force less what
+// the IMU senses at rest at the turntable's attitude, as the monitor log reckons its minutes);
+// nothing while none is set.
+TEST(BenchReadings, GiveTheAccelerometerErrorOfTheSamplesBeingRecorded) {
+  bench::BenchDevices devices(sim_bench(), 0.0);
+  procedures::Bench& bench = devices.bench();
+  bench.start();
+  bench.move_to(procedures::Position{});
+  bench.set_imu_power(true);
+  bench.hold(1.0);
+  procedures::BenchReadings r = bench.readings();
+  EXPECT_FALSE(r.recording);
+  EXPECT_TRUE(r.window_accel_error_mps2.array().isNaN().all());
+
+  std::vector<alignment::ImuSample> last;
+  bench.set_sink([&last](std::span<const alignment::ImuSample> samples) {
+    last.assign(samples.begin(), samples.end());
+  });
+  bench.hold(2.0);
+  r = bench.readings();
+  EXPECT_TRUE(r.recording);
+  ASSERT_FALSE(last.empty());
+  Eigen::Vector3d dv = Eigen::Vector3d::Zero();
+  for (const alignment::ImuSample& s : last)
+    dv += s.dv;
+  const double span_s = static_cast<double>(last.size()) / bench.config().imu.rate_hz;
+  const Eigen::Vector3d expected = dv / span_s - bench.rest_specific_force_b();
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.window_accel_error_mps2[i], expected[i], 1e-12) << i;
+    // A cold IMU just switched on, level: its whole warm-up transient (0.29, 0.22, 0.44 mg on x,
+    // y, z, docs/imu-model.md, within its 4 % spread), a turn-on bias of 20 micro-g (1-sigma)
+    // and up to 60 micro-g of scale factor and misalignment: under 0.6 mg (seed 1: -0.32, 0.28,
+    // -0.40 mg). A unit slip (m/s^2 for mg, or g) would be 10 times off or more.
+    EXPECT_LT(std::abs(r.window_accel_error_mps2[i]), 1e-3 * alignment::g0) << i;
+  }
+
+  bench.set_sink({});
+  r = bench.readings();
+  EXPECT_FALSE(r.recording);
+  EXPECT_TRUE(r.window_accel_error_mps2.array().isNaN().all());
+  bench.safe_stop();
 }
 
 // On the in-process simulation's virtual clock a device never times out because the host is
