@@ -17,6 +17,36 @@ SessionBench session_bench(devices::config::BenchConfig config) {
   return SessionBench{std::move(config), std::move(setup)};
 }
 
+std::set<procedures::CoefficientKind> stored_kinds(const procedures::Store& store,
+                                                   const std::string& serial) {
+  std::set<procedures::CoefficientKind> kinds;
+  for (const auto& [kind, name] : procedures::EnumNames<procedures::CoefficientKind>::values) {
+    if (store.latest_coefficients(serial, kind).has_value()) kinds.insert(kind);
+  }
+  return kinds;
+}
+
+procedures::Campaign with_calibrations(const procedures::BenchSetup& bench,
+                                       const procedures::Campaign& campaign,
+                                       const std::set<procedures::CoefficientKind>& stored) {
+  return procedures::with_calibrations(campaign, bench, [&](procedures::CoefficientKind k) {
+    return stored.count(k) != 0 || campaign.coefficients_file.has_value();
+  });
+}
+
+nlohmann::json plan_json(const procedures::Plan& plan) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (const procedures::PlannedStep& s : plan.steps) {
+    steps.push_back({{"index", s.index},
+                     {"name", s.name},
+                     {"kind", s.kind},
+                     {"units", s.units},
+                     {"estimated_s", s.estimated_s},
+                     {"details", s.details}});
+  }
+  return {{"steps", steps}, {"units", plan.units}, {"estimated_s", plan.estimated_s}};
+}
+
 CampaignSession::CampaignSession(const SessionBench& bench, double time_scale)
     : bench_(bench), devices_(bench.config, time_scale) {}
 

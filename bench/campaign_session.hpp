@@ -3,11 +3,16 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "bench/bench_devices.hpp"
 #include "devices/config/bench_config.hpp"
 #include "procedures/bench_setup.hpp"
 #include "procedures/campaign.hpp"
+#include "procedures/plan.hpp"
 #include "procedures/runner.hpp"
 #include "procedures/store.hpp"
 #include "reports/report.hpp"
@@ -25,6 +30,23 @@ struct SessionBench {
 SessionBench load_session_bench(const std::filesystem::path& file);
 /// The same for a config loaded already.
 SessionBench session_bench(devices::config::BenchConfig config);
+
+/// The coefficient kinds `store` holds for the IMU `serial`: the calibrations a campaign there
+/// need not make first.
+std::set<procedures::CoefficientKind> stored_kinds(const procedures::Store& store,
+                                                   const std::string& serial);
+
+/// The campaign with the calibrations it needs first (procedures::with_calibrations), as a run
+/// on a store holding the kinds `stored` would find them; the campaign's coefficients file
+/// provides every kind too. \throws devices::InputError when a needed calibration has no source.
+procedures::Campaign with_calibrations(const procedures::BenchSetup& bench,
+                                       const procedures::Campaign& campaign,
+                                       const std::set<procedures::CoefficientKind>& stored);
+
+/// A plan as `bench run --dry-run --json` prints it and benchd's dry-run submission answers it:
+/// {"steps": [{"index", "name", "kind", "units", "estimated_s", "details"}], "units",
+/// "estimated_s"} (docs/daemon.md).
+nlohmann::json plan_json(const procedures::Plan& plan);
 
 /// One campaign on one bench, as `bench run` and benchd both run it: the bench's devices (the
 /// simulators first, in this process, on a simulated bench), the campaign's runner over them

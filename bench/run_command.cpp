@@ -9,6 +9,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -90,16 +91,14 @@ class ProgressPrinter {
 // The campaign with the calibrations it needs first, as a run into `out` would find them: an
 // existing store there is read (never created: this is checked before anything starts).
 // \throws devices::InputError when a needed calibration has no source.
-procedures::Campaign with_calibrations(const procedures::BenchSetup& bench,
-                                       const procedures::Campaign& campaign, const fs::path& out) {
-  std::unique_ptr<procedures::Store> store;
+procedures::Campaign with_calibrations_in(const procedures::BenchSetup& bench,
+                                          const procedures::Campaign& campaign,
+                                          const fs::path& out) {
+  std::set<procedures::CoefficientKind> stored;
   if (fs::exists(out / "bench.sqlite")) {
-    store = std::make_unique<procedures::Store>(out / "bench.sqlite");
+    stored = stored_kinds(procedures::Store(out / "bench.sqlite"), bench.imu.serial);
   }
-  return procedures::with_calibrations(campaign, bench, [&](procedures::CoefficientKind k) {
-    return (store && store->latest_coefficients(bench.imu.serial, k).has_value()) ||
-           campaign.coefficients_file.has_value();
-  });
+  return with_calibrations(bench, campaign, stored);
 }
 
 void dry_run(const RunOptions& o, const procedures::BenchSetup& bench,
@@ -120,29 +119,17 @@ void dry_run(const RunOptions& o, const procedures::BenchSetup& bench,
               << " (real hardware)\n";
     return;
   }
-  nlohmann::json steps = nlohmann::json::array();
-  for (const procedures::PlannedStep& s : plan.steps) {
-    steps.push_back({{"index", s.index},
-                     {"name", s.name},
-                     {"kind", s.kind},
-                     {"units", s.units},
-                     {"estimated_s", s.estimated_s},
-                     {"details", s.details}});
-  }
-  std::cout << nlohmann::json{{"campaign", full.name},
-                              {"bench", bench.file},
-                              {"steps", steps},
-                              {"units", plan.units},
-                              {"estimated_s", plan.estimated_s}}
-                   .dump(2)
-            << '\n';
+  nlohmann::json printed = plan_json(plan);
+  printed["campaign"] = full.name;
+  printed["bench"] = bench.file;
+  std::cout << printed.dump(2) << '\n';
 }
 
 void run(const RunOptions& o) {
   const SessionBench bench = load_session_bench(o.bench);
   const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench.setup);
   const fs::path out = o.out.empty() ? fs::path("out") / campaign.name : fs::path(o.out);
-  const procedures::Campaign full = with_calibrations(bench.setup, campaign, out);
+  const procedures::Campaign full = with_calibrations_in(bench.setup, campaign, out);
   if (!bench.config.simulation && o.time_scale != 0.0) {
     throw devices::InputError(o.bench, "",
                               "--time-scale applies to a simulated bench (one with `simulation`)");
