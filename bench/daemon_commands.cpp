@@ -1,4 +1,5 @@
-// `bench submit|list|status|pause|resume|abort|results`: the control API of a running benchd.
+// `bench submit|list|status|pause|resume|abort|cancel|results`: the control API of a running
+// benchd.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,6 +30,7 @@ struct ClientOptions {
   bool json = false;
   std::string file;
   std::int64_t campaign_id = 0;
+  std::int64_t queue_id = 0;
   bool watch = false;
 };
 
@@ -80,7 +82,11 @@ std::string status_text(const json& s) {
   out += "  " + text(p["units_done"]) + "/" + text(p["units_total"]) + " trials+records (" +
          fixed(p["fraction"].get<double>() * 100.0, 0) + " %), bench " + duration(p["bench_s"]) +
          ", wall " + duration(p["wall_s"]) + ", ETA " + duration(p["eta_s"]) + "\n";
-  if (state != "running") out += "  " + state + ": " + text(s["suspension"]["cause"]) + "\n";
+  if (state != "running") {
+    const json since = s["suspension"].value("since_utc", json());
+    out += "  " + state + (since.is_string() ? " since " + text(since) : "") + ": " +
+           text(s["suspension"]["cause"]) + "\n";
+  }
   const json& d = s["devices"];
   std::string angles = "-";
   if (d["turntable"].contains("angles_deg")) {
@@ -97,6 +103,13 @@ std::string status_text(const json& s) {
          fixed(imu["temp_c"], 2) + " C, " + fixed(imu["frame_rate_hz"], 0) +
          " frames/s (bench time), lost " + text(imu["lost_samples"]) + ", CRC errors " +
          text(imu["crc_errors"]) + ", malformed " + text(imu["malformed_frames"]) + "\n";
+  const json window = s.value("window", json::object());
+  if (window.value("recording", false)) {
+    std::string error;
+    for (const json& a : window["accel_error_mg"])
+      error += (error.empty() ? "" : " / ") + fixed(a, 3);
+    out += "  recording a window; accelerometer error " + error + " mg\n";
+  }
   return out;
 }
 
@@ -162,6 +175,11 @@ void status(const ClientOptions& o) {
 void request(const ClientOptions& o, const std::string& name) {
   const json r = call(o, {{"call", name}});
   std::cout << (o.json ? r.dump() : name + " requested") << '\n';
+}
+
+void cancel(const ClientOptions& o) {
+  const json r = call(o, {{"call", "cancel"}, {"queue_id", o.queue_id}});
+  std::cout << (o.json ? r.dump() : "cancelled entry " + text(r["cancelled"])) << '\n';
 }
 
 void results(const ClientOptions& o) {
@@ -241,6 +259,16 @@ void add_daemon_commands(CLI::App& app) {
          "aborted"}}) {
     auto o = make();
     client_command(app, name, help, o)->callback([o, n = name] { request(*o, n); });
+  }
+  {
+    auto o = make();
+    CLI::App* cmd = client_command(
+        app, "cancel",
+        "Take a queued campaign out of the daemon's queue before it starts (abort stops a "
+        "running one)",
+        o);
+    cmd->add_option("queue_id", o->queue_id, "Queue entry (bench list)")->required();
+    cmd->callback([o] { cancel(*o); });
   }
   {
     auto o = make();

@@ -149,6 +149,13 @@ void CampaignWorker::run() {
 void CampaignWorker::run_entry(const QueueEntry& entry) {
   procedures::Store store(store_file_);
   Queue queue(store);
+  // Started only if it is still queued: the API may have cancelled it since it was read (its
+  // own store connection), and then it stays cancelled and never starts.
+  if (entry.state == QueueState::queued &&
+      !queue.take(entry.id, QueueState::queued, QueueState::running, 0, "")) {
+    spdlog::info("queue entry {} ({}) was cancelled before it started", entry.id, entry.file);
+    return;
+  }
   const auto refuse = [&](const std::string& why) {
     spdlog::error("queue entry {} ({}) not run: {}", entry.id, entry.file, why);
     queue.set_state(entry.id, QueueState::finished, entry.campaign_id, why);
@@ -167,7 +174,6 @@ void CampaignWorker::run_entry(const QueueEntry& entry) {
     refuse(e.what());
     return;
   }
-  queue.set_state(entry.id, QueueState::running, entry.campaign_id, "");
 
   std::unique_ptr<CampaignSession> session;
   while (!session) {
@@ -207,6 +213,8 @@ void CampaignWorker::run_entry(const QueueEntry& entry) {
     control_ = std::make_unique<procedures::RunControl>();
     runner.set_control(control_.get());
     runner_ = &runner;
+    last_state_ = procedures::RunState::running;
+    held_since_utc_.clear();
     status_ = {{"state", "starting"}, {"queue_id", entry.id}, {"campaign", entry.name}};
   }
   spdlog::info("queue entry {}: campaign {} from {}", entry.id, entry.name, entry.file);
@@ -294,7 +302,17 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
     chamber["air_c"] = json_number(r.chamber->air_temp_c);
     chamber["set_point_c"] = json_number(r.chamber->set_point_c);
   }
+  json accel_error = json::array();
+  for (const double a : r.window_accel_error_mps2)
+    accel_error.push_back(json_number(a / (1e-3 * alignment::g0)));
   const std::lock_guard lock(mutex_);
+  // When the campaign last became paused or suspended, kept across the snapshots of that hold.
+  if (p.state == procedures::RunState::running) {
+    held_since_utc_.clear();
+  } else if (p.state != last_state_ || held_since_utc_.empty()) {
+    held_since_utc_ = procedures::store::utc_now();
+  }
+  last_state_ = p.state;
   const double dt = r.bench_time_s - last_bench_s_;
   const double rate = dt > 0.0 && r.imu.decode.frames >= last_frames_
                           ? static_cast<double>(r.imu.decode.frames - last_frames_) / dt
@@ -321,7 +339,11 @@ void CampaignWorker::publish(const procedures::Progress& p, const procedures::Be
         {"wall_s", p.wall_s},
         {"remaining_bench_s", p.remaining_bench_s},
         {"eta_s", json_number(p.eta_wall_s)}}},
-      {"suspension", {{"cause", p.suspension}, {"count", p.suspensions}}},
+      {"suspension",
+       {{"cause", p.suspension},
+        {"count", p.suspensions},
+        {"since_utc", held_since_utc_.empty() ? json(nullptr) : json(held_since_utc_)}}},
+      {"window", {{"recording", r.recording}, {"accel_error_mg", accel_error}}},
       {"devices",
        {{"turntable", turntable},
         {"chamber", chamber},

@@ -76,6 +76,10 @@ class CampaignWorker {
   // The previous snapshot's frame count and bench time, for the IMU's frame rate.
   std::uint64_t last_frames_ = 0;
   double last_bench_s_ = 0.0;
+  // The previous snapshot's run state, and when the campaign last became paused or suspended
+  // (store::utc_now(); empty while it runs).
+  procedures::RunState last_state_ = procedures::RunState::running;
+  std::string held_since_utc_;
 
   std::thread thread_;
 };

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -9,9 +10,11 @@
 #include <spdlog/spdlog.h>
 
 #include "bench/bench_setup.hpp"
+#include "bench/campaign_session.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text.hpp"
 #include "procedures/campaign.hpp"
+#include "procedures/plan.hpp"
 
 namespace bench::daemon {
 namespace {
@@ -28,7 +31,8 @@ class Refused : public std::runtime_error {
 // Each call and the keys it takes besides "call" and "token".
 const std::map<std::string, std::set<std::string>, std::less<>>& calls() {
   static const std::map<std::string, std::set<std::string>, std::less<>> known{
-      {"submit", {"file", "files"}},
+      {"submit", {"file", "files", "dry_run"}},
+      {"cancel", {"queue_id"}},
       {"list", {}},
       {"status", {}},
       {"pause", {}},
@@ -107,6 +111,14 @@ procedures::SourceTexts submitted_texts(const json& request) {
     texts.emplace(name, text.get<std::string>());
   }
   return texts;
+}
+
+// Whether a submission asks for its plan only ("dry_run": true). \throws Refused
+bool submitted_dry_run(const json& request) {
+  const auto dry_run = request.find("dry_run");
+  if (dry_run == request.end()) return false;
+  if (!dry_run->is_boolean()) throw Refused("submit: \"dry_run\" is true or false");
+  return dry_run->get<bool>();
 }
 
 // The reply line of an answer or a refusal; a refusal is logged.
@@ -198,13 +210,18 @@ void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
     const std::string call = call_of(parsed);
     if (call == "submit") {
       const fs::path file = submitted_file(parsed);
-      if (const std::string why = worker_.stopped(); !why.empty()) {
+      const bool dry_run = submitted_dry_run(parsed);
+      // A dry run queues nothing: it answers on a stopped queue too (its store still read).
+      if (const std::string why = worker_.stopped(); !why.empty() && !dry_run) {
         throw Refused("the campaign queue stopped, so nothing submitted would run: " + why +
                       "; restart benchd once its store can be written");
       }
-      // Both checked before `reply` is handed on: a refusal here still has it to go to.
+      // Checked before `reply` is handed on: a refusal here still has it to go to.
       procedures::SourceTexts texts = submitted_texts(parsed);
-      submit(file, std::move(texts), std::move(reply));
+      // What the plan's calibrations depend on, read here: the store is the event loop's.
+      std::optional<std::set<procedures::CoefficientKind>> stored;
+      if (dry_run) stored = stored_kinds(store_, bench_.imu.serial);
+      submit(file, std::move(texts), std::move(stored), std::move(reply));
       return;
     }
     answered = answer(call, parsed);
@@ -228,6 +245,7 @@ std::string ControlApi::error_reply(const std::string& why) {
 json ControlApi::answer(const std::string& call, const json& request) {
   if (call == "list") return list();
   if (call == "results") return results(request);
+  if (call == "cancel") return cancel(request);
   if (call == "status") return worker_.status();
   const bool done = call == "pause"    ? worker_.pause()
                     : call == "resume" ? worker_.resume()
@@ -239,38 +257,49 @@ json ControlApi::answer(const std::string& call, const json& request) {
   return {{"requested", call}};
 }
 
-void ControlApi::submit(const fs::path& path, procedures::SourceTexts texts, Reply reply) {
+void ControlApi::submit(const fs::path& path, procedures::SourceTexts texts,
+                        std::optional<std::set<procedures::CoefficientKind>> dry_run, Reply reply) {
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night;
   // on the validator's thread, while the event loop answers the other calls. The plan's bounds
   // (procedures::max_campaign_units) keep even a hostile file's validation short.
-  asio::post(
-      validator_, [this, path, texts = std::move(texts), reply = std::move(reply)]() mutable {
-        std::string name;
-        std::string text;
-        std::string error;
-        try {
-          const procedures::Campaign campaign = procedures::load_campaign(path, bench_, texts);
-          name = campaign.name;
-          text = procedures::texts_json(campaign.files);
-        } catch (const std::exception& e) {
-          error = e.what();
-        } catch (...) {
-          error = path.string() + ": the campaign could not be read";
-        }
-        // The store is the event loop's: the entry is written there.
-        asio::post(io_, [this, path, name = std::move(name), text = std::move(text),
-                         error = std::move(error), reply = std::move(reply)] {
-          json answered;
-          try {
-            if (!error.empty()) throw Refused(error);
-            answered = enqueue(path.string(), name, text);
-            answered["ok"] = true;
-          } catch (const std::exception& e) {
-            answered = {{"ok", false}, {"error", e.what()}};
-          }
-          reply(reply_text(answered));
-        });
-      });
+  asio::post(validator_, [this, path, texts = std::move(texts), dry_run = std::move(dry_run),
+                          reply = std::move(reply)]() mutable {
+    std::string name;
+    std::string text;
+    json plan;
+    std::string error;
+    try {
+      const procedures::Campaign campaign = procedures::load_campaign(path, bench_, texts);
+      name = campaign.name;
+      if (dry_run) {
+        // As `bench run --dry-run` plans it: the calibrations the daemon's store (or the
+        // campaign's coefficients file) does not provide go first.
+        plan =
+            plan_json(procedures::make_plan(with_calibrations(bench_, campaign, *dry_run), bench_));
+      } else {
+        text = procedures::texts_json(campaign.files);
+      }
+    } catch (const std::exception& e) {
+      error = e.what();
+    } catch (...) {
+      error = path.string() + ": the campaign could not be read";
+    }
+    // The store is the event loop's: the entry is written there.
+    asio::post(io_,
+               [this, path, name = std::move(name), text = std::move(text), plan = std::move(plan),
+                planned = dry_run.has_value(), error = std::move(error), reply = std::move(reply)] {
+                 json answered;
+                 try {
+                   if (!error.empty()) throw Refused(error);
+                   answered = planned ? json{{"campaign", name}, {"plan", plan}}
+                                      : enqueue(path.string(), name, text);
+                   answered["ok"] = true;
+                 } catch (const std::exception& e) {
+                   answered = {{"ok", false}, {"error", e.what()}};
+                 }
+                 reply(reply_text(answered));
+               });
+  });
 }
 
 json ControlApi::enqueue(const std::string& file, const std::string& name,
@@ -302,6 +331,31 @@ json ControlApi::list() const {
     entries.push_back(entry);
   }
   return {{"queue", entries}};
+}
+
+json ControlApi::cancel(const json& request) {
+  const auto id = request.find("queue_id");
+  if (id == request.end() || !id->is_number_integer()) {
+    throw Refused("cancel needs \"queue_id\": an integer (bench list)");
+  }
+  const std::int64_t queue_id = id->get<std::int64_t>();
+  // Conditional in the store, as the worker's start is: an entry is cancelled or started, never
+  // both (Queue::take).
+  if (queue_.take(queue_id, QueueState::queued, QueueState::finished, 0,
+                  "cancelled through the API")) {
+    spdlog::info("queue entry {} cancelled through the API", queue_id);
+    return {{"cancelled", queue_id}};
+  }
+  for (const QueueEntry& e : queue_.entries()) {
+    if (e.id != queue_id) continue;
+    if (e.state == QueueState::running) {
+      throw Refused("entry " + id->dump() + " is running: abort stops it");
+    }
+    if (e.state == QueueState::finished) {
+      throw Refused("entry " + id->dump() + " has finished already");
+    }
+  }
+  throw Refused("no queue entry " + id->dump());
 }
 
 json ControlApi::results(const json& request) const {

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 
@@ -20,9 +22,9 @@
 namespace bench::daemon {
 
 /// The control API's calls (docs/daemon.md), transport aside: one request line of JSON in, one
-/// reply out. {"call": "submit" | "list" | "status" | "pause" | "resume" | "abort" | "results",
-/// ...} gives {"ok": true, ...} or {"ok": false, "error": "..."}. A request that is malformed,
-/// unknown, too long or without the token (over TCP) changes nothing.
+/// reply out. {"call": "submit" | "list" | "status" | "pause" | "resume" | "abort" | "results" |
+/// "cancel", ...} gives {"ok": true, ...} or {"ok": false, "error": "..."}. A request that is
+/// malformed, unknown, too long or without the token (over TCP) changes nothing.
 ///
 /// A submission's campaign is validated on a thread of its own, so that a large or slow one
 /// never holds up the other calls; everything else, the store included, is the event loop's.
@@ -50,11 +52,16 @@ class ControlApi {
 
  private:
   nlohmann::json answer(const std::string& call, const nlohmann::json& request);
-  /// Validates the submitted texts of `file` on the validator's thread, then queues it.
-  void submit(const std::filesystem::path& file, procedures::SourceTexts texts, Reply reply);
+  /// Validates the submitted texts of `file` on the validator's thread, then queues it; for a
+  /// dry run (`dry_run`: the coefficient kinds the store holds for the bench's IMU) answers its
+  /// plan instead and queues nothing.
+  void submit(const std::filesystem::path& file, procedures::SourceTexts texts,
+              std::optional<std::set<procedures::CoefficientKind>> dry_run, Reply reply);
   nlohmann::json enqueue(const std::string& file, const std::string& name, const std::string& text);
   nlohmann::json list() const;
   nlohmann::json results(const nlohmann::json& request) const;
+  /// Takes a queued entry out of the queue (finished, never started).
+  nlohmann::json cancel(const nlohmann::json& request);
 
   asio::io_context& io_;
   const DaemonConfig& config_;

@@ -68,6 +68,12 @@ class Queue {
   /// Moves an entry on (campaign_id 0: none yet). \throws std::runtime_error for no such entry.
   void set_state(std::int64_t id, QueueState state, std::int64_t campaign_id,
                  const std::string& message);
+  /// Moves an entry on from state `from` only, in one conditional write: of two connections
+  /// racing for the same queued entry (the worker starting it, the API cancelling it) one wins
+  /// and the other changes nothing. \return false when the entry is not (or no longer) in
+  /// `from`, or there is none: nothing changed.
+  bool take(std::int64_t id, QueueState from, QueueState to, std::int64_t campaign_id,
+            const std::string& message);
 
  private:
   procedures::store::Database& db_;

@@ -434,6 +434,7 @@ TEST_F(BenchCli, DaemonCommandsWithoutADaemonSayWhereTheyLooked) {
                                                {"pause"},
                                                {"resume"},
                                                {"abort"},
+                                               {"cancel", "1"},
                                                {"results", "1"}}) {
     std::vector<std::string> args = call;
     args.insert(args.end(), {"--socket", socket});

@@ -8,7 +8,10 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -96,6 +99,53 @@ TEST(DaemonQueue, KeepsTheQueueInSubmissionOrderAcrossReopening) {
   queue.set_state(second, bench::daemon::QueueState::finished, 0, "the file changed");
   EXPECT_EQ(queue.entries()[1].message, "the file changed");
   EXPECT_THROW(queue.set_state(99, bench::daemon::QueueState::finished, 0, ""), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+// The worker starts an entry and the API cancels it on connections of their own: racing for the
+// same queued entries, each entry is taken by one of them only, and it ends in the winner's state.
+TEST(DaemonQueue, AnEntryIsEitherStartedOrCancelledNeverBoth) {
+  const fs::path dir = fs::path(testing::TempDir()) / "daemon_queue_take";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "bench.sqlite";
+  using bench::daemon::QueueState;
+  constexpr int entries = 40;
+  {
+    procedures::Store store(file);
+    bench::daemon::Queue queue(store);
+    for (int i = 0; i < entries; ++i)
+      queue.enqueue("/lab/c.yaml", "name: c\n", "c");
+    // Taken once: the second take, on the same state, changes nothing.
+    EXPECT_TRUE(queue.take(1, QueueState::queued, QueueState::running, 0, ""));
+    EXPECT_FALSE(queue.take(1, QueueState::queued, QueueState::finished, 0, "cancelled"));
+    EXPECT_FALSE(queue.take(99, QueueState::queued, QueueState::finished, 0, "cancelled"));
+    EXPECT_EQ(queue.entries()[0].state, QueueState::running);
+    EXPECT_EQ(queue.entries()[0].message, "");
+  }
+  std::vector<int> started;
+  std::vector<int> cancelled;
+  const auto race = [&file](QueueState to, const std::string& message, std::vector<int>& won) {
+    procedures::Store store(file);
+    bench::daemon::Queue queue(store);
+    for (int id = 2; id <= entries; ++id) {
+      if (queue.take(id, QueueState::queued, to, 0, message)) won.push_back(id);
+    }
+  };
+  std::thread worker(race, QueueState::running, "", std::ref(started));
+  std::thread api(race, QueueState::finished, "cancelled through the API", std::ref(cancelled));
+  worker.join();
+  api.join();
+  EXPECT_EQ(started.size() + cancelled.size(), static_cast<std::size_t>(entries - 1));
+  procedures::Store store(file);
+  for (const bench::daemon::QueueEntry& e : bench::daemon::Queue(store).entries()) {
+    if (e.id == 1) continue;
+    const bool was_started = std::count(started.begin(), started.end(), e.id) == 1;
+    const bool was_cancelled = std::count(cancelled.begin(), cancelled.end(), e.id) == 1;
+    EXPECT_NE(was_started, was_cancelled) << "entry " << e.id;
+    EXPECT_EQ(e.state, was_started ? QueueState::running : QueueState::finished) << e.id;
+    EXPECT_EQ(e.message, was_started ? "" : "cancelled through the API") << e.id;
+  }
   fs::remove_all(dir);
 }
 

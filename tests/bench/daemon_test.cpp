@@ -3,6 +3,7 @@
 // through its control API and `bench submit`.
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -30,7 +31,8 @@ using Benchd = BenchdFixture;
 
 // The daemon adds nothing to the results: on the in-process simulation (its virtual clock makes
 // every run of the same seed identical) a campaign submitted with `bench submit` gives exactly
-// the headings `bench run` gives, and the notification command hears of its end.
+// the headings `bench run` gives, and the notification command hears of its end. A second
+// submission cancelled (`bench cancel`) while the first runs never starts.
 TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
                              "notify: env | grep BENCH_ > " + (dir_ / "notified").string() + "\n"));
@@ -38,8 +40,23 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
       test_process::run({BENCH_EXECUTABLE, "submit", "--socket", address_.socket, campaign});
   ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
   EXPECT_THAT(submitted.out, HasSubstr("queued daemon-warm as entry 1"));
+  // Queued behind the first, which runs for longer than the two calls take (half a second on
+  // the in-process simulation, more under a sanitizer).
+  const json second = call(submit_request(campaign));
+  ASSERT_EQ(second["queue_id"], 2) << second.dump();
+  const test_process::RunResult cancelled =
+      test_process::run({BENCH_EXECUTABLE, "cancel", "--socket", address_.socket, "2"});
+  ASSERT_EQ(cancelled.exit_code, 0) << cancelled.err;
+  EXPECT_EQ(cancelled.out, "cancelled entry 2\n");
   const json entry = wait_finished(1, 120s);
   EXPECT_EQ(entry["outcome"], "complete");
+  const json queue = call({{"call", "list"}})["queue"];
+  ASSERT_EQ(queue.size(), 2U) << queue.dump();
+  EXPECT_EQ(queue[1]["state"], "finished");
+  EXPECT_EQ(queue[1]["message"], "cancelled through the API");
+  EXPECT_EQ(queue[1]["campaign_id"], nullptr) << "a cancelled entry never starts a campaign";
+  EXPECT_FALSE(queue[1].contains("outcome"));
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
   const json daemon = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
   ASSERT_TRUE(daemon["ok"]) << daemon.dump();
   EXPECT_EQ(daemon["state"], "complete");
@@ -206,21 +223,55 @@ TEST_F(Benchd, ResumesTheTextsSubmittedAndRefusesAnEditedBench) {
   EXPECT_NEAR(results["trials"][1]["truth_heading_deg"].get<double>(), 90.0, 1e-3);
 }
 
-// Pause holds the campaign with the bench safe, resume repeats the trial, abort ends it.
+// Pause holds the campaign with the bench safe, resume repeats the trial, abort ends it. The
+// status shows the window being recorded with its accelerometer error, and since when the
+// campaign is paused; a running or finished entry cannot be cancelled.
 TEST_F(Benchd, PausesResumesAndAborts) {
   start_devsim();
   start_benchd(devsim_daemon_config());
   const json submitted = call(submit_request(campaign));
-  wait_status([](const json& s) { return at_trial(s, 0) && s["campaign_id"] != nullptr; }, 60s);
+  // A snapshot whose half second brought samples (over socketcand one may bring none).
+  const json window = wait_status(
+      [](const json& s) {
+        return s["state"] == "running" && s["window"]["recording"] == true &&
+               s["window"]["accel_error_mg"][0].is_number();
+      },
+      60s);
+  // The first trial's window at heading 0 on the simulated IMU (docs/imu-model.md): what is
+  // left of the warm-up transient after a 60 s preheat, at most its whole amplitude (0.29,
+  // 0.22, 0.44 mg on x, y, z: the 5-minute change over 1 - exp(-300/500), +12 % of spread and
+  // ambient), a turn-on bias of 20 micro-g (1-sigma), up to 60 micro-g of scale factor and
+  // misalignment, under 0.1 mg of thermal bias within 2 deg C of 21 deg C, and 14 micro-g of
+  // white noise over half a second: under 0.75 mg (seed 1: about -0.25, 0.24, -0.35 mg). 1 mg
+  // bounds it and still catches a unit slip (m/s^2 would read 10 times this, g 1/1000).
+  ASSERT_EQ(window["window"]["accel_error_mg"].size(), 3U) << window.dump();
+  for (const json& a : window["window"]["accel_error_mg"]) {
+    ASSERT_TRUE(a.is_number()) << window.dump();
+    EXPECT_LT(std::abs(a.get<double>()), 1.0) << window.dump();
+  }
+  EXPECT_EQ(window["suspension"]["since_utc"], nullptr);
   EXPECT_FALSE(call({{"call", "resume"}})["ok"]) << "nothing is paused yet";
+  const std::string before = procedures::store::utc_now();
   ASSERT_TRUE(call({{"call", "pause"}})["ok"]);
   const json paused = wait_status([](const json& s) { return s["state"] == "paused"; }, 60s);
   expect_stopped(paused);
+  ASSERT_TRUE(paused["suspension"]["since_utc"].is_string()) << paused.dump();
+  // The same ISO 8601 format as the store's times, so they compare as text.
+  EXPECT_GE(paused["suspension"]["since_utc"].get<std::string>(), before);
+  EXPECT_LE(paused["suspension"]["since_utc"].get<std::string>(), procedures::store::utc_now());
+  EXPECT_FALSE(paused["window"]["recording"]) << "the interrupted window is not recorded";
+  EXPECT_EQ(paused["window"]["accel_error_mg"][0], nullptr);
+  const json running = call({{"call", "cancel"}, {"queue_id", submitted["queue_id"]}});
+  EXPECT_FALSE(running["ok"]);
+  EXPECT_EQ(running["error"], "entry 1 is running: abort stops it");
   ASSERT_TRUE(call({{"call", "resume"}})["ok"]);
-  wait_status([](const json& s) { return s["state"] == "running"; }, 60s);
+  const json resumed = wait_status([](const json& s) { return s["state"] == "running"; }, 60s);
+  EXPECT_EQ(resumed["suspension"]["since_utc"], nullptr) << resumed.dump();
   ASSERT_TRUE(call({{"call", "abort"}})["ok"]);
   const json entry = wait_finished(submitted["queue_id"], 60s);
   EXPECT_EQ(entry["outcome"], "aborted");
+  const json finished = call({{"call", "cancel"}, {"queue_id", submitted["queue_id"]}});
+  EXPECT_EQ(finished["error"], "entry 1 has finished already");
   const json results = call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}});
   EXPECT_GE(find_event(results, "pause", "paused by the operator"), 0);
   EXPECT_GE(find_event(results, "resume", "resumed by the operator"), 0);
@@ -274,7 +325,40 @@ TEST_F(Benchd, RefusesBadRequestsAndChangesNothing) {
   EXPECT_THAT(error({{"call", "results"}, {"campaign_id", "one"}}), HasSubstr("integer"));
   EXPECT_THAT(error({{"call", "results"}, {"campaign_id", 99}}), HasSubstr("no campaign 99"));
   EXPECT_THAT(error({{"call", "pause"}}), HasSubstr("no campaign is running"));
+  EXPECT_THAT(error({{"call", "cancel"}}), HasSubstr("needs \"queue_id\": an integer"));
+  EXPECT_THAT(error({{"call", "cancel"}, {"queue_id", "1"}}), HasSubstr("an integer"));
+  EXPECT_THAT(error({{"call", "cancel"}, {"queue_id", 1.5}}), HasSubstr("an integer"));
+  EXPECT_EQ(error({{"call", "cancel"}, {"queue_id", 99}}), "no queue entry 99");
+  json dry = submit_request(campaign);
+  dry["dry_run"] = "yes";
+  EXPECT_THAT(error(dry), HasSubstr("\"dry_run\" is true or false"));
   EXPECT_TRUE(call({{"call", "list"}})["queue"].empty());
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+}
+
+// A dry-run submission answers the plan `bench run --dry-run --json` prints for the same file,
+// and queues nothing.
+TEST_F(Benchd, DryRunSubmissionGivesThePlanOfBenchRunAndQueuesNothing) {
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
+  const json before = call({{"call", "list"}});
+  json request = submit_request(campaign);
+  request["dry_run"] = true;
+  const json planned = call(request);
+  ASSERT_TRUE(planned["ok"]) << planned.dump();
+  EXPECT_EQ(planned["campaign"], "daemon-warm");
+  const test_process::RunResult dry = test_process::run(
+      {BENCH_EXECUTABLE, "run", campaign, "--bench", source_dir + "/configs/bench.sim.yaml",
+       "--out", (dir_ / "none").string(), "--dry-run", "--json"});
+  ASSERT_EQ(dry.exit_code, 0) << dry.err;
+  json printed = json::parse(dry.out);
+  EXPECT_EQ(planned["plan"]["units"], 3);
+  EXPECT_EQ(planned["plan"]["units"], printed["units"]);
+  EXPECT_EQ(planned["plan"]["estimated_s"], printed["estimated_s"]);
+  // The same plan, step by step: printed less the campaign's name and the bench file.
+  printed.erase("campaign");
+  printed.erase("bench");
+  EXPECT_EQ(planned["plan"], printed);
+  EXPECT_EQ(call({{"call", "list"}}), before);
   EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
 }
 
