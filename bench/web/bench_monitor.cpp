@@ -1,6 +1,7 @@
 #include "bench/web/bench_monitor.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace bench::web {
 namespace {
@@ -60,6 +61,7 @@ BenchMonitor::BenchMonitor(BenchLink link, const WebConfig& config)
       temperature_period_ms_(std::max(config.history_h * 3.6e6 / 2000.0, config.poll_s * 1000.0)),
       temperature_points_(
           static_cast<std::size_t>(config.history_h * 3.6e6 / temperature_period_ms_) + 1),
+      history_ms_(config.history_h * 3.6e6),
       thread_([this] { run(); }) {}
 
 BenchMonitor::~BenchMonitor() {
@@ -183,15 +185,19 @@ void BenchMonitor::take_status(json status, double now) {
   const json& imu = at(status, "imu");
   const json air = at(chamber, "air_c");
   const json imu_temp = at(imu, "temp_c");
+  // A point per period of wall time or of bench time, whichever passes first: the same on a
+  // real bench, and a simulated one that runs faster than real time still draws its night.
+  const json& bench_time = at(status, "bench_time_s");
+  const double bench_s = bench_time.is_number() ? bench_time.get<double>() : 0.0;
   if ((air.is_number() || imu_temp.is_number()) &&
-      now - last_temperature_ms_ >= temperature_period_ms_) {
+      (now - last_temperature_ms_ >= temperature_period_ms_ ||
+       std::abs(bench_s - last_temperature_bench_s_) * 1000.0 >= temperature_period_ms_)) {
     temperatures_.push_back({++seq_, now, air, at(chamber, "set_point_c"), imu_temp});
     last_temperature_ms_ = now;
+    last_temperature_bench_s_ = bench_s;
   }
   while (temperatures_.size() > temperature_points_ ||
-         (!temperatures_.empty() && now - temperatures_.front().wall_ms > temperature_period_ms_ *
-                                                                              static_cast<double>(
-                                                                                  temperature_points_))) {
+         (!temperatures_.empty() && now - temperatures_.front().wall_ms > history_ms_)) {
     temperatures_.pop_front();
   }
   const json& window = at(status, "window");

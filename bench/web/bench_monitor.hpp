@@ -74,6 +74,7 @@ class BenchMonitor {
   const std::chrono::milliseconds poll_period_;
   const double temperature_period_ms_;
   const std::size_t temperature_points_;
+  const double history_ms_;  ///< the temperature plot's span [ms]
 
   mutable std::mutex mutex_;  // everything below
   mutable std::condition_variable changed_;
@@ -90,6 +91,7 @@ class BenchMonitor {
   std::string trials_key_;  // campaign and units done when trials_ was read
   std::deque<TemperaturePoint> temperatures_;
   double last_temperature_ms_ = 0.0;
+  double last_temperature_bench_s_ = 0.0;
   std::deque<WindowPoint> window_points_;
   std::string window_;  ///< "campaign/step/trial" of the window being recorded
   std::uint64_t seq_ = 0;

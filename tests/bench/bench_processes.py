@@ -33,7 +33,11 @@ class Bench:
         shutil.rmtree(self.work, ignore_errors=True)
 
     def start(self, args):
-        p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        """Starts a program; its standard error goes to a file of the scratch folder (a pipe
+        nobody reads would fill and block it), which an error quotes."""
+        err = open(f"{self.work}/{len(self.processes)}.err", "w", encoding="utf-8")
+        p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=err, text=True)
+        p.err_file = err.name
         self.processes.append(p)
         return p
 
@@ -47,7 +51,9 @@ class Bench:
                 return line.strip()
             if process.poll() is not None:
                 break
-        raise AssertionError(f"{what} printed nothing (exit {process.poll()})")
+        with open(process.err_file, encoding="utf-8", errors="replace") as f:
+            err = f.read()[-2000:]
+        raise AssertionError(f"{what} printed nothing (exit {process.poll()}): {err}")
 
     def write(self, name, text):
         path = f"{self.work}/{name}"

@@ -140,15 +140,15 @@ def main():
             devsim = bench.daemon("devsim", devsim_bench, f"time_scale: {TIME_SCALE}\n"
                                   "suspend: {clear_s: 20, probe_s: 2}\n")
             _, url = bench.web(f"""listen: 127.0.0.1:0
-    poll_s: 0.25
-    benches:
-      - name: sim
-        daemon: {sim}
-        campaigns: {a.source}/configs/campaigns
-      - name: devsim
-        daemon: {devsim}
-        campaigns: {a.source}/tests/bench/campaigns
-    """)
+poll_s: 0.25
+benches:
+  - name: sim
+    daemon: {sim}
+    campaigns: {a.source}/configs/campaigns
+  - name: devsim
+    daemon: {devsim}
+    campaigns: {a.source}/tests/bench/campaigns
+""")
             console = Console(url, a.artifacts)
             console.driver.get(url)
             console.wait_state("idle", 30)

@@ -10,7 +10,8 @@ const state = {
 const $ = (id) => document.getElementById(id);
 const text = (id, value) => { $(id).textContent = value === undefined || value === null ? '-' : String(value); };
 const fixed = (v, d) => (typeof v === 'number' ? v.toFixed(d) : '-');
-const hhmm = (ms) => new Date(ms).toLocaleTimeString([], { hour: '2-digit', minute: '2-digit' });
+const hhmm = (ms) => new Date(ms).toLocaleTimeString([], { hour: '2-digit', minute: '2-digit', hourCycle: 'h23' });
+const hhmmss = (ms) => new Date(ms).toLocaleTimeString([], { hour: '2-digit', minute: '2-digit', second: '2-digit', hourCycle: 'h23' });
 
 function duration(s) {
   if (typeof s !== 'number' || !isFinite(s)) return '--';
@@ -228,7 +229,10 @@ function lineChart(id, datasets, xTitle, yTitle, xType) {
       elements: { point: { radius: 0 }, line: { borderWidth: 1.5 } },
       scales: {
         x: { type: 'linear', title: { display: true, text: xTitle },
-          ticks: xType === 'time' ? { callback: (v) => hhmm(v) } : {} },
+          // Seconds too when the plot spans less than 10 minutes (a simulated night, or a start).
+          ticks: xType === 'time' ? {
+            callback: (v, i, ticks) => (ticks[ticks.length - 1].value - ticks[0].value < 600e3 ? hhmmss(v) : hhmm(v)),
+          } : {} },
         y: { title: { display: true, text: yTitle } },
       },
     },
