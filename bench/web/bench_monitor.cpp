@@ -19,9 +19,9 @@ constexpr double queue_period_ms = 2000.0;
 constexpr std::size_t window_points = 4000;
 
 double wall_ms() {
-  return static_cast<double>(std::chrono::duration_cast<milliseconds>(
-                                 std::chrono::system_clock::now().time_since_epoch())
-                                 .count());
+  return static_cast<double>(
+      std::chrono::duration_cast<milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
 }
 
 const json& at(const json& j, const char* key) {
@@ -39,13 +39,13 @@ json trials_of(const json& results) {
                         {"heading_error_deg", at(a, "heading_error_deg")},
                         {"outcome", at(a, "outcome")}});
     }
-    trials.push_back({{"step", at(t, "step")},
-                      {"step_index", at(t, "step_index")},
-                      {"trial", at(t, "trial_index").is_number() ? at(t, "trial_index").get<int>() + 1
-                                                                  : 0},
-                      {"start", at(t, "start")},
-                      {"outcome", at(t, "outcome")},
-                      {"errors", errors}});
+    trials.push_back(
+        {{"step", at(t, "step")},
+         {"step_index", at(t, "step_index")},
+         {"trial", at(t, "trial_index").is_number() ? at(t, "trial_index").get<int>() + 1 : 0},
+         {"start", at(t, "start")},
+         {"outcome", at(t, "outcome")},
+         {"errors", errors}});
   }
   return {{"campaign_id", at(results, "campaign_id")},
           {"campaign", at(results, "campaign")},
@@ -211,10 +211,10 @@ void BenchMonitor::take_status(json status, double now) {
     }
     const json& error = at(window, "accel_error_mg");
     if (error.is_array() && error.size() == 3) {
-      window_points_.push_back({++seq_, at(status, "bench_time_s").is_number()
-                                            ? at(status, "bench_time_s").get<double>()
-                                            : 0.0,
-                                error});
+      window_points_.push_back(
+          {++seq_,
+           at(status, "bench_time_s").is_number() ? at(status, "bench_time_s").get<double>() : 0.0,
+           error});
       if (window_points_.size() > window_points) window_points_.pop_front();
     }
   }
@@ -223,10 +223,8 @@ void BenchMonitor::take_status(json status, double now) {
 
 json BenchMonitor::update(Cursor& cursor) const {
   const std::lock_guard lock(mutex_);
-  json u = {{"bench", link_.name},
-            {"reachable", reachable_},
-            {"status", status_},
-            {"version", version_}};
+  json u = {
+      {"bench", link_.name}, {"reachable", reachable_}, {"status", status_}, {"version", version_}};
   if (!reachable_) {
     u["unreachable_since_ms"] = unreachable_since_ms_;
     u["unreachable_why"] = unreachable_why_;

@@ -63,16 +63,16 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void client_to_backend() {
-    client_.async_read_some(asio::buffer(up_), [self = shared_from_this()](
-                                                   const asio::error_code& ec, std::size_t n) {
-      if (ec) return self->close();
-      self->arm(self->limits_.idle_timeout_s);
-      asio::async_write(self->backend_, asio::buffer(self->up_, n),
-                        [self](const asio::error_code& written, std::size_t) {
-                          if (written) return self->close();
-                          self->client_to_backend();
-                        });
-    });
+    client_.async_read_some(
+        asio::buffer(up_), [self = shared_from_this()](const asio::error_code& ec, std::size_t n) {
+          if (ec) return self->close();
+          self->arm(self->limits_.idle_timeout_s);
+          asio::async_write(self->backend_, asio::buffer(self->up_, n),
+                            [self](const asio::error_code& written, std::size_t) {
+                              if (written) return self->close();
+                              self->client_to_backend();
+                            });
+        });
   }
 
   void backend_to_client() {
@@ -143,7 +143,9 @@ TlsFront::~TlsFront() {
   thread_.join();
 }
 
-unsigned short TlsFront::port() const { return acceptor_.local_endpoint().port(); }
+unsigned short TlsFront::port() const {
+  return acceptor_.local_endpoint().port();
+}
 
 void TlsFront::accept() {
   acceptor_.async_accept([this](const asio::error_code& ec, tcp::socket socket) {

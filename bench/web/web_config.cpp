@@ -36,8 +36,8 @@ void parse_listen(const YamlNode& n, WebConfig& c) {
     n.fail("'" + host + "' is not an IP address");
   }
   const std::string port = text.substr(colon + 1);
-  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
-      std::stoi(port) > 65535) {
+  if (port.empty() || port.size() > 5 ||
+      port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) > 65535) {
     n.fail("'" + port + "' is not a port (0 to 65535)");
   }
   c.listen_host = host;
@@ -80,7 +80,8 @@ WebConfig load_web_config(const fs::path& file) {
       b.allow_only({"name", "daemon", "token", "campaigns"});
       BenchLink link;
       link.name = b["name"].as_string();
-      if (link.name.empty() || link.name.size() > 40) b["name"].fail("a name of 1 to 40 characters");
+      if (link.name.empty() || link.name.size() > 40)
+        b["name"].fail("a name of 1 to 40 characters");
       const std::string token = b.has("token") ? daemon::token_of(b["token"]) : "";
       const std::string address = b["daemon"].as_string();
       if (address.empty()) b["daemon"].fail("an empty address");

@@ -24,18 +24,18 @@ struct WebConfig {
   std::string listen_host = "127.0.0.1";
   std::uint16_t listen_port = 8080;  ///< 0: a free port (printed at start)
   std::vector<BenchLink> benches;
-  std::string viewer_token;    ///< read-only pages; empty: no tokens (loopback only)
-  std::string operator_token;  ///< control as well
+  std::string viewer_token;           ///< read-only pages; empty: no tokens (loopback only)
+  std::string operator_token;         ///< control as well
   std::filesystem::path certificate;  ///< PEM: certificate and private key; empty: plain HTTP
-  bool insecure_http = false;  ///< plain HTTP off loopback, shown in a banner on every page
+  bool insecure_http = false;         ///< plain HTTP off loopback, shown in a banner on every page
   /// Event streams (open pages) at once; one more is refused with 503. Each holds a thread.
   std::size_t max_streams = 64;
   /// A request's head must arrive, and every later read or write progress, within this [s].
   double request_timeout_s = 10.0;
   /// A longer request body is refused (requests are a few keys of JSON).
   std::size_t max_body_bytes = 64 << 10;
-  double poll_s = 0.5;       ///< how often each daemon's status is read
-  double history_h = 6.0;    ///< the temperature plot's span
+  double poll_s = 0.5;     ///< how often each daemon's status is read
+  double history_h = 6.0;  ///< the temperature plot's span
 };
 
 /// Loads a config file: `listen`, `benches` (name, daemon, token, campaigns), `viewer_token`,

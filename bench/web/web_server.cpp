@@ -49,7 +49,8 @@ void security_headers(mg_connection* conn) {
 }
 
 int send(mg_connection* conn, int status, const std::string& type, const std::string& body,
-         const std::string& csp, const std::vector<std::pair<std::string, std::string>>& extra = {}) {
+         const std::string& csp,
+         const std::vector<std::pair<std::string, std::string>>& extra = {}) {
   mg_response_header_start(conn, status);
   mg_response_header_add(conn, "Content-Type", type.c_str(), -1);
   mg_response_header_add(conn, "Content-Length", std::to_string(body.size()).c_str(), -1);
@@ -91,7 +92,8 @@ std::string query_value(const std::string& query, const std::string& key) {
 }
 
 std::int64_t integer_of(const std::string& text, const std::string& what) {
-  if (text.empty() || text.size() > 12 || text.find_first_not_of("0123456789") != std::string::npos) {
+  if (text.empty() || text.size() > 12 ||
+      text.find_first_not_of("0123456789") != std::string::npos) {
     throw HttpError(400, what + " must be a whole number");
   }
   return std::stoll(text);
@@ -132,14 +134,16 @@ json read_body(mg_connection* conn, std::size_t limit) {
   } catch (const json::parse_error& e) {
     throw HttpError(400, std::string("the request body is not JSON: ") + e.what());
   }
-  if (!repeated.empty()) throw HttpError(400, "the request body repeats the key '" + repeated + "'");
+  if (!repeated.empty())
+    throw HttpError(400, "the request body repeats the key '" + repeated + "'");
   if (!parsed.is_object()) throw HttpError(400, "the request body must be a JSON object");
   return parsed;
 }
 
 // The only keys a request takes.
 void allow_only(const json& body, std::initializer_list<const char*> allowed) {
-  for (const auto& [key, value] : body.items()) {
+  for (const auto& item : body.items()) {
+    const std::string& key = item.key();
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) {
       throw HttpError(400, "the request takes no key '" + key.substr(0, 40) + "'");
     }
@@ -235,17 +239,24 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
                                                                 : config_.listen_host;
   const std::string ports = host + ":" + (tls ? "0" : std::to_string(config_.listen_port));
   const std::string threads = std::to_string(config_.max_streams + spare_threads);
-  const std::string timeout =
-      std::to_string(static_cast<long>(config_.request_timeout_s * 1000.0));
+  const std::string timeout = std::to_string(static_cast<long>(config_.request_timeout_s * 1000.0));
   const std::string queue = std::to_string(connection_queue);
-  std::vector<const char*> options = {"listening_ports", ports.c_str(),
-                                      "num_threads", threads.c_str(),
-                                      "request_timeout_ms", timeout.c_str(),
-                                      "enable_keep_alive", "no",
-                                      "connection_queue", queue.c_str(),
-                                      "max_request_size", "16384",
-                                      "enable_directory_listing", "no",
-                                      "decode_url", "no"};  // decoded here, NUL-checked
+  std::vector<const char*> options = {"listening_ports",
+                                      ports.c_str(),
+                                      "num_threads",
+                                      threads.c_str(),
+                                      "request_timeout_ms",
+                                      timeout.c_str(),
+                                      "enable_keep_alive",
+                                      "no",
+                                      "connection_queue",
+                                      queue.c_str(),
+                                      "max_request_size",
+                                      "16384",
+                                      "enable_directory_listing",
+                                      "no",
+                                      "decode_url",
+                                      "no"};  // decoded here, NUL-checked
   options.push_back(nullptr);
   mg_callbacks callbacks{};
   callbacks.log_message = log_message;
@@ -314,8 +325,8 @@ BenchMonitor& WebServer::bench_of(const std::string& query) const {
   const std::string text = query_value(query, "bench");
   const std::int64_t index = text.empty() ? 0 : integer_of(text, "bench");
   if (index >= static_cast<std::int64_t>(monitors_.size())) {
-    throw HttpError(404, "no bench " + text + " (there are " + std::to_string(monitors_.size()) +
-                             ")");
+    throw HttpError(404,
+                    "no bench " + text + " (there are " + std::to_string(monitors_.size()) + ")");
   }
   return *monitors_[static_cast<std::size_t>(index)];
 }
@@ -374,8 +385,9 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
     // A control request carries a header that no cross-site form can send, and JSON, which a
     // form cannot either without the preflight this server never grants: no CSRF.
     if (header(conn, "X-Bench-Console").empty()) {
-      throw HttpError(403, "a control request needs the X-Bench-Console header (send it from "
-                           "the console's page or a script)");
+      throw HttpError(403,
+                      "a control request needs the X-Bench-Console header (send it from "
+                      "the console's page or a script)");
     }
     if (header(conn, "Content-Type").rfind("application/json", 0) != 0) {
       throw HttpError(415, "a control request's body must be application/json");
@@ -384,8 +396,10 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
     if (call == "login") {
       allow_only(body, {"token"});
       const auto token = body.find("token");
-      if (config_.viewer_token.empty()) return send_json(conn, 200, {{"ok", true}, {"role", "operator"}});
-      const std::string t = token != body.end() && token->is_string() ? token->get<std::string>() : "";
+      if (config_.viewer_token.empty())
+        return send_json(conn, 200, {{"ok", true}, {"role", "operator"}});
+      const std::string t =
+          token != body.end() && token->is_string() ? token->get<std::string>() : "";
       const bool op = daemon::same_token(t, config_.operator_token);
       if (!op && !daemon::same_token(t, config_.viewer_token)) {
         throw HttpError(401, "that is neither the viewer's nor the operator's token");
@@ -396,8 +410,9 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
                        {{"Set-Cookie", cookie}});
     }
     if (call == "logout") {
-      return send_json(conn, 200, {{"ok", true}},
-                       {{"Set-Cookie", token_cookie + "=; Path=/; Max-Age=0; HttpOnly; SameSite=Strict"}});
+      return send_json(
+          conn, 200, {{"ok", true}},
+          {{"Set-Cookie", token_cookie + "=; Path=/; Max-Age=0; HttpOnly; SameSite=Strict"}});
     }
     if (role == Role::none) throw HttpError(401, "this needs the operator's token");
     if (role != Role::operator_) throw HttpError(403, "a viewer cannot control the bench");
@@ -426,15 +441,15 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
     json benches = json::array();
     for (const auto& m : monitors_)
       benches.push_back(m->link().name);
-    return send_json(conn, 200,
-                     {{"ok", true},
-                      {"role", role == Role::operator_ ? "operator"
-                               : role == Role::viewer  ? "viewer"
-                                                       : "none"},
-                      {"tokens", !config_.viewer_token.empty()},
-                      {"insecure_http", config_.certificate.empty() &&
-                                            !is_loopback(config_.listen_host)},
-                      {"benches", benches}});
+    return send_json(
+        conn, 200,
+        {{"ok", true},
+         {"role", role == Role::operator_ ? "operator"
+                  : role == Role::viewer  ? "viewer"
+                                          : "none"},
+         {"tokens", !config_.viewer_token.empty()},
+         {"insecure_http", config_.certificate.empty() && !is_loopback(config_.listen_host)},
+         {"benches", benches}});
   }
   if (role == Role::none) throw HttpError(401, "this needs the viewer's or the operator's token");
   BenchMonitor& monitor = bench_of(query);
@@ -499,7 +514,8 @@ int WebServer::serve_report(mg_connection* conn, const std::string& path) {
   BenchMonitor& monitor = bench_of("bench=" + m[1].str());
   const json results =
       daemon_reply(monitor, {{"call", "results"}, {"campaign_id", std::stoll(m[2].str())}});
-  if (!results["report"].is_string()) throw HttpError(404, "campaign " + m[2].str() + " has no report yet");
+  if (!results["report"].is_string())
+    throw HttpError(404, "campaign " + m[2].str() + " has no report yet");
   const fs::path folder = fs::path(results["report"].get<std::string>()).parent_path();
   const fs::path file = folder / (m[3].matched ? m[3].str() : "report.html");
   // The pattern allows no "..": a symbolic link in the folder is the only way out, and the

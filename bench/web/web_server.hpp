@@ -52,8 +52,7 @@ class WebServer {
 
  private:
   Role role_of(mg_connection* conn) const;
-  int serve_api(mg_connection* conn, const std::string& method, const std::string& path,
-                Role role);
+  int serve_api(mg_connection* conn, const std::string& method, const std::string& path, Role role);
   int serve_events(mg_connection* conn, BenchMonitor& monitor);
   int serve_report(mg_connection* conn, const std::string& path);
   BenchMonitor& bench_of(const std::string& query) const;

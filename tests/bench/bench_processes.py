@@ -18,6 +18,7 @@ class Bench:
         self.work = tempfile.mkdtemp(prefix="bench-web-")
         os.symlink(f"{source}/configs/devices", f"{self.work}/devices")
         self.processes = []
+        self.daemons = {}  # benchd processes by name
 
     def __enter__(self):
         return self
@@ -83,6 +84,7 @@ class Bench:
         """benchd `name` on the bench config `bench`; returns its socket."""
         config = self.write(f"{name}/benchd.yaml", f"bench: {bench}\ndata_dir: data\n{extra}")
         p = self.start([self.benchd, "--config", config])
+        self.daemons[name] = p
         line = self.line(p, f"benchd {name}")
         assert line.startswith("socket "), line
         return line[len("socket "):]

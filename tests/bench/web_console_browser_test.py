@@ -16,6 +16,7 @@ import argparse
 import os
 import re
 import shutil
+import signal
 import socket
 import struct
 import sys
@@ -212,6 +213,18 @@ benches:
             console.wait_state("idle", 180)
             console.view("history")
             console.wait(lambda: "complete" in console.text("history-table"), "daemon-warm complete")
+            # Then benchd itself stops answering (SIGSTOP): the page says since when, and carries on
+            # by itself once it answers again (SIGCONT).
+            os.kill(bench.daemons["devsim"].pid, signal.SIGSTOP)
+            try:
+                console.wait(lambda: "unreachable since" in console.text("banner-unreachable"),
+                             "the unreachable banner", 30)
+                print(f"banner: {console.text('banner-unreachable')}")
+                console.shot("bench-unreachable", sizes=((1280, 800),))
+            finally:
+                os.kill(bench.daemons["devsim"].pid, signal.SIGCONT)
+            console.wait(lambda: not console.driver.find_element(
+                By.ID, "banner-unreachable").is_displayed(), "the daemon back", 30)
 
             # paper-table1 finishes; its report opens from the history page.
             console.bench("sim")

@@ -119,26 +119,28 @@ HttpReply get(int port, const std::string& path, const std::string& headers = ""
 }
 
 // A control request as the console's page sends it, with `headers` instead when given.
-HttpReply post(int port, const std::string& path, const std::string& body,
-               const std::string& headers = "X-Bench-Console: 1\r\nContent-Type: application/json\r\n") {
+HttpReply post(
+    int port, const std::string& path, const std::string& body,
+    const std::string& headers = "X-Bench-Console: 1\r\nContent-Type: application/json\r\n") {
   return http_exchange(port, "POST " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + headers +
-                            "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+                                 "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" +
+                                 body);
 }
 
-std::string bearer(const std::string& token) { return "Authorization: Bearer " + token + "\r\n"; }
+std::string bearer(const std::string& token) {
+  return "Authorization: Bearer " + token + "\r\n";
+}
 
 class WebConsole : public daemon_test::BenchdFixture {
  protected:
   // benchd on the in-process simulation, idle.
-  void start_daemon() {
-    start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"), true);
-  }
+  void start_daemon() { start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"), true); }
 
   // bench web on a free loopback port over that daemon; `config` is the text of its --config.
   void start_web(const std::string& config = "", std::vector<std::string> extra = {}) {
-    std::vector<std::string> args{BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0",
-                                  "--daemon", address_.socket, "--campaigns",
-                                  source_dir + "/configs/campaigns"};
+    std::vector<std::string> args{
+        BENCH_EXECUTABLE, "web",           "--listen",    "127.0.0.1:0",
+        "--daemon",       address_.socket, "--campaigns", source_dir + "/configs/campaigns"};
     if (!config.empty()) {
       test_text::write_text(dir_ / "web.yaml", config);
       args.insert(args.end(), {"--config", (dir_ / "web.yaml").string()});
@@ -178,10 +180,10 @@ TEST_F(WebConsole, RefusesToListenOffLoopbackWithoutTokensOrEncryption) {
   EXPECT_EQ(clear.exit_code, 2);
   EXPECT_THAT(clear.err, HasSubstr("tls.certificate"));
   EXPECT_THAT(clear.err, HasSubstr("--insecure-http"));
-  test_text::write_text(dir_ / "short.yaml", "viewer_token: short\noperator_token: " +
-                                                 operator_token + "\n");
-  const test_process::RunResult weak = test_process::run(
-      {BENCH_EXECUTABLE, "web", "--config", (dir_ / "short.yaml").string()});
+  test_text::write_text(dir_ / "short.yaml",
+                        "viewer_token: short\noperator_token: " + operator_token + "\n");
+  const test_process::RunResult weak =
+      test_process::run({BENCH_EXECUTABLE, "web", "--config", (dir_ / "short.yaml").string()});
   EXPECT_EQ(weak.exit_code, 2);
   EXPECT_THAT(weak.err, HasSubstr("short.yaml:1:viewer_token"));
 }
@@ -201,15 +203,15 @@ TEST_F(WebConsole, TokensDecideWhoMayWatchAndWhoMayControl) {
   const HttpReply state = get(port_, "/api/state?bench=0", bearer(viewer_token));
   EXPECT_EQ(state.status, 200);
   EXPECT_EQ(state.json_body()["bench"], "bench");
-  const HttpReply pause = post(port_, "/api/pause?bench=0", "{}",
-                               bearer(viewer_token) +
-                                   "X-Bench-Console: 1\r\nContent-Type: application/json\r\n");
+  const HttpReply pause =
+      post(port_, "/api/pause?bench=0", "{}",
+           bearer(viewer_token) + "X-Bench-Console: 1\r\nContent-Type: application/json\r\n");
   EXPECT_EQ(pause.status, 403);
   EXPECT_THAT(pause.json_body()["error"].get<std::string>(), HasSubstr("viewer cannot control"));
   // The operator's request reaches the daemon, which says why it does nothing.
-  const HttpReply op = post(port_, "/api/pause?bench=0", "{}",
-                            bearer(operator_token) +
-                                "X-Bench-Console: 1\r\nContent-Type: application/json\r\n");
+  const HttpReply op =
+      post(port_, "/api/pause?bench=0", "{}",
+           bearer(operator_token) + "X-Bench-Console: 1\r\nContent-Type: application/json\r\n");
   EXPECT_EQ(op.status, 400);
   EXPECT_THAT(op.json_body()["error"].get<std::string>(), HasSubstr("no campaign is running"));
 
@@ -229,6 +231,37 @@ TEST_F(WebConsole, TokensDecideWhoMayWatchAndWhoMayControl) {
             403);
 }
 
+TEST_F(WebConsole, OperatorPlansSubmitsCancelsAndAborts) {
+  start_daemon();
+  start_web();
+  const HttpReply files = get(port_, "/api/campaigns?bench=0");
+  EXPECT_THAT(files.json_body()["files"], testing::Contains("paper-table1.yaml"));
+  // The plan comes from the daemon's validation and queues nothing.
+  const HttpReply plan = post(port_, "/api/plan?bench=0", R"({"file": "paper-table1.yaml"})");
+  ASSERT_EQ(plan.status, 200) << plan.body;
+  EXPECT_EQ(plan.json_body()["campaign"], "paper-table1");
+  EXPECT_EQ(plan.json_body()["plan"]["units"], 15);
+  EXPECT_EQ(call({{"call", "list"}})["queue"].size(), 0U);
+  // Two submissions: the second is cancelled while the first runs, which is then aborted.
+  const HttpReply first = post(port_, "/api/submit?bench=0", R"({"file": "paper-table1.yaml"})");
+  ASSERT_EQ(first.status, 200) << first.body;
+  const HttpReply second = post(port_, "/api/submit?bench=0", R"({"file": "paper-table2.yaml"})");
+  ASSERT_EQ(second.status, 200) << second.body;
+  const json id = second.json_body()["queue_id"];
+  const HttpReply cancel = post(port_, "/api/cancel?bench=0", json{{"queue_id", id}}.dump());
+  ASSERT_EQ(cancel.status, 200) << cancel.body;
+  EXPECT_EQ(cancel.json_body()["cancelled"], id);
+  const HttpReply again = post(port_, "/api/cancel?bench=0", json{{"queue_id", id}}.dump());
+  EXPECT_EQ(again.status, 400);
+  EXPECT_THAT(again.json_body()["error"].get<std::string>(), HasSubstr("benchd refused"));
+  wait_status([](const json& s) { return s["state"] == "running"; }, 60s);
+  EXPECT_EQ(post(port_, "/api/abort?bench=0", "{}").status, 200);
+  const json aborted = wait_finished(first.json_body()["queue_id"].get<std::int64_t>(), 60s);
+  EXPECT_EQ(aborted["outcome"], "aborted");
+  const json cancelled = wait_finished(id.get<std::int64_t>(), 10s);
+  EXPECT_EQ(cancelled["campaign_id"], nullptr);
+}
+
 TEST_F(WebConsole, RefusesCrossSiteRequests) {
   start_daemon();
   start_web();
@@ -237,16 +270,17 @@ TEST_F(WebConsole, RefusesCrossSiteRequests) {
                               "Content-Type: application/x-www-form-urlencoded\r\n");
   EXPECT_EQ(form.status, 403);
   EXPECT_THAT(form.json_body()["error"].get<std::string>(), HasSubstr("X-Bench-Console"));
-  EXPECT_EQ(post(port_, "/api/abort?bench=0", "x=1",
-                 "X-Bench-Console: 1\r\nContent-Type: text/plain\r\n")
-                .status,
-            415);
+  EXPECT_EQ(
+      post(port_, "/api/abort?bench=0", "x=1", "X-Bench-Console: 1\r\nContent-Type: text/plain\r\n")
+          .status,
+      415);
   // Without tokens, a name that another site resolves to 127.0.0.1 (DNS rebinding) is refused.
   const HttpReply rebound =
       http_exchange(port_, "GET /api/state?bench=0 HTTP/1.1\r\nHost: attacker.example:80\r\n\r\n");
   EXPECT_EQ(rebound.status, 403);
-  EXPECT_EQ(http_exchange(port_, "GET /api/state?bench=0 HTTP/1.1\r\nHost: localhost:1\r\n\r\n").status,
-            200);
+  EXPECT_EQ(
+      http_exchange(port_, "GET /api/state?bench=0 HTTP/1.1\r\nHost: localhost:1\r\n\r\n").status,
+      200);
   // Every response forbids framing and sniffing.
   const HttpReply page = get(port_, "/");
   EXPECT_THAT(page.head, HasSubstr("X-Frame-Options: DENY"));
@@ -257,9 +291,10 @@ TEST_F(WebConsole, ServesOnlyItsOwnFiles) {
   start_daemon();
   start_web();
   for (const std::string path :
-       {"/../../../../etc/passwd", "/assets/../../../../etc/passwd", "/assets/%2e%2e/%2e%2e/etc/passwd",
-        "/reports/0/1/../../../../etc/passwd", "/reports/0/1/%2e%2e/%2e%2e/%2e%2e/etc/passwd",
-        "/reports/0/1/..%2f..%2f..%2fetc%2fpasswd", "//etc/passwd", "/assets/console.js%00.html",
+       {"/../../../../etc/passwd", "/assets/../../../../etc/passwd",
+        "/assets/%2e%2e/%2e%2e/etc/passwd", "/reports/0/1/../../../../etc/passwd",
+        "/reports/0/1/%2e%2e/%2e%2e/%2e%2e/etc/passwd", "/reports/0/1/..%2f..%2f..%2fetc%2fpasswd",
+        "//etc/passwd", "/assets/console.js%00.html",
         "/reports/0/1/figures/../../../../../etc/passwd", "/reports/0/1/.hidden",
         "/%2fetc%2fpasswd", "/assets/chart.js/../../../etc/passwd"}) {
     Connection c(port_);
@@ -302,9 +337,10 @@ TEST_F(WebConsole, RefusesBadRequestBodies) {
   EXPECT_EQ(post(port_, "/api/cancel?bench=0", R"({"queue_id": "1"})").status, 400);
   EXPECT_EQ(get(port_, "/api/state?bench=7").status, 404);
   EXPECT_EQ(get(port_, "/api/state?bench=-1").status, 400);
-  EXPECT_EQ(http_exchange(port_, "POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Bench-Console: 1\r\n"
-                            "Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
-                            "2\r\n{}\r\n0\r\n\r\n")
+  EXPECT_EQ(http_exchange(port_,
+                          "POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Bench-Console: 1\r\n"
+                          "Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
+                          "2\r\n{}\r\n0\r\n\r\n")
                 .status,
             411);
 }
@@ -374,10 +410,10 @@ TEST_F(WebConsole, ShowsADaemonThatStopsAnsweringAndReconnects) {
   // Stopped (SIGSTOP), benchd accepts connections and answers nothing: bench web gives up on
   // each status after 3 s and says since when it is unreachable.
   ::kill(benchd_->pid(), SIGSTOP);
-  const double stopped_ms = static_cast<double>(
-      std::chrono::duration_cast<std::chrono::milliseconds>(
-          std::chrono::system_clock::now().time_since_epoch())
-          .count());
+  const double stopped_ms =
+      static_cast<double>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                              std::chrono::system_clock::now().time_since_epoch())
+                              .count());
   json state;
   for (int i = 0; i < 100; ++i) {
     state = get(port_, "/api/state?bench=0").json_body();
@@ -398,9 +434,10 @@ TEST_F(WebConsole, ShowsADaemonThatStopsAnsweringAndReconnects) {
 TEST_F(WebConsole, ServesHttpsWithTheConfiguredCertificate) {
   start_daemon();
   const fs::path pem = dir_ / "web.pem";
-  const test_process::RunResult made = test_process::run(
-      {"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-subj", "/CN=127.0.0.1",
-       "-days", "1", "-keyout", pem.string(), "-out", (dir_ / "cert.pem").string()});
+  const test_process::RunResult made =
+      test_process::run({"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes",
+                         "-subj", "/CN=127.0.0.1", "-days", "1", "-keyout", pem.string(), "-out",
+                         (dir_ / "cert.pem").string()});
   ASSERT_EQ(made.exit_code, 0) << made.err;
   test_text::write_text(pem, test_text::read_text(pem) + test_text::read_text(dir_ / "cert.pem"));
   start_web("", {"--certificate", pem.string()});

@@ -60,7 +60,8 @@ web::WebConfig config_of(const WebOptions& o) {
       name = address.substr(0, eq);
       address = address.substr(eq + 1);
     }
-    if (address.empty()) throw std::invalid_argument("--daemon '" + daemons[i] + "' has no address");
+    if (address.empty())
+      throw std::invalid_argument("--daemon '" + daemons[i] + "' has no address");
     web::BenchLink link{name, web::daemon_address(address, o.token), o.campaigns};
     if (!link.daemon.tcp.empty() && o.token.empty()) {
       throw std::invalid_argument("--daemon " + address +
@@ -100,7 +101,7 @@ void run_web(const WebOptions& o) {
   const web::WebServer server(config, std::move(assets));
   std::cout << "web " << server.url() << std::endl;
   for (const web::BenchLink& b : config.benches) {
-    std::cout << "bench " << b.name << ": benchd at " << daemon::describe(b.daemon)
+    std::cout << "bench '" << b.name << "': benchd at " << daemon::describe(b.daemon)
               << ", campaigns from " << b.campaigns.string() << std::endl;
   }
   int signal = 0;
@@ -122,7 +123,8 @@ void add_web_command(CLI::App& app) {
   cmd->add_option("--daemon", o->daemons,
                   "A benchd to show: [NAME=]SOCKET or [NAME=]HOST:PORT; repeat for several "
                   "(default: $BENCH_SOCKET or /run/bench/benchd.sock)");
-  cmd->add_option("--token", o->token, "The token of the --daemon TCP listeners (default: $BENCH_TOKEN)");
+  cmd->add_option("--token", o->token,
+                  "The token of the --daemon TCP listeners (default: $BENCH_TOKEN)");
   cmd->add_option("--campaigns", o->campaigns,
                   "The folder of campaign files the queue page offers for the --daemon benches")
       ->capture_default_str();
