@@ -65,12 +65,16 @@ BenchMonitor::BenchMonitor(BenchLink link, const WebConfig& config)
       thread_([this] { run(); }) {}
 
 BenchMonitor::~BenchMonitor() {
+  stop();
+  thread_.join();
+}
+
+void BenchMonitor::stop() {
   {
     const std::lock_guard lock(mutex_);
     stopping_ = true;
   }
   changed_.notify_all();
-  thread_.join();
 }
 
 json BenchMonitor::call(const json& request, milliseconds timeout) const {

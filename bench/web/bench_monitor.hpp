@@ -32,12 +32,16 @@ class BenchMonitor {
 
   /// Starts watching (the thread starts at once).
   BenchMonitor(BenchLink link, const WebConfig& config);
-  /// Stops the thread; wakes every stream waiting on this bench.
+  /// Stops watching and waits for the thread.
   ~BenchMonitor();
   BenchMonitor(const BenchMonitor&) = delete;
   BenchMonitor& operator=(const BenchMonitor&) = delete;
 
   const BenchLink& link() const noexcept { return link_; }
+
+  /// Stops polling and wakes every stream waiting on this bench: wait_for() returns false from
+  /// now on. The monitor stays usable (its last state) until it is destroyed.
+  void stop();
 
   /// The page's next update (docs/web-console.md "Events"): the bench's reachability and
   /// status always; its queue and trials when they changed since `cursor`; the plot points

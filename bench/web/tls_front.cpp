@@ -49,8 +49,8 @@ class Session : public std::enable_shared_from_this<Session> {
     backend_.async_connect(endpoint_, [self = shared_from_this()](const asio::error_code& ec) {
       if (ec) return self->close();
       self->arm(self->limits_.idle_timeout_s);
-      self->client_to_backend();
-      self->backend_to_client();
+      self->pump(self->client_, self->backend_, self->up_);
+      self->pump(self->backend_, self->client_, self->down_);
     });
   }
 
@@ -62,28 +62,17 @@ class Session : public std::enable_shared_from_this<Session> {
     });
   }
 
-  void client_to_backend() {
-    client_.async_read_some(
-        asio::buffer(up_), [self = shared_from_this()](const asio::error_code& ec, std::size_t n) {
-          if (ec) return self->close();
-          self->arm(self->limits_.idle_timeout_s);
-          asio::async_write(self->backend_, asio::buffer(self->up_, n),
-                            [self](const asio::error_code& written, std::size_t) {
-                              if (written) return self->close();
-                              self->client_to_backend();
-                            });
-        });
-  }
-
-  void backend_to_client() {
-    backend_.async_read_some(asio::buffer(down_), [self = shared_from_this()](
-                                                      const asio::error_code& ec, std::size_t n) {
+  // Passes what `from` reads to `to`, one read at a time, until either side ends.
+  template <class From, class To>
+  void pump(From& from, To& to, std::array<char, 16384>& buffer) {
+    from.async_read_some(asio::buffer(buffer), [self = shared_from_this(), &from, &to, &buffer](
+                                                   const asio::error_code& ec, std::size_t n) {
       if (ec) return self->close();
       self->arm(self->limits_.idle_timeout_s);
-      asio::async_write(self->client_, asio::buffer(self->down_, n),
-                        [self](const asio::error_code& written, std::size_t) {
+      asio::async_write(to, asio::buffer(buffer, n),
+                        [self, &from, &to, &buffer](const asio::error_code& written, std::size_t) {
                           if (written) return self->close();
-                          self->backend_to_client();
+                          self->pump(from, to, buffer);
                         });
     });
   }

@@ -6,6 +6,8 @@
 #include <regex>
 #include <set>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 #include <civetweb.h>
 
@@ -212,8 +214,21 @@ std::string content_type(const fs::path& file) {
   return "application/octet-stream";
 }
 
+// civetweb's workers run on 100 KiB stacks (Debian's build), too little for a YAML campaign's
+// parse or a JSON reply's dump under the sanitizers, and little enough to be a risk anywhere: each
+// request is served on a thread with the system's stack while the worker waits for it. The worker
+// touches the connection no more meanwhile.
 extern "C" int dispatch(mg_connection* conn, void* server) {
-  return static_cast<WebServer*>(server)->serve(conn);
+  int status = 500;
+  try {
+    std::thread served([&] { status = static_cast<WebServer*>(server)->serve(conn); });
+    served.join();
+  } catch (const std::system_error&) {
+    // No thread to be had: the host is out of them, and says so in one line.
+    mg_send_http_error(conn, 503, "bench web has no thread for the request; try again later");
+    status = 503;
+  }
+  return status;
 }
 
 extern "C" int log_message(const mg_connection*, const char* message) {
@@ -280,8 +295,7 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
           TlsFront::Limits{config_.max_streams + spare_threads + connection_queue,
                            config_.request_timeout_s, 60.0});
     } catch (...) {
-      mg_stop(context_);
-      monitors_.clear();
+      shut_down();
       throw;
     }
     port_ = tls_->port();
@@ -289,11 +303,18 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
 }
 
 WebServer::~WebServer() {
+  shut_down();
+}
+
+void WebServer::shut_down() {
   stopping_ = true;
   tls_.reset();
-  // The streams wait on their monitors: stopping those first lets mg_stop join the threads.
-  monitors_.clear();
+  // The streams wait on their monitors: stopped first, they let mg_stop join every thread, and
+  // only then are they destroyed.
+  for (const auto& m : monitors_)
+    m->stop();
   mg_stop(context_);
+  monitors_.clear();
 }
 
 std::string WebServer::url() const {

@@ -51,6 +51,8 @@ class WebServer {
   int serve(mg_connection* conn);
 
  private:
+  /// Stops the TLS front, the streams, the HTTP server and the monitors, in that order.
+  void shut_down();
   Role role_of(mg_connection* conn) const;
   int serve_api(mg_connection* conn, const std::string& method, const std::string& path, Role role);
   int serve_events(mg_connection* conn, BenchMonitor& monitor);

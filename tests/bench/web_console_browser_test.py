@@ -111,7 +111,9 @@ class Console:
             self.driver.save_screenshot(os.path.join(self.artifacts, f"{name}-{w}x{h}.png"))
         self.driver.set_window_size(1280, 800)
 
-    def submit(self, campaign):
+    def submit(self, campaign, shot=None):
+        """Plans and submits a campaign from the queue page; `shot` names a screenshot of the
+        plan before it is submitted."""
         self.view("queue")
         self.wait(lambda: campaign in [o.text for o in Select(
             self.driver.find_element(By.ID, "campaign-file")).options], f"{campaign} offered")
@@ -119,6 +121,8 @@ class Console:
         self.driver.find_element(By.ID, "btn-plan").click()
         self.wait(lambda: "valid" in self.text("plan"), f"the plan of {campaign}", 60)
         plan = self.text("plan")
+        if shot:
+            self.shot(shot, sizes=((1280, 800),))
         self.driver.find_element(By.ID, "btn-submit").click()
         self.confirm()
         self.wait(lambda: "queued" in self.text("message"), f"{campaign} queued", 60)
@@ -156,10 +160,9 @@ benches:
             console.shot("bench-idle", sizes=((1280, 800),))
 
             # paper-table1 through the queue page, after its plan.
-            plan = console.submit("paper-table1.yaml")
+            plan = console.submit("paper-table1.yaml", shot="queue-plan")
             assert "paper-table1" in plan and "table1-cold" in plan and "table1-warm" in plan, plan
             print(f"plan: {plan.splitlines()[0]}")
-            console.shot("queue-plan", sizes=((1280, 800),))
             console.view("bench")
             console.wait_state("running", 60)
 

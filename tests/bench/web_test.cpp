@@ -57,11 +57,13 @@ class Connection {
     return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) ==
            static_cast<ssize_t>(bytes.size());
   }
-  // Everything until the server closes (keep-alive is off), or until `timeout`.
-  std::string receive_all(std::chrono::milliseconds timeout, bool* closed = nullptr) const {
+  // What arrives until `until` has (empty: until the server closes, keep-alive being off) or
+  // `timeout` passes; `closed` says whether the server closed.
+  std::string receive(std::chrono::milliseconds timeout, const std::string& until = "",
+                      bool* closed = nullptr) const {
     std::string in;
     const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
+    while (until.empty() || in.find(until) == std::string::npos) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
           deadline - std::chrono::steady_clock::now());
       pollfd p{fd_, POLLIN, 0};
@@ -72,22 +74,6 @@ class Connection {
         if (closed != nullptr) *closed = true;
         break;
       }
-      in.append(chunk, static_cast<std::size_t>(n));
-    }
-    return in;
-  }
-  // Reads until `text` has arrived (or `timeout`).
-  std::string receive_until(const std::string& text, std::chrono::milliseconds timeout) const {
-    std::string in;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (in.find(text) == std::string::npos) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      pollfd p{fd_, POLLIN, 0};
-      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
-      char chunk[8192];
-      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
-      if (n <= 0) break;
       in.append(chunk, static_cast<std::size_t>(n));
     }
     return in;
@@ -111,7 +97,7 @@ HttpReply parse_reply(const std::string& raw) {
 HttpReply http_exchange(int port, const std::string& request) {
   Connection c(port);
   if (!c.connected() || !c.send(request)) return {};
-  return parse_reply(c.receive_all(10s));
+  return parse_reply(c.receive(10s));
 }
 
 HttpReply get(int port, const std::string& path, const std::string& headers = "") {
@@ -299,7 +285,7 @@ TEST_F(WebConsole, ServesOnlyItsOwnFiles) {
         "/%2fetc%2fpasswd", "/assets/chart.js/../../../etc/passwd"}) {
     Connection c(port_);
     ASSERT_TRUE(c.send("GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
-    const std::string raw = c.receive_all(10s);
+    const std::string raw = c.receive(10s);
     EXPECT_THAT(raw, testing::Not(HasSubstr("root:"))) << path;
     const HttpReply r = parse_reply(raw);
     EXPECT_TRUE(r.status == 0 || r.status == 400 || r.status == 404) << path << ": " << r.status;
@@ -367,7 +353,7 @@ TEST_F(WebConsole, ClientsThatNeverFinishStallNoOne) {
   // And every slow connection is closed by the server.
   for (const auto& c : slow) {
     bool closed = false;
-    c->receive_all(6s, &closed);
+    c->receive(6s, "", &closed);
     EXPECT_TRUE(closed);
   }
 }
@@ -379,7 +365,7 @@ TEST_F(WebConsole, EventStreamsAreCappedAndEndWithTheirPage) {
   for (int i = 0; i < 2; ++i) {
     pages.push_back(std::make_unique<Connection>(port_));
     ASSERT_TRUE(pages.back()->send("GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
-    const std::string first = pages.back()->receive_until("\n\n", 10s);
+    const std::string first = pages.back()->receive(10s, "\n\n");
     EXPECT_THAT(first, HasSubstr("text/event-stream"));
     EXPECT_THAT(first, HasSubstr("event: update\ndata: {"));
   }
@@ -392,7 +378,7 @@ TEST_F(WebConsole, EventStreamsAreCappedAndEndWithTheirPage) {
   for (int i = 0; i < 50 && !served; ++i) {
     Connection c(port_);
     c.send("GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
-    served = c.receive_until("event: update", 2s).find("event: update") != std::string::npos;
+    served = c.receive(2s, "event: update").find("event: update") != std::string::npos;
     if (!served) std::this_thread::sleep_for(100ms);
   }
   EXPECT_TRUE(served);

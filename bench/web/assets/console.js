@@ -21,11 +21,14 @@ function duration(s) {
   return `${s} s`;
 }
 
+// A line about what the operator just did; it goes after 10 s (a fault stays until the next).
 function showMessage(message, kind) {
   const m = $('message');
   m.textContent = message;
   m.className = `banner ${kind || 'info'}`;
   m.hidden = !message;
+  clearTimeout(state.messageTimer);
+  if (kind !== 'fault') state.messageTimer = setTimeout(() => { m.hidden = true; }, 10000);
 }
 
 // Every call of the API: GET for reading, POST with the header that marks it as the console's
@@ -363,7 +366,7 @@ async function start() {
 
 window.addEventListener('DOMContentLoaded', () => {
   window.addEventListener('hashchange', showView);
-  $('bench-select').onchange = () => { state.bench = Number($('bench-select').value); connect(); showView(); };
+  $('bench-select').onchange = () => { state.bench = Number($('bench-select').value); showMessage(''); connect(); showView(); };
   $('btn-pause').onclick = () => control('pause', 'Pause the campaign? The bench is made safe and the trial is repeated on resume.');
   $('btn-resume').onclick = () => control('resume', 'Resume the campaign? The interrupted trial is repeated.');
   $('btn-abort').onclick = () => control('abort', 'Abort the campaign? It ends aborted; what it committed stays.');
