@@ -1,13 +1,19 @@
 #!/usr/bin/python3
 """The web console under load (bounded, loopback): STREAMS open pages' event streams on bench
-web for SECONDS while benchd runs a campaign on the in-process simulation. Measures what the
+web for WARMUP and then SECONDS while benchd runs a campaign on the in-process simulation. Measures what the
 daemon's other clients see (a status call on a new connection every 0.1 s: p50, p99, max), what
 a page sees (bench web's /api/state the same way), the updates every stream received, and bench
 web's memory (VmRSS every second: first and last quarter's means, peak). Prints the figures and
 fails when the daemon's p99 passes 50 ms, a stream stalls or ends, or the memory grows by more
-than 5 MB from the first quarter to the last.
+than 2 MB from the first quarter to the last of the measured SECONDS.
 
-Usage: web_load.py --bench BIN --benchd BIN --source DIR [--streams 50] [--seconds 60]
+The warm-up is the campaign's first calibration and trials: every kind of update has then reached
+every stream. bench web's memory steps up by about 6 MB in that time (the 100 threads of 50
+streams touch their stacks, the allocator's arenas take their working size) and then stays flat:
+the check is on the measured time after it.
+
+Usage: web_load.py --bench BIN --benchd BIN --source DIR [--streams 50] [--warmup 60]
+                   [--seconds 60]
 """
 import argparse
 import json
@@ -88,6 +94,7 @@ def main():
     p.add_argument("--benchd", required=True)
     p.add_argument("--source", required=True)
     p.add_argument("--streams", type=int, default=50)
+    p.add_argument("--warmup", type=float, default=60)
     p.add_argument("--seconds", type=float, default=60)
     a = p.parse_args()
     with Bench(a.bench, a.benchd, a.source) as bench:
@@ -113,6 +120,8 @@ def main():
         for s in streams:
             s.start()
         time.sleep(1)
+        rss_start = rss_mb(web.pid)
+        time.sleep(a.warmup)
         daemon_ms, console_ms, rss = [], [], []
         start = time.time()
         next_rss = start
@@ -128,18 +137,20 @@ def main():
         quarter = max(1, len(rss) // 4)
         first, last = statistics.mean(rss[:quarter]), statistics.mean(rss[-quarter:])
         updates = [s.updates for s in streams]
-        print(f"{a.streams} event streams for {a.seconds:.0f} s on bench web, benchd running "
-              f"paper-all on the in-process simulation")
+        print(f"{a.streams} event streams on bench web for {a.warmup:.0f} s, then {a.seconds:.0f} s "
+              f"measured; benchd running paper-all on the in-process simulation")
         print(f"benchd status on a new connection: {len(daemon_ms)} calls, p50 "
               f"{percentile(daemon_ms, 50):.1f} ms, p99 {percentile(daemon_ms, 99):.1f} ms, max "
               f"{max(daemon_ms):.1f} ms")
         print(f"bench web /api/state: p50 {percentile(console_ms, 50):.1f} ms, p99 "
               f"{percentile(console_ms, 99):.1f} ms, max {max(console_ms):.1f} ms")
         print(f"updates per stream: min {min(updates)}, max {max(updates)} "
-              f"({min(updates) / a.seconds:.1f} a second); {len(stalled)} streams stalled")
-        print(f"bench web VmRSS: first quarter {first:.1f} MB, last quarter {last:.1f} MB, peak "
+              f"({min(updates) / (a.warmup + a.seconds):.1f} a second); {len(stalled)} streams stalled")
+        print("bench web VmRSS every 10 s [MB]: " + " ".join(f"{m:.1f}" for m in rss[::10]))
+        print(f"bench web VmRSS: {rss_start:.1f} MB with the streams open, then over the measured "
+              f"time first quarter {first:.1f} MB, last quarter {last:.1f} MB, peak "
               f"{max(rss):.1f} MB")
-        ok = percentile(daemon_ms, 99) < 50 and not stalled and last - first < 5
+        ok = percentile(daemon_ms, 99) < 50 and not stalled and last - first < 2
         print("web load: " + ("passed" if ok else "FAILED"))
         return 0 if ok else 1
 
