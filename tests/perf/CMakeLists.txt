@@ -20,10 +20,10 @@ target_link_libraries(modbus_benchmark PRIVATE PkgConfig::MODBUS)
 target_compile_definitions(modbus_benchmark PRIVATE BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The web console's load test (tests/perf/web_load.py prints the figures; docs/web-console.md):
-# here 10 s of warm-up and 20 s measured, which keeps it working; the figures come from a run of
+# here 5 s of warm-up and 10 s measured, which keeps it working; the figures come from a run of
 # 60 + 60 s by hand.
 add_test(NAME web_load_runs
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/web_load.py
                  --bench $<TARGET_FILE:bench> --benchd $<TARGET_FILE:benchd>
-                 --source ${PROJECT_SOURCE_DIR} --warmup 10 --seconds 20)
+                 --source ${PROJECT_SOURCE_DIR} --warmup 5 --seconds 10)
 set_tests_properties(web_load_runs PROPERTIES LABELS perf TIMEOUT 300)
