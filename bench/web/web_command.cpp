@@ -32,17 +32,11 @@ struct WebOptions {
 web::WebConfig config_of(const WebOptions& o) {
   web::WebConfig c = o.config.empty() ? web::WebConfig{} : web::load_web_config(o.config);
   if (!o.listen.empty()) {
-    const auto colon = o.listen.rfind(':');
-    if (colon == std::string::npos || colon + 1 == o.listen.size() ||
-        o.listen.find_first_not_of("0123456789", colon + 1) != std::string::npos ||
-        o.listen.size() - colon > 6 || std::stoi(o.listen.substr(colon + 1)) > 65535) {
-      throw std::invalid_argument("--listen '" + o.listen + "' is not HOST:PORT");
+    try {
+      web::set_listen(c, o.listen);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--listen: ") + e.what());
     }
-    c.listen_host = o.listen.substr(0, colon);
-    if (c.listen_host.size() > 2 && c.listen_host.front() == '[') {
-      c.listen_host = c.listen_host.substr(1, c.listen_host.size() - 2);
-    }
-    c.listen_port = static_cast<std::uint16_t>(std::stoi(o.listen.substr(colon + 1)));
   }
   std::vector<std::string> daemons = o.daemons;
   if (daemons.empty() && c.benches.empty()) {

@@ -20,11 +20,13 @@ fs::path path_of(const YamlNode& n, const fs::path& dir) {
   return (dir / text).lexically_normal();
 }
 
-// "HOST:PORT" with the host an IP address or localhost ("[::1]:8080" for IPv6).
-void parse_listen(const YamlNode& n, WebConfig& c) {
-  const std::string text = n.as_string();
+}  // namespace
+
+void set_listen(WebConfig& config, const std::string& text) {
   const auto colon = text.rfind(':');
-  if (colon == std::string::npos || colon == 0) n.fail("'" + text + "' is not HOST:PORT");
+  if (colon == std::string::npos || colon == 0) {
+    throw std::invalid_argument("'" + text + "' is not HOST:PORT");
+  }
   std::string host = text.substr(0, colon);
   if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
     host = host.substr(1, host.size() - 2);
@@ -33,18 +35,16 @@ void parse_listen(const YamlNode& n, WebConfig& c) {
   in6_addr v6{};
   if (host != "localhost" && ::inet_pton(AF_INET, host.c_str(), &v4) != 1 &&
       ::inet_pton(AF_INET6, host.c_str(), &v6) != 1) {
-    n.fail("'" + host + "' is not an IP address");
+    throw std::invalid_argument("'" + host + "' is not an IP address");
   }
   const std::string port = text.substr(colon + 1);
   if (port.empty() || port.size() > 5 ||
       port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) > 65535) {
-    n.fail("'" + port + "' is not a port (0 to 65535)");
+    throw std::invalid_argument("'" + port + "' is not a port (0 to 65535)");
   }
-  c.listen_host = host;
-  c.listen_port = static_cast<std::uint16_t>(std::stoi(port));
+  config.listen_host = host;
+  config.listen_port = static_cast<std::uint16_t>(std::stoi(port));
 }
-
-}  // namespace
 
 daemon::DaemonAddress daemon_address(const std::string& text, const std::string& token) {
   daemon::DaemonAddress a;
@@ -74,7 +74,13 @@ WebConfig load_web_config(const fs::path& file) {
                    "max_streams", "request_timeout_s", "max_body_bytes", "poll_s", "history_h"});
   const fs::path dir = fs::absolute(file).parent_path();
   WebConfig c;
-  if (root.has("listen")) parse_listen(root["listen"], c);
+  if (root.has("listen")) {
+    try {
+      set_listen(c, root["listen"].as_string());
+    } catch (const std::invalid_argument& e) {
+      root["listen"].fail(e.what());
+    }
+  }
   if (const auto benches = root.optional("benches")) {
     for (const YamlNode& b : benches->items()) {
       b.allow_only({"name", "daemon", "token", "campaigns"});

@@ -43,8 +43,12 @@ struct WebConfig {
 /// relative to the file. \throws devices::InputError naming file:line:key.
 WebConfig load_web_config(const std::filesystem::path& file);
 
-/// A daemon's address from its command-line or config form: a Unix socket path, or HOST:PORT
-/// (TCP, with `token`). \throws devices::InputError naming `where` for an empty one.
+/// Sets where the console listens from "HOST:PORT" (an IP address or localhost; "[::1]:8080").
+/// \throws std::invalid_argument saying what is not an address or a port.
+void set_listen(WebConfig& config, const std::string& text);
+
+/// A daemon's address from its command-line or config form: HOST:PORT (no slash, a port number
+/// after the last colon) is its TCP listener, with `token`; anything else a Unix socket's path.
 daemon::DaemonAddress daemon_address(const std::string& text, const std::string& token);
 
 /// Whether a listen host is a loopback address ("127.x.y.z", "::1", "localhost").
