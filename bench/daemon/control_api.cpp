@@ -326,6 +326,8 @@ json ControlApi::list() const {
     if (e.campaign_id != 0) {
       if (const auto c = store_.campaign(e.campaign_id)) {
         entry["outcome"] = procedures::to_string(c->state);
+        entry["bench_duration_s"] = c->bench_duration_s;
+        entry["wall_duration_s"] = c->wall_duration_s;
       }
     }
     entries.push_back(entry);

@@ -244,6 +244,11 @@ TEST_F(WebConsole, OperatorPlansSubmitsCancelsAndAborts) {
   EXPECT_EQ(post(port_, "/api/abort?bench=0", "{}").status, 200);
   const json aborted = wait_finished(first.json_body()["queue_id"].get<std::int64_t>(), 60s);
   EXPECT_EQ(aborted["outcome"], "aborted");
+  // The history page's durations: the campaign's, as results gives them.
+  const json results = call({{"call", "results"}, {"campaign_id", aborted["campaign_id"]}});
+  EXPECT_EQ(aborted["bench_duration_s"], results["bench_duration_s"]);
+  EXPECT_EQ(aborted["wall_duration_s"], results["wall_duration_s"]);
+  EXPECT_GT(aborted["bench_duration_s"].get<double>(), 0.0);
   const json cancelled = wait_finished(id.get<std::int64_t>(), 10s);
   EXPECT_EQ(cancelled["campaign_id"], nullptr);
 }

@@ -13,6 +13,9 @@ const fixed = (v, d) => (typeof v === 'number' ? v.toFixed(d) : '-');
 const hhmm = (ms) => new Date(ms).toLocaleTimeString([], { hour: '2-digit', minute: '2-digit', hourCycle: 'h23' });
 const hhmmss = (ms) => new Date(ms).toLocaleTimeString([], { hour: '2-digit', minute: '2-digit', second: '2-digit', hourCycle: 'h23' });
 
+// "2026-12-25T00:40:21.742Z" as "2026-12-25 00:40:21" (the columns say UTC).
+const utc = (t) => String(t || '').replace('T', ' ').replace(/\.\d+Z$/, '').replace(/Z$/, '');
+
 function duration(s) {
   if (typeof s !== 'number' || !isFinite(s)) return '--';
   s = Math.round(s);
@@ -133,7 +136,7 @@ function renderQueue() {
   const rows = state.queue.filter((e) => e.state !== 'finished').map((e) => {
     const cancel = e.state === 'queued' && state.role === 'operator'
       ? `<button class="cancel" data-entry="${e.queue_id}">Cancel</button>` : '';
-    return `<tr data-entry="${e.queue_id}"><td>${e.queue_id}</td><td>${escapeHtml(e.campaign)}</td><td>${e.state}</td><td>${e.submitted_utc}</td><td>${cancel}</td></tr>`;
+    return `<tr data-entry="${e.queue_id}"><td>${e.queue_id}</td><td>${escapeHtml(e.campaign)}</td><td>${e.state}</td><td>${utc(e.submitted_utc)}</td><td>${cancel}</td></tr>`;
   });
   $('queue-table').innerHTML = rows.join('') || '<tr><td colspan="5">nothing queued</td></tr>';
   for (const b of document.querySelectorAll('button.cancel')) {
@@ -149,9 +152,10 @@ function renderHistory() {
   const rows = state.queue.slice().reverse().map((e) => {
     const outcome = e.outcome || (e.message ? e.message : e.state);
     const link = e.campaign_id ? `<button class="details" data-campaign="${e.campaign_id}">Details</button>` : '';
-    return `<tr><td>${e.campaign_id || '-'}</td><td>${escapeHtml(e.campaign)}</td><td class="outcome-${escapeHtml(e.outcome || e.state)}">${escapeHtml(outcome)}</td><td>${e.submitted_utc}</td><td>${link}</td></tr>`;
+    const durations = e.campaign_id ? `${duration(e.bench_duration_s)} / ${duration(e.wall_duration_s)}` : '-';
+    return `<tr><td>${e.campaign_id || '-'}</td><td>${escapeHtml(e.campaign)}</td><td class="outcome-${escapeHtml(e.outcome || e.state)}">${escapeHtml(outcome)}</td><td>${durations}</td><td>${utc(e.submitted_utc)}</td><td>${link}</td></tr>`;
   });
-  $('history-table').innerHTML = rows.join('') || '<tr><td colspan="5">no campaign yet</td></tr>';
+  $('history-table').innerHTML = rows.join('') || '<tr><td colspan="6">no campaign yet</td></tr>';
   for (const b of document.querySelectorAll('button.details')) b.onclick = () => showCampaign(Number(b.dataset.campaign));
 }
 
@@ -161,7 +165,7 @@ async function showCampaign(id) {
   box.textContent = 'reading...';
   try {
     const r = await api(`/api/results?bench=${state.bench}&campaign_id=${id}`);
-    const events = r.events.map((e) => `<tr><td>${escapeHtml(e.wall_utc)}</td><td>${escapeHtml(e.kind)}</td><td>${escapeHtml(e.message)}</td></tr>`);
+    const events = r.events.map((e) => `<tr><td>${escapeHtml(utc(e.wall_utc))}</td><td>${escapeHtml(e.kind)}</td><td>${escapeHtml(e.message)}</td></tr>`);
     const report = r.report
       ? `<a class="report-link" href="/reports/${state.bench}/${id}/" target="_blank" rel="noopener">report</a>`
       : 'no report yet';
