@@ -115,11 +115,7 @@ std::string status_text(const json& s) {
 
 void submit(const ClientOptions& o) {
   // The daemon gets the texts, read here with the caller's own rights (docs/daemon.md).
-  const std::string file = std::filesystem::absolute(o.file).string();
-  json files = json::object();
-  for (const auto& [path, text] : procedures::read_campaign_files(file))
-    files[path] = text;
-  const json r = call(o, {{"call", "submit"}, {"file", file}, {"files", files}});
+  const json r = call(o, daemon::submit_request(std::filesystem::absolute(o.file)));
   if (o.json) {
     std::cout << r.dump() << '\n';
   } else {

@@ -11,6 +11,8 @@
 #include <asio/streambuf.hpp>
 #include <asio/write.hpp>
 
+#include "procedures/campaign.hpp"
+
 namespace bench::daemon {
 namespace {
 
@@ -46,6 +48,13 @@ nlohmann::json exchange(asio::io_context& io, Socket& socket, const std::string&
 }
 
 }  // namespace
+
+nlohmann::json submit_request(const std::filesystem::path& file) {
+  nlohmann::json files = nlohmann::json::object();
+  for (const auto& [path, text] : procedures::read_campaign_files(file))
+    files[path] = text;
+  return {{"call", "submit"}, {"file", file.string()}, {"files", files}};
+}
 
 std::string describe(const DaemonAddress& address) {
   return address.tcp.empty() ? address.socket : "tcp " + address.tcp;

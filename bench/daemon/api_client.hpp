@@ -1,6 +1,7 @@
 #pragma once
 
 #include <chrono>
+#include <filesystem>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -23,6 +24,11 @@ inline constexpr std::chrono::milliseconds default_call_timeout{60000};
 /// came within `timeout` (a daemon that is stopped or hung).
 nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request,
                            std::chrono::milliseconds timeout = default_call_timeout);
+
+/// The submit request of the campaign `file` (absolute): its path and the texts of every file it
+/// reads, read here with the caller's own rights (procedures::read_campaign_files, docs/daemon.md
+/// "submit"). \throws devices::InputError naming the file that cannot be read.
+nlohmann::json submit_request(const std::filesystem::path& file);
 
 /// "the Unix socket PATH" or "tcp HOST:PORT": how messages name a daemon.
 std::string describe(const DaemonAddress& address);

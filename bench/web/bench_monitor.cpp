@@ -29,6 +29,14 @@ const json& at(const json& j, const char* key) {
   return j.is_object() && j.contains(key) ? j[key] : none;
 }
 
+// The first point of `points` (in the order of their seq) that a page which has seen up to `seq`
+// has not: each stream's update looks at its new points only.
+template <class Points>
+auto after(const Points& points, std::uint64_t seq) {
+  return std::upper_bound(points.begin(), points.end(), seq,
+                          [](std::uint64_t s, const auto& p) { return s < p.seq; });
+}
+
 // The trials of a campaign's results as the heading-error plot wants them.
 json trials_of(const json& results) {
   json trials = json::array();
@@ -36,15 +44,11 @@ json trials_of(const json& results) {
     json errors = json::array();
     for (const json& a : at(t, "alignments")) {
       errors.push_back({{"compensation", at(a, "compensation")},
-                        {"heading_error_deg", at(a, "heading_error_deg")},
-                        {"outcome", at(a, "outcome")}});
+                        {"heading_error_deg", at(a, "heading_error_deg")}});
     }
     trials.push_back(
         {{"step", at(t, "step")},
-         {"step_index", at(t, "step_index")},
          {"trial", at(t, "trial_index").is_number() ? at(t, "trial_index").get<int>() + 1 : 0},
-         {"start", at(t, "start")},
-         {"outcome", at(t, "outcome")},
          {"errors", errors}});
   }
   return {{"campaign_id", at(results, "campaign_id")},
@@ -215,10 +219,7 @@ void BenchMonitor::take_status(json status, double now) {
     }
     const json& error = at(window, "accel_error_mg");
     if (error.is_array() && error.size() == 3) {
-      window_points_.push_back(
-          {++seq_,
-           at(status, "bench_time_s").is_number() ? at(status, "bench_time_s").get<double>() : 0.0,
-           error});
+      window_points_.push_back({++seq_, bench_s, error});
       if (window_points_.size() > window_points) window_points_.pop_front();
     }
   }
@@ -242,11 +243,9 @@ json BenchMonitor::update(Cursor& cursor) const {
     cursor.trials_version = trials_version_;
   }
   json temperatures = json::array();
-  for (const TemperaturePoint& p : temperatures_) {
-    if (p.seq > cursor.temperature_seq) {
-      temperatures.push_back({p.wall_ms, p.air_c, p.set_point_c, p.imu_c});
-      cursor.temperature_seq = p.seq;
-    }
+  for (auto p = after(temperatures_, cursor.temperature_seq); p != temperatures_.end(); ++p) {
+    temperatures.push_back({p->wall_ms, p->air_c, p->set_point_c, p->imu_c});
+    cursor.temperature_seq = p->seq;
   }
   if (!temperatures.empty()) u["temperatures"] = std::move(temperatures);
   if (cursor.window != window_) {
@@ -255,11 +254,9 @@ json BenchMonitor::update(Cursor& cursor) const {
     u["window_started"] = window_;
   }
   json points = json::array();
-  for (const WindowPoint& p : window_points_) {
-    if (p.seq > cursor.window_seq) {
-      points.push_back({p.bench_s, p.error_mg});
-      cursor.window_seq = p.seq;
-    }
+  for (auto p = after(window_points_, cursor.window_seq); p != window_points_.end(); ++p) {
+    points.push_back({p->bench_s, p->error_mg});
+    cursor.window_seq = p->seq;
   }
   if (!points.empty()) u["window_points"] = std::move(points);
   return u;

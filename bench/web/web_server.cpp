@@ -193,15 +193,11 @@ json submission(const BenchMonitor& monitor, const json& body) {
     throw HttpError(404, "no campaign file '" + devices::valid_utf8(name.substr(0, 80)) + "' in " +
                              monitor.link().campaigns.string());
   }
-  const fs::path path = monitor.link().campaigns / name;
-  json files = json::object();
   try {
-    for (const auto& [p, text] : procedures::read_campaign_files(path))
-      files[p] = text;
+    return daemon::submit_request(fs::absolute(monitor.link().campaigns / name));
   } catch (const std::exception& e) {
     throw HttpError(400, e.what());
   }
-  return {{"call", "submit"}, {"file", path.string()}, {"files", files}};
 }
 
 std::string content_type(const fs::path& file) {
@@ -364,7 +360,7 @@ int WebServer::serve(mg_connection* conn) {
                                       static_cast<int>(path.size()), 0);
     if (decoded < 0) throw HttpError(400, "the path is not URL-encoded text");
     path.resize(static_cast<std::size_t>(decoded));
-    if (devices::find_text_fault(path) || raw.find("%00") != std::string::npos) {
+    if (devices::find_text_fault(path)) {
       throw HttpError(400, "the path is not UTF-8 or holds a NUL byte");
     }
     // Without tokens the console answers loopback names only: a page of another site cannot

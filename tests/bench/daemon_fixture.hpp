@@ -215,10 +215,7 @@ class BenchdFixture : public testing::Test {
   // The submit request `bench submit FILE` sends: the file's path and the texts of the files it
   // reads (FILE is absolute).
   static json submit_request(const std::string& file) {
-    json files = json::object();
-    for (const auto& [path, text] : procedures::read_campaign_files(file))
-      files[path] = text;
-    return {{"call", "submit"}, {"file", file}, {"files", files}};
+    return bench::daemon::submit_request(file);
   }
 
   // Polls the status until `done` holds; fails the test after `timeout`.

@@ -431,8 +431,18 @@ TEST_F(WebConsole, ServesHttpsWithTheConfiguredCertificate) {
                          (dir_ / "cert.pem").string()});
   ASSERT_EQ(made.exit_code, 0) << made.err;
   test_text::write_text(pem, test_text::read_text(pem) + test_text::read_text(dir_ / "cert.pem"));
-  start_web("", {"--certificate", pem.string()});
+  start_web("request_timeout_s: 2\n", {"--certificate", pem.string()});
   EXPECT_THAT(url_, testing::StartsWith("https://127.0.0.1:"));
+  // Clients that never finish their handshake (silent, or sending bytes that are no TLS) hold
+  // nobody up and are closed once the handshake's time (request_timeout_s) is out.
+  std::vector<std::unique_ptr<Connection>> stalled;
+  for (int i = 0; i < 20; ++i) {
+    stalled.push_back(std::make_unique<Connection>(port_));
+    ASSERT_TRUE(stalled.back()->connected());
+    if (i % 2 == 0) {
+      ASSERT_TRUE(stalled.back()->send(std::string("\x16\x03\x01\x02\x00\x01", 6)));
+    }
+  }
   // Plain HTTP on the TLS port gets no page.
   EXPECT_NE(get(port_, "/api/session").status, 200);
   const test_process::RunResult fetched = test_process::run(
@@ -444,6 +454,11 @@ TEST_F(WebConsole, ServesHttpsWithTheConfiguredCertificate) {
        url_, (dir_ / "cert.pem").string()});
   ASSERT_EQ(fetched.exit_code, 0) << fetched.err;
   EXPECT_THAT(fetched.out, HasSubstr("\"ok\":true"));
+  for (const auto& c : stalled) {
+    bool closed = false;
+    c->receive(6s, "", &closed);
+    EXPECT_TRUE(closed);
+  }
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 
 const state = {
   benches: [], bench: 0, role: 'none', source: null, status: {}, queue: [], trials: null,
-  charts: {}, windowKey: '', view: 'bench',
+  charts: {}, view: 'bench',
 };
 
 const $ = (id) => document.getElementById(id);
