@@ -70,6 +70,43 @@ std::string valid_utf8(std::string_view text) {
   return out;
 }
 
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  char escape[8];
+  for (std::size_t i = 0; i < text.size();) {
+    const auto b0 = static_cast<std::uint8_t>(text[i]);
+    const std::size_t length = sequence_length(text.substr(i));
+    if (length == 0) {
+      std::snprintf(escape, sizeof escape, "\\x%02x", static_cast<unsigned>(b0));
+      out += escape;
+      ++i;
+      continue;
+    }
+    const bool c1 = b0 == 0xC2 && static_cast<std::uint8_t>(text[i + 1]) <= 0x9F;
+    if (b0 == '\\') {
+      out += "\\\\";
+    } else if (b0 == '\n') {
+      out += "\\n";
+    } else if (b0 == '\r') {
+      out += "\\r";
+    } else if (b0 == '\t') {
+      out += "\\t";
+    } else if (b0 < 0x20 || b0 == 0x7F) {
+      std::snprintf(escape, sizeof escape, "\\x%02x", static_cast<unsigned>(b0));
+      out += escape;
+    } else if (c1) {
+      std::snprintf(escape, sizeof escape, "\\u%04x",
+                    static_cast<unsigned>(static_cast<std::uint8_t>(text[i + 1])));
+      out += escape;
+    } else {
+      out.append(text, i, length);
+    }
+    i += length;
+  }
+  return out;
+}
+
 std::optional<std::string> title_fault(std::string_view text) {
   if (text.empty()) return "is empty";
   if (const auto fault = find_text_fault(text)) {

@@ -23,6 +23,13 @@ std::optional<TextFault> find_text_fault(std::string_view text);
 /// of text that was stored before it was checked. NUL bytes are kept (JSON escapes them).
 std::string valid_utf8(std::string_view text);
 
+/// `text` as one safe line for a log or a terminal: each control character (C0, DEL, C1) as an
+/// escape (`\n`, `\r`, `\t`, `\\`, else `\xNN` or `\u00NN`), each ill-formed UTF-8 byte as
+/// `\xNN`; other characters as they are. What a log line or a printed field shows of text it
+/// did not write itself (a submitted path, a serial, a request), so that it cannot forge a line
+/// or send an escape sequence to the reader's terminal.
+std::string printable(std::string_view text);
+
 /// The longest title (a report table's, a results CSV's series) [characters, i.e. code points]:
 /// a heading that fits a printed page's width.
 inline constexpr std::size_t max_title_length = 100;

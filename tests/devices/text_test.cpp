@@ -59,6 +59,19 @@ TEST(Text, ReplacesEachBadByteForOutput) {
   EXPECT_FALSE(find_text_fault(devices::valid_utf8("\xFF\xFE\xED\xA0\x80")));
 }
 
+// A submitted path or a serial may hold a line end or a terminal's escape sequence: printed as
+// they are, they forge a log line or recolour the reader's terminal.
+TEST(Text, PrintableEscapesControlsAndBadBytesAndKeepsTheRest) {
+  EXPECT_EQ(devices::printable("a.yaml\n2026-12-25 [error] forged"),
+            "a.yaml\\n2026-12-25 [error] forged");
+  EXPECT_EQ(devices::printable("SN\x1b[31m1\r\t\x7f"), "SN\\x1b[31m1\\r\\t\\x7f");
+  EXPECT_EQ(devices::printable("back\\slash"), "back\\\\slash");
+  EXPECT_EQ(devices::printable("\xc2\x9b" "2J"), "\\u009b2J");  // C1 CSI
+  EXPECT_EQ(devices::printable("caf\xe9"), "caf\\xe9");          // not UTF-8
+  EXPECT_EQ(devices::printable(std::string("a\0b", 3)), "a\\x00b");
+  EXPECT_EQ(devices::printable("\xc3\xa9 \xe2\x84\x83 ok"), "\xc3\xa9 \xe2\x84\x83 ok");
+}
+
 TEST(Text, TitlesHaveALengthAndNoControlCharacter) {
   EXPECT_FALSE(devices::title_fault("Table 2, 90\xC2\xB0, cold \xE2\x88\x92 warm"));
   EXPECT_FALSE(devices::title_fault(std::string(100, 'x')));
