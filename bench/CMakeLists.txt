@@ -64,7 +64,7 @@ add_custom_command(OUTPUT ${web_assets_cpp}
 add_custom_target(bench_web_assets DEPENDS ${web_assets_cpp})  # for scripts/lint
 find_package(OpenSSL REQUIRED)
 add_library(bench_web STATIC web/web_config.cpp web/bench_monitor.cpp web/web_server.cpp
-                             web/tls_front.cpp web/web_command.cpp ${web_assets_cpp})
+                             web/front.cpp web/token_file.cpp web/web_command.cpp ${web_assets_cpp})
 target_link_libraries(bench_web PUBLIC bench_daemon civetweb::civetweb OpenSSL::SSL
                                 PRIVATE bench_options)
 

@@ -1,5 +1,6 @@
 #include "devices/text.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 
@@ -105,6 +106,13 @@ std::string printable(std::string_view text) {
     i += length;
   }
   return out;
+}
+
+std::size_t character_count(std::string_view text) {
+  // Every byte but a continuation byte (10xxxxxx) starts a character.
+  return static_cast<std::size_t>(std::count_if(text.begin(), text.end(), [](char ch) {
+    return (static_cast<std::uint8_t>(ch) & 0xC0) != 0x80;
+  }));
 }
 
 std::optional<std::string> title_fault(std::string_view text) {

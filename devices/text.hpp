@@ -30,6 +30,10 @@ std::string valid_utf8(std::string_view text);
 /// or send an escape sequence to the reader's terminal.
 std::string printable(std::string_view text);
 
+/// The number of characters (code points) of well-formed UTF-8 `text`: what a limit on a name's
+/// or a token's length counts.
+std::size_t character_count(std::string_view text);
+
 /// The longest title (a report table's, a results CSV's series) [characters, i.e. code points]:
 /// a heading that fits a printed page's width.
 inline constexpr std::size_t max_title_length = 100;

@@ -49,6 +49,36 @@ nlohmann::json exchange(asio::io_context& io, Socket& socket, const std::string&
 
 }  // namespace
 
+HostPort parse_host_port(const std::string& text) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw std::invalid_argument("'" + text + "' is not HOST:PORT");
+  }
+  HostPort a;
+  a.host = text.substr(0, colon);
+  if (a.host.front() == '[') {
+    if (a.host.size() < 3 || a.host.back() != ']') {
+      throw std::invalid_argument("'" + a.host + "' is not an IPv6 address in brackets");
+    }
+    a.host = a.host.substr(1, a.host.size() - 2);
+  } else if (a.host.find(':') != std::string::npos) {
+    throw std::invalid_argument("'" + text + "': an IPv6 address is written in brackets, [" +
+                                a.host + "]:PORT");
+  }
+  const std::string port = text.substr(colon + 1);
+  if (port.empty() || port.size() > 5 ||
+      port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) > 65535) {
+    throw std::invalid_argument("'" + port + "' is not a port (0 to 65535)");
+  }
+  a.port = static_cast<std::uint16_t>(std::stoi(port));
+  return a;
+}
+
+std::string host_port_text(const std::string& host, std::uint16_t port) {
+  return (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" +
+         std::to_string(port);
+}
+
 nlohmann::json submit_request(const std::filesystem::path& file) {
   nlohmann::json files = nlohmann::json::object();
   for (const auto& [path, text] : procedures::read_campaign_files(file))
@@ -66,15 +96,16 @@ nlohmann::json call_daemon(const DaemonAddress& to, nlohmann::json request,
   if (!to.token.empty()) request["token"] = to.token;
   const std::string line = request.dump() + "\n";
   if (!to.tcp.empty()) {
-    const auto colon = to.tcp.rfind(':');
-    if (colon == std::string::npos) {
-      throw std::invalid_argument("--tcp '" + to.tcp + "' is not HOST:PORT");
+    HostPort where;
+    try {
+      where = parse_host_port(to.tcp);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--tcp ") + e.what());
     }
     asio::ip::tcp::resolver resolver(io);
     asio::ip::tcp::socket socket(io);
     asio::error_code ec;
-    asio::connect(socket, resolver.resolve(to.tcp.substr(0, colon), to.tcp.substr(colon + 1), ec),
-                  ec);
+    asio::connect(socket, resolver.resolve(where.host, std::to_string(where.port), ec), ec);
     if (ec) throw std::runtime_error("no benchd at tcp " + to.tcp + ": " + ec.message());
     return exchange(io, socket, line, describe(to), timeout);
   }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -14,6 +15,21 @@ struct DaemonAddress {
   std::string tcp;  ///< "HOST:PORT"; when set, used instead of the socket
   std::string token;
 };
+
+/// A TCP address as `HOST:PORT` names it: the one reading of that form, for the clients' `--tcp`,
+/// the web console's `--listen` and its daemons.
+struct HostPort {
+  std::string host;  ///< a name, an IPv4 address, or an IPv6 address without its brackets
+  std::uint16_t port = 0;
+};
+
+/// Reads `HOST:PORT`; an IPv6 address is written in brackets (`[::1]:7001`, RFC 3986), since its
+/// colons would be read as the port's. \throws std::invalid_argument saying what is not a host or
+/// a port (0 to 65535).
+HostPort parse_host_port(const std::string& text);
+
+/// `HOST:PORT` again, an IPv6 address in brackets: what parse_host_port() reads back.
+std::string host_port_text(const std::string& host, std::uint16_t port);
 
 /// How long a call waits for its reply by default: benchd answers every call on its event loop
 /// (a submission after its validation, bounded to a few seconds), so a minute means it is stuck.

@@ -11,6 +11,8 @@
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 
+#include "bench/daemon/api_client.hpp"
+
 namespace bench::daemon {
 namespace {
 
@@ -196,7 +198,7 @@ ApiServer::~ApiServer() {
 std::string ApiServer::tcp_address() const {
   if (!tcp_) return {};
   const asio::ip::tcp::endpoint e = tcp_->local_endpoint();
-  return e.address().to_string() + ":" + std::to_string(e.port());
+  return host_port_text(e.address().to_string(), e.port());
 }
 
 template <class Acceptor>

@@ -9,6 +9,7 @@
 
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 
 namespace bench::daemon {
 namespace {
@@ -34,10 +35,11 @@ std::string token_of(const YamlNode& node) {
     const auto byte = static_cast<unsigned char>(ch);
     return byte < 0x80 && std::isgraph(byte) == 0;
   });
-  if (blank > 0 || token.size() < min_token_characters) {
+  const std::size_t characters = devices::character_count(token);
+  if (blank > 0 || characters < min_token_characters) {
     node.fail("a token needs " + std::to_string(min_token_characters) +
               " characters at least and no blank or control character (this one has " +
-              std::to_string(token.size()) + ", " + std::to_string(blank) +
+              std::to_string(characters) + ", " + std::to_string(blank) +
               " of them blank or control)");
   }
   return token;

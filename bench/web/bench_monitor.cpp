@@ -58,6 +58,38 @@ json trials_of(const json& results) {
 
 }  // namespace
 
+std::string without_paths(std::string_view text) {
+  // What ends a path in a sentence, and what may stand just before one.
+  const auto ends = [](char ch) { return std::string_view(" \t\r\n'\"`:;,)]}").find(ch) != std::string_view::npos; };
+  const auto opens = [](char ch) { return std::string_view(" \t\r\n'\"`(=[{,:").find(ch) != std::string_view::npos; };
+  std::string out;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    if (text[i] != '/' || (i > 0 && !opens(text[i - 1])) || i + 1 == text.size() ||
+        ends(text[i + 1])) {
+      out += text[i++];
+      continue;
+    }
+    std::size_t end = i;
+    while (end < text.size() && !ends(text[end]))
+      ++end;
+    const std::string_view path = text.substr(i, end - i);
+    const std::string_view name = path.substr(path.find_last_of('/') + 1);
+    out += name.empty() ? std::string_view("...") : name;
+    i = end;
+  }
+  return out;
+}
+
+void without_paths(json& value) {
+  if (value.is_string()) {
+    value = without_paths(value.get<std::string>());
+  } else if (value.is_structured()) {
+    for (json& item : value)
+      without_paths(item);
+  }
+}
+
 BenchMonitor::BenchMonitor(BenchLink link, const WebConfig& config)
     : link_(std::move(link)),
       poll_period_(static_cast<std::int64_t>(config.poll_s * 1000.0)),
@@ -114,6 +146,7 @@ void BenchMonitor::poll() {
   } catch (const std::exception& e) {
     why = e.what();
   }
+  why = without_paths(why);
   if (!why.empty()) {
     const std::lock_guard lock(mutex_);
     if (reachable_ || version_ == 0) unreachable_since_ms_ = now;
@@ -124,6 +157,7 @@ void BenchMonitor::poll() {
     return;
   }
   status.erase("ok");
+  without_paths(status);
   // The queue and the trials are read here, outside the lock: the pages never wait on the daemon.
   const std::string state = status.value("state", "");
   json queue;
@@ -136,6 +170,7 @@ void BenchMonitor::poll() {
     try {
       const json list = call({{"call", "list"}}, status_timeout);
       if (list.value("ok", false)) queue = at(list, "queue");
+      without_paths(queue);
       last_queue_ms_ = now;
     } catch (const std::exception&) {
       // Read again at the next poll; the status said the daemon answers.

@@ -6,6 +6,7 @@
 #include <deque>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -13,6 +14,13 @@
 #include "bench/web/web_config.hpp"
 
 namespace bench::web {
+
+/// `text` with each absolute path (a '/' that starts a word, up to a blank, a quote, a colon or a
+/// closing bracket) replaced by its last name: what the console relays of a daemon's text
+/// (refusals, messages, errors) says what failed without the server's folders.
+std::string without_paths(std::string_view text);
+/// Every string in `value` (at any depth) through without_paths().
+void without_paths(nlohmann::json& value);
 
 /// Watches one daemon for every page that shows it: one thread reads its status every poll_s
 /// (and its queue, and the running campaign's trials when they change), keeps the plots'

@@ -3,17 +3,22 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <pthread.h>
+#include <unistd.h>
 
 #include "bench/commands.hpp"
+#include "bench/web/token_file.hpp"
 #include "bench/web/web_assets.hpp"
 #include "bench/web/web_config.hpp"
 #include "bench/web/web_server.hpp"
+#include "devices/input_error.hpp"
+#include "devices/text.hpp"
 #include "devices/text_file.hpp"
 
 namespace bench {
@@ -26,6 +31,7 @@ struct WebOptions {
   std::string campaigns = "/etc/bench/campaigns";
   std::string listen;
   std::string certificate;
+  std::string token_file;
   bool insecure_http = false;
 };
 
@@ -53,6 +59,9 @@ web::WebConfig config_of(const WebOptions& o) {
     if (eq != std::string::npos && address.find('/') > eq) {
       name = address.substr(0, eq);
       address = address.substr(eq + 1);
+      if (const std::string fault = web::bench_name_fault(name); !fault.empty()) {
+        throw std::invalid_argument("--daemon '" + devices::printable(daemons[i]) + "': " + fault);
+      }
     }
     if (address.empty())
       throw std::invalid_argument("--daemon '" + daemons[i] + "' has no address");
@@ -65,16 +74,39 @@ web::WebConfig config_of(const WebOptions& o) {
   }
   if (!o.certificate.empty()) c.certificate = o.certificate;
   if (o.insecure_http) c.insecure_http = true;
+  if (!o.token_file.empty()) {
+    if (!c.viewer_token.empty()) {
+      throw std::invalid_argument("--token-file: the config gives the tokens already");
+    }
+    c.token_file = o.token_file;
+  }
+  if (c.viewer_token.empty() && c.token_file.empty()) {
+    c.token_file = web::default_token_file(o.config);
+  }
   return c;
 }
 
 void run_web(const WebOptions& o) {
   web::WebConfig config;
+  std::optional<web::TokenFile> tokens;
   try {
     config = config_of(o);
-    web::check_web_config(config);
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError(e.what());  // a usage error: exit 2, as for a bad option
+  }
+  if (config.viewer_token.empty()) {
+    try {
+      tokens = web::load_token_file(config, web::socket_group(config.benches));
+    } catch (const devices::InputError&) {
+      throw;  // its bad tokens, named file:line:key
+    } catch (const std::runtime_error& e) {
+      throw CLI::ValidationError(std::string("the tokens' file ") + e.what());
+    }
+  }
+  try {
+    web::check_web_config(config);
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError(e.what());
   }
   std::map<std::string, web::Asset> assets = web::console_assets();
   try {
@@ -94,9 +126,20 @@ void run_web(const WebOptions& o) {
   std::signal(SIGPIPE, SIG_IGN);
   const web::WebServer server(config, std::move(assets));
   std::cout << "web " << server.url() << std::endl;
+  if (tokens) {
+    std::cout << "tokens: " << (tokens->created ? "new ones in " : "")
+              << devices::printable(tokens->file.string()) << std::endl;
+    // Shown once, to whoever started the console at a terminal; never to a log or a journal,
+    // which others may read.
+    if (tokens->created && ::isatty(STDOUT_FILENO) == 1) {
+      std::cout << "operator sign-in: " << server.url() << "#token=" << config.operator_token
+                << std::endl;
+    }
+  }
   for (const web::BenchLink& b : config.benches) {
-    std::cout << "bench '" << b.name << "': benchd at " << daemon::describe(b.daemon)
-              << ", campaigns from " << b.campaigns.string() << std::endl;
+    std::cout << "bench '" << devices::printable(b.name) << "': benchd at "
+              << devices::printable(daemon::describe(b.daemon)) << ", campaigns from "
+              << devices::printable(b.campaigns.string()) << std::endl;
   }
   int signal = 0;
   sigwait(&stop_signals, &signal);
@@ -128,6 +171,10 @@ void add_web_command(CLI::App& app) {
   cmd->add_option("--certificate", o->certificate,
                   "A PEM file with the TLS certificate and its private key: serve HTTPS")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--token-file", o->token_file,
+                  "Where the viewer's and operator's tokens are kept when the config gives none, "
+                  "made on the first start (default: web-tokens.yaml beside --config, else "
+                  "~/.config/bench/web-tokens.yaml)");
   cmd->add_flag("--insecure-http", o->insecure_http,
                 "Serve plain HTTP off loopback (tokens in clear text; every page says so)");
   cmd->callback([o] { run_web(*o); });

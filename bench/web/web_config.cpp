@@ -1,5 +1,7 @@
 #include "bench/web/web_config.hpp"
 
+#include <algorithm>
+#include <cstdlib>
 #include <set>
 #include <stdexcept>
 
@@ -7,6 +9,7 @@
 
 #include "bench/daemon/daemon_config.hpp"
 #include "devices/config/yaml_node.hpp"
+#include "devices/text.hpp"
 
 namespace bench::web {
 namespace {
@@ -20,30 +23,62 @@ fs::path path_of(const YamlNode& n, const fs::path& dir) {
   return (dir / text).lexically_normal();
 }
 
+// A cookie's value carries these bytes only (RFC 6265, cookie-octet): printable ASCII without
+// '"', ',', ';', '\\' and the blank. A token is its session cookie's value.
+bool cookie_octet(char ch) {
+  const auto b = static_cast<unsigned char>(ch);
+  return b >= 0x21 && b <= 0x7E && b != '"' && b != ',' && b != ';' && b != '\\';
+}
+
+// A viewer's or an operator's token: a token (daemon::token_of: 16 characters at least, no blank
+// or control character) that a cookie can carry whole.
+std::string console_token(const YamlNode& node) {
+  const std::string token = daemon::token_of(node);
+  const auto bad = std::find_if_not(token.begin(), token.end(), cookie_octet);
+  if (bad != token.end()) {
+    node.fail("a console token is kept in a cookie, so it is printable ASCII without '\"', ',', "
+              "';' or '\\' (this one has " +
+              devices::printable(std::string(1, *bad)) + " at byte offset " +
+              std::to_string(bad - token.begin()) + ")");
+  }
+  return token;
+}
+
 }  // namespace
 
 void set_listen(WebConfig& config, const std::string& text) {
-  const auto colon = text.rfind(':');
-  if (colon == std::string::npos || colon == 0) {
-    throw std::invalid_argument("'" + text + "' is not HOST:PORT");
-  }
-  std::string host = text.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
-    host = host.substr(1, host.size() - 2);
-  }
+  const daemon::HostPort a = daemon::parse_host_port(text);
   in_addr v4{};
   in6_addr v6{};
-  if (host != "localhost" && ::inet_pton(AF_INET, host.c_str(), &v4) != 1 &&
-      ::inet_pton(AF_INET6, host.c_str(), &v6) != 1) {
-    throw std::invalid_argument("'" + host + "' is not an IP address");
+  if (a.host != "localhost" && ::inet_pton(AF_INET, a.host.c_str(), &v4) != 1 &&
+      ::inet_pton(AF_INET6, a.host.c_str(), &v6) != 1) {
+    throw std::invalid_argument("'" + a.host + "' is not an IP address");
   }
-  const std::string port = text.substr(colon + 1);
-  if (port.empty() || port.size() > 5 ||
-      port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) > 65535) {
-    throw std::invalid_argument("'" + port + "' is not a port (0 to 65535)");
+  config.listen_host = a.host;
+  config.listen_port = a.port;
+}
+
+std::string bench_name_fault(const std::string& name) {
+  if (const auto fault = devices::title_fault(name)) return "the name " + *fault;
+  if (devices::character_count(name) > 40) {
+    return "the name is " + std::to_string(devices::character_count(name)) +
+           " characters long, longer than 40";
   }
-  config.listen_host = host;
-  config.listen_port = static_cast<std::uint16_t>(std::stoi(port));
+  return {};
+}
+
+fs::path default_token_file(const fs::path& config) {
+  if (!config.empty()) return fs::absolute(config).parent_path() / "web-tokens.yaml";
+  const char* xdg = std::getenv("XDG_CONFIG_HOME");
+  const char* home = std::getenv("HOME");
+  const fs::path base = xdg != nullptr && *xdg == '/'     ? fs::path(xdg)
+                        : home != nullptr && *home == '/' ? fs::path(home) / ".config"
+                                                          : fs::path();
+  if (base.empty()) {
+    throw std::invalid_argument(
+        "no folder for the console's tokens ($HOME is not set): give --token-file");
+  }
+  return base / "bench" / "web-tokens.yaml";
 }
 
 daemon::DaemonAddress daemon_address(const std::string& text, const std::string& token) {
@@ -68,10 +103,21 @@ bool is_loopback(const std::string& host) {
   return ::inet_pton(AF_INET, host.c_str(), &v4) == 1 && (ntohl(v4.s_addr) >> 24) == 127;
 }
 
+void read_tokens(const YamlNode& root, WebConfig& c) {
+  if (root.has("viewer_token")) c.viewer_token = console_token(root["viewer_token"]);
+  if (root.has("operator_token")) c.operator_token = console_token(root["operator_token"]);
+  if (root.has("viewer_token") != root.has("operator_token")) {
+    root.fail("give both viewer_token and operator_token, or neither");
+  }
+  if (!c.viewer_token.empty() && c.viewer_token == c.operator_token) {
+    root["operator_token"].fail("the operator token must differ from the viewer token");
+  }
+}
+
 WebConfig load_web_config(const fs::path& file) {
   const YamlNode root = devices::config::load_yaml_file(file);
-  root.allow_only({"listen", "benches", "viewer_token", "operator_token", "tls", "insecure_http",
-                   "max_streams", "request_timeout_s", "max_body_bytes", "poll_s", "history_h"});
+  root.allow_only({"listen", "benches", "viewer_token", "operator_token", "token_file", "tls",
+                   "insecure_http", "max_streams", "request_timeout_s", "max_body_bytes", "poll_s", "history_h"});
   const fs::path dir = fs::absolute(file).parent_path();
   WebConfig c;
   if (root.has("listen")) {
@@ -82,12 +128,14 @@ WebConfig load_web_config(const fs::path& file) {
     }
   }
   if (const auto benches = root.optional("benches")) {
+    if (benches->items().empty()) benches->fail("no bench: give one at least, or leave benches out");
     for (const YamlNode& b : benches->items()) {
       b.allow_only({"name", "daemon", "token", "campaigns"});
       BenchLink link;
       link.name = b["name"].as_string();
-      if (link.name.empty() || link.name.size() > 40)
-        b["name"].fail("a name of 1 to 40 characters");
+      if (const std::string fault = bench_name_fault(link.name); !fault.empty()) {
+        b["name"].fail(fault + " (a name is 1 to 40 characters)");
+      }
       const std::string token = b.has("token") ? daemon::token_of(b["token"]) : "";
       const std::string address = b["daemon"].as_string();
       if (address.empty()) b["daemon"].fail("an empty address");
@@ -100,13 +148,12 @@ WebConfig load_web_config(const fs::path& file) {
       c.benches.push_back(std::move(link));
     }
   }
-  if (root.has("viewer_token")) c.viewer_token = daemon::token_of(root["viewer_token"]);
-  if (root.has("operator_token")) c.operator_token = daemon::token_of(root["operator_token"]);
-  if (root.has("viewer_token") != root.has("operator_token")) {
-    root.fail("give both viewer_token and operator_token, or neither");
-  }
-  if (!c.viewer_token.empty() && c.viewer_token == c.operator_token) {
-    root["operator_token"].fail("the operator token must differ from the viewer token");
+  read_tokens(root, c);
+  if (root.has("token_file")) {
+    if (!c.viewer_token.empty()) {
+      root["token_file"].fail("the config gives the tokens already: give them or token_file");
+    }
+    c.token_file = path_of(root["token_file"], dir);
   }
   if (const auto tls = root.optional("tls")) {
     tls->allow_only({"certificate"});
@@ -134,17 +181,20 @@ void check_web_config(const WebConfig& c) {
   if (c.benches.empty()) throw std::invalid_argument("no bench to show: give --daemon or benches");
   std::set<std::string> names;
   for (const BenchLink& b : c.benches) {
+    if (const std::string fault = bench_name_fault(b.name); !fault.empty()) {
+      throw std::invalid_argument("bench '" + devices::printable(b.name) + "': " + fault);
+    }
     if (!names.insert(b.name).second) {
       throw std::invalid_argument("two benches are named '" + b.name + "'");
     }
   }
-  if (is_loopback(c.listen_host)) return;
-  if (c.viewer_token.empty()) {
-    throw std::invalid_argument(
-        "bench web listens on " + c.listen_host +
-        ", off loopback, so it needs viewer_token and operator_token in its --config "
-        "(anyone on the network could otherwise steer the bench)");
+  // Every request is decided by its token, loopback included: any local account can reach a
+  // loopback port, and none may steer the bench through the console unless benchd's socket lets
+  // it (the tokens' file is readable by that socket's group only, token_file.hpp).
+  if (c.viewer_token.empty() || c.operator_token.empty()) {
+    throw std::invalid_argument("bench web needs its viewer's and operator's tokens");
   }
+  if (is_loopback(c.listen_host)) return;
   if (c.certificate.empty() && !c.insecure_http) {
     throw std::invalid_argument(
         "bench web listens on " + c.listen_host +

@@ -1,6 +1,8 @@
 #include "bench/web/web_server.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <cstring>
 #include <fstream>
 #include <regex>
@@ -32,6 +34,9 @@ constexpr milliseconds keep_alive_period{15000};
 constexpr std::size_t spare_threads = 16;
 // Accepted connections waiting for a worker; more wait in the kernel's listen backlog.
 constexpr int connection_queue = 64;
+// Connections one client address may hold open through the front (a browser opens six at most,
+// and one more for each page's stream): the others' share stays free.
+constexpr std::size_t connections_per_client = 24;
 // The longest file of a report served (a report with its figures is a few MB).
 constexpr std::uintmax_t max_report_file_bytes = std::uintmax_t{64} << 20;
 
@@ -101,19 +106,29 @@ std::int64_t integer_of(const std::string& text, const std::string& what) {
   return std::stoll(text);
 }
 
-// A request body: at most `limit` bytes of UTF-8 JSON, an object without a repeated key.
-json read_body(mg_connection* conn, std::size_t limit) {
+// A request body: at most `limit` bytes of UTF-8 JSON, an object without a repeated key, all of
+// it within `timeout` of its start. civetweb's mg_read waits until it has every byte asked for,
+// for as long as bytes trickle in; so the body is read a byte at a time (what came with the head
+// is copied from civetweb's buffer), each read waiting at most request_timeout_s, and the
+// deadline is checked between them: a body takes at most twice that.
+json read_body(mg_connection* conn, std::size_t limit, double timeout_s) {
   const mg_request_info* info = mg_get_request_info(conn);
   if (info->content_length < 0) throw HttpError(411, "a request body needs its Content-Length");
   if (static_cast<std::uint64_t>(info->content_length) > limit) {
     throw HttpError(413, "the request body is longer than " + std::to_string(limit) + " bytes");
   }
   std::string body(static_cast<std::size_t>(info->content_length), '\0');
-  std::size_t got = 0;
-  while (got < body.size()) {
-    const int n = mg_read(conn, body.data() + got, body.size() - got);
-    if (n <= 0) throw HttpError(400, "the request body ended early");
-    got += static_cast<std::size_t>(n);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(timeout_s));
+  for (std::size_t got = 0; got < body.size(); ++got) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      throw HttpError(408, "the request body did not arrive within " +
+                               std::to_string(static_cast<int>(timeout_s)) + " s");
+    }
+    if (mg_read(conn, body.data() + got, 1) != 1) {
+      throw HttpError(400, "the request body ended early");
+    }
   }
   if (const auto fault = devices::find_text_fault(body)) {
     throw HttpError(400, "the request body holds " + fault->what + " at byte offset " +
@@ -152,17 +167,24 @@ void allow_only(const json& body, std::initializer_list<const char*> allowed) {
   }
 }
 
-// The daemon's reply, or its refusal as an error the page shows.
+// The daemon's reply, or its refusal as an error the page shows (without the server's paths).
 json daemon_reply(const BenchMonitor& monitor, const json& request) {
   json reply;
   try {
     reply = monitor.call(request, control_timeout);
   } catch (const std::exception& e) {
-    throw HttpError(502, std::string("bench ") + monitor.link().name + " unreachable: " + e.what());
+    throw HttpError(502, "bench " + monitor.link().name + " unreachable: " + without_paths(e.what()));
   }
   if (!reply.value("ok", false)) {
-    throw HttpError(400, "benchd refused: " + reply.value("error", std::string("no reason")));
+    throw HttpError(400, "benchd refused: " +
+                             without_paths(reply.value("error", std::string("no reason"))));
   }
+  return reply;
+}
+
+// A daemon's reply as the pages see it: its texts without the server's paths.
+json viewable(json reply) {
+  without_paths(reply);
   return reply;
 }
 
@@ -222,8 +244,13 @@ extern "C" int dispatch(mg_connection* conn, void* server) {
   } catch (const std::system_error&) {
     // No thread to be had: the host is out of them, and says so in one line.
     mg_send_http_error(conn, 503, "bench web has no thread for the request; try again later");
-    status = 503;
+    return 503;
   }
+  // After a handler, civetweb reads and drops what is left of the request's body before it
+  // closes the connection, for as long as a client trickles it in. mg_send_http_error marks the
+  // connection to be closed at once instead; with the reply already sent it sends nothing more
+  // (its status 204 has no body).
+  mg_send_http_error(conn, 204, "%s", "");
   return status;
 }
 
@@ -240,15 +267,14 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
   check_web_config(config_);
   for (const BenchLink& link : config_.benches)
     monitors_.push_back(std::make_unique<BenchMonitor>(link, config_));
-  // With TLS, the HTTP server listens on a loopback port of its own behind the TLS front.
-  const bool tls = !config_.certificate.empty();
+  // With TLS, or on IPv6 (Debian's civetweb is built without it), the HTTP server listens on a
+  // loopback port of its own behind the front.
+  const bool fronted =
+      !config_.certificate.empty() || config_.listen_host.find(':') != std::string::npos;
   mg_init_library(0);
-  const std::string host = tls ? "127.0.0.1"
-                           : config_.listen_host.find(':') != std::string::npos
-                               ? "[" + config_.listen_host + "]"
-                           : config_.listen_host == "localhost" ? "127.0.0.1"
-                                                                : config_.listen_host;
-  const std::string ports = host + ":" + (tls ? "0" : std::to_string(config_.listen_port));
+  const std::string host =
+      fronted || config_.listen_host == "localhost" ? "127.0.0.1" : config_.listen_host;
+  const std::string ports = host + ":" + (fronted ? "0" : std::to_string(config_.listen_port));
   const std::string threads = std::to_string(config_.max_streams + spare_threads);
   const std::string timeout = std::to_string(static_cast<long>(config_.request_timeout_s * 1000.0));
   const std::string queue = std::to_string(connection_queue);
@@ -267,7 +293,15 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
                                       "enable_directory_listing",
                                       "no",
                                       "decode_url",
-                                      "no"};  // decoded here, NUL-checked
+                                      "no",  // decoded here, NUL-checked
+                                      // No CORS: civetweb would answer every preflight itself,
+                                      // granting any origin ("*") any method and header.
+                                      "access_control_allow_origin",
+                                      "",
+                                      "access_control_allow_methods",
+                                      "",
+                                      "access_control_allow_headers",
+                                      ""};
   options.push_back(nullptr);
   mg_callbacks callbacks{};
   callbacks.log_message = log_message;
@@ -283,18 +317,18 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
   mg_set_request_handler(context_, "/", dispatch, this);
   mg_server_port bound[4]{};
   if (mg_get_server_ports(context_, 4, bound) > 0) port_ = bound[0].port;
-  if (tls) {
+  if (fronted) {
     try {
-      tls_ = std::make_unique<TlsFront>(
+      front_ = std::make_unique<Front>(
           config_.listen_host, config_.listen_port, config_.certificate,
           static_cast<unsigned short>(port_),
-          TlsFront::Limits{config_.max_streams + spare_threads + connection_queue,
-                           config_.request_timeout_s, 60.0});
+          Front::Limits{config_.max_streams + spare_threads + connection_queue,
+                        connections_per_client, config_.request_timeout_s, 60.0});
     } catch (...) {
       shut_down();
       throw;
     }
-    port_ = tls_->port();
+    port_ = front_->port();
   }
 }
 
@@ -304,7 +338,7 @@ WebServer::~WebServer() {
 
 void WebServer::shut_down() {
   stopping_ = true;
-  tls_.reset();
+  front_.reset();
   // The streams wait on their monitors: stopped first, they let mg_stop join every thread, and
   // only then are they destroyed.
   for (const auto& m : monitors_)
@@ -314,15 +348,11 @@ void WebServer::shut_down() {
 }
 
 std::string WebServer::url() const {
-  const std::string host = config_.listen_host.find(':') != std::string::npos
-                               ? "[" + config_.listen_host + "]"
-                               : config_.listen_host;
-  return (config_.certificate.empty() ? "http://" : "https://") + host + ":" +
-         std::to_string(port_) + "/";
+  return (config_.certificate.empty() ? "http://" : "https://") +
+         daemon::host_port_text(config_.listen_host, static_cast<std::uint16_t>(port_)) + "/";
 }
 
 WebServer::Role WebServer::role_of(mg_connection* conn) const {
-  if (config_.viewer_token.empty()) return Role::operator_;  // loopback, no tokens configured
   std::string token;
   const std::string authorization = header(conn, "Authorization");
   if (authorization.rfind("Bearer ", 0) == 0) {
@@ -336,6 +366,30 @@ WebServer::Role WebServer::role_of(mg_connection* conn) const {
   if (daemon::same_token(token, config_.operator_token)) return Role::operator_;
   if (daemon::same_token(token, config_.viewer_token)) return Role::viewer;
   return Role::none;
+}
+
+void WebServer::check_origin(mg_connection* conn) const {
+  // A browser names where a request comes from: Sec-Fetch-Site (secure contexts, loopback
+  // included) and Origin (every POST, and every cross-origin request). A script that is not in a
+  // browser sends neither, and needs its token like everyone.
+  const std::string site = header(conn, "Sec-Fetch-Site");
+  if (!site.empty() && site != "same-origin") {
+    throw HttpError(403, "bench web answers its own pages only (Sec-Fetch-Site: " +
+                             devices::valid_utf8(site.substr(0, 40)) + ")");
+  }
+  const std::string origin = header(conn, "Origin");
+  if (origin.empty()) return;
+  const std::string own =
+      (config_.certificate.empty() ? "http://" : "https://") + header(conn, "Host");
+  const bool same = origin.size() == own.size() &&
+                    std::equal(origin.begin(), origin.end(), own.begin(), [](char a, char b) {
+                      return std::tolower(static_cast<unsigned char>(a)) ==
+                             std::tolower(static_cast<unsigned char>(b));
+                    });
+  if (!same) {
+    throw HttpError(403, "bench web answers its own pages only, not a page of " +
+                             devices::valid_utf8(origin.substr(0, 80)));
+  }
 }
 
 BenchMonitor& WebServer::bench_of(const std::string& query) const {
@@ -363,20 +417,14 @@ int WebServer::serve(mg_connection* conn) {
     if (devices::find_text_fault(path)) {
       throw HttpError(400, "the path is not UTF-8 or holds a NUL byte");
     }
-    // Without tokens the console answers loopback names only: a page of another site cannot
-    // reach it through a name that resolves to 127.0.0.1 (DNS rebinding).
-    if (config_.viewer_token.empty()) {
-      std::string host = header(conn, "Host");
-      if (!host.empty() && host.front() == '[') {
-        host = host.substr(1, host.find(']') == std::string::npos ? 0 : host.find(']') - 1);
-      } else if (host.find(':') != std::string::npos) {
-        host = host.substr(0, host.find(':'));
-      }
-      if (!is_loopback(host)) {
-        throw HttpError(403, "bench web without tokens answers loopback addresses only");
-      }
+    // A preflight asks whether a page of another origin may send what a form cannot: never.
+    if (method == "OPTIONS") {
+      throw HttpError(403, "bench web grants no cross-origin request (no CORS)");
     }
-    if (path.rfind("/api/", 0) == 0) return serve_api(conn, method, path, role_of(conn));
+    if (path.rfind("/api/", 0) == 0) {
+      check_origin(conn);
+      return serve_api(conn, method, path, role_of(conn));
+    }
     if (method != "GET" && method != "HEAD") throw HttpError(405, "only GET serves files");
     if (path.rfind("/reports/", 0) == 0) {
       if (role_of(conn) == Role::none) throw HttpError(401, "the report needs a token");
@@ -409,12 +457,11 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
     if (header(conn, "Content-Type").rfind("application/json", 0) != 0) {
       throw HttpError(415, "a control request's body must be application/json");
     }
-    const json body = read_body(conn, config_.max_body_bytes);
     if (call == "login") {
+      // The one body read before its sender is known: small, and within its deadline.
+      const json body = read_body(conn, config_.max_body_bytes, config_.request_timeout_s);
       allow_only(body, {"token"});
       const auto token = body.find("token");
-      if (config_.viewer_token.empty())
-        return send_json(conn, 200, {{"ok", true}, {"role", "operator"}});
       const std::string t =
           token != body.end() && token->is_string() ? token->get<std::string>() : "";
       const bool op = daemon::same_token(t, config_.operator_token);
@@ -431,8 +478,11 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
           conn, 200, {{"ok", true}},
           {{"Set-Cookie", token_cookie + "=; Path=/; Max-Age=0; HttpOnly; SameSite=Strict"}});
     }
+    // Decided before the body is read: a client without the operator's token sends nothing
+    // that is read.
     if (role == Role::none) throw HttpError(401, "this needs the operator's token");
     if (role != Role::operator_) throw HttpError(403, "a viewer cannot control the bench");
+    const json body = read_body(conn, config_.max_body_bytes, config_.request_timeout_s);
     BenchMonitor& monitor = bench_of(query);
     json reply;
     if (call == "pause" || call == "resume" || call == "abort") {
@@ -451,7 +501,7 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
     } else {
       throw HttpError(404, "no control call '" + devices::valid_utf8(call.substr(0, 40)) + "'");
     }
-    return send_json(conn, 200, reply);
+    return send_json(conn, 200, viewable(reply));
   }
   if (method != "GET") throw HttpError(405, "the API takes GET and POST");
   if (call == "session") {
@@ -464,7 +514,6 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
          {"role", role == Role::operator_ ? "operator"
                   : role == Role::viewer  ? "viewer"
                                           : "none"},
-         {"tokens", !config_.viewer_token.empty()},
          {"insecure_http", config_.certificate.empty() && !is_loopback(config_.listen_host)},
          {"benches", benches}});
   }
@@ -483,7 +532,15 @@ int WebServer::serve_api(mg_connection* conn, const std::string& method, const s
   }
   if (call == "results") {
     const std::int64_t id = integer_of(query_value(query, "campaign_id"), "campaign_id");
-    return send_json(conn, 200, daemon_reply(monitor, {{"call", "results"}, {"campaign_id", id}}));
+    json results = viewable(daemon_reply(monitor, {{"call", "results"}, {"campaign_id", id}}));
+    // Where the page opens the report, rather than where benchd keeps it.
+    if (results["report"].is_string()) {
+      const std::string bench = query_value(query, "bench");
+      results["report"] = "/reports/" +
+                          std::to_string(bench.empty() ? 0 : integer_of(bench, "bench")) + "/" +
+                          std::to_string(id) + "/";
+    }
+    return send_json(conn, 200, results);
   }
   throw HttpError(404, "no API call '" + devices::valid_utf8(call.substr(0, 40)) + "'");
 }
@@ -542,8 +599,7 @@ int WebServer::serve_report(mg_connection* conn, const std::string& path) {
   const fs::path real_folder = fs::canonical(folder, ec);
   if (ec || real.native().rfind(real_folder.native() + "/", 0) != 0 || !fs::is_regular_file(real) ||
       fs::file_size(real, ec) > max_report_file_bytes) {
-    throw HttpError(404, "no such report file (the report is read where benchd wrote it: " +
-                             folder.string() + ")");
+    throw HttpError(404, "no such file in the report of campaign " + m[2].str());
   }
   std::ifstream in(real, std::ios::binary);
   std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

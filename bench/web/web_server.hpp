@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "bench/web/bench_monitor.hpp"
-#include "bench/web/tls_front.hpp"
+#include "bench/web/front.hpp"
 #include "bench/web/web_config.hpp"
 
 struct mg_connection;
@@ -51,9 +51,12 @@ class WebServer {
   int serve(mg_connection* conn);
 
  private:
-  /// Stops the TLS front, the streams, the HTTP server and the monitors, in that order.
+  /// Stops the front, the streams, the HTTP server and the monitors, in that order.
   void shut_down();
   Role role_of(mg_connection* conn) const;
+  /// Refuses a request that a browser sent from a page of another origin (its Origin or
+  /// Sec-Fetch-Site says so). \throws HttpError 403.
+  void check_origin(mg_connection* conn) const;
   int serve_api(mg_connection* conn, const std::string& method, const std::string& path, Role role);
   int serve_events(mg_connection* conn, BenchMonitor& monitor);
   int serve_report(mg_connection* conn, const std::string& path);
@@ -65,7 +68,7 @@ class WebServer {
   std::atomic<std::size_t> streams_{0};
   std::atomic<bool> stopping_{false};
   mg_context* context_ = nullptr;
-  std::unique_ptr<TlsFront> tls_;  ///< the HTTPS listener, with a certificate
+  std::unique_ptr<Front> front_;  ///< the public listener for HTTPS or IPv6; none: civetweb's own
   int port_ = 0;
 };
 

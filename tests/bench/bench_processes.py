@@ -90,8 +90,18 @@ class Bench:
         return line[len("socket "):]
 
     def web(self, config):
-        """bench web with the config text `config`; returns (its process, its URL)."""
+        """bench web with the config text `config` (no tokens: it makes them beside the config,
+        tokens() reads them); returns (its process, its URL)."""
         p = self.start([self.bench, "web", "--config", self.write("web.yaml", config)])
         line = self.line(p, "bench web")
         assert line.startswith("web http"), line
+        tokens = self.line(p, "bench web's tokens")
+        assert tokens.startswith("tokens: "), tokens
         return p, line[len("web "):]
+
+    def tokens(self):
+        """The viewer's and the operator's tokens that bench web made: {"viewer_token": ...,
+        "operator_token": ...}."""
+        with open(f"{self.work}/web-tokens.yaml", encoding="utf-8") as f:
+            return dict(line.strip().split(": ", 1) for line in f
+                        if line.strip() and not line.startswith("#"))

@@ -8,11 +8,15 @@ The technician's night: open the bench page; submit paper-table1 through the que
 reading its plan; see the trial numbers advance; pause and see the bench safe; resume; on the
 devsim bench see a chamber fault suspend the campaign with the chamber as its cause, clear it
 and see that campaign finish; see paper-table1 finish and open its report from the history page.
+The console is signed in to with the operator's token (the link bench web prints at its first
+start); a page of another origin, in the same browser, tries to pause the campaign and cannot.
 Screenshots at 1280x800 and 800x1200 are written to --artifacts.
 
 Usage: console_browser_test.py --bench BIN --benchd BIN --source DIR --artifacts DIR
 """
 import argparse
+import http.server
+import json
 import os
 import re
 import shutil
@@ -21,10 +25,11 @@ import socket
 import struct
 import sys
 import tempfile
+import threading
 import time
 
 from selenium import webdriver
-from selenium.common.exceptions import TimeoutException
+from selenium.common.exceptions import StaleElementReferenceException, TimeoutException
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import Select, WebDriverWait
@@ -46,6 +51,56 @@ def modbus_fault(port, kind):
         s.sendall(frame)
         reply = s.recv(260)
     assert len(reply) >= 8 and reply[7] == 16, f"fault block not written: {reply!r}"
+
+
+def daemon_status(socket_path):
+    """benchd's status, read over its socket as `bench status` does."""
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        s.settimeout(10)
+        s.connect(socket_path)
+        s.sendall(b'{"call": "status"}\n')
+        return json.loads(s.makefile().readline())
+
+
+# A page of another origin that tries, in the technician's browser, to pause the campaign: with
+# the console's header (a preflight), with and without the browser's cookie, and as a request
+# that needs no preflight (its reply unreadable, but sent).
+FOREIGN_PAGE = """<!doctype html><title>loading</title><script>
+const url = %s + 'api/pause?bench=0';
+const attempts = [
+  {method: 'POST', credentials: 'include', body: '{}',
+   headers: {'Content-Type': 'application/json', 'X-Bench-Console': '1'}},
+  {method: 'POST', credentials: 'omit', body: '{}',
+   headers: {'Content-Type': 'application/json', 'X-Bench-Console': '1'}},
+  {method: 'POST', mode: 'no-cors', credentials: 'include', body: '{}',
+   headers: {'Content-Type': 'text/plain'}},
+];
+Promise.allSettled(attempts.map((a) => fetch(url, a))).then((results) => {
+  document.title = 'done: ' + results.map((r) => r.status === 'fulfilled'
+    ? (r.value.type === 'opaque' ? 'opaque' : String(r.value.status)) : 'refused').join(' ');
+});
+</script>"""
+
+
+def foreign_site(console_url):
+    """An HTTP server on another port of loopback (another origin) serving FOREIGN_PAGE; returns
+    (the server, its page's URL)."""
+    page = (FOREIGN_PAGE % json.dumps(console_url)).encode()
+
+    class Handler(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html; charset=utf-8")
+            self.send_header("Content-Length", str(len(page)))
+            self.end_headers()
+            self.wfile.write(page)
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return server, f"http://127.0.0.1:{server.server_address[1]}/"
 
 
 class Console:
@@ -155,8 +210,10 @@ benches:
     campaigns: {a.source}/tests/bench/campaigns
 """)
             console = Console(url, a.artifacts)
-            console.driver.get(url)
+            # The operator's sign-in link, as bench web prints it at its first start.
+            console.driver.get(url + "#token=" + bench.tokens()["operator_token"])
             console.wait_state("idle", 30)
+            assert "signed in as operator" in console.text("role"), console.text("role")
             console.shot("bench-idle", sizes=((1280, 800),))
 
             # paper-table1 through the queue page, after its plan.
@@ -199,6 +256,24 @@ benches:
             console.confirm()
             console.wait_state("running", 60)
 
+            # A page of another origin in the same browser (signed in) cannot pause it.
+            site, foreign = foreign_site(url)
+            try:
+                console.driver.switch_to.new_window("tab")
+                console.driver.get(foreign)
+                console.wait(lambda: console.driver.title.startswith("done"),
+                             "the foreign page's attempts", 30)
+                attempts = console.driver.title
+                console.driver.close()
+                console.driver.switch_to.window(console.driver.window_handles[0])
+            finally:
+                site.shutdown()
+            status = daemon_status(sim)
+            assert status["state"] != "paused", (attempts, status)
+            # Both that need a preflight never leave the browser; the third is refused unread.
+            assert attempts.split()[1:3] == ["refused", "refused"], attempts
+            print(f"a page of another origin: {attempts}; the campaign {status['state']}")
+
             # The devsim bench: a chamber that stops answering suspends its campaign.
             console.bench("devsim")
             console.wait_state("idle", 30)
@@ -234,8 +309,18 @@ benches:
             console.view("history")
             console.wait(lambda: "complete" in console.text("history-table"),
                          "paper-table1 complete", 300)
-            console.driver.find_element(By.CSS_SELECTOR, "button.details").click()
-            console.wait(lambda: "report" in console.text("history-detail"), "the campaign's details")
+            # The report link is there once the history says the report exists (benchd writes it
+            # after the campaign ends): the details are asked for again until they show it.
+            def report_link():
+                try:
+                    links = console.driver.find_elements(By.CSS_SELECTOR, "a.report-link")
+                    if links:
+                        return links[0]
+                    console.driver.find_element(By.CSS_SELECTOR, "button.details").click()
+                except StaleElementReferenceException:
+                    pass  # the history was drawn again meanwhile
+                return None
+            console.wait(report_link, "the report link in the campaign's details", 120)
             detail = console.text("history-detail")
             assert "paper-table1" in detail and "complete" in detail, detail
             console.shot("history")

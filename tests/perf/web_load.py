@@ -46,9 +46,11 @@ def status_ms(socket_path):
     return 1000 * (time.perf_counter() - start)
 
 
-def page_ms(url):
+def page_ms(url, token):
     start = time.perf_counter()
-    with urllib.request.urlopen(url + "api/state?bench=0", timeout=10) as r:
+    request = urllib.request.Request(url + "api/state?bench=0",
+                                     headers={"Authorization": f"Bearer {token}"})
+    with urllib.request.urlopen(request, timeout=10) as r:
         json.loads(r.read())
     return 1000 * (time.perf_counter() - start)
 
@@ -56,14 +58,16 @@ def page_ms(url):
 class Stream(threading.Thread):
     """One open page: reads its event stream and counts the updates."""
 
-    def __init__(self, port, stop):
+    def __init__(self, port, token, stop):
         super().__init__(daemon=True)
-        self.port, self.stop, self.updates, self.error, self.last = port, stop, 0, None, 0.0
+        self.port, self.token, self.stop = port, token, stop
+        self.updates, self.error, self.last = 0, None, 0.0
 
     def run(self):
         try:
             with socket.create_connection(("127.0.0.1", self.port), timeout=20) as s:
-                s.sendall(b"GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+                s.sendall(b"GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                          b"Authorization: Bearer " + self.token.encode() + b"\r\n\r\n")
                 while not self.stop.is_set():
                     chunk = s.recv(65536)
                     if not chunk:
@@ -103,6 +107,7 @@ def main():
                              f"  - {{name: sim, daemon: {daemon}, campaigns: "
                              f"{a.source}/configs/campaigns}}\n")
         port = int(url.rsplit(":", 1)[1].strip("/"))
+        viewer = bench.tokens()["viewer_token"]
         # A campaign longer than the load, so that every poll brings a new status.
         campaign = f"{a.source}/configs/campaigns/paper-all.yaml"
         files = {}
@@ -116,7 +121,7 @@ def main():
             assert json.loads(s.makefile().readline())["ok"]
         time.sleep(2)
         stop = threading.Event()
-        streams = [Stream(port, stop) for _ in range(a.streams)]
+        streams = [Stream(port, viewer, stop) for _ in range(a.streams)]
         for s in streams:
             s.start()
         time.sleep(1)
@@ -127,7 +132,7 @@ def main():
         next_rss = start
         while time.time() - start < a.seconds:
             daemon_ms.append(status_ms(daemon))
-            console_ms.append(page_ms(url))
+            console_ms.append(page_ms(url, viewer))
             if time.time() >= next_rss:
                 rss.append(rss_mb(web.pid))
                 next_rss += 1.0

@@ -167,7 +167,7 @@ async function showCampaign(id) {
     const r = await api(`/api/results?bench=${state.bench}&campaign_id=${id}`);
     const events = r.events.map((e) => `<tr><td>${escapeHtml(utc(e.wall_utc))}</td><td>${escapeHtml(e.kind)}</td><td>${escapeHtml(e.message)}</td></tr>`);
     const report = r.report
-      ? `<a class="report-link" href="/reports/${state.bench}/${id}/" target="_blank" rel="noopener">report</a>`
+      ? `<a class="report-link" href="${escapeHtml(r.report)}" target="_blank" rel="noopener">report</a>`
       : 'no report yet';
     box.innerHTML = `<h2>${escapeHtml(r.campaign)} (campaign ${id}): ${escapeHtml(r.state)}</h2>
       <p>${escapeHtml(r.message)}</p>
@@ -342,6 +342,17 @@ function connect() {
 }
 
 async function start() {
+  // The sign-in link bench web prints at its first start carries the operator's token after '#'
+  // (never sent to a server): signed in with it, the page forgets it.
+  if (location.hash.startsWith('#token=')) {
+    const token = decodeURIComponent(location.hash.slice('#token='.length));
+    history.replaceState(null, '', location.pathname);
+    try {
+      await api('/api/login', { token });
+    } catch (e) {
+      text('login-error', e.message);
+    }
+  }
   let session;
   try {
     session = await api('/api/session');
@@ -359,7 +370,7 @@ async function start() {
   }
   $('login').hidden = true;
   document.querySelector('main').hidden = false;
-  text('role', session.tokens ? `signed in as ${session.role}` : '');
+  text('role', `signed in as ${session.role}`);
   document.body.classList.toggle('viewer', session.role !== 'operator');
   $('bench-select').innerHTML = state.benches.map((b, i) => `<option value="${i}">${escapeHtml(b)}</option>`).join('');
   $('bench-select').hidden = state.benches.length < 2;
