@@ -60,8 +60,12 @@ json trials_of(const json& results) {
 
 std::string without_paths(std::string_view text) {
   // What ends a path in a sentence, and what may stand just before one.
-  const auto ends = [](char ch) { return std::string_view(" \t\r\n'\"`:;,)]}").find(ch) != std::string_view::npos; };
-  const auto opens = [](char ch) { return std::string_view(" \t\r\n'\"`(=[{,:").find(ch) != std::string_view::npos; };
+  const auto ends = [](char ch) {
+    return std::string_view(" \t\r\n'\"`:;,)]}").find(ch) != std::string_view::npos;
+  };
+  const auto opens = [](char ch) {
+    return std::string_view(" \t\r\n'\"`(=[{,:").find(ch) != std::string_view::npos;
+  };
   std::string out;
   std::size_t i = 0;
   while (i < text.size()) {

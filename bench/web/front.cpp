@@ -183,8 +183,8 @@ void Front::accept() {
       if (!peer && counts_->admit(from, limits_)) {
         if (tls_) {
           std::make_shared<Session<asio::ssl::stream<tcp::socket>>>(
-              asio::ssl::stream<tcp::socket>(std::move(socket), *tls_), backend_, limits_,
-              counts_, from)
+              asio::ssl::stream<tcp::socket>(std::move(socket), *tls_), backend_, limits_, counts_,
+              from)
               ->start();
         } else {
           std::make_shared<Session<tcp::socket>>(std::move(socket), backend_, limits_, counts_,

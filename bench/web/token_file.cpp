@@ -62,7 +62,8 @@ void read_token_file(const fs::path& file, WebConfig& config) {
     refuse(file, std::string("cannot be read: ") + std::strerror(errno));
   }
   struct stat st {};
-  if (::fstat(in.fd, &st) != 0) refuse(file, std::string("cannot be read: ") + std::strerror(errno));
+  if (::fstat(in.fd, &st) != 0)
+    refuse(file, std::string("cannot be read: ") + std::strerror(errno));
   if (!S_ISREG(st.st_mode)) refuse(file, "is not a regular file");
   if (st.st_uid != ::geteuid()) {
     refuse(file, "belongs to another user (uid " + std::to_string(st.st_uid) +
@@ -76,8 +77,8 @@ void read_token_file(const fs::path& file, WebConfig& config) {
                      "writable by its owner only (chmod 0640 or 0600)");
   }
   if (st.st_size > static_cast<off_t>(max_token_file_bytes)) {
-    refuse(file, "is longer than a tokens' file (" + std::to_string(max_token_file_bytes) +
-                     " bytes)");
+    refuse(file,
+           "is longer than a tokens' file (" + std::to_string(max_token_file_bytes) + " bytes)");
   }
   std::string text(max_token_file_bytes, '\0');
   std::size_t got = 0;
@@ -113,9 +114,9 @@ bool create_token_file(const fs::path& file, std::optional<gid_t> group, WebConf
       "# bench web's tokens (docs/web-console.md \"Access\"), made at its first start.\n"
       "viewer_token: " +
       config.viewer_token + "\noperator_token: " + config.operator_token + "\n";
-  const bool written = ::write(out.fd, text.data(), text.size()) ==
-                           static_cast<ssize_t>(text.size()) &&
-                       ::fsync(out.fd) == 0;
+  const bool written =
+      ::write(out.fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) &&
+      ::fsync(out.fd) == 0;
   if (!written) {
     const std::string why = std::strerror(errno);
     ::unlink(file.c_str());
@@ -131,6 +132,8 @@ std::optional<gid_t> socket_group(const std::vector<BenchLink>& benches) {
   for (const BenchLink& b : benches) {
     struct stat st {};
     if (!b.daemon.tcp.empty() || ::stat(b.daemon.socket.c_str(), &st) != 0) return std::nullopt;
+    // A group that cannot write to the socket cannot use it, and gets no token either.
+    if ((st.st_mode & S_IWGRP) == 0) return std::nullopt;
     if (group && *group != st.st_gid) return std::nullopt;
     group = st.st_gid;
   }

@@ -27,8 +27,8 @@ struct TokenFile {
 };
 
 /// The group that may read the tokens: the one group of the benches' Unix sockets, or none when
-/// a bench is reached over TCP (its token is not the group's to use), a socket cannot be read
-/// (no daemon yet), or the sockets differ.
+/// a bench is reached over TCP (its token is not the group's to use), a socket is not there (no
+/// daemon yet) or not writable by its group, or the sockets' groups differ.
 std::optional<gid_t> socket_group(const std::vector<BenchLink>& benches);
 
 /// Fills the config's tokens from its token file (config.token_file, or default_token_file()),

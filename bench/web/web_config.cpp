@@ -36,10 +36,11 @@ std::string console_token(const YamlNode& node) {
   const std::string token = daemon::token_of(node);
   const auto bad = std::find_if_not(token.begin(), token.end(), cookie_octet);
   if (bad != token.end()) {
-    node.fail("a console token is kept in a cookie, so it is printable ASCII without '\"', ',', "
-              "';' or '\\' (this one has " +
-              devices::printable(std::string(1, *bad)) + " at byte offset " +
-              std::to_string(bad - token.begin()) + ")");
+    node.fail(
+        "a console token is kept in a cookie, so it is printable ASCII without '\"', ',', "
+        "';' or '\\' (this one has " +
+        devices::printable(std::string(1, *bad)) + " at byte offset " +
+        std::to_string(bad - token.begin()) + ")");
   }
   return token;
 }
@@ -59,11 +60,11 @@ void set_listen(WebConfig& config, const std::string& text) {
 }
 
 std::string bench_name_fault(const std::string& name) {
-  if (const auto fault = devices::title_fault(name)) return "the name " + *fault;
-  if (devices::character_count(name) > 40) {
+  if (!devices::find_text_fault(name) && devices::character_count(name) > 40) {
     return "the name is " + std::to_string(devices::character_count(name)) +
            " characters long, longer than 40";
   }
+  if (const auto fault = devices::title_fault(name)) return "the name " + *fault;
   return {};
 }
 
@@ -117,7 +118,8 @@ void read_tokens(const YamlNode& root, WebConfig& c) {
 WebConfig load_web_config(const fs::path& file) {
   const YamlNode root = devices::config::load_yaml_file(file);
   root.allow_only({"listen", "benches", "viewer_token", "operator_token", "token_file", "tls",
-                   "insecure_http", "max_streams", "request_timeout_s", "max_body_bytes", "poll_s", "history_h"});
+                   "insecure_http", "max_streams", "request_timeout_s", "max_body_bytes", "poll_s",
+                   "history_h"});
   const fs::path dir = fs::absolute(file).parent_path();
   WebConfig c;
   if (root.has("listen")) {
@@ -128,7 +130,8 @@ WebConfig load_web_config(const fs::path& file) {
     }
   }
   if (const auto benches = root.optional("benches")) {
-    if (benches->items().empty()) benches->fail("no bench: give one at least, or leave benches out");
+    if (benches->items().empty())
+      benches->fail("no bench: give one at least, or leave benches out");
     for (const YamlNode& b : benches->items()) {
       b.allow_only({"name", "daemon", "token", "campaigns"});
       BenchLink link;

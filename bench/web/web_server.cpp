@@ -173,11 +173,12 @@ json daemon_reply(const BenchMonitor& monitor, const json& request) {
   try {
     reply = monitor.call(request, control_timeout);
   } catch (const std::exception& e) {
-    throw HttpError(502, "bench " + monitor.link().name + " unreachable: " + without_paths(e.what()));
+    throw HttpError(502,
+                    "bench " + monitor.link().name + " unreachable: " + without_paths(e.what()));
   }
   if (!reply.value("ok", false)) {
-    throw HttpError(400, "benchd refused: " +
-                             without_paths(reply.value("error", std::string("no reason"))));
+    throw HttpError(
+        400, "benchd refused: " + without_paths(reply.value("error", std::string("no reason"))));
   }
   return reply;
 }
@@ -293,15 +294,13 @@ WebServer::WebServer(const WebConfig& config, std::map<std::string, Asset> asset
                                       "enable_directory_listing",
                                       "no",
                                       "decode_url",
-                                      "no",  // decoded here, NUL-checked
-                                      // No CORS: civetweb would answer every preflight itself,
-                                      // granting any origin ("*") any method and header.
-                                      "access_control_allow_origin",
-                                      "",
-                                      "access_control_allow_methods",
-                                      "",
-                                      "access_control_allow_headers",
-                                      ""};
+                                      "no"};  // decoded here, NUL-checked
+  // No CORS: by default civetweb answers every preflight itself, granting any origin ("*") any
+  // method and header; with these empty it answers none, and serve() refuses them.
+  for (const char* cors : {"access_control_allow_origin", "access_control_allow_methods",
+                           "access_control_allow_headers"}) {
+    options.insert(options.end(), {cors, ""});
+  }
   options.push_back(nullptr);
   mg_callbacks callbacks{};
   callbacks.log_message = log_message;

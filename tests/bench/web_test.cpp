@@ -219,9 +219,9 @@ TEST_F(WebConsole, RefusesToListenOffLoopbackWithoutEncryptionOrWithBadTokens) {
     EXPECT_EQ(r.exit_code, 2) << bad;
     EXPECT_THAT(r.err, HasSubstr("bad.yaml:1:viewer_token")) << bad;
   }
-  const test_process::RunResult eight = test_process::run(
-      {BENCH_EXECUTABLE, "web", "--daemon", "/nonexistent.sock", "--config",
-       (dir_ / "bad.yaml").string()});
+  const test_process::RunResult eight =
+      test_process::run({BENCH_EXECUTABLE, "web", "--daemon", "/nonexistent.sock", "--config",
+                         (dir_ / "bad.yaml").string()});
   EXPECT_THAT(eight.err, HasSubstr("this one has 8,"));
 }
 
@@ -237,16 +237,16 @@ TEST_F(WebConsole, RefusesNoBenchesAndCountsANamesCharacters) {
   std::string long_name;
   for (int i = 0; i < 41; ++i)
     long_name += "\u00e9";
-  test_text::write_text(dir_ / "long.yaml", "benches:\n  - {name: " + long_name +
-                                                ", daemon: /nonexistent.sock, campaigns: " +
-                                                campaigns + "}\n");
+  test_text::write_text(dir_ / "long.yaml",
+                        "benches:\n  - {name: " + long_name +
+                            ", daemon: /nonexistent.sock, campaigns: " + campaigns + "}\n");
   const test_process::RunResult too_long =
       test_process::run({BENCH_EXECUTABLE, "web", "--config", (dir_ / "long.yaml").string()});
   EXPECT_EQ(too_long.exit_code, 2);
   EXPECT_THAT(too_long.err, HasSubstr("long.yaml:2:benches[0].name"));
   EXPECT_THAT(too_long.err, HasSubstr("41 characters"));
-  const test_process::RunResult cli_long = test_process::run(
-      {BENCH_EXECUTABLE, "web", "--daemon", long_name + "=/nonexistent.sock"});
+  const test_process::RunResult cli_long =
+      test_process::run({BENCH_EXECUTABLE, "web", "--daemon", long_name + "=/nonexistent.sock"});
   EXPECT_EQ(cli_long.exit_code, 2);
   EXPECT_THAT(cli_long.err, HasSubstr("41 characters"));
   start_daemon();
@@ -277,8 +277,7 @@ TEST_F(WebConsole, TokensAreMadeOnceReadableByTheSocketsGroupAndAlwaysNeeded) {
   EXPECT_EQ(post(port_, "/api/pause?bench=0", "{}").status, 401);
   EXPECT_EQ(post(port_, "/api/login", json{{"token", ""}}.dump()).status, 401);
   EXPECT_EQ(get(port_, "/api/state?bench=0", bearer(viewer_)).status, 200);
-  EXPECT_EQ(post(port_, "/api/pause?bench=0", "{}", bearer(viewer_) + console_headers).status,
-            403);
+  EXPECT_EQ(post(port_, "/api/pause?bench=0", "{}", bearer(viewer_) + console_headers).status, 403);
   const HttpReply op = op_post("/api/pause?bench=0", "{}");
   EXPECT_EQ(op.status, 400);
   EXPECT_THAT(op.json_body()["error"].get<std::string>(), HasSubstr("no campaign is running"));
@@ -307,10 +306,11 @@ TEST_F(WebConsole, TokensAreMadeOnceReadableByTheSocketsGroupAndAlwaysNeeded) {
   EXPECT_THAT(refused(dir_ / "folder.yaml"), HasSubstr("is not a regular file"));
   // Without --config or --token-file, the file is $XDG_CONFIG_HOME/bench/web-tokens.yaml.
   ::setenv("XDG_CONFIG_HOME", (dir_ / "home").c_str(), 1);
-  test_process::Child web({BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0", "--daemon",
-                           address_.socket});
+  test_process::Child web(
+      {BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0", "--daemon", address_.socket});
   ASSERT_TRUE(web.read_line(20s));
-  EXPECT_EQ(web.read_line(5s), "tokens: new ones in " + (dir_ / "home/bench/web-tokens.yaml").string());
+  EXPECT_EQ(web.read_line(5s),
+            "tokens: new ones in " + (dir_ / "home/bench/web-tokens.yaml").string());
 }
 
 TEST_F(WebConsole, TokensDecideWhoMayWatchAndWhoMayControl) {
@@ -436,11 +436,9 @@ TEST_F(WebConsole, RefusesCrossSiteRequests) {
         std::string("Sec-Fetch-Site: cross-site\r\n")}) {
     const HttpReply r = post(port_, "/api/pause?bench=0", "{}", cookie + console_headers + from);
     EXPECT_EQ(r.status, 403) << from;
-    EXPECT_THAT(r.json_body()["error"].get<std::string>(), HasSubstr("its own pages only"))
-        << from;
+    EXPECT_THAT(r.json_body()["error"].get<std::string>(), HasSubstr("its own pages only")) << from;
   }
-  EXPECT_EQ(get(port_, "/api/state?bench=0", cookie + "Sec-Fetch-Site: same-site\r\n").status,
-            403);
+  EXPECT_EQ(get(port_, "/api/state?bench=0", cookie + "Sec-Fetch-Site: same-site\r\n").status, 403);
   // The console's own page is answered (benchd then says why it does nothing): its Origin is
   // the Host it asks.
   const HttpReply same = http_exchange(
@@ -513,8 +511,8 @@ TEST_F(WebConsole, RefusesBadRequestBodies) {
   EXPECT_EQ(http_exchange(port_,
                           "POST /api/pause HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Bench-Console: 1\r\n" +
                               bearer(operator_) +
-                          "Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
-                          "2\r\n{}\r\n0\r\n\r\n")
+                              "Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n"
+                              "2\r\n{}\r\n0\r\n\r\n")
                 .status,
             411);
 }
@@ -553,8 +551,8 @@ TEST_F(WebConsole, TrickledBodiesHoldNoThread) {
   // Control requests without a token, and sign-ins, each declaring a body of 1000 bytes and
   // sending one byte now and then, within every read's timeout (1 s).
   std::vector<std::unique_ptr<Connection>> controls, logins;
-  const std::string head = "HTTP/1.1\r\nHost: 127.0.0.1\r\n" + console_headers +
-                           "Content-Length: 1000\r\n\r\n{";
+  const std::string head =
+      "HTTP/1.1\r\nHost: 127.0.0.1\r\n" + console_headers + "Content-Length: 1000\r\n\r\n{";
   for (int i = 0; i < 30; ++i) {
     controls.push_back(std::make_unique<Connection>(port_));
     ASSERT_TRUE(controls.back()->send("POST /api/pause?bench=0 " + head));
@@ -600,7 +598,8 @@ TEST_F(WebConsole, EventStreamsAreCappedAndEndWithTheirPage) {
   std::vector<std::unique_ptr<Connection>> pages;
   for (int i = 0; i < 2; ++i) {
     pages.push_back(std::make_unique<Connection>(port_));
-    ASSERT_TRUE(pages.back()->send("GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n" + bearer(viewer_) + "\r\n"));
+    ASSERT_TRUE(pages.back()->send("GET /api/events?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\n" +
+                                   bearer(viewer_) + "\r\n"));
     const std::string first = pages.back()->receive(10s, "\n\n");
     EXPECT_THAT(first, HasSubstr("text/event-stream"));
     EXPECT_THAT(first, HasSubstr("event: update\ndata: {"));
@@ -623,9 +622,7 @@ TEST_F(WebConsole, EventStreamsAreCappedAndEndWithTheirPage) {
 TEST_F(WebConsole, ShowsADaemonThatStopsAnsweringAndReconnects) {
   start_daemon();
   start_web("poll_s: 0.2\n");
-  const auto reachable = [this] {
-    return op_get("/api/state?bench=0").json_body()["reachable"];
-  };
+  const auto reachable = [this] { return op_get("/api/state?bench=0").json_body()["reachable"]; };
   for (int i = 0; i < 50 && reachable() != true; ++i)
     std::this_thread::sleep_for(100ms);
   ASSERT_EQ(reachable(), true);
@@ -751,8 +748,8 @@ TEST_F(WebConsole, ListensAndReachesDaemonsOnIpv6) {
   ASSERT_THAT(*tcp, testing::StartsWith("tcp [::1]:"));
   const std::string daemon = tcp->substr(4);
   // The address benchd prints is the one `bench --tcp` takes.
-  const test_process::RunResult status = test_process::run(
-      {BENCH_EXECUTABLE, "status", "--tcp", daemon, "--token", token, "--json"});
+  const test_process::RunResult status =
+      test_process::run({BENCH_EXECUTABLE, "status", "--tcp", daemon, "--token", token, "--json"});
   ASSERT_EQ(status.exit_code, 0) << status.err;
   EXPECT_THAT(status.out, HasSubstr("\"state\""));
   // bench web on [::1] over that daemon's [::1] listener.
