@@ -47,6 +47,20 @@ nlohmann::json plan_json(const procedures::Plan& plan) {
   return {{"steps", steps}, {"units", plan.units}, {"estimated_s", plan.estimated_s}};
 }
 
+reports::CampaignReport write_campaign_report(const procedures::BenchSetup& bench,
+                                              const procedures::Store& store,
+                                              std::int64_t campaign_id,
+                                              const procedures::Campaign* campaign,
+                                              const std::filesystem::path& dir,
+                                              const std::filesystem::path& report_dir) {
+  reports::CampaignReport report = reports::build_report(
+      store, campaign_id,
+      reports::ReportSources{campaign, dir, &bench.imu, bench.imu.heading_accuracy_deg,
+                             alignment::Site{bench.latitude_rad, bench.height_m}});
+  reports::write_report(report, report_dir);
+  return report;
+}
+
 CampaignSession::CampaignSession(const SessionBench& bench, double time_scale)
     : bench_(bench), devices_(bench.config, time_scale) {}
 
@@ -64,13 +78,8 @@ procedures::CampaignRunner& CampaignSession::start(
 reports::CampaignReport CampaignSession::write_report(
     const procedures::Store& store, const std::filesystem::path& report_dir) const {
   if (!runner_) throw std::logic_error("CampaignSession::write_report: no campaign started");
-  const procedures::BenchSetup& setup = bench_.setup;
-  reports::CampaignReport report = reports::build_report(
-      store, runner_->campaign_id(),
-      reports::ReportSources{&runner_->campaign(), dir_, &setup.imu, setup.imu.heading_accuracy_deg,
-                             alignment::Site{setup.latitude_rad, setup.height_m}});
-  reports::write_report(report, report_dir);
-  return report;
+  return write_campaign_report(bench_.setup, store, runner_->campaign_id(), &runner_->campaign(),
+                               dir_, report_dir);
 }
 
 }  // namespace bench

@@ -48,6 +48,17 @@ procedures::Campaign with_calibrations(const procedures::BenchSetup& bench,
 /// "estimated_s"} (docs/daemon.md).
 nlohmann::json plan_json(const procedures::Plan& plan);
 
+/// Builds the report of the stored campaign `campaign_id` from `store` and writes it into
+/// `report_dir` (docs/report-format.md): its recordings are under `dir`, and `campaign`, the
+/// loaded campaign when there is one, serves only a campaign stored before schema version 5,
+/// which kept no plan. \throws what reports::build_report() and write_report() throw
+reports::CampaignReport write_campaign_report(const procedures::BenchSetup& bench,
+                                              const procedures::Store& store,
+                                              std::int64_t campaign_id,
+                                              const procedures::Campaign* campaign,
+                                              const std::filesystem::path& dir,
+                                              const std::filesystem::path& report_dir);
+
 /// One campaign on one bench, as `bench run` and benchd both run it: the bench's devices (the
 /// simulators first, in this process, on a simulated bench), the campaign's runner over them
 /// and the store, and its report afterwards.

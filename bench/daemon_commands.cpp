@@ -17,6 +17,7 @@
 
 #include "bench/commands.hpp"
 #include "bench/daemon/api_client.hpp"
+#include "devices/text.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/plan.hpp"
 
@@ -48,8 +49,10 @@ json call(const ClientOptions& o, const json& request) {
   return reply;
 }
 
+// A field of the daemon's reply as the terminal shows it: foreign text (names, paths, messages)
+// escaped, so that it cannot send the terminal an escape sequence or forge a line.
 std::string text(const json& j) {
-  return j.is_string() ? j.get<std::string>() : j.is_null() ? "-" : j.dump();
+  return j.is_string() ? devices::printable(j.get<std::string>()) : j.is_null() ? "-" : j.dump();
 }
 
 std::string duration(const json& seconds) {
@@ -69,6 +72,10 @@ std::string status_text(const json& s) {
   if (state == "stopped") {
     return "benchd: the campaign queue stopped: " + text(s["queue_stopped"]) +
            "\n  no campaign runs and submissions are refused until benchd is restarted\n";
+  }
+  if (state == "reporting") {
+    return "campaign " + text(s["campaign"]) + " (id " + text(s["campaign_id"]) +
+           "): " + text(s["outcome"]) + "; writing its report\n";
   }
   if (state == "idle" || state == "starting" || state == "error") {
     return "benchd: " + state + (s.contains("message") ? ": " + text(s["message"]) : "") + "\n";

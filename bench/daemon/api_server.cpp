@@ -9,6 +9,7 @@
 #include <asio/write.hpp>
 #include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 
 namespace bench::daemon {
@@ -27,15 +28,22 @@ constexpr auto accept_backoff = std::chrono::milliseconds(200);
 template <class Socket>
 class Session : public std::enable_shared_from_this<Session<Socket>> {
  public:
-  Session(Socket socket, ControlApi& api, std::shared_ptr<ApiServer::Limits> limits, bool over_tcp)
+  Session(Socket socket, ControlApi& api, std::shared_ptr<ApiServer::Limits> limits, bool over_tcp,
+          std::string peer)
       : socket_(std::move(socket)),
         timer_(socket_.get_executor()),
         api_(api),
         limits_(std::move(limits)),
-        over_tcp_(over_tcp) {
+        over_tcp_(over_tcp),
+        peer_(std::move(peer)) {
     ++limits_->open;
+    ++limits_->peers[peer_];
   }
-  ~Session() { --limits_->open; }
+  ~Session() {
+    --limits_->open;
+    const auto held = limits_->peers.find(peer_);
+    if (--held->second == 0) limits_->peers.erase(held);
+  }
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
@@ -56,7 +64,7 @@ class Session : public std::enable_shared_from_this<Session<Socket>> {
     }
     if (buffer_.size() > limits_->max_bytes) {
       // Refused, and the rest is not read.
-      reply(api_.too_long(), false);
+      reply(api_.too_long(buffer_.size(), over_tcp_), false);
       return;
     }
     // Between requests the idle timeout runs; a line once started must end in its own time.
@@ -119,6 +127,7 @@ class Session : public std::enable_shared_from_this<Session<Socket>> {
   ControlApi& api_;
   std::shared_ptr<ApiServer::Limits> limits_;
   bool over_tcp_;
+  std::string peer_;  // its key in Limits::peers
   bool reading_ = false;
   std::string buffer_;  // input not yet handled
   Clock::time_point line_started_{};
@@ -150,6 +159,29 @@ asio::local::stream_protocol::acceptor bind_unix(asio::io_context& io, const fs:
   return acceptor;
 }
 
+// Who is at the other end: its user on the Unix socket (the kernel's peer credentials, which a
+// client cannot forge), its address over TCP.
+std::string peer_of(asio::local::stream_protocol::socket& socket) {
+  ucred credentials{};
+  socklen_t size = sizeof credentials;
+  if (::getsockopt(socket.native_handle(), SOL_SOCKET, SO_PEERCRED, &credentials, &size) != 0) {
+    return "uid unknown";
+  }
+  return "uid " + std::to_string(credentials.uid);
+}
+
+std::string peer_of(asio::ip::tcp::socket& socket) {
+  asio::error_code ec;
+  const asio::ip::tcp::endpoint remote = socket.remote_endpoint(ec);
+  if (ec) return "address unknown";
+  asio::ip::address address = remote.address();
+  // An IPv4 client of a dual-stack listener is the same peer as over IPv4.
+  if (address.is_v6() && address.to_v6().is_v4_mapped()) {
+    address = asio::ip::make_address_v4(asio::ip::v4_mapped, address.to_v6());
+  }
+  return address.to_string();
+}
+
 // A duration of the config's seconds.
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
@@ -160,9 +192,11 @@ Clock::duration seconds(double s) {
 ApiServer::ApiServer(asio::io_context& io, const DaemonConfig& config, ControlApi& api)
     : config_(config),
       api_(api),
-      limits_(
-          std::make_shared<Limits>(Limits{config.max_request_bytes, seconds(config.idle_timeout_s),
-                                          seconds(config.line_timeout_s), 0})),
+      limits_(std::make_shared<Limits>(Limits{config.max_request_bytes,
+                                              seconds(config.idle_timeout_s),
+                                              seconds(config.line_timeout_s),
+                                              0,
+                                              {}})),
       unix_(bind_unix(io, config.socket)),
       unix_backoff_(io),
       tcp_backoff_(io) {
@@ -226,29 +260,51 @@ void ApiServer::accept(Acceptor& acceptor, asio::steady_timer& backoff, bool ove
   });
 }
 
+std::string ApiServer::refusal(const std::string& peer, bool over_tcp) const {
+  const std::size_t tcp_cap = config_.max_connections - config_.reserved_connections;
+  if (limits_->open >= config_.max_connections || (over_tcp && limits_->open >= tcp_cap)) {
+    std::string why = "refused: benchd serves at most " + std::to_string(config_.max_connections) +
+                      " connections at once (max_connections)";
+    if (over_tcp && config_.reserved_connections > 0) {
+      why += ", the last " + std::to_string(config_.reserved_connections) +
+             " of them over its Unix socket only (reserved_connections)";
+    }
+    return why + "; try again later";
+  }
+  const auto held = limits_->peers.find(peer);
+  if (held != limits_->peers.end() && held->second >= config_.max_connections_per_peer) {
+    return "refused: benchd serves at most " + std::to_string(config_.max_connections_per_peer) +
+           " connections at once to one peer (max_connections_per_peer), and " + peer +
+           " holds them; try again later";
+  }
+  return {};
+}
+
 template <class Socket>
 void ApiServer::admit(Socket socket, bool over_tcp) {
-  if (limits_->open < config_.max_connections) {
-    std::make_shared<Session<Socket>>(std::move(socket), api_, limits_, over_tcp)->read();
+  std::string peer = peer_of(socket);
+  const std::string why = refusal(peer, over_tcp);
+  if (why.empty()) {
+    std::make_shared<Session<Socket>>(std::move(socket), api_, limits_, over_tcp, std::move(peer))
+        ->read();
     return;
   }
-  // Over the cap: told why in one line, and closed. The write cannot block: it goes into the
+  // Over a limit: told why in one line, and closed. The write cannot block: it goes into the
   // new connection's empty send buffer (non-blocking, so it could not hold the loop anyway).
   asio::error_code ec;
   socket.non_blocking(true, ec);
-  const std::string line =
-      ControlApi::error_reply("refused: benchd serves at most " +
-                              std::to_string(config_.max_connections) +
-                              " connections at once (max_connections); try again later") +
-      "\n";
+  const std::string line = ControlApi::error_reply(why) + "\n";
   socket.write_some(asio::buffer(line), ec);
   socket.shutdown(asio::socket_base::shutdown_both, ec);
   socket.close(ec);
   ++refused_;
   const auto now = Clock::now();
   if (now - refusal_logged_ >= std::chrono::minutes(1)) {
-    spdlog::warn("the control API refused {} connection(s) over max_connections {}", refused_,
-                 config_.max_connections);
+    spdlog::warn(
+        "the control API refused {} connection(s) over its limits (max_connections {}, {} of them "
+        "kept for the Unix socket, {} a peer)",
+        refused_, config_.max_connections, config_.reserved_connections,
+        config_.max_connections_per_peer);
     refused_ = 0;
     refusal_logged_ = now;
   }

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,10 +20,12 @@ namespace bench::daemon {
 
 /// The control API's listeners on the daemon's event loop: the Unix socket (mode 0660) and, when
 /// configured, TCP. One JSON request per line, one reply line each, any number per connection.
-/// Every connection is bounded: at most max_connections open at once (one more gets a one-line
-/// refusal and is closed), closed after idle_timeout_s without a request (or with a reply it
-/// does not read), refused and closed when a started line does not end within line_timeout_s
-/// or grows longer than max_request_bytes.
+/// Every connection is bounded: at most max_connections open at once, of which TCP takes at most
+/// max_connections - reserved_connections (the rest are the Unix socket's), and one peer (a
+/// user on the socket, by SO_PEERCRED; an address over TCP) at most max_connections_per_peer;
+/// one more gets a one-line refusal and is closed. A connection is closed after idle_timeout_s
+/// without a request (or with a reply it does not read), refused and closed when a started line
+/// does not end within line_timeout_s or grows longer than max_request_bytes.
 class ApiServer {
  public:
   /// Binds the listeners. A socket file left by a crash is replaced; one that a running daemon
@@ -43,6 +46,8 @@ class ApiServer {
     std::chrono::steady_clock::duration idle{};
     std::chrono::steady_clock::duration line{};
     std::size_t open = 0;
+    std::map<std::string, std::size_t>
+        peers;  ///< connections open per peer ("uid 1000", an address)
   };
 
  private:
@@ -50,9 +55,11 @@ class ApiServer {
   /// left) it waits on `backoff` before it tries again, instead of spinning on the error.
   template <class Acceptor>
   void accept(Acceptor& acceptor, asio::steady_timer& backoff, bool over_tcp);
-  /// Serves a new connection, or refuses it over the cap.
+  /// Serves a new connection, or refuses it over a limit.
   template <class Socket>
   void admit(Socket socket, bool over_tcp);
+  /// Why a new connection of `peer` is refused, or empty when it is admitted.
+  std::string refusal(const std::string& peer, bool over_tcp) const;
 
   const DaemonConfig& config_;
   ControlApi& api_;
@@ -62,7 +69,7 @@ class ApiServer {
   std::optional<asio::ip::tcp::acceptor> tcp_;
   asio::steady_timer tcp_backoff_;
   bool accept_failing_ = false;  ///< logged once when accepting starts to fail, once when it heals
-  /// Refusals over the cap since the last one logged (logged once a minute at most).
+  /// Refusals over a limit since the last one logged (logged once a minute at most).
   std::size_t refused_ = 0;
   std::chrono::steady_clock::time_point refusal_logged_{};
 };

@@ -1,6 +1,7 @@
 #include "bench/daemon/campaign_worker.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <optional>
 #include <utility>
 
@@ -10,6 +11,7 @@
 #include "bench/daemon/daemon_log.hpp"
 #include "bench/daemon/notifier.hpp"
 #include "devices/status.hpp"
+#include "devices/text.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/store.hpp"
 
@@ -58,7 +60,11 @@ json json_number(double v) {
 CampaignWorker::CampaignWorker(const DaemonConfig& config, devices::config::BenchConfig bench)
     : config_(config),
       bench_(session_bench(std::move(bench))),
-      store_file_(config.data_dir / "bench.sqlite") {}
+      store_file_(config.data_dir / "bench.sqlite") {
+  if (const char* hold = std::getenv("BENCHD_HOLD_REPORT"); hold != nullptr && *hold != '\0') {
+    hold_report_ = hold;
+  }
+}
 
 CampaignWorker::~CampaignWorker() {
   {
@@ -106,6 +112,12 @@ bool CampaignWorker::resume() {
 
 bool CampaignWorker::abort() {
   const std::lock_guard lock(mutex_);
+  if (waiting_) {
+    // Waiting for a bench that cannot be opened: the entry ends without running (more).
+    abort_wait_ = true;
+    wake_.notify_all();
+    return true;
+  }
   if (!control_) return false;
   control_->abort();
   return true;
@@ -116,10 +128,11 @@ void CampaignWorker::run() {
     procedures::Store store(store_file_);
     Queue queue(store);
     for (;;) {
-      // An entry left running (a crash, a stop) comes first, then the queue in order.
+      // An entry left reporting or running (a crash, a stop) comes first, then the queue in
+      // order. The listing holds no texts: the entry's own is read when it runs.
       std::optional<QueueEntry> next;
       for (const QueueEntry& e : queue.entries()) {
-        if (e.state == QueueState::running) {
+        if (e.state == QueueState::running || e.state == QueueState::reporting) {
           next = e;
           break;
         }
@@ -139,7 +152,7 @@ void CampaignWorker::run() {
   } catch (const std::exception& e) {
     // The queue cannot be read or written: nothing more can run, but the API still answers,
     // says why in its status and refuses submissions that would never run.
-    spdlog::critical("the campaign queue stopped: {}", e.what());
+    spdlog::critical("the campaign queue stopped: {}", devices::printable(e.what()));
     const std::lock_guard lock(mutex_);
     stopped_ = e.what();
     status_ = {{"state", "stopped"}, {"queue_stopped", stopped_}, {"message", stopped_}};
@@ -149,22 +162,57 @@ void CampaignWorker::run() {
 void CampaignWorker::run_entry(const QueueEntry& entry) {
   procedures::Store store(store_file_);
   Queue queue(store);
-  // Started only if it is still queued: the API may have cancelled it since it was read (its
-  // own store connection), and then it stays cancelled and never starts.
-  if (entry.state == QueueState::queued &&
-      !queue.take(entry.id, QueueState::queued, QueueState::running, 0, "")) {
-    spdlog::info("queue entry {} ({}) was cancelled before it started", entry.id, entry.file);
+  const std::string file = devices::printable(entry.file);
+  // The state the entry is in as far as this thread knows: a queued one may be cancelled by the
+  // API meanwhile, and then a refusal changes nothing.
+  QueueState state = entry.state;
+  const auto refuse = [&](const std::string& why) {
+    spdlog::error("queue entry {} ({}) not run: {}", entry.id, file, devices::printable(why));
+    queue.take(entry.id, state, QueueState::finished, entry.campaign_id, why);
+  };
+  // Counted before anything of the entry is tried, so that a start that takes benchd down (a
+  // campaign that crashes its loader) is counted too; cleared once its campaign runs.
+  const std::int64_t starts = queue.count_start(entry.id);
+  if (const std::optional<QueueEntry> now = queue.entry(entry.id); !now || now->state != state) {
+    spdlog::info("queue entry {} ({}) was cancelled before it started", entry.id, file);
     return;
   }
-  const auto refuse = [&](const std::string& why) {
-    spdlog::error("queue entry {} ({}) not run: {}", entry.id, entry.file, why);
-    queue.set_state(entry.id, QueueState::finished, entry.campaign_id, why);
-  };
+  const std::optional<procedures::CampaignRecord> stored =
+      entry.campaign_id != 0 ? store.campaign(entry.campaign_id) : std::nullopt;
+  if (starts > max_entry_starts) {
+    const std::string why =
+        "benchd stopped at each of its last " + std::to_string(max_entry_starts) +
+        " starts of this entry " +
+        (entry.state == QueueState::reporting ? "while it wrote the report; no report"
+                                              : "before its campaign ran; not started again");
+    // Its campaign, left running by those crashes, ends in error with it.
+    if (stored && stored->state == procedures::CampaignState::running) {
+      store.add_event(stored->id, 0.0, "campaign", why);
+      store.finish_campaign(stored->id, procedures::CampaignState::error, why,
+                            stored->bench_duration_s, stored->wall_duration_s);
+    }
+    refuse(entry.state == QueueState::reporting && !entry.message.empty()
+               ? entry.message + "; " + why
+               : why);
+    return;
+  }
+  // A campaign that has ended is never run again: its entry was closed against it before the
+  // report, or benchd stopped between the campaign's end and that; its report is written now.
+  if (entry.state == QueueState::reporting ||
+      (stored && stored->state != procedures::CampaignState::running)) {
+    const std::string outcome =
+        stored ? procedures::to_string(stored->state) : std::string("error");
+    close_entry(
+        store, queue, entry, entry.campaign_id, outcome,
+        entry.state == QueueState::reporting ? entry.message : (stored ? stored->message : ""));
+    return;
+  }
   std::optional<procedures::Campaign> campaign;
   try {
     // The texts sent with the submission, never the disk: the daemon reads no file for its
     // callers, and an edit after the submission cannot change what runs (docs/daemon.md).
-    const std::optional<procedures::SourceTexts> files = procedures::texts_from_json(entry.text);
+    const std::optional<procedures::SourceTexts> files =
+        procedures::texts_from_json(queue.text(entry.id));
     if (!files) {
       refuse("the entry was queued by an older benchd, without its files' texts; submit it again");
       return;
@@ -175,36 +223,61 @@ void CampaignWorker::run_entry(const QueueEntry& entry) {
     return;
   }
 
-  std::unique_ptr<CampaignSession> session;
-  while (!session) {
-    try {
-      session = std::make_unique<CampaignSession>(bench_, config_.time_scale);
-    } catch (const std::exception& e) {
-      spdlog::warn("waiting for the bench: {}", e.what());
-      std::unique_lock lock(mutex_);
-      status_ = {{"state", "starting"},
-                 {"queue_id", entry.id},
-                 {"campaign", entry.name},
-                 {"message", std::string("waiting for the bench: ") + e.what()}};
-      if (wake_.wait_for(lock, bench_retry, [this] { return stopping_; })) return;
+  bool aborted = false;
+  std::unique_ptr<CampaignSession> session = open_bench(entry, queue, aborted);
+  if (!session) {
+    if (!aborted) return;  // benchd stops, or the entry was cancelled
+    const std::string why = "aborted by the operator while waiting for the bench";
+    spdlog::info("queue entry {} {}", entry.id, why);
+    if (stored) {
+      // A resumed campaign: it ends aborted, and its entry as any campaign's end does.
+      store.add_event(stored->id, 0.0, "campaign", why);
+      store.finish_campaign(stored->id, procedures::CampaignState::aborted, why,
+                            stored->bench_duration_s, stored->wall_duration_s);
+      close_entry(store, queue, entry, stored->id, "aborted", why);
+    } else {
+      queue.take(entry.id, state, QueueState::finished, 0, why);
     }
+    return;
+  }
+  // Started only if it is still queued: the API may have cancelled it since it was read (its
+  // own store connection), and then it stays cancelled and never starts.
+  if (state == QueueState::queued) {
+    if (!queue.take(entry.id, QueueState::queued, QueueState::running, 0, "")) {
+      spdlog::info("queue entry {} ({}) was cancelled before it started", entry.id, file);
+      return;
+    }
+    state = QueueState::running;
   }
   procedures::Bench& bench = session->bench();
   std::int64_t linked = entry.campaign_id;
-  procedures::CampaignRunner& runner =
-      session->start(store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
-        if (linked == 0 && p.campaign_id != 0) {
-          linked = p.campaign_id;
-          queue.set_state(entry.id, QueueState::running, linked, "");
-        }
-        publish(p, bench);
-      });
+  bool ran = false;
+  procedures::CampaignRunner* started = nullptr;
+  try {
+    started =
+        &session->start(store, *campaign, config_.data_dir, [&](const procedures::Progress& p) {
+          if (!ran) {
+            // Loaded, opened and running: this start did not crash.
+            ran = true;
+            queue.clear_starts(entry.id);
+          }
+          if (linked == 0 && p.campaign_id != 0) {
+            linked = p.campaign_id;
+            queue.set_state(entry.id, QueueState::running, linked, "");
+          }
+          publish(p, bench);
+        });
+  } catch (const std::exception& e) {
+    refuse(e.what());
+    return;
+  }
+  procedures::CampaignRunner& runner = *started;
   runner.set_suspend_policy(config_.suspend);
   runner.set_event_observer([](const std::string& kind, const std::string& message) {
     if (kind == "fault" || kind == "suspend" || message.starts_with("ERROR")) {
-      spdlog::warn("{}: {}", kind, message);
+      spdlog::warn("{}: {}", devices::printable(kind), devices::printable(message));
     } else {
-      spdlog::info("{}: {}", kind, message);
+      spdlog::info("{}: {}", devices::printable(kind), devices::printable(message));
     }
   });
   {
@@ -217,7 +290,8 @@ void CampaignWorker::run_entry(const QueueEntry& entry) {
     held_since_utc_.clear();
     status_ = {{"state", "starting"}, {"queue_id", entry.id}, {"campaign", entry.name}};
   }
-  spdlog::info("queue entry {}: campaign {} from {}", entry.id, entry.name, entry.file);
+  spdlog::info("queue entry {}: campaign {} from {}", entry.id, devices::printable(entry.name),
+               file);
   std::string outcome = "complete";
   std::string message;
   // A store that can no longer be written stops the queue once this entry is closed as far as
@@ -254,28 +328,112 @@ void CampaignWorker::run_entry(const QueueEntry& entry) {
     refuse(message);
     return;
   }
-  const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
-  try {
-    session->write_report(store, report_dir);
-  } catch (const std::exception& e) {
-    spdlog::error("the report of campaign {} could not be written: {}", id, e.what());
-    message += (message.empty() ? "" : "; ") + std::string("no report: ") + e.what();
-  }
   if (store_failure) {
     try {
-      queue.set_state(entry.id, QueueState::finished, id, message);
+      close_entry(store, queue, entry, id, outcome, message);
     } catch (const std::exception& e) {
-      spdlog::error("queue entry {} could not be closed: {}", entry.id, e.what());
+      spdlog::error("queue entry {} could not be closed: {}", entry.id,
+                    devices::printable(e.what()));
+      notify(id, entry.name, outcome, message,
+             config_.data_dir / "reports" / ("c" + std::to_string(id)) / "report.html");
     }
-    notify(id, entry.name, outcome, message, report_dir / "report.html");
     set_log_ids(0, 0, 0);
     throw *store_failure;
   }
+  close_entry(store, queue, entry, id, outcome, message);
+}
+
+std::unique_ptr<CampaignSession> CampaignWorker::open_bench(const QueueEntry& entry, Queue& queue,
+                                                            bool& aborted) {
+  for (bool counted = true;;) {
+    try {
+      auto session = std::make_unique<CampaignSession>(bench_, config_.time_scale);
+      const std::lock_guard lock(mutex_);
+      waiting_ = false;
+      // An abort that came while the bench was being opened still ends the entry.
+      aborted = std::exchange(abort_wait_, false);
+      return aborted ? nullptr : std::move(session);
+    } catch (const std::exception& e) {
+      spdlog::warn("waiting for the bench: {}", devices::printable(e.what()));
+    }
+    // Waiting is no crash of this entry: its start does not count while it waits (a restart
+    // meanwhile counts it again).
+    if (counted) queue.clear_starts(entry.id);
+    counted = false;
+    {
+      std::unique_lock lock(mutex_);
+      waiting_ = true;
+      status_ = {{"state", "starting"},
+                 {"queue_id", entry.id},
+                 {"campaign", entry.name},
+                 {"message", "waiting for the bench"}};
+      // Woken too by a change of the queue (a cancel), to see it at once.
+      wake_.wait_for(lock, bench_retry, [this] { return stopping_ || abort_wait_ || woken_; });
+      woken_ = false;
+      aborted = abort_wait_;
+      const bool stop = stopping_ || abort_wait_;
+      if (stop) {
+        waiting_ = false;
+        abort_wait_ = false;
+        status_ = {{"state", "idle"}};
+        if (stopping_) aborted = false;
+        return nullptr;
+      }
+    }
+    // A queued entry may be cancelled while it waits (the API's own connection).
+    if (entry.state == QueueState::queued) {
+      const std::optional<QueueEntry> now = queue.entry(entry.id);
+      if (!now || now->state != QueueState::queued) {
+        spdlog::info("queue entry {} was cancelled while it waited for the bench", entry.id);
+        const std::lock_guard lock(mutex_);
+        waiting_ = false;
+        status_ = {{"state", "idle"}};
+        return nullptr;
+      }
+    }
+  }
+}
+
+void CampaignWorker::close_entry(procedures::Store& store, Queue& queue, const QueueEntry& entry,
+                                 std::int64_t id, const std::string& outcome, std::string message) {
+  set_log_ids(id, 0, 0);
+  // Closed against its campaign first: from here on a restart writes the report and never runs
+  // the campaign again.
+  queue.set_state(entry.id, QueueState::reporting, id, message);
+  {
+    const std::lock_guard lock(mutex_);
+    status_ = {{"state", "reporting"},
+               {"queue_id", entry.id},
+               {"campaign", entry.name},
+               {"campaign_id", id},
+               {"outcome", outcome}};
+  }
+  const fs::path report_dir = config_.data_dir / "reports" / ("c" + std::to_string(id));
+  hold_report();
+  try {
+    write_campaign_report(bench_.setup, store, id, nullptr, config_.data_dir, report_dir);
+  } catch (const std::exception& e) {
+    spdlog::error("the report of campaign {} could not be written: {}", id,
+                  devices::printable(e.what()));
+    message += (message.empty() ? "" : "; ") + std::string("no report: ") + e.what();
+  }
+  {
+    const std::lock_guard lock(mutex_);
+    status_ = {{"state", "idle"}};
+  }
   queue.set_state(entry.id, QueueState::finished, id, message);
-  spdlog::info("campaign {} {}{}{}; report {}", id, outcome, message.empty() ? "" : ": ", message,
-               (report_dir / "report.html").string());
+  spdlog::info("campaign {} {}{}{}; report {}", id, outcome, message.empty() ? "" : ": ",
+               devices::printable(message),
+               devices::printable((report_dir / "report.html").string()));
   notify(id, entry.name, outcome, message, report_dir / "report.html");
   set_log_ids(0, 0, 0);
+}
+
+void CampaignWorker::hold_report() {
+  if (hold_report_.empty()) return;
+  std::unique_lock lock(mutex_);
+  while (!stopping_ && fs::exists(hold_report_))
+    wake_.wait_for(lock, std::chrono::milliseconds(20));
 }
 
 void CampaignWorker::publish(const procedures::Progress& p, const procedures::Bench& bench) {

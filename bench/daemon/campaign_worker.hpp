@@ -25,9 +25,11 @@ nlohmann::json json_number(double v);
 /// The thread owns everything a campaign runs on (the devices, the runner, a store connection);
 /// other threads see a status snapshot and pass pause, resume and abort through RunControl.
 ///
-/// At start it resumes the entry left running (after a crash or a stop), then takes the queued
-/// ones in submission order. Each campaign ends with its report in DATA_DIR/reports/cID/ and,
-/// when configured, the notification command.
+/// At start it finishes the entry left reporting (its report written, its campaign never run
+/// again) or resumes the one left running (after a crash or a stop), then takes the queued ones
+/// in submission order. Each campaign ends with its report in DATA_DIR/reports/cID/ and, when
+/// configured, the notification command. An entry that cannot be loaded, or that took benchd
+/// down at each of its last max_entry_starts starts, is ended with the reason.
 class CampaignWorker {
  public:
   /// \param bench  the bench config, loaded (the daemon refused to start without one)
@@ -42,14 +44,15 @@ class CampaignWorker {
   /// Tells the thread that the queue has a new entry.
   void wake();
 
-  /// What is running now: {"state": "idle"} or the campaign's status (docs/daemon.md); a
-  /// stopped queue: {"state": "stopped", "queue_stopped": why}.
+  /// What is running now: {"state": "idle"}, {"state": "starting"} (waiting for the bench),
+  /// the campaign's status (docs/daemon.md) or {"state": "reporting"} while its report is
+  /// written; a stopped queue: {"state": "stopped", "queue_stopped": why}.
   nlohmann::json status() const;
   /// Why the queue stopped (a store it cannot read or write), or empty while it runs: no new
   /// campaign is taken then until benchd is restarted.
   std::string stopped() const;
-  /// The operator's requests to the running campaign. \return false when none runs (or, for
-  /// resume, when it is not paused).
+  /// The operator's requests to the running campaign; abort also ends an entry waiting for its
+  /// bench. \return false when none runs (or, for resume, when it is not paused).
   bool pause();
   bool resume();
   bool abort();
@@ -57,6 +60,15 @@ class CampaignWorker {
  private:
   void run();
   void run_entry(const QueueEntry& entry);
+  /// Opens the bench for `entry`, waiting while it cannot be opened; none when the wait ended
+  /// (benchd stops, the entry was cancelled or aborted: then `aborted` is set).
+  std::unique_ptr<CampaignSession> open_bench(const QueueEntry& entry, Queue& queue, bool& aborted);
+  /// Closes an entry whose campaign `id` has ended (`outcome`, `message`): reporting, its report
+  /// written, finished, notified. \throws the store's error when the queue cannot be written.
+  void close_entry(procedures::Store& store, Queue& queue, const QueueEntry& entry, std::int64_t id,
+                   const std::string& outcome, std::string message);
+  /// Waits while the file BENCHD_HOLD_REPORT names exists (a test holds a report there).
+  void hold_report();
   void publish(const procedures::Progress& progress, const procedures::Bench& bench);
   void notify(std::int64_t campaign, const std::string& name, const std::string& outcome,
               const std::string& message, const std::filesystem::path& report) const;
@@ -69,6 +81,9 @@ class CampaignWorker {
   std::condition_variable wake_;
   bool stopping_ = false;
   bool woken_ = false;
+  bool waiting_ = false;               // an entry waits for its bench
+  bool abort_wait_ = false;            // the operator aborted that entry
+  std::filesystem::path hold_report_;  // BENCHD_HOLD_REPORT, empty: none
   procedures::CampaignRunner* runner_ = nullptr;
   std::unique_ptr<procedures::RunControl> control_;
   nlohmann::json status_ = {{"state", "idle"}};

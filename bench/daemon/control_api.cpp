@@ -1,5 +1,6 @@
 #include "bench/daemon/control_api.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -22,11 +23,30 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// A request the API refuses: the reply's error text.
+// A request the API refuses: the reply's error text, and what the log says of it when the reply
+// quotes the request (the log never holds a request's bytes: a client without the token must not
+// be able to write into it).
 class Refused : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit Refused(const std::string& why, std::string logged = "")
+      : std::runtime_error(why), logged_(logged.empty() ? why : std::move(logged)) {}
+  const std::string& logged() const noexcept { return logged_; }
+
+ private:
+  std::string logged_;
 };
+
+// Refusals logged one by one in a window, and the window: a client sending bad requests in a
+// loop must not flush the log's history (its files rotate), so the rest are only counted.
+constexpr std::size_t refusals_logged_per_window = 10;
+constexpr auto refusal_window = std::chrono::minutes(1);
+
+// What the log says of a refusal that is no Refused (a campaign that does not validate, a store
+// error): its message, which names a file by the path the client sent, escaped and cut short.
+std::string logged_reason(const std::string& what) {
+  constexpr std::size_t longest = 300;
+  return devices::printable(what.substr(0, longest)) + (what.size() > longest ? "..." : "");
+}
 
 // Each call and the keys it takes besides "call" and "token".
 const std::map<std::string, std::set<std::string>, std::less<>>& calls() {
@@ -58,14 +78,14 @@ std::string call_of(const json& request) {
   std::string name = call->get<std::string>();
   const auto entry = calls().find(name);
   if (entry == calls().end()) {
-    throw Refused("unknown call '" + name + "' (known: " + known_calls() + ")");
+    throw Refused("unknown call '" + name + "' (known: " + known_calls() + ")", "unknown call");
   }
   for (const auto& [key, value] : request.items()) {
     if (key != "call" && key != "token" && entry->second.count(key) == 0) {
       std::string why = "call '" + name + "' takes no key '";
       why += key;
       why += '\'';
-      throw Refused(why);
+      throw Refused(why, "call '" + name + "' with a key it does not take");
     }
   }
   return name;
@@ -88,7 +108,8 @@ fs::path submitted_file(const json& request) {
   if (const auto fault = devices::find_text_fault(name)) {
     // Named as JSON, where the NUL shows as \u0000.
     throw Refused("submit: \"file\" " + dump(json(name)) + " holds " + fault->what +
-                  " at byte offset " + std::to_string(fault->offset));
+                      " at byte offset " + std::to_string(fault->offset),
+                  "submit: \"file\" holds " + fault->what);
   }
   fs::path path = name;
   if (!path.is_absolute()) throw Refused("submit: \"file\" must be an absolute path");
@@ -119,12 +140,6 @@ bool submitted_dry_run(const json& request) {
   if (dry_run == request.end()) return false;
   if (!dry_run->is_boolean()) throw Refused("submit: \"dry_run\" is true or false");
   return dry_run->get<bool>();
-}
-
-// The reply line of an answer or a refusal; a refusal is logged.
-std::string reply_text(const json& reply) {
-  if (!reply["ok"].get<bool>()) spdlog::warn("API request refused: {}", dump(reply["error"]));
-  return dump(reply);
 }
 
 json alignment_json(const procedures::AlignmentRecord& a) {
@@ -182,7 +197,7 @@ ControlApi::~ControlApi() {
 
 void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
   if (request.size() > config_.max_request_bytes) {
-    reply(too_long());
+    reply(too_long(request.size(), over_tcp));
     return;
   }
   json answered;
@@ -196,7 +211,7 @@ void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
     try {
       parsed = json::parse(request);
     } catch (const json::parse_error& e) {
-      throw Refused(std::string("the request is not JSON: ") + e.what());
+      throw Refused(std::string("the request is not JSON: ") + e.what(), "not JSON");
     }
     if (!parsed.is_object()) throw Refused("the request must be a JSON object");
     // Over TCP (which always has a token), every request carries it.
@@ -221,21 +236,50 @@ void ControlApi::handle(std::string_view request, bool over_tcp, Reply reply) {
       // What the plan's calibrations depend on, read here: the store is the event loop's.
       std::optional<std::set<procedures::CoefficientKind>> stored;
       if (dry_run) stored = stored_kinds(store_, bench_.imu.serial);
-      submit(file, std::move(texts), std::move(stored), std::move(reply));
+      submit(file, std::move(texts), std::move(stored), request.size(), over_tcp, std::move(reply));
       return;
     }
     answered = answer(call, parsed);
     answered["ok"] = true;
-  } catch (const std::exception& e) {
-    // Refused, an input error (a campaign file) or a store error: named, and nothing was changed.
+  } catch (const Refused& e) {
     answered = {{"ok", false}, {"error", e.what()}};
+    log_refusal(request.size(), over_tcp, e.logged());
+  } catch (const std::exception& e) {
+    // An input error (a campaign file) or a store error: named, and nothing was changed.
+    answered = {{"ok", false}, {"error", e.what()}};
+    log_refusal(request.size(), over_tcp, logged_reason(e.what()));
   }
-  reply(reply_text(answered));
+  reply(dump(answered));
 }
 
-std::string ControlApi::too_long() const {
+std::string ControlApi::too_long(std::size_t bytes, bool over_tcp) {
+  log_refusal(bytes, over_tcp, "longer than max_request_bytes");
   return error_reply("the request is longer than " + std::to_string(config_.max_request_bytes) +
                      " bytes");
+}
+
+void ControlApi::log_refusal(std::size_t bytes, bool over_tcp, const std::string& reason) {
+  const auto now = std::chrono::steady_clock::now();
+  if (now - refusal_window_start_ >= refusal_window) {
+    if (refusals_unlogged_ > 0) {
+      spdlog::warn("{} more API requests were refused in the minute before (not logged one by one)",
+                   refusals_unlogged_);
+    }
+    refusal_window_start_ = now;
+    refusals_logged_ = 0;
+    refusals_unlogged_ = 0;
+  }
+  if (refusals_logged_ == refusals_logged_per_window) {
+    ++refusals_unlogged_;
+    return;
+  }
+  ++refusals_logged_;
+  // Its size and why, never its bytes.
+  spdlog::warn("API request refused ({} bytes over {}): {}{}", bytes,
+               over_tcp ? "TCP" : "the Unix socket", reason,
+               refusals_logged_ == refusals_logged_per_window
+                   ? "; further refusals this minute are counted, not logged"
+                   : "");
 }
 
 std::string ControlApi::error_reply(const std::string& why) {
@@ -258,12 +302,13 @@ json ControlApi::answer(const std::string& call, const json& request) {
 }
 
 void ControlApi::submit(const fs::path& path, procedures::SourceTexts texts,
-                        std::optional<std::set<procedures::CoefficientKind>> dry_run, Reply reply) {
+                        std::optional<std::set<procedures::CoefficientKind>> dry_run,
+                        std::size_t bytes, bool over_tcp, Reply reply) {
   // Validated now against the daemon's bench, so a bad file is refused at once, not at night;
   // on the validator's thread, while the event loop answers the other calls. The plan's bounds
   // (procedures::max_campaign_units) keep even a hostile file's validation short.
-  asio::post(validator_, [this, path, texts = std::move(texts), dry_run = std::move(dry_run),
-                          reply = std::move(reply)]() mutable {
+  asio::post(validator_, [this, path, texts = std::move(texts), dry_run = std::move(dry_run), bytes,
+                          over_tcp, reply = std::move(reply)]() mutable {
     std::string name;
     std::string text;
     json plan;
@@ -285,37 +330,39 @@ void ControlApi::submit(const fs::path& path, procedures::SourceTexts texts,
       error = path.string() + ": the campaign could not be read";
     }
     // The store is the event loop's: the entry is written there.
-    asio::post(io_,
-               [this, path, name = std::move(name), text = std::move(text), plan = std::move(plan),
-                planned = dry_run.has_value(), error = std::move(error), reply = std::move(reply)] {
-                 json answered;
-                 try {
-                   if (!error.empty()) throw Refused(error);
-                   answered = planned ? json{{"campaign", name}, {"plan", plan}}
-                                      : enqueue(path.string(), name, text);
-                   answered["ok"] = true;
-                 } catch (const std::exception& e) {
-                   answered = {{"ok", false}, {"error", e.what()}};
-                 }
-                 reply(reply_text(answered));
-               });
+    asio::post(io_, [this, path, name = std::move(name), text = std::move(text),
+                     plan = std::move(plan), planned = dry_run.has_value(),
+                     error = std::move(error), bytes, over_tcp, reply = std::move(reply)] {
+      json answered;
+      try {
+        if (!error.empty()) throw std::runtime_error(error);
+        answered =
+            planned ? json{{"campaign", name}, {"plan", plan}} : enqueue(path.string(), name, text);
+        answered["ok"] = true;
+      } catch (const std::exception& e) {
+        answered = {{"ok", false}, {"error", e.what()}};
+        log_refusal(bytes, over_tcp, logged_reason(e.what()));
+      }
+      reply(dump(answered));
+    });
   });
 }
 
 json ControlApi::enqueue(const std::string& file, const std::string& name,
                          const std::string& text) {
-  std::size_t ahead = 0;
-  for (const QueueEntry& e : queue_.entries())
-    ahead += e.state == QueueState::finished ? 0 : 1;
+  const std::size_t ahead = queue_.waiting();
   const std::int64_t id = queue_.enqueue(file, text, name);
   worker_.wake();
-  spdlog::info("queued {} from {} as entry {}", name, file, id);
+  spdlog::info("queued {} from {} as entry {}", devices::printable(name), devices::printable(file),
+               id);
   return {{"queue_id", id}, {"campaign", name}, {"ahead", ahead}};
 }
 
 json ControlApi::list() const {
   json entries = json::array();
-  for (const QueueEntry& e : queue_.entries()) {
+  // The entries without their texts, their campaigns' outcomes joined in: one query.
+  for (const QueueListing& l : queue_.listing()) {
+    const QueueEntry& e = l.entry;
     json entry = {{"queue_id", e.id},
                   {"campaign", e.name},
                   {"file", e.file},
@@ -323,12 +370,10 @@ json ControlApi::list() const {
                   {"state", procedures::to_string(e.state)},
                   {"campaign_id", e.campaign_id == 0 ? json(nullptr) : json(e.campaign_id)},
                   {"message", e.message}};
-    if (e.campaign_id != 0) {
-      if (const auto c = store_.campaign(e.campaign_id)) {
-        entry["outcome"] = procedures::to_string(c->state);
-        entry["bench_duration_s"] = c->bench_duration_s;
-        entry["wall_duration_s"] = c->wall_duration_s;
-      }
+    if (l.outcome) {
+      entry["outcome"] = procedures::to_string(*l.outcome);
+      entry["bench_duration_s"] = l.bench_duration_s;
+      entry["wall_duration_s"] = l.wall_duration_s;
     }
     entries.push_back(entry);
   }
@@ -346,18 +391,18 @@ json ControlApi::cancel(const json& request) {
   if (queue_.take(queue_id, QueueState::queued, QueueState::finished, 0,
                   "cancelled through the API")) {
     spdlog::info("queue entry {} cancelled through the API", queue_id);
+    worker_.wake();  // an entry waiting for its bench stops waiting
     return {{"cancelled", queue_id}};
   }
-  for (const QueueEntry& e : queue_.entries()) {
-    if (e.id != queue_id) continue;
-    if (e.state == QueueState::running) {
-      throw Refused("entry " + id->dump() + " is running: abort stops it");
-    }
-    if (e.state == QueueState::finished) {
-      throw Refused("entry " + id->dump() + " has finished already");
-    }
+  const std::optional<QueueEntry> e = queue_.entry(queue_id);
+  if (!e) throw Refused("no queue entry " + id->dump());
+  if (e->state == QueueState::running) {
+    throw Refused("entry " + id->dump() + " is running: abort stops it");
   }
-  throw Refused("no queue entry " + id->dump());
+  if (e->state == QueueState::reporting) {
+    throw Refused("entry " + id->dump() + " has ended; its report is being written");
+  }
+  throw Refused("entry " + id->dump() + " has finished already");
 }
 
 json ControlApi::results(const json& request) const {

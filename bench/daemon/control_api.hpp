@@ -1,5 +1,7 @@
 #pragma once
 
+#include <chrono>
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -45,8 +47,9 @@ class ControlApi {
   /// Answers one request, now or (a submission) once it is validated. \param over_tcp  it came
   /// over TCP: it must carry the configured token. Never throws: every fault is an error reply.
   void handle(std::string_view request, bool over_tcp, Reply reply);
-  /// The reply to a request line longer than the config's max_request_bytes.
-  std::string too_long() const;
+  /// The reply to a request line longer than the config's max_request_bytes (`bytes` long, or
+  /// longer: what was read of it); the refusal is logged as any other.
+  std::string too_long(std::size_t bytes, bool over_tcp);
   /// A refusal: {"ok": false, "error": why}.
   static std::string error_reply(const std::string& why);
 
@@ -56,7 +59,11 @@ class ControlApi {
   /// dry run (`dry_run`: the coefficient kinds the store holds for the bench's IMU) answers its
   /// plan instead and queues nothing.
   void submit(const std::filesystem::path& file, procedures::SourceTexts texts,
-              std::optional<std::set<procedures::CoefficientKind>> dry_run, Reply reply);
+              std::optional<std::set<procedures::CoefficientKind>> dry_run, std::size_t bytes,
+              bool over_tcp, Reply reply);
+  /// Logs a refused request: its size, where it came from and `reason`, never its bytes; at
+  /// most refusals_logged_per_window lines a minute, the rest counted in the next line.
+  void log_refusal(std::size_t bytes, bool over_tcp, const std::string& reason);
   nlohmann::json enqueue(const std::string& file, const std::string& name, const std::string& text);
   nlohmann::json list() const;
   nlohmann::json results(const nlohmann::json& request) const;
@@ -69,6 +76,10 @@ class ControlApi {
   CampaignWorker& worker_;
   procedures::Store store_;
   Queue queue_{store_};
+  // The refusals logged in the current minute, those only counted, and when it began.
+  std::size_t refusals_logged_ = 0;
+  std::size_t refusals_unlogged_ = 0;
+  std::chrono::steady_clock::time_point refusal_window_start_{};
   /// Validates submissions one at a time (queued behind each other: each connection has at
   /// most one request in hand, so the queue is bounded by max_connections). Last: joined first.
   asio::thread_pool validator_{1};

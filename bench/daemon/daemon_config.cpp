@@ -58,7 +58,8 @@ std::size_t raise_descriptor_limit() {
 DaemonConfig load_daemon_config(const fs::path& file, std::size_t descriptor_limit) {
   const YamlNode root = devices::config::load_yaml_file(file);
   root.allow_only({"bench", "data_dir", "socket", "tcp", "log", "time_scale", "suspend", "notify",
-                   "max_request_bytes", "max_connections", "idle_timeout_s", "line_timeout_s"});
+                   "max_request_bytes", "max_connections", "reserved_connections",
+                   "max_connections_per_peer", "idle_timeout_s", "line_timeout_s"});
   const fs::path dir = fs::absolute(file).parent_path();
   DaemonConfig c;
   c.file = file;
@@ -133,6 +134,16 @@ DaemonConfig load_daemon_config(const fs::path& file, std::size_t descriptor_lim
               std::to_string(descriptor_limit) +
               " (RLIMIT_NOFILE, LimitNOFILE= in the unit; at most FD_SETSIZE " +
               std::to_string(FD_SETSIZE) + ")");
+  }
+  c.reserved_connections = std::min<std::size_t>(16, c.max_connections / 4);
+  if (root.has("reserved_connections")) {
+    c.reserved_connections = static_cast<std::size_t>(
+        root["reserved_connections"].as_int(0, static_cast<std::int64_t>(c.max_connections) - 1));
+  }
+  c.max_connections_per_peer = std::min<std::size_t>(200, c.max_connections);
+  if (root.has("max_connections_per_peer")) {
+    c.max_connections_per_peer = static_cast<std::size_t>(
+        root["max_connections_per_peer"].as_int(1, static_cast<std::int64_t>(c.max_connections)));
   }
   if (root.has("idle_timeout_s")) c.idle_timeout_s = root["idle_timeout_s"].as_double(1.0, 86400.0);
   if (root.has("line_timeout_s")) c.line_timeout_s = root["line_timeout_s"].as_double(0.5, 3600.0);

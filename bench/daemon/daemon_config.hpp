@@ -45,6 +45,15 @@ struct DaemonConfig {
   /// has a few technicians and scripts; 256 leaves room for 200 clients at once (which benchd
   /// has always served) and 128 + 256 descriptors are far below the 1024 select() allows.
   std::size_t max_connections = 256;
+  /// Of max_connections, the last ones kept for the Unix socket (the command line and the
+  /// console, in the socket's group): TCP clients, token or not, take at most max_connections -
+  /// reserved_connections, so that no TCP flood keeps `bench status` out (PostgreSQL's
+  /// reserved connections). Default min(16, max_connections / 4).
+  std::size_t reserved_connections = 16;
+  /// Connections one peer holds at once: a Unix socket's peer is its user (SO_PEERCRED), a TCP
+  /// peer its address. One client flooding benchd leaves the others their places. Default
+  /// min(200, max_connections): what one client has always been served.
+  std::size_t max_connections_per_peer = 200;
   /// A connection that sends nothing (or reads no reply) this long is closed [s].
   double idle_timeout_s = 60.0;
   /// A request line once started must end within this [s], or it is refused and closed.

@@ -2,6 +2,7 @@
 
 #include <thread>
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -29,8 +30,20 @@ int run_notification(const std::string& command,
   std::string flag = "-c";
   std::string text = command;
   char* argv[] = {shell.data(), flag.data(), text.data(), nullptr};
+  // The command gets nothing of benchd's but its environment: /dev/null for its standard
+  // streams, and every other descriptor (the log file, the store, the sockets, pipes) closed,
+  // whether or not it was opened close-on-exec.
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  for (const int fd : {STDIN_FILENO, STDOUT_FILENO, STDERR_FILENO}) {
+    posix_spawn_file_actions_addopen(&actions, fd, "/dev/null",
+                                     fd == STDIN_FILENO ? O_RDONLY : O_WRONLY, 0);
+  }
+  posix_spawn_file_actions_addclosefrom_np(&actions, STDERR_FILENO + 1);
   pid_t pid = 0;
-  if (posix_spawn(&pid, shell.c_str(), nullptr, nullptr, argv, envp.data()) != 0) return -1;
+  const int spawned = posix_spawn(&pid, shell.c_str(), &actions, nullptr, argv, envp.data());
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return -1;
   // Polled, so that a command that hangs is killed instead of holding the queue.
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int status = 0;

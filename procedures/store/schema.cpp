@@ -238,6 +238,27 @@ ALTER TABLE coefficient_sets_v7 RENAME TO coefficient_sets;
 CREATE INDEX coefficient_sets_by_imu ON coefficient_sets (imu_serial, kind, id);
 CREATE INDEX coefficient_sets_by_campaign ON coefficient_sets (campaign_id, id);
 )sql"},
+    {8, R"sql(
+-- The daemon's queue (bench/daemon/queue.hpp): the `reporting` state (a campaign ended, its
+-- report not yet written) and the count of starts that did not reach the campaign; a finished
+-- entry keeps no texts (its campaign's record has them).
+CREATE TABLE queue_v8 (
+  id INTEGER PRIMARY KEY,
+  file TEXT NOT NULL,
+  text TEXT NOT NULL,
+  name TEXT NOT NULL,
+  submitted_utc TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('queued', 'running', 'reporting', 'finished')),
+  campaign_id INTEGER REFERENCES campaigns (id),
+  message TEXT NOT NULL,
+  starts INTEGER NOT NULL DEFAULT 0 CHECK (starts >= 0)
+) STRICT;
+INSERT INTO queue_v8 (id, file, text, name, submitted_utc, state, campaign_id, message)
+  SELECT id, file, CASE WHEN state = 'finished' THEN '' ELSE text END, name, submitted_utc, state,
+         campaign_id, message FROM queue;
+DROP TABLE queue;
+ALTER TABLE queue_v8 RENAME TO queue;
+)sql"},
 };
 
 // The columns that migration `version` adds, from each table's `since`: "ALTER TABLE t ADD

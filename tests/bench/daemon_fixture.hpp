@@ -14,6 +14,7 @@
 #include <thread>
 #include <utility>
 
+#include <arpa/inet.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <modbus.h>
@@ -45,8 +46,10 @@ constexpr int fault_silent = 1;
 // every wait bounded: for the connection limits and the soak's idle clients.
 class RawClient {
  public:
-  /// Connects to the Unix socket `path`, or to TCP 127.0.0.1:`port` when `port` is not empty.
-  explicit RawClient(const std::string& path, const std::string& port = "") {
+  /// Connects to the Unix socket `path`, or to TCP 127.0.0.1:`port` when `port` is not empty,
+  /// from the loopback address `from` when given (another peer: 127.0.0.2 ...).
+  explicit RawClient(const std::string& path, const std::string& port = "",
+                     const std::string& from = "") {
     if (port.empty()) {
       fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
       sockaddr_un a{};
@@ -59,7 +62,13 @@ class RawClient {
       a.sin_family = AF_INET;
       a.sin_port = htons(static_cast<std::uint16_t>(std::stoi(port)));
       a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-      connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+      sockaddr_in source{};
+      source.sin_family = AF_INET;
+      const bool bound =
+          from.empty() ||
+          (::inet_pton(AF_INET, from.c_str(), &source.sin_addr) == 1 &&
+           ::bind(fd_, reinterpret_cast<const sockaddr*>(&source), sizeof source) == 0);
+      connected_ = bound && ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
     }
   }
   ~RawClient() {
@@ -189,11 +198,19 @@ class BenchdFixture : public testing::Test {
   /// \param quiet  its standard error discarded: benchd logs there too, and a long run logs more
   /// than a pipe holds (64 KiB) while nobody reads it, which would block the daemon at its next
   /// log line; DATA_DIR/benchd.log keeps every line.
-  void start_benchd(const fs::path& config, bool quiet = false) {
+  /// \param environment  NAME=VALUE settings benchd runs with besides the test's own
+  void start_benchd(const fs::path& config, bool quiet = false,
+                    const std::vector<std::string>& environment = {}) {
     std::vector<std::string> args{BENCHD_EXECUTABLE, "--config", config.string()};
     if (quiet) {
       args = {"/bin/sh", "-c", "exec \"$0\" --config \"$1\" 2>/dev/null", BENCHD_EXECUTABLE,
               config.string()};
+    }
+    if (!environment.empty()) {
+      // env(1) executes benchd in its own process: the child's pid stays benchd's.
+      std::vector<std::string> with{"/usr/bin/env"};
+      with.insert(with.end(), environment.begin(), environment.end());
+      args.insert(args.begin(), with.begin(), with.end());
     }
     benchd_ = std::make_unique<test_process::Child>(std::move(args));
     const std::optional<std::string> line = benchd_->read_line(20s);

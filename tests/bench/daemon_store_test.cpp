@@ -92,13 +92,64 @@ TEST(DaemonQueue, KeepsTheQueueInSubmissionOrderAcrossReopening) {
   EXPECT_EQ(entries[0].id, first);
   EXPECT_EQ(entries[0].state, bench::daemon::QueueState::running);
   EXPECT_EQ(entries[0].campaign_id, campaign_id);
-  EXPECT_EQ(entries[0].text, "name: a\n");
+  EXPECT_EQ(entries[0].text, "") << "the listing reads no texts";
+  EXPECT_EQ(queue.text(first), "name: a\n");
   EXPECT_EQ(entries[1].id, second);
   EXPECT_EQ(entries[1].state, bench::daemon::QueueState::queued);
   EXPECT_EQ(entries[1].campaign_id, 0);
   queue.set_state(second, bench::daemon::QueueState::finished, 0, "the file changed");
   EXPECT_EQ(queue.entries()[1].message, "the file changed");
+  EXPECT_EQ(queue.text(second), "") << "a finished entry keeps no texts";
+  EXPECT_EQ(queue.text(first), "name: a\n");
+  // Its starts are counted until its campaign runs.
+  EXPECT_EQ(queue.count_start(first), 1);
+  EXPECT_EQ(queue.count_start(first), 2);
+  EXPECT_EQ(queue.entry(first)->starts, 2);
+  queue.clear_starts(first);
+  EXPECT_EQ(queue.entry(first)->starts, 0);
+  EXPECT_EQ(queue.waiting(), 1U);
   EXPECT_THROW(queue.set_state(99, bench::daemon::QueueState::finished, 0, ""), std::runtime_error);
+  fs::remove_all(dir);
+}
+
+// A queue of schema version 7 (migration 3's table) is migrated: its entries kept, a finished
+// one without its texts, and the `reporting` state and the count of starts there.
+TEST(DaemonQueue, MigratesAVersion7QueueDroppingTheTextsOfFinishedEntries) {
+  const fs::path dir = fs::path(testing::TempDir()) / "daemon_queue_v7";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "bench.sqlite";
+  {
+    procedures::Store store(file);
+    store.database().exec(R"sql(
+DROP TABLE queue;
+CREATE TABLE queue (
+  id INTEGER PRIMARY KEY,
+  file TEXT NOT NULL,
+  text TEXT NOT NULL,
+  name TEXT NOT NULL,
+  submitted_utc TEXT NOT NULL,
+  state TEXT NOT NULL CHECK (state IN ('queued', 'running', 'finished')),
+  campaign_id INTEGER REFERENCES campaigns (id),
+  message TEXT NOT NULL
+) STRICT;
+INSERT INTO queue VALUES (1, '/lab/a.yaml', '{"/lab/a.yaml": "name: a"}', 'a', 'T', 'finished',
+                          NULL, 'cancelled through the API');
+INSERT INTO queue VALUES (2, '/lab/b.yaml', '{"/lab/b.yaml": "name: b"}', 'b', 'T', 'queued',
+                          NULL, '');
+PRAGMA user_version = 7;)sql");
+  }
+  procedures::Store store(file);
+  bench::daemon::Queue queue(store);
+  const std::vector<bench::daemon::QueueEntry> entries = queue.entries();
+  ASSERT_EQ(entries.size(), 2U);
+  EXPECT_EQ(entries[0].message, "cancelled through the API");
+  EXPECT_EQ(queue.text(1), "");
+  EXPECT_EQ(queue.text(2), "{\"/lab/b.yaml\": \"name: b\"}");
+  EXPECT_EQ(entries[1].starts, 0);
+  queue.set_state(2, bench::daemon::QueueState::reporting, 0, "");
+  EXPECT_EQ(queue.entry(2)->state, bench::daemon::QueueState::reporting);
+  EXPECT_EQ(queue.text(2), "{\"/lab/b.yaml\": \"name: b\"}") << "kept until it has finished";
   fs::remove_all(dir);
 }
 

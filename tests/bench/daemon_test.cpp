@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <sys/stat.h>
 
+#include "bench/daemon/queue.hpp"
+#include "devices/text.hpp"
 #include "procedures/store.hpp"
 #include "tests/bench/daemon_fixture.hpp"
 
@@ -31,11 +33,15 @@ using Benchd = BenchdFixture;
 
 // The daemon adds nothing to the results: on the in-process simulation (its virtual clock makes
 // every run of the same seed identical) a campaign submitted with `bench submit` gives exactly
-// the headings `bench run` gives, and the notification command hears of its end. A second
-// submission cancelled (`bench cancel`) while the first runs never starts.
+// the headings `bench run` gives, and the notification command hears of its end, with nothing
+// of benchd's but its environment (its standard streams /dev/null, none of benchd's log, store,
+// sockets or pipes). A second submission cancelled (`bench cancel`) while the first runs never
+// starts.
 TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
-                             "notify: env | grep BENCH_ > " + (dir_ / "notified").string() + "\n"));
+                             "notify: env | grep BENCH_ > " + (dir_ / "notified").string() +
+                                 "; ls -l /proc/$$/fd > " + (dir_ / "descriptors").string() +
+                                 "\n"));
   const test_process::RunResult submitted =
       test_process::run({BENCH_EXECUTABLE, "submit", "--socket", address_.socket, campaign});
   ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
@@ -87,6 +93,138 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   EXPECT_THAT(notified, HasSubstr("BENCH_OUTCOME=complete"));
   EXPECT_THAT(notified, HasSubstr("BENCH_CAMPAIGN_ID=" + entry["campaign_id"].dump()));
   EXPECT_THAT(notified, HasSubstr("BENCH_REPORT=" + daemon["report"].get<std::string>()));
+  // The shell's own descriptors (ls -l lists them as "N -> TARGET"): 0, 1 and 2, on /dev/null.
+  const std::string descriptors = test_text::read_text(dir_ / "descriptors");
+  std::vector<std::string> targets;
+  for (std::string_view rest = descriptors; const auto line = devices::take_line(rest);) {
+    if (const auto arrow = line->find(" -> "); arrow != std::string_view::npos) {
+      targets.emplace_back(line->substr(arrow + 4));
+    }
+  }
+  EXPECT_THAT(targets, testing::ElementsAre("/dev/null", "/dev/null", "/dev/null")) << descriptors;
+}
+
+// A campaign whose report is being written when benchd is killed (-9) is never run again: its
+// entry was closed against it before the report, and status and list say `reporting`
+// meanwhile; the restarted daemon writes the missing report and notifies once, with the trials
+// of the one run. BENCHD_HOLD_REPORT holds each report while its file exists.
+TEST_F(Benchd, ARestartWritesTheReportOfACampaignKilledWhileReportingAndRunsItNoMore) {
+  const fs::path hold = dir_ / "hold-report";
+  test_text::write_text(hold, "");
+  const fs::path config =
+      daemon_config(source_dir + "/configs/bench.sim.yaml",
+                    "notify: env | grep BENCH_OUTCOME >> " + (dir_ / "notified").string() + "\n");
+  start_benchd(config, false, {"BENCHD_HOLD_REPORT=" + hold.string()});
+  const json submitted = call(submit_request(campaign));
+  ASSERT_TRUE(submitted["ok"]) << submitted.dump();
+  const json reporting = wait_status([](const json& s) { return s["state"] == "reporting"; }, 120s);
+  ASSERT_EQ(reporting["state"], "reporting");
+  EXPECT_EQ(reporting["queue_id"], submitted["queue_id"]);
+  EXPECT_EQ(reporting["outcome"], "complete");
+  const std::int64_t id = reporting["campaign_id"];
+  const test_process::RunResult shown =
+      test_process::run({BENCH_EXECUTABLE, "status", "--socket", address_.socket});
+  EXPECT_EQ(shown.out,
+            "campaign daemon-warm (id " + std::to_string(id) + "): complete; writing its report\n");
+  const json queue = call({{"call", "list"}})["queue"];
+  ASSERT_EQ(queue.size(), 1U);
+  EXPECT_EQ(queue[0]["state"], "reporting");
+  EXPECT_EQ(queue[0]["outcome"], "complete");
+  EXPECT_EQ(call({{"call", "cancel"}, {"queue_id", submitted["queue_id"]}})["error"],
+            "entry 1 has ended; its report is being written");
+  const fs::path report = dir_ / "data" / "reports" / ("c" + std::to_string(id)) / "report.html";
+  EXPECT_FALSE(fs::exists(report));
+  EXPECT_EQ(benchd_->finish(SIGKILL).exit_code, 128 + SIGKILL);
+
+  start_benchd(config);
+  const json entry = wait_finished(submitted["queue_id"], 120s);
+  EXPECT_EQ(entry["outcome"], "complete");
+  EXPECT_EQ(entry["campaign_id"], id);
+  EXPECT_TRUE(fs::exists(report));
+  const json results = call({{"call", "results"}, {"campaign_id", id}});
+  expect_every_trial_once(results, 3);
+  EXPECT_EQ(find_event(results, "campaign", "resumed"), -1) << results["events"].dump(1);
+  const int started = find_event(results, "campaign", "started on");
+  ASSERT_GE(started, 0);
+  EXPECT_EQ(find_event(results, "campaign", "started on", started + 1), -1);
+  EXPECT_FALSE(call({{"call", "results"}, {"campaign_id", id + 1}})["ok"]) << "run again";
+  EXPECT_EQ(test_text::read_text(dir_ / "notified"), "BENCH_OUTCOME=complete\n");
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+}
+
+// An entry that cannot be loaded, or that took benchd down at each of its last starts (as a
+// campaign that crashes the worker's loader does; here its count of starts, which benchd
+// commits before each start, says so), is ended with the reason instead of being started again
+// for ever, and the queue goes on with the next entry.
+TEST_F(Benchd, EndsAnEntryThatCannotBeLoadedOrTookBenchdDownAtItsLastStarts) {
+  const std::string texts = submit_request(campaign)["files"].dump();
+  fs::create_directories(dir_ / "data");
+  {
+    procedures::Store store(dir_ / "data" / "bench.sqlite");
+    bench::daemon::Queue queue(store);
+    // Texts without the campaign file: it cannot be loaded.
+    queue.enqueue(campaign, json{{"/elsewhere.yaml", "name: x\n"}}.dump(), "daemon-warm");
+    const std::int64_t crashed = queue.enqueue(campaign, texts, "daemon-warm");
+    queue.set_state(crashed, bench::daemon::QueueState::running, 0, "");
+    for (std::int64_t i = 0; i < bench::daemon::max_entry_starts; ++i)
+      queue.count_start(crashed);
+    queue.enqueue(campaign, texts, "daemon-warm");
+  }
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml"));
+  const json last = wait_finished(3, 120s);
+  EXPECT_EQ(last["outcome"], "complete");
+  const json queue = call({{"call", "list"}})["queue"];
+  ASSERT_EQ(queue.size(), 3U);
+  EXPECT_EQ(queue[0]["state"], "finished");
+  EXPECT_THAT(queue[0]["message"].get<std::string>(), HasSubstr(campaign + ": was not sent"));
+  EXPECT_EQ(queue[1]["state"], "finished");
+  EXPECT_EQ(queue[1]["message"],
+            "benchd stopped at each of its last 3 starts of this entry before its campaign ran; "
+            "not started again");
+  EXPECT_EQ(queue[1]["campaign_id"], nullptr);
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+}
+
+// A bench that cannot be opened (its devices are down) holds the first entry `starting`: it can
+// be cancelled while it waits, the next one then waits, and abort ends that one. A finished
+// entry keeps no texts (its campaign's record would keep them), and the listings read none.
+TEST_F(Benchd, CancelsOrAbortsAnEntryWaitingForItsBenchAndKeepsNoTextsOfFinishedOnes) {
+  start_devsim();
+  const fs::path config = devsim_daemon_config();
+  devsim_.reset();  // the bench's devices are gone
+  start_benchd(config);
+  // Large texts: the campaign with a long comment.
+  const fs::path big = dir_ / "big.yaml";
+  test_text::write_text(big,
+                        test_text::read_text(campaign) + "# " + std::string(500000, 'x') + "\n");
+  const json first = call(submit_request(big.string()));
+  const json second = call(submit_request(big.string()));
+  ASSERT_TRUE(first["ok"]) << first.dump();
+  ASSERT_TRUE(second["ok"]) << second.dump();
+  const auto waiting_for = [](const json& entry) {
+    return [id = entry["queue_id"]](const json& s) {
+      return s["state"] == "starting" && s["queue_id"] == id;
+    };
+  };
+  const json waiting = wait_status(waiting_for(first), 60s);
+  EXPECT_EQ(waiting["message"], "waiting for the bench");
+  EXPECT_EQ(call({{"call", "cancel"}, {"queue_id", first["queue_id"]}})["cancelled"],
+            first["queue_id"]);
+  wait_status(waiting_for(second), 60s);
+  ASSERT_TRUE(call({{"call", "abort"}})["ok"]);
+  const json aborted = wait_finished(second["queue_id"], 60s);
+  EXPECT_EQ(aborted["message"], "aborted by the operator while waiting for the bench");
+  EXPECT_EQ(aborted["campaign_id"], nullptr);
+  EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
+  const json listed = call({{"call", "list"}});
+  EXPECT_EQ(listed["queue"][0]["message"], "cancelled through the API");
+  EXPECT_FALSE(listed.dump().find("xxxxxxxx") != std::string::npos);
+  procedures::Store store(dir_ / "data" / "bench.sqlite");
+  const bench::daemon::Queue queue(store);
+  EXPECT_EQ(queue.text(first["queue_id"]), "");
+  EXPECT_EQ(queue.text(second["queue_id"]), "");
+  for (const bench::daemon::QueueEntry& e : queue.entries())
+    EXPECT_EQ(e.text, "") << "a listing reads no texts";
 }
 
 // The chamber stops answering in the middle of a trial: the campaign suspends with the bench
@@ -443,9 +581,10 @@ TEST_F(Benchd, RefusesATcpListenerWithoutARealToken) {
 // why in one line and closed, the others are served, and a freed place is taken again.
 TEST_F(Benchd, RefusesAConnectionOverTheCap) {
   const std::string token = "0123456789abcdef-token";
-  start_benchd(daemon_config(
-      source_dir + "/configs/bench.sim.yaml",
-      "max_connections: 4\ntcp: {address: 127.0.0.1, port: 0, token: " + token + "}\n"));
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
+                             "max_connections: 4\nreserved_connections: 0\n"
+                             "tcp: {address: 127.0.0.1, port: 0, token: " +
+                                 token + "}\n"));
   const std::optional<std::string> tcp = benchd_->read_line(10s);
   ASSERT_TRUE(tcp);
   const std::string port = tcp->substr(tcp->rfind(':') + 1);
@@ -480,6 +619,98 @@ TEST_F(Benchd, RefusesAConnectionOverTheCap) {
     std::this_thread::sleep_for(50ms);
   }
   EXPECT_TRUE(reply["ok"]) << reply.dump();
+}
+
+// One peer cannot take every place: a TCP peer (an address) gets max_connections_per_peer, the
+// next address the rest of TCP's share, and the last reserved_connections places are the Unix
+// socket's, where `bench status` is answered all the while. A client learns why it is refused.
+TEST_F(Benchd, KeepsPlacesForOtherPeersAndForTheUnixSocket) {
+  const std::string token = "0123456789abcdef-token";
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
+                             "max_connections: 8\nreserved_connections: 2\n"
+                             "max_connections_per_peer: 4\n"
+                             "tcp: {address: 127.0.0.1, port: 0, token: " +
+                                 token + "}\n"));
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  const std::string port = tcp->substr(tcp->rfind(':') + 1);
+  // Each client asks without the token: an admitted one is told that, a refused one why.
+  const auto flood = [&](std::vector<RawClient>& held, const std::string& from, int count) {
+    std::vector<std::string> refusals;
+    for (int i = 0; i < count; ++i) {
+      RawClient c("", port, from);
+      EXPECT_TRUE(c.connected()) << from;
+      const json r = c.request({{"call", "status"}}, 5s);
+      const std::string error = r.value("error", "");
+      if (error.find("needs the daemon's token") != std::string::npos) {
+        held.push_back(std::move(c));
+      } else {
+        refusals.push_back(error);
+      }
+    }
+    return refusals;
+  };
+  std::vector<RawClient> held;
+  const std::vector<std::string> one = flood(held, "127.0.0.1", 10);
+  EXPECT_EQ(held.size(), 4U);
+  ASSERT_EQ(one.size(), 6U);
+  EXPECT_THAT(one[0], HasSubstr("at most 4 connections at once to one peer "
+                                "(max_connections_per_peer), and 127.0.0.1 holds them"));
+  const std::vector<std::string> other = flood(held, "127.0.0.2", 3);
+  EXPECT_EQ(held.size(), 6U);
+  ASSERT_EQ(other.size(), 1U);
+  EXPECT_THAT(other[0], HasSubstr("the last 2 of them over its Unix socket only "
+                                  "(reserved_connections)"));
+  const test_process::RunResult status =
+      test_process::run({BENCH_EXECUTABLE, "status", "--socket", address_.socket});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_EQ(status.out, "benchd: idle\n");
+  held.emplace_back(address_.socket);
+  held.emplace_back(address_.socket);
+  for (std::size_t i = held.size() - 2; i < held.size(); ++i)
+    EXPECT_TRUE(held[i].request({{"call", "status"}}, 5s)["ok"]);
+  RawClient over(address_.socket);
+  const std::optional<std::string> refusal = over.line(5s);
+  ASSERT_TRUE(refusal);
+  EXPECT_THAT(json::parse(*refusal)["error"].get<std::string>(),
+              HasSubstr("at most 8 connections at once"));
+}
+
+// A refused request is logged with its size and why, never its bytes, and at most ten such lines
+// a minute, however many a client without the token sends; a submitted path is logged escaped,
+// so that a line end in it forges no line of the log.
+TEST_F(Benchd, LogsARefusedRequestBySizeNotBytesAndEscapesSubmittedPaths) {
+  const std::string token = "0123456789abcdef-token";
+  start_benchd(daemon_config(source_dir + "/configs/bench.sim.yaml",
+                             "max_request_bytes: 65536\n"
+                             "tcp: {address: 127.0.0.1, port: 0, token: " +
+                                 token + "}\n"));
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  const std::string port = tcp->substr(tcp->rfind(':') + 1);
+  const std::string forged_line = "2026-12-25T00:00:00.000 info [c- s- t-] forged";
+  const std::string forged = campaign + "\n" + forged_line;
+  json request = submit_request(campaign);
+  request["files"][forged] = request["files"][campaign];
+  request["file"] = forged;
+  call(request);  // queued or refused: logged either way
+  for (int i = 0; i < 30; ++i) {
+    RawClient c("", port);
+    c.send(std::string(60000, 'B') + "\n");
+    EXPECT_THAT(c.line(5s).value_or(""), HasSubstr("not JSON"));
+  }
+  EXPECT_EQ(call({{"call", "status"}})["ok"], true);
+  const std::string log = test_text::read_text(dir_ / "data" / "benchd.log");
+  EXPECT_THAT(log, testing::Not(HasSubstr(std::string(64, 'B'))));
+  EXPECT_THAT(log, HasSubstr("API request refused (60000 bytes over TCP): not JSON"));
+  std::size_t refusals = 0;
+  for (std::string_view rest = log; const auto line = devices::take_line(rest);) {
+    EXPECT_FALSE(line->starts_with(forged_line)) << "a forged line: " << *line;
+    refusals += line->find("API request refused (") != std::string_view::npos ? 1 : 0;
+  }
+  EXPECT_LE(refusals, 10U);
+  EXPECT_THAT(log, HasSubstr("\\n" + forged_line));
+  EXPECT_LT(log.size(), 20000U) << "the refused requests' bytes reached the log";
 }
 
 // The default cap leaves room for what benchd has always served: 200 clients at once.

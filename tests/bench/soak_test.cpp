@@ -17,6 +17,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/bench/daemon_fixture.hpp"
@@ -300,6 +301,116 @@ TEST_F(BenchdSoak, ServesManyClientsThroughACampaign) {
             << " kB at start, " << rss.back() << " kB at the end, " << first << " -> " << last
             << " kB first to last quarter, peak " << *std::max_element(rss.begin(), rss.end())
             << " kB\n";
+}
+
+// One peer floods benchd: a local account outside its group, over the loopback TCP listener
+// without the token, opens connections as fast as it is let and holds every one it gets, through
+// a whole campaign. `bench status` (a new process and connection each time, over the Unix socket)
+// and the web console on the socket answer throughout: the peer gets max_connections_per_peer of
+// TCP's share, and the reserved places are the socket's. The campaign completes with every
+// trial once. Prints what the flood held and was refused and how fast status answered.
+TEST_F(BenchdSoak, ServesStatusAndTheConsoleThroughAOnePeerFlood) {
+  const int trials = static_cast<int>(env_number("BENCH_SOAK_TRIALS", 10.0));
+  const fs::path campaign = dir_ / "flood.yaml";
+  test_text::write_text(campaign,
+                        "name: flood\nsteps:\n  - kind: series\n    name: warm\n"
+                        "    start: warm\n    position: {outer_deg: 0}\n    repeats: " +
+                            std::to_string(trials) +
+                            "\n    align: {duration_s: 60, coarse_s: 20}\n"
+                            "    compensation: [none]\n    preheat_s: 60\n");
+  start_devsim();
+  // The default limits; the flood's connections are kept for the whole soak.
+  const fs::path config =
+      daemon_config(devsim_bench().string(),
+                    "time_scale: " + std::to_string(time_scale_) +
+                        "\nsuspend: {clear_s: 20, probe_s: 2}\nidle_timeout_s: 3600\n"
+                        "tcp: {address: 127.0.0.1, port: 0, token: soak-token-0123456789}\n");
+  start_benchd(config, true);
+  const std::optional<std::string> tcp = benchd_->read_line(10s);
+  ASSERT_TRUE(tcp);
+  const std::string port = tcp->substr(tcp->rfind(':') + 1);
+  test_process::Child web(
+      {BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0", "--daemon", address_.socket});
+  const std::optional<std::string> web_line = web.read_line(20s);
+  ASSERT_TRUE(web_line && web_line->starts_with("web ")) << web_line.value_or("no line");
+  const std::string web_port = web_line->substr(web_line->rfind(':') + 1);
+
+  std::atomic<bool> done{false};
+  std::atomic<std::size_t> held_count{0};
+  std::atomic<std::size_t> refused{0};
+  std::thread flood([&] {
+    std::vector<RawClient> held;
+    while (!done) {
+      RawClient c("", port);
+      const json r = c.request({{"call", "status"}}, 5s);
+      if (r.value("error", "").find("needs the daemon's token") != std::string::npos) {
+        held.push_back(std::move(c));
+        held_count = held.size();
+      } else {
+        ++refused;
+        // Refused: tried again at once, a few hundred times a second.
+        std::this_thread::sleep_for(2ms);
+      }
+    }
+  });
+  // The console's view of the bench: reachable, as benchd answered its last status.
+  const auto console_reachable = [&] {
+    RawClient c("", web_port);
+    c.send("GET /api/state?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+    std::string reply;
+    while (const std::optional<std::string> line = c.line(10s))
+      reply += *line + "\n";
+    return reply.find("\"reachable\":true") != std::string::npos;
+  };
+
+  const json submitted = call(submit_request(campaign.string()));
+  ASSERT_TRUE(submitted["ok"]) << submitted.dump();
+  std::vector<double> status_ms;
+  std::size_t status_failed = 0;
+  std::size_t console_failed = 0;
+  std::size_t console_asked = 0;
+  json entry;
+  const auto began = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - began < 15min) {
+    const auto asked = std::chrono::steady_clock::now();
+    const test_process::RunResult status =
+        test_process::run({BENCH_EXECUTABLE, "status", "--socket", address_.socket});
+    status_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked)
+            .count());
+    status_failed += status.exit_code == 0 ? 0 : 1;
+    // The console polls benchd twice a second; once the flood has filled its share, every
+    // answer it gives must have come through.
+    if (held_count > 0) {
+      ++console_asked;
+      console_failed += console_reachable() ? 0 : 1;
+    }
+    const json list = call({{"call", "list"}});
+    if (list["queue"][0]["state"] == "finished") {
+      entry = list["queue"][0];
+      break;
+    }
+    std::this_thread::sleep_for(200ms);
+  }
+  done = true;
+  flood.join();
+  ASSERT_TRUE(entry.is_object()) << "the campaign did not finish in 15 min";
+  EXPECT_EQ(entry["outcome"], "complete") << entry.dump();
+  expect_every_trial_once(call({{"call", "results"}, {"campaign_id", entry["campaign_id"]}}),
+                          static_cast<std::size_t>(trials));
+  EXPECT_EQ(status_failed, 0U);
+  EXPECT_GT(console_asked, 0U);
+  EXPECT_EQ(console_failed, 0U);
+  // The default max_connections_per_peer.
+  EXPECT_EQ(held_count, 200U);
+  EXPECT_GT(refused, 0U);
+  const std::size_t asked = status_ms.size();
+  std::cout << "soak: one peer held " << held_count << " connections and was refused " << refused
+            << " more; bench status " << asked << " times, " << status_failed << " failed (p50 "
+            << quantile(status_ms, 0.5) << " ms, p99 " << quantile(status_ms, 0.99)
+            << " ms); the console " << console_asked << " times, " << console_failed
+            << " without benchd; " << trials << " trials, " << entry["outcome"].get<std::string>()
+            << "\n";
 }
 
 }  // namespace
