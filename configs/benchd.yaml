@@ -13,6 +13,8 @@ suspend:                           # riding through device faults
   max_suspended_h: 4               # one suspension longer than this ends it in error
 # notify: /usr/local/bin/bench-notify   # run at every campaign's end: BENCH_CAMPAIGN_ID, ...
 max_connections: 256               # control API connections at once; one more is refused
+reserved_connections: 16           # the last of them for the Unix socket only (not TCP)
+max_connections_per_peer: 200      # for one user on the socket, one address over TCP
 idle_timeout_s: 60                 # a connection with no request this long is closed
 line_timeout_s: 10                 # a request line must end this soon after it starts
 # tcp:                             # off by default; always needs a token (loopback too)

@@ -93,7 +93,8 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
   EXPECT_THAT(notified, HasSubstr("BENCH_OUTCOME=complete"));
   EXPECT_THAT(notified, HasSubstr("BENCH_CAMPAIGN_ID=" + entry["campaign_id"].dump()));
   EXPECT_THAT(notified, HasSubstr("BENCH_REPORT=" + daemon["report"].get<std::string>()));
-  // The shell's own descriptors (ls -l lists them as "N -> TARGET"): 0, 1 and 2, on /dev/null.
+  // The command's descriptors (ls -l lists them as "N -> TARGET"; the shell may run ls in its
+  // own process, which then holds the file it writes): /dev/null, and nothing else of benchd's.
   const std::string descriptors = test_text::read_text(dir_ / "descriptors");
   std::vector<std::string> targets;
   for (std::string_view rest = descriptors; const auto line = devices::take_line(rest);) {
@@ -101,7 +102,10 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
       targets.emplace_back(line->substr(arrow + 4));
     }
   }
-  EXPECT_THAT(targets, testing::ElementsAre("/dev/null", "/dev/null", "/dev/null")) << descriptors;
+  EXPECT_GE(targets.size(), 3U) << descriptors;
+  EXPECT_EQ(targets.front(), "/dev/null") << descriptors;
+  EXPECT_THAT(targets, testing::Each(testing::AnyOf("/dev/null", (dir_ / "descriptors").string())))
+      << descriptors;
 }
 
 // A campaign whose report is being written when benchd is killed (-9) is never run again: its
