@@ -22,11 +22,13 @@ QueueEntry read_entry(store::Row& row) {
   return e;
 }
 
-// The SET clause of a move to the state bound at `state`: a finished entry keeps no text (its
-// campaign's record keeps what it ran; a cancelled one never needs it).
+// The SET clause of a move to the state bound at `state`: an entry whose campaign has ended
+// (reporting, finished) keeps no text: its campaign's record keeps what it ran, its report is
+// the store's, and a cancelled one never needs it.
 std::string moved_sql(const std::string& state) {
-  return "state = " + state + ", text = CASE WHEN " + state + " = '" +
-         procedures::to_string(QueueState::finished) + "' THEN '' ELSE text END";
+  return "state = " + state + ", text = CASE WHEN " + state + " IN ('" +
+         procedures::to_string(QueueState::reporting) + "', '" +
+         procedures::to_string(QueueState::finished) + "') THEN '' ELSE text END";
 }
 
 }  // namespace

@@ -35,9 +35,9 @@ namespace bench::daemon {
 struct QueueEntry {
   std::int64_t id = 0;
   std::string file;  ///< the campaign file (absolute)
-  /// The campaign's files as submitted, by path (JSON): what it runs. Kept until the entry has
-  /// finished (emptied then: the campaign's store record keeps them), and read only where it is
-  /// needed (Queue::text); the listings leave it empty.
+  /// The campaign's files as submitted, by path (JSON): what it runs. Kept while its campaign
+  /// may run (emptied once it is reporting or finished: the campaign's store record keeps them),
+  /// and read only where it is needed (Queue::text); the listings leave it empty.
   std::string text;
   std::string name;  ///< the campaign's name
   std::string submitted_utc;
@@ -99,10 +99,10 @@ class Queue {
   std::vector<QueueListing> listing() const;
   /// The entries not finished yet.
   std::size_t waiting() const;
-  /// An entry's submitted texts (QueueEntry::text); empty once it has finished.
+  /// An entry's submitted texts (QueueEntry::text); empty once its campaign has ended.
   /// \throws std::runtime_error for no such entry.
   std::string text(std::int64_t id) const;
-  /// Moves an entry on (campaign_id 0: none yet); a finished entry's text is dropped.
+  /// Moves an entry on (campaign_id 0: none yet); a reporting or finished one's text is dropped.
   /// \throws std::runtime_error for no such entry.
   void set_state(std::int64_t id, QueueState state, std::int64_t campaign_id,
                  const std::string& message);
@@ -113,8 +113,8 @@ class Queue {
   void clear_starts(std::int64_t id);
   /// Moves an entry on from state `from` only, in one conditional write: of two connections
   /// racing for the same queued entry (the worker starting it, the API cancelling it) one wins
-  /// and the other changes nothing; a finished entry's text is dropped. \return false when the
-  /// entry is not (or no longer) in `from`, or there is none: nothing changed.
+  /// and the other changes nothing; a reporting or finished one's text is dropped. \return false
+  /// when the entry is not (or no longer) in `from`, or there is none: nothing changed.
   bool take(std::int64_t id, QueueState from, QueueState to, std::int64_t campaign_id,
             const std::string& message);
 

@@ -113,6 +113,17 @@ class RawClient {
     }
   }
 
+  /// Everything the peer sends until it closes the connection (a last line without its end
+  /// included), or what came within `timeout`.
+  std::string rest(std::chrono::milliseconds timeout) {
+    std::string all;
+    while (const std::optional<std::string> next = line(timeout))
+      all += *next + '\n';
+    all += input_;
+    input_.clear();
+    return all;
+  }
+
   /// Whether the daemon has closed the connection (seen by line()).
   bool closed() const noexcept { return closed_; }
 

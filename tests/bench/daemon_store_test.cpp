@@ -149,7 +149,7 @@ PRAGMA user_version = 7;)sql");
   EXPECT_EQ(entries[1].starts, 0);
   queue.set_state(2, bench::daemon::QueueState::reporting, 0, "");
   EXPECT_EQ(queue.entry(2)->state, bench::daemon::QueueState::reporting);
-  EXPECT_EQ(queue.text(2), "{\"/lab/b.yaml\": \"name: b\"}") << "kept until it has finished";
+  EXPECT_EQ(queue.text(2), "") << "its campaign has ended: the texts go";
   fs::remove_all(dir);
 }
 

@@ -697,7 +697,12 @@ TEST_F(Benchd, LogsARefusedRequestBySizeNotBytesAndEscapesSubmittedPaths) {
   json request = submit_request(campaign);
   request["files"][forged] = request["files"][campaign];
   request["file"] = forged;
-  call(request);  // queued or refused: logged either way
+  const json queued = call(request);
+  EXPECT_TRUE(queued["ok"]) << queued.dump();
+  // A refusal that quotes the request in its reply (the call's name) quotes none of it in the log.
+  RawClient unknown(address_.socket);
+  EXPECT_THAT(unknown.request({{"call", std::string(60000, 'B')}}, 5s)["error"].get<std::string>(),
+              HasSubstr("unknown call 'BBBB"));
   for (int i = 0; i < 30; ++i) {
     RawClient c("", port);
     c.send(std::string(60000, 'B') + "\n");
@@ -707,6 +712,8 @@ TEST_F(Benchd, LogsARefusedRequestBySizeNotBytesAndEscapesSubmittedPaths) {
   const std::string log = test_text::read_text(dir_ / "data" / "benchd.log");
   EXPECT_THAT(log, testing::Not(HasSubstr(std::string(64, 'B'))));
   EXPECT_THAT(log, HasSubstr("API request refused (60000 bytes over TCP): not JSON"));
+  EXPECT_THAT(log,
+              HasSubstr("API request refused (60011 bytes over the Unix socket): unknown call"));
   std::size_t refusals = 0;
   for (std::string_view rest = log; const auto line = devices::take_line(rest);) {
     EXPECT_FALSE(line->starts_with(forged_line)) << "a forged line: " << *line;

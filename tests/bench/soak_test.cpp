@@ -354,13 +354,14 @@ TEST_F(BenchdSoak, ServesStatusAndTheConsoleThroughAOnePeerFlood) {
     }
   });
   // The console's view of the bench: reachable, as benchd answered its last status.
+  std::string console_fault;  // the first reply without benchd
   const auto console_reachable = [&] {
     RawClient c("", web_port);
     c.send("GET /api/state?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
-    std::string reply;
-    while (const std::optional<std::string> line = c.line(10s))
-      reply += *line + "\n";
-    return reply.find("\"reachable\":true") != std::string::npos;
+    const std::string reply = c.rest(10s);
+    const bool reachable = reply.find("\"reachable\":true") != std::string::npos;
+    if (!reachable && console_fault.empty()) console_fault = reply.substr(0, 2000);
+    return reachable;
   };
 
   const json submitted = call(submit_request(campaign.string()));
@@ -400,7 +401,7 @@ TEST_F(BenchdSoak, ServesStatusAndTheConsoleThroughAOnePeerFlood) {
                           static_cast<std::size_t>(trials));
   EXPECT_EQ(status_failed, 0U);
   EXPECT_GT(console_asked, 0U);
-  EXPECT_EQ(console_failed, 0U);
+  EXPECT_EQ(console_failed, 0U) << console_fault;
   // The default max_connections_per_peer.
   EXPECT_EQ(held_count, 200U);
   EXPECT_GT(refused, 0U);
