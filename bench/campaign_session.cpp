@@ -1,10 +1,12 @@
 #include "bench/campaign_session.hpp"
 
+#include <iostream>
 #include <stdexcept>
 #include <utility>
 
 #include "bench/bench_setup.hpp"
 #include "bench/version.hpp"
+#include "devices/text.hpp"
 
 namespace bench {
 
@@ -15,6 +17,31 @@ SessionBench load_session_bench(const std::filesystem::path& file) {
 SessionBench session_bench(devices::config::BenchConfig config) {
   procedures::BenchSetup setup = bench_setup(config);
   return SessionBench{std::move(config), std::move(setup)};
+}
+
+procedures::Store open_store_to_read(const std::filesystem::path& file, bool migrate,
+                                     const std::string& how_to_migrate) {
+  if (migrate) {
+    // Never created here: a missing store is refused below like any other.
+    if (std::filesystem::exists(file)) {
+      const procedures::Store writer(file);
+      say_if_migrated(writer);
+    }
+  }
+  try {
+    return procedures::Store(file, procedures::StoreAccess::read);
+  } catch (const procedures::StoreMigrationNeeded& e) {
+    throw procedures::StoreMigrationNeeded(std::string(e.what()) + ": " + how_to_migrate,
+                                           e.version());
+  }
+}
+
+void say_if_migrated(const procedures::Store& store) {
+  if (store.opened_version() == 0 || store.opened_version() == procedures::Store::schema_version())
+    return;
+  std::cerr << "bench: " << devices::printable(store.file().string())
+            << ": store migrated from schema version " << store.opened_version() << " to "
+            << procedures::Store::schema_version() << '\n';
 }
 
 std::set<procedures::CoefficientKind> stored_kinds(const procedures::Store& store,

@@ -31,6 +31,18 @@ SessionBench load_session_bench(const std::filesystem::path& file);
 /// The same for a config loaded already.
 SessionBench session_bench(devices::config::BenchConfig config);
 
+/// Opens a store that a command only reads (`bench report`, `bench realign`, `bench
+/// coefficients export`, a dry run): read-only, so that it is never created, migrated or
+/// written. With `migrate` an older store is migrated in place first (a writer's open), and
+/// standard error says so. \throws procedures::StoreMigrationNeeded for an older store without
+/// `migrate`, its message ending in `how_to_migrate`; what procedures::Store throws.
+procedures::Store open_store_to_read(const std::filesystem::path& file, bool migrate,
+                                     const std::string& how_to_migrate);
+
+/// Says on standard error when opening `store` for writing migrated it: "bench: FILE: store
+/// migrated from schema version 4 to 7".
+void say_if_migrated(const procedures::Store& store);
+
 /// The coefficient kinds `store` holds for the IMU `serial`: the calibrations a campaign there
 /// need not make first.
 std::set<procedures::CoefficientKind> stored_kinds(const procedures::Store& store,

@@ -8,8 +8,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench/campaign_session.hpp"
 #include "bench/commands.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 #include "procedures/store.hpp"
 #include "procedures/store/coefficient_files.hpp"
 
@@ -20,10 +22,16 @@ struct CoefficientsOptions {
   std::string store;
   std::string serial;
   std::string file;
+  bool migrate = false;
 };
 
 void export_sets(const CoefficientsOptions& o) {
-  const procedures::Store store(o.store);
+  if (const auto fault = devices::serial_fault(o.serial)) {
+    throw devices::InputError("--serial", "", devices::printable(o.serial) + " " + *fault);
+  }
+  const procedures::Store store =
+      open_store_to_read(o.store, o.migrate,
+                         "add --migrate to migrate it in place (then older builds cannot open it)");
   std::vector<procedures::CoefficientSet> sets;
   using procedures::CoefficientKind;
   for (const CoefficientKind kind :
@@ -39,19 +47,20 @@ void export_sets(const CoefficientsOptions& o) {
   }
   procedures::export_coefficients(sets, o.file);
   std::cout << "exported " << sets.size() << " coefficient sets of IMU " << o.serial << " to "
-            << o.file << '\n';
+            << devices::printable(o.file) << '\n';
 }
 
 void import_sets(const CoefficientsOptions& o) {
   // Read (and so validate) the whole file before the store is touched.
   std::vector<procedures::CoefficientSet> sets = procedures::import_coefficients(o.file);
   procedures::Store store(o.store);
+  say_if_migrated(store);
   for (procedures::CoefficientSet& set : sets) {
     set.campaign_id = 0;
     if (set.source.empty()) set.source = o.file;
     store.add_coefficients(set);
     std::cout << "imported " << procedures::to_string(set.kind) << " coefficients of IMU "
-              << set.imu_serial << '\n';
+              << devices::printable(set.imu_serial) << '\n';
   }
 }
 
@@ -70,6 +79,9 @@ void add_coefficients_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   out->add_option("--serial", o->serial, "IMU serial number")->required();
+  out->add_flag("--migrate", o->migrate,
+                "Migrate a store of an older schema version in place first (then older builds "
+                "cannot open it); without it the store is only read, and an older one refused");
   out->add_option("--out", o->file, "File to write: .yaml, .yml or .json")->required();
   out->callback([o] { export_sets(*o); });
   CLI::App* in = cmd->add_subcommand("import", "Add the sets of a file to a store");

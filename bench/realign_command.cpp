@@ -14,6 +14,7 @@
 
 #include "alignment/units.hpp"
 #include "bench/bench_setup.hpp"
+#include "bench/campaign_session.hpp"
 #include "bench/commands.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
@@ -34,6 +35,7 @@ struct RealignOptions {
   std::string bench;
   std::optional<double> accuracy_deg;
   std::string out;
+  bool migrate = false;
 };
 
 void realign(const RealignOptions& o) {
@@ -41,7 +43,9 @@ void realign(const RealignOptions& o) {
   // Read (and so validate) the coefficients before anything else: a bad file names itself.
   const std::vector<procedures::CoefficientSet> sets =
       procedures::import_coefficients(o.coefficients);
-  const procedures::Store store(o.store);
+  const procedures::Store store =
+      open_store_to_read(o.store, o.migrate,
+                         "add --migrate to migrate it in place (then older builds cannot open it)");
   const auto campaign = store.campaign(o.campaign);
   if (!campaign) {
     throw devices::InputError(o.store, "",
@@ -105,6 +109,9 @@ void add_realign_command(CLI::App& app) {
   cmd->add_option("--store", o->store, "Store file (DIR/bench.sqlite of a run; only read)")
       ->required()
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--migrate", o->migrate,
+                "Migrate a store of an older schema version in place first (then older builds "
+                "cannot open it); without it the store is only read, and an older one refused");
   cmd->add_option("--coefficients", o->coefficients,
                   "Coefficients file as `bench coefficients export` writes it (.yaml, .yml or "
                   ".json): its sets for the campaign's IMU")

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "bench/bench_setup.hpp"
+#include "bench/campaign_session.hpp"
 #include "bench/commands.hpp"
 #include "devices/config/bench_config.hpp"
 #include "devices/input_error.hpp"
@@ -33,6 +34,7 @@ struct ReportOptions {
   bool samples = false;
   std::string format = "all";
   std::string out;
+  bool migrate = false;
 };
 
 reports::ReportFiles files_of(const std::string& format) {
@@ -55,7 +57,9 @@ void report(const ReportOptions& o) {
     campaign_report.accuracy_deg = o.accuracy_deg.value_or(campaign_report.accuracy_deg);
     out = o.out.empty() ? directory_of(o.results) / "report" : fs::path(o.out);
   } else {
-    const procedures::Store store(o.store);
+    const procedures::Store store = open_store_to_read(
+        o.store, o.migrate,
+        "add --migrate to migrate it in place (then older builds cannot open it)");
     // Checked here so that an unknown id is a bad input (exit 2) naming the store.
     const auto campaign = store.campaign(o.campaign);
     if (!campaign) {
@@ -130,6 +134,10 @@ void add_report_command(CLI::App& app) {
           ->check(CLI::ExistingFile);
   campaign->needs(store);
   store->excludes(results);
+  cmd->add_flag("--migrate", o->migrate,
+                "Migrate a store of an older schema version in place first (then older builds "
+                "cannot open it); without it the store is only read, and an older one refused")
+      ->needs(store);
   cmd->add_option("--bench", o->bench,
                   "Bench config the campaign ran on, for a campaign of a store older than schema "
                   "version 5, which did not keep its recordings' framing, site and accuracy "

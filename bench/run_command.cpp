@@ -19,6 +19,7 @@
 #include "bench/campaign_session.hpp"
 #include "bench/commands.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 #include "procedures/campaign.hpp"
 #include "procedures/plan.hpp"
 #include "procedures/runner.hpp"
@@ -88,19 +89,6 @@ class ProgressPrinter {
   std::size_t last_step_ = static_cast<std::size_t>(-1);
 };
 
-// The campaign with the calibrations it needs first, as a run into `out` would find them: an
-// existing store there is read (never created: this is checked before anything starts).
-// \throws devices::InputError when a needed calibration has no source.
-procedures::Campaign with_calibrations_in(const procedures::BenchSetup& bench,
-                                          const procedures::Campaign& campaign,
-                                          const fs::path& out) {
-  std::set<procedures::CoefficientKind> stored;
-  if (fs::exists(out / "bench.sqlite")) {
-    stored = stored_kinds(procedures::Store(out / "bench.sqlite"), bench.imu.serial);
-  }
-  return with_calibrations(bench, campaign, stored);
-}
-
 void dry_run(const RunOptions& o, const procedures::BenchSetup& bench,
              const procedures::Campaign& full) {
   const procedures::Plan plan = procedures::make_plan(full, bench);
@@ -113,8 +101,8 @@ void dry_run(const RunOptions& o, const procedures::BenchSetup& bench,
     ::localtime_r(&end, &local);
     char when[64];
     std::strftime(when, sizeof when, "%a %Y-%m-%d %H:%M", &local);
-    std::cout << "campaign " << full.name << " on " << bench.file << " (IMU " << bench.imu.serial
-              << "): valid\n"
+    std::cout << "campaign " << full.name << " on " << bench.file << " (IMU "
+              << devices::printable(bench.imu.serial) << "): valid\n"
               << procedures::format_plan(plan) << "started now, it would end about " << when
               << " (real hardware)\n";
     return;
@@ -129,22 +117,41 @@ void run(const RunOptions& o) {
   const SessionBench bench = load_session_bench(o.bench);
   const procedures::Campaign campaign = procedures::load_campaign(o.campaign, bench.setup);
   const fs::path out = o.out.empty() ? fs::path("out") / campaign.name : fs::path(o.out);
-  const procedures::Campaign full = with_calibrations_in(bench.setup, campaign, out);
   if (!bench.config.simulation && o.time_scale != 0.0) {
     throw devices::InputError(o.bench, "",
                               "--time-scale applies to a simulated bench (one with `simulation`)");
   }
+  const fs::path store_file = out / "bench.sqlite";
+  const std::string& serial = bench.setup.imu.serial;
 
+  // The campaign with the calibrations it needs first, as a run into `out` would find them (a
+  // needed calibration without a source is refused before anything is created).
   if (o.dry_run) {
-    dry_run(o, bench.setup, full);
+    // A dry run only reads: an existing store is opened read-only, never created or migrated.
+    std::set<procedures::CoefficientKind> stored;
+    if (fs::exists(store_file)) {
+      stored = stored_kinds(
+          open_store_to_read(store_file, false,
+                             "`bench run` without --dry-run migrates it (a writer's open)"),
+          serial);
+    }
+    dry_run(o, bench.setup, with_calibrations(bench.setup, campaign, stored));
     return;
   }
+  // The run writes: an existing store is opened for writing (and so migrated) at once.
+  std::optional<procedures::Store> store;
+  if (fs::exists(store_file)) {
+    store.emplace(store_file);
+    say_if_migrated(*store);
+  }
+  with_calibrations(bench.setup, campaign,
+                    store ? stored_kinds(*store, serial) : std::set<procedures::CoefficientKind>{});
   fs::create_directories(out);
-  procedures::Store store(out / "bench.sqlite");
+  if (!store) store.emplace(store_file);
   CampaignSession session(bench, o.time_scale);
   ProgressPrinter printer(o.json);
   procedures::CampaignRunner& runner = session.start(
-      store, campaign, out, [&printer](const procedures::Progress& p) { printer(p); });
+      *store, campaign, out, [&printer](const procedures::Progress& p) { printer(p); });
   running = &runner;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -163,7 +170,7 @@ void run(const RunOptions& o) {
   if (id == 0 && failure) std::rethrow_exception(failure);  // refused before it was stored
   std::optional<reports::CampaignReport> report;
   try {
-    report = session.write_report(store, out);
+    report = session.write_report(*store, out);
   } catch (const std::exception& e) {
     // What stopped the run (a full disk, say) is the error to show; the report failing too is
     // its consequence, said first.
@@ -184,7 +191,7 @@ void run(const RunOptions& o) {
   } else {
     if (c.state == procedures::CampaignState::running) {
       // Interrupted: no durations are stored until the campaign ends, so say what happened.
-      std::cout << "campaign " << id << " interrupted after " << store.trials(id).size()
+      std::cout << "campaign " << id << " interrupted after " << store->trials(id).size()
                 << " trials: the bench was stopped safely, and the same command resumes it";
     } else {
       std::cout << "campaign " << id << " " << procedures::to_string(c.state) << ": "

@@ -39,8 +39,22 @@ int UniqueFd::close() noexcept {
   return result;
 }
 
-void write_file_atomically(const std::filesystem::path& file, std::string_view text,
+void write_file_atomically(const std::filesystem::path& given, std::string_view text,
                            std::string_view who) {
+  // A symbolic link is written through: its target is replaced and the link stays (as an editor
+  // or `cp` writes through one), never the link replaced by a file. A link to nothing is refused.
+  std::filesystem::path file = given;
+  std::error_code ec;
+  if (std::filesystem::is_symlink(std::filesystem::symlink_status(given, ec))) {
+    file = std::filesystem::canonical(given, ec);
+    if (ec) throw_io_error(ec.value(), who, "write through the symbolic link", given.native());
+  }
+  // Only a regular file is replaced: a rename over a device or a FIFO would put a file in its
+  // place (as root, over /dev/null). One over a directory fails by itself (EISDIR).
+  struct stat st {};
+  if (::stat(file.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+    throw_io_error(EINVAL, who, "replace the non-regular file", file.native());
+  }
   // A unique name, so two writers never share a temporary file; hidden, so a directory listing
   // does not show it meanwhile.
   std::string temporary =

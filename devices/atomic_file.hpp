@@ -32,7 +32,10 @@ class UniqueFd {
 ///
 /// Writes a unique temporary file beside `file` (".NAME.XXXXXX", O_CLOEXEC, mode 0644), syncs
 /// it, renames it over `file` and then syncs the directory (best effort). On failure the
-/// temporary file is removed and `file` is left as it was.
+/// temporary file is removed and `file` is left as it was. A symbolic link is written through:
+/// the file it names is replaced the same way, beside itself, and the link stays; a link to
+/// nothing, and a `file` that is there but not a regular file (a device, a FIFO, a socket; a
+/// directory fails the rename), are refused.
 /// \param who  the operation to blame in the message, e.g. "write_report"
 /// \throws std::system_error with the errno and the what() "WHO: cannot ACTION 'PATH': REASON".
 void write_file_atomically(const std::filesystem::path& file, std::string_view text,

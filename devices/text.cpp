@@ -1,5 +1,6 @@
 #include "devices/text.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 
@@ -125,6 +126,18 @@ std::optional<std::string> title_fault(std::string_view text) {
   if (characters > max_title_length) {
     return "is " + std::to_string(characters) + " characters long, longer than " +
            std::to_string(max_title_length);
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> serial_fault(std::string_view text) {
+  const bool plain = std::all_of(text.begin(), text.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
+  });
+  if (text.empty() || text.size() > max_serial_length || !plain) {
+    return "is not a serial number (1 to " + std::to_string(max_serial_length) +
+           " letters, digits, '-', '_' or '.')";
   }
   return std::nullopt;
 }

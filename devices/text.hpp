@@ -38,6 +38,15 @@ inline constexpr std::size_t max_title_length = 100;
 /// no control character (C0, DEL or C1: a tab or a line end would break the report's tables).
 std::optional<std::string> title_fault(std::string_view text);
 
+/// The longest IMU serial number [bytes].
+inline constexpr std::size_t max_serial_length = 64;
+
+/// Why `text` is not an IMU serial number, or none: a serial is 1 to max_serial_length ASCII
+/// letters, digits, '-', '_' or '.'. The one check of a serial wherever one enters (the bench
+/// config, a coefficients file, the store, a command's option): it keys stored coefficients and
+/// is printed on terminals and in reports, so it cannot hold a control character or a space.
+std::optional<std::string> serial_fault(std::string_view text);
+
 /// Takes the next line off the front of `rest`, without its end: LF, CRLF or a bare CR (the line
 /// ends of every system a spreadsheet may have saved on). None when `rest` is empty.
 std::optional<std::string_view> take_line(std::string_view& rest);

@@ -11,10 +11,8 @@
 #include "devices/input_error.hpp"
 
 namespace devices {
-namespace {
 
-/// What a file that is not a regular one is, for the refusal.
-const char* kind_of(mode_t mode) {
+const char* file_kind(unsigned int mode) noexcept {
   if (S_ISDIR(mode)) return "a directory";
   if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
   if (S_ISCHR(mode)) return "a character device";
@@ -22,8 +20,6 @@ const char* kind_of(mode_t mode) {
   if (S_ISSOCK(mode)) return "a socket";
   return "not a regular file";
 }
-
-}  // namespace
 
 std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes) {
   const std::string name = file.string();
@@ -34,7 +30,7 @@ std::string read_text_file(const std::filesystem::path& file, std::size_t max_by
   if (!fd.valid()) refuse(std::string("cannot be read: ") + std::strerror(errno));
   struct stat st {};
   if (::fstat(fd.get(), &st) != 0) refuse(std::string("cannot be read: ") + std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) refuse(std::string("is ") + kind_of(st.st_mode) + ", not a file");
+  if (!S_ISREG(st.st_mode)) refuse(std::string("is ") + file_kind(st.st_mode) + ", not a file");
   const std::string limit = "the limit of " + std::to_string(max_bytes) + " bytes";
   if (static_cast<std::size_t>(st.st_size) > max_bytes) {
     refuse("is " + std::to_string(st.st_size) + " bytes, over " + limit);

@@ -12,6 +12,10 @@ namespace devices {
 /// 2 KiB; a megabyte is far beyond any hand-written config and small enough to hold in memory.
 constexpr std::size_t max_text_file_bytes = std::size_t{1} << 20;
 
+/// What a file of stat()'s `mode` is when it is not a regular file, for a refusal: "a
+/// directory", "a FIFO (named pipe)", "a character device", "a block device", "a socket".
+const char* file_kind(unsigned int mode) noexcept;
+
 /// The whole text of `file`, read without blocking on what is not a regular file.
 ///
 /// Refuses at once, naming the path and what it is, anything but a regular file (a FIFO, a

@@ -9,6 +9,7 @@ add_library(bench_procedures
   records.cpp
   runner.cpp
   store/coefficient_files.cpp
+  store/runner_lock.cpp
   store/schema.cpp
   store/sqlite.cpp
   store/store.cpp

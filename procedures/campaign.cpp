@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <initializer_list>
 #include <map>
+#include <set>
 #include <string_view>
 #include <system_error>
 #include <utility>
@@ -19,6 +20,7 @@
 #include "devices/text.hpp"
 #include "devices/text_file.hpp"
 #include "procedures/plan.hpp"
+#include "procedures/store/coefficient_files.hpp"
 
 // The file format is docs/campaigns.md; every fault names the file, line and key through
 // YamlNode::fail().
@@ -397,7 +399,20 @@ Step multiposition_calibration_of(const YamlNode& n, const BenchSetup& bench) {
   }
   s.ambient_c = set_point_or(n, "ambient_c", s.ambient_c, bench);
   s.preheat_s = seconds_or(n, "preheat_s", s.preheat_s, true);
+  const auto dwell = n.optional("dwell_s");
   s.dwell_s = seconds_or(n, "dwell_s", s.dwell_s);
+  // A position's mean is judged against its nominal input (1e-3 g, 1 deg/h): a dwell of a few
+  // samples leaves the noise to fail that at night. Ten seconds and a hundred samples average a
+  // navigation-grade IMU's noise far below it (3 micro-g, 0.02 deg/h at 10 s).
+  const double min_dwell_s =
+      std::max(min_multiposition_dwell_s, min_multiposition_dwell_samples / bench.imu.rate_hz);
+  if (!(s.dwell_s >= min_dwell_s)) {
+    (dwell ? *dwell : n)
+        .fail("dwell_s " + fmt(s.dwell_s) + " s is shorter than " + fmt(min_dwell_s) +
+              " s: a position's mean needs at least " + fmt(min_multiposition_dwell_s) + " s and " +
+              fmt(min_multiposition_dwell_samples) + " samples (the IMU's " +
+              fmt(bench.imu.rate_hz) + " Hz)");
+  }
   for (const Position& p : multiposition_scheme(s.positions)) {
     checked_angle(n["kind"], Axis::middle, p.middle_rad, bench);
     checked_angle(n["kind"], Axis::inner, p.inner_rad, bench);
@@ -589,7 +604,18 @@ class Reader {
       const fs::path file = (dir / k->as_string()).lexically_normal();
       if (!exists(file)) k->fail("no coefficients file " + file.string());
       // Read now: the run imports this text, not whatever the file holds by then.
-      text_of(file);
+      const std::string& text = text_of(file);
+      // Checked as the run will import it (every set, file:line:key), and for the bench's IMU,
+      // so that a bad file is refused at submission and by a dry run, not at the first step.
+      if (bench_ != nullptr) {
+        const std::vector<CoefficientSet> sets = import_coefficients(file, text);
+        const std::string& serial = bench_->imu.serial;
+        if (std::none_of(sets.begin(), sets.end(),
+                         [&](const CoefficientSet& set) { return set.imu_serial == serial; })) {
+          k->fail(file.string() + " holds no coefficients for IMU " + devices::printable(serial) +
+                  ", the bench's");
+        }
+      }
       c.coefficients_file = file;
     }
     if (const auto cal = root.optional("calibrations")) {
@@ -607,7 +633,14 @@ class Reader {
     const auto n = calibrations.optional(key);
     if (!n) return std::nullopt;
     const fs::path file = next_file(*n, dir, "calibration");
-    const Campaign c = campaign(file);
+    // Loaded once per validation: campaigns whose calibrations share files (a DAG) would
+    // otherwise be read once per path through it, 2^depth times.
+    auto loaded = calibrations_.find(file.string());
+    if (loaded == calibrations_.end()) {
+      Campaign c = campaign(file);
+      loaded = calibrations_.emplace(file.string(), std::move(c)).first;
+    }
+    const Campaign& c = loaded->second;
     const bool found = std::any_of(c.steps.begin(), c.steps.end(), [](const Step& s) {
       return std::holds_alternative<Calibration>(s);
     });
@@ -638,6 +671,12 @@ class Reader {
         cycle += f->string() + " -> ";
       n.fail(cycle + file.string());
     }
+    // Each level is a recursion of the reader: bounded here, far below what its stack takes.
+    if (chain_.size() >= max_campaign_depth) {
+      n.fail(what + " of " + file.string() + " nested " + std::to_string(chain_.size() + 1) +
+             " files deep; a campaign nests at most " + std::to_string(max_campaign_depth) +
+             " files (includes and calibration campaigns)");
+    }
     return file;
   }
 
@@ -652,6 +691,10 @@ class Reader {
       if (item.has("include")) {
         item.allow_only({"include"});
         const fs::path file = next_file(item["include"], dir, "include");
+        // Only the files are wanted: one included twice has nothing new to give (and an include
+        // DAG would be read once per path through it). With steps, a second include of a file
+        // repeats its step names and is refused at the first.
+        if (bench_ == nullptr && !expanded_.insert(file.string()).second) continue;
         const YamlNode included = devices::config::parse_yaml(file.string(), text_of(file));
         chain_.push_back(file);
         Campaign ignored;
@@ -682,7 +725,9 @@ class Reader {
 
   const BenchSetup* bench_;
   const SourceTexts* given_;
-  std::vector<fs::path> chain_;  ///< the files being read, outermost first
+  std::vector<fs::path> chain_;                   ///< the files being read, outermost first
+  std::map<std::string, Campaign> calibrations_;  ///< calibration campaigns loaded, by file
+  std::set<std::string> expanded_;  ///< included files expanded (only when no bench is checked)
   SourceTexts read_;
   std::size_t total_ = 0;  ///< bytes of read_
   std::size_t units_ = 0;  ///< trials and records of the campaign being read so far

@@ -184,12 +184,22 @@ inline constexpr std::size_t max_series_positions = 1000;
 /// resolves over the circle.
 inline constexpr double min_full_circle_step_deg = 1.0;
 
+/// Files nested in one another in one campaign: the campaign file, its includes and its
+/// calibration campaigns, each level inside the one before (a chain of 16 is far beyond any
+/// campaign written by hand; the reader recurses once per level).
+inline constexpr std::size_t max_campaign_depth = 16;
+/// The shortest `dwell_s` of a `calibrate-static-multiposition` step [s], and the fewest samples
+/// it must hold at the IMU's rate: what a position's mean needs to be judged against its input.
+inline constexpr double min_multiposition_dwell_s = 10.0;
+inline constexpr double min_multiposition_dwell_samples = 100.0;
+
 /// Loads and validates a campaign for a bench: every key known, of its type and unit, and
 /// every set point, angle and duration inside the bench's limits (chamber set point range,
-/// turntable axis ranges), step names unique, the bounds above kept. \throws devices::InputError
-/// naming the file, line and key ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ...").
-/// The files are read by devices::read_text_file() (regular files up to its limit), at most
-/// max_campaign_bytes together.
+/// turntable axis ranges), step names unique, the bounds above kept, its coefficients file read
+/// as a run imports it (with a set for the bench's IMU). Each file is loaded once. \throws
+/// devices::InputError naming the file, line and key
+/// ("configs/campaigns/x.yaml:12:steps[2].positions[1]: ..."). The files are read by
+/// devices::read_text_file() (regular files up to its limit), at most max_campaign_bytes together.
 Campaign load_campaign(const std::filesystem::path& file, const BenchSetup& bench);
 
 /// The same from `texts` alone, never the disk (a campaign sent to the daemon): a file the

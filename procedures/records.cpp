@@ -2,14 +2,26 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
 #include <variant>
+#include <vector>
+
+#include "devices/text.hpp"
 
 // step_kind_names names each alternative of Step, in order.
 static_assert(std::variant_size_v<procedures::Step> == procedures::step_kind_names.size());
 
 namespace procedures {
 namespace {
+
+// A value as a message shows it.
+std::string number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
 
 // Refuses a set that is not of `kind` or not whole (check_coefficients()).
 void check_kind(const CoefficientSet& set, CoefficientKind kind) {
@@ -41,8 +53,17 @@ const std::string& step_name(const Step& step) noexcept {
 }
 
 void check_coefficients(const CoefficientSet& set) {
-  const std::string what =
-      std::string(to_string(set.kind)) + " coefficients of IMU '" + set.imu_serial + "'";
+  const std::string what = std::string(to_string(set.kind)) + " coefficients of IMU '" +
+                           devices::printable(set.imu_serial) + "'";
+  if (const auto fault = devices::serial_fault(set.imu_serial)) {
+    throw std::invalid_argument(what + ": the serial " + *fault);
+  }
+  if (!std::isnan(set.air_min_c) || !std::isnan(set.air_max_c)) {
+    if (!(set.air_min_c <= set.air_max_c)) {
+      throw std::invalid_argument(what + ": air domain " + number(set.air_min_c) + ".." +
+                                  number(set.air_max_c) + " deg C is not a range");
+    }
+  }
   std::array<bool, 3> seen{};
   for (const AxisCoefficients& axis : set.axes) {
     if (axis.axis >= seen.size() || seen[axis.axis]) {
@@ -50,20 +71,47 @@ void check_coefficients(const CoefficientSet& set) {
                                   " is out of range 0..2 or repeated");
     }
     seen[axis.axis] = true;
+    const std::string at = what + ": axis " + axis_names[axis.axis] + ": ";
     const alignment::Cubic& c = axis.cubic;
     const TriadRow& t = axis.triad;
+    const bool triad = is_triad(set.kind);
     const std::vector<double> values =
-        is_triad(set.kind)
-            ? std::vector<double>{t.bias,         t.k[0],        t.k[1],       t.k[2],
-                                  t.bias_sigma,   t.k_sigma[0],  t.k_sigma[1], t.k_sigma[2],
-                                  t.rms_residual, t.max_residual}
-            : std::vector<double>{c.k[0],  c.k[1],  c.k[2],         c.k[3],
-                                  c.x_min, c.x_max, c.rms_residual, c.max_residual};
+        triad ? std::vector<double>{t.bias,         t.k[0],        t.k[1],       t.k[2],
+                                    t.bias_sigma,   t.k_sigma[0],  t.k_sigma[1], t.k_sigma[2],
+                                    t.rms_residual, t.max_residual}
+              : std::vector<double>{c.k[0],  c.k[1],  c.k[2],         c.k[3],
+                                    c.x_min, c.x_max, c.rms_residual, c.max_residual};
     for (const double value : values) {
-      if (!std::isfinite(value)) {
-        throw std::invalid_argument(what + ": a value of axis " + axis_names[axis.axis] +
-                                    " is not finite");
+      if (!std::isfinite(value)) throw std::invalid_argument(at + "a value is not finite");
+    }
+    // What a fit gives: a sigma or a residual is a magnitude.
+    const auto magnitude = [&](const char* key, double value) {
+      if (value < 0.0) throw std::invalid_argument(at + key + " " + number(value) + " is negative");
+    };
+    if (triad) {
+      magnitude("bias_sigma", t.bias_sigma);
+      for (const double sigma : t.k_sigma)
+        magnitude("k_sigma", sigma);
+      magnitude("rms_residual", t.rms_residual);
+      magnitude("max_residual", t.max_residual);
+      for (const double k : t.k) {
+        if (!(std::fabs(k) <= max_triad_k)) {
+          throw std::invalid_argument(at + "k " + number(k) + " is outside +-" +
+                                      number(max_triad_k) +
+                                      " (no triad's; I + k could be singular)");
+        }
       }
+      continue;
+    }
+    if (!(c.x_min < c.x_max)) {
+      throw std::invalid_argument(at + "range " + number(c.x_min) + ".." + number(c.x_max) +
+                                  " is empty or reversed");
+    }
+    magnitude("rms_residual", c.rms_residual);
+    magnitude("max_residual", c.max_residual);
+    if (c.points < 4) {
+      throw std::invalid_argument(at + std::to_string(c.points) +
+                                  " points; a cubic fit takes at least four");
     }
   }
   if (set.axes.size() != seen.size()) {

@@ -127,9 +127,20 @@ struct CoefficientSet {
 /// The body axes as coefficient files and messages name them, by index.
 inline constexpr std::array<const char*, 3> axis_names{"x", "y", "z"};
 
-/// Checks that a set gives each axis once and only finite numbers: a missing axis would leave
-/// an accelerometer uncompensated, and a NaN would compensate it with garbage.
-/// \throws std::invalid_argument naming the set and the axis.
+/// The largest magnitude of an element of a triad's k (scale factor or misalignment) a set may
+/// hold: 10 %, two thousand times a navigation-grade triad's (about 5e-5). It keeps I + k
+/// strictly diagonally dominant (1 - 0.1 on the diagonal against 2 x 0.1 off it), so always
+/// invertible and well conditioned: a singular triad would make every compensated alignment
+/// an ERROR.
+inline constexpr double max_triad_k = 0.1;
+
+/// Checks that a set is one a fit could have produced: an IMU serial (devices::serial_fault()),
+/// each axis once, only finite numbers (a missing axis would leave an accelerometer
+/// uncompensated, and a NaN would compensate it with garbage); a cubic's range not empty or
+/// reversed (x_min below x_max, as fit_cubic's four distinct arguments make it), its residuals
+/// not negative and at least four points; a triad's sigmas and residuals not negative and each
+/// element of k within +-max_triad_k; a slope set's air domain, when given, not reversed.
+/// \throws std::invalid_argument naming the set, the axis and the value.
 void check_coefficients(const CoefficientSet& set);
 
 /// Whether sets of `kind` hold a triad model (else cubics).

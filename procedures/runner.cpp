@@ -13,6 +13,7 @@
 #include "devices/status.hpp"
 #include "procedures/characterisation.hpp"
 #include "procedures/store/coefficient_files.hpp"
+#include "procedures/store/runner_lock.hpp"
 #include "procedures/trial.hpp"
 #include "procedures/verdict.hpp"
 
@@ -301,6 +302,9 @@ std::int64_t CampaignRunner::open_campaign() {
 }
 
 std::int64_t CampaignRunner::run() {
+  // Before the store is read for a run to resume: a second runner of the same store (bench run
+  // into benchd's data folder) is refused, naming the holder, and changes nothing.
+  const RunnerLock lock(store_.file());
   wall_start_ = std::chrono::steady_clock::now();
   bench_start_s_ = bench_.now_s();
   open_campaign();

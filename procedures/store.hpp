@@ -88,13 +88,38 @@ struct CalibrationPoint {
   std::uint64_t samples = 0;
 };
 
+/// How a store is opened (docs/store.md, "Opening").
+enum class StoreAccess {
+  /// Read-write: created if missing, and migrated to this build's schema version.
+  write,
+  /// Read-only (SQLITE_OPEN_READONLY): never created, migrated or written. This build reads its
+  /// own schema only, so a store of an older version is refused (StoreMigrationNeeded).
+  read,
+};
+
+/// A store opened read-only whose schema version is older than this build's: a writer (or a
+/// command's `--migrate`) must migrate it before this build can read it.
+class StoreMigrationNeeded : public std::runtime_error {
+ public:
+  StoreMigrationNeeded(const std::string& what, int version)
+      : std::runtime_error(what), version_(version) {}
+  /// The store's schema version.
+  int version() const noexcept { return version_; }
+
+ private:
+  int version_;
+};
+
 /// The bench store. Not thread-safe: one owner (the runner).
 class Store {
  public:
-  /// Opens or creates the store and migrates its schema to the current version.
-  /// \throws std::runtime_error naming the file for a file that is not a store, a store of
-  /// a newer schema, or any SQLite error.
-  explicit Store(const std::filesystem::path& file);
+  /// Opens the store: for writing (created if missing, its schema migrated to the current
+  /// version), or read-only. Refuses, before SQLite opens it, a path that is not a regular file
+  /// (a symbolic link is followed: what counts is the file it names).
+  /// \throws std::runtime_error naming the file for a file that is not a store, a store of a
+  /// newer or a negative schema version, or any SQLite error; StoreMigrationNeeded for an older
+  /// store opened read-only.
+  explicit Store(const std::filesystem::path& file, StoreAccess access = StoreAccess::write);
   ~Store();
   Store(const Store&) = delete;
   Store& operator=(const Store&) = delete;
@@ -106,6 +131,11 @@ class Store {
 
   /// The schema version of this build (PRAGMA user_version after migration).
   static int schema_version() noexcept;
+  /// The schema version the file had when it was opened (0 for a store it created): below
+  /// schema_version() when this open migrated it.
+  int opened_version() const noexcept { return opened_version_; }
+  /// The file, as it was given.
+  const std::filesystem::path& file() const noexcept { return db_.file(); }
 
   /// Inserts a campaign (state running) and its steps; returns its id.
   std::int64_t create_campaign(const CampaignRecord& campaign,
@@ -171,6 +201,7 @@ class Store {
 
  private:
   store::Database db_;
+  int opened_version_ = 0;
 };
 
 /// The compensation the latest stored sets of an IMU make (to_compensation of each kind's

@@ -1,7 +1,6 @@
 #include "devices/config/bench_config.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <stdexcept>
 
@@ -9,6 +8,7 @@
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
 #include "devices/modbus/profile_loader.hpp"
+#include "devices/text.hpp"
 #include "devices/text_file.hpp"
 
 namespace devices::config {
@@ -151,12 +151,7 @@ ImuConfig load_imu(const YamlNode& n, bool simulated) {
   ImuConfig imu;
   if (const auto s = n.optional("serial")) {
     imu.serial = s->as_string();
-    const bool printable = std::all_of(imu.serial.begin(), imu.serial.end(), [](char c) {
-      return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '_' || c == '.';
-    });
-    if (imu.serial.empty() || imu.serial.size() > 64 || !printable) {
-      s->fail("a serial number is 1 to 64 letters, digits, '-', '_' or '.'");
-    }
+    if (const auto fault = devices::serial_fault(imu.serial)) s->fail(*fault);
   }
   if (const auto r = n.optional("rate_hz")) imu.rate_hz = r->as_double(10.0, 2000.0);
   if (const auto e = n.optional("extended")) imu.framing.extended = e->as_bool();

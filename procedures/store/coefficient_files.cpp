@@ -16,6 +16,7 @@
 #include "devices/atomic_file.hpp"
 #include "devices/config/yaml_node.hpp"
 #include "devices/input_error.hpp"
+#include "devices/text.hpp"
 #include "devices/text_file.hpp"
 
 namespace procedures {
@@ -195,15 +196,26 @@ AxisCoefficients read_axis(const YamlNode& node, bool triad, std::array<bool, 3>
   return a;
 }
 
-CoefficientSet read_set(const YamlNode& node) {
+// A set of a file of format version `version`.
+CoefficientSet read_set(const YamlNode& node, int version) {
   node.allow_only({"imu_serial", "kind", "source", "air_min_c", "air_max_c", "axes"});
   CoefficientSet set;
-  set.imu_serial = node["imu_serial"].as_string();
+  const YamlNode serial = node["imu_serial"];
+  set.imu_serial = serial.as_string();
+  if (const auto fault = devices::serial_fault(set.imu_serial)) serial.fail(*fault);
   const YamlNode kind = node["kind"];
   const std::optional<CoefficientKind> parsed = from_name<CoefficientKind>(kind.as_string());
   if (!parsed) kind.fail("expected " + known_names<CoefficientKind>());
   set.kind = *parsed;
+  // A key its version did not have is not of that version's files: the file is not what it says.
+  if (is_triad(set.kind) && version < 3) {
+    kind.fail(std::string(to_string(set.kind)) +
+              " sets came with version 3; this file is version " + std::to_string(version));
+  }
   set.source = node["source"].as_string();
+  if (const auto lo = node.optional("air_min_c"); lo && version < 2) {
+    lo->fail("the air domain came with version 2; this file is version " + std::to_string(version));
+  }
   if (const auto lo = node.optional("air_min_c")) {
     set.air_min_c = lo->as_double();
     set.air_max_c = node["air_max_c"].as_double();
@@ -214,6 +226,12 @@ CoefficientSet read_set(const YamlNode& node) {
   for (const YamlNode& item : axes.items())
     set.axes.push_back(read_axis(item, is_triad(set.kind), seen));
   if (set.axes.size() != seen.size()) axes.fail("expected the three axes x, y and z");
+  // Refused here as the store would refuse it, as a fit would never have made it.
+  try {
+    check_coefficients(set);
+  } catch (const std::invalid_argument& e) {
+    node.fail(e.what());
+  }
   return set;
 }
 
@@ -224,12 +242,16 @@ std::vector<CoefficientSet> read_sets(const YamlNode& root) {
     format.fail("expected '" + std::string(coefficients_format) + "': not a coefficients file");
   }
   const YamlNode version = root["version"];
-  if (version.as_int(1, std::numeric_limits<int>::max()) > coefficients_version) {
+  const auto number = static_cast<int>(version.as_int(1, std::numeric_limits<int>::max()));
+  if (number > coefficients_version) {
     version.fail("this build reads versions 1 to " + std::to_string(coefficients_version));
   }
+  const YamlNode list = root["sets"];
   std::vector<CoefficientSet> sets;
-  for (const YamlNode& item : root["sets"].items())
-    sets.push_back(read_set(item));
+  for (const YamlNode& item : list.items())
+    sets.push_back(read_set(item, number));
+  // An import of nothing would say nothing: the file is not what its writer meant.
+  if (sets.empty()) list.fail("holds no sets (a coefficients file has at least one)");
   return sets;
 }
 

@@ -326,6 +326,14 @@ int checked_version(const Database& db) {
                              ": an SQLite database, but not a bench store (application_id " +
                              std::to_string(application_id) + ")");
   }
+  // A negative version is no schema this or any build wrote (no migration leads from it): the
+  // file is refused like a newer one, never migrated.
+  if (version < 0) {
+    throw std::runtime_error(db.file().string() + ": store schema version " +
+                             std::to_string(version) +
+                             " is not a version any build writes (this build's is " +
+                             std::to_string(schema_version()) + ")");
+  }
   if (version > schema_version()) {
     throw std::runtime_error(db.file().string() + ": store schema version " +
                              std::to_string(version) + " is newer than this build's version " +

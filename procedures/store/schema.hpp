@@ -12,7 +12,8 @@ int schema_version() noexcept;
 /// Turns on WAL mode, full syncs and foreign keys. \throws std::runtime_error when WAL is refused.
 void configure(const Database& db);
 
-/// The file's schema version, after refusing a file that is not a store or of a newer version.
+/// The file's schema version, after refusing a file that is not a store, of a newer version or
+/// of a negative one.
 /// \throws std::runtime_error naming the file.
 int checked_version(const Database& db);
 

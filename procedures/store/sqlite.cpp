@@ -10,6 +10,9 @@
 #include <vector>
 
 #include <sqlite3.h>
+#include <sys/stat.h>
+
+#include "devices/text_file.hpp"
 
 namespace procedures {
 
@@ -88,9 +91,16 @@ std::string utc_now() {
   return text.data();
 }
 
-Database::Database(const fs::path& file) : file_(file) {
-  const int rc =
-      sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+Database::Database(const fs::path& file, bool read_only) : file_(file), read_only_(read_only) {
+  // stat() follows a symbolic link: what counts is the file SQLite would open, and beside which
+  // it would create its -wal and -shm files.
+  struct stat st {};
+  if (::stat(file.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    throw std::runtime_error(file.string() + ": is " + devices::file_kind(st.st_mode) +
+                             ", not a store file (a store is a regular file)");
+  }
+  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  const int rc = sqlite3_open_v2(file.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
     const std::string reason = db_ != nullptr ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
     sqlite3_close_v2(db_);

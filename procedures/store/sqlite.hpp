@@ -47,18 +47,23 @@ std::string statement_name(std::string_view sql);
 /// ISO 8601 UTC with milliseconds, "2026-12-13T08:29:22.123Z", from the system clock.
 std::string utc_now();
 
-/// One connection to an SQLite file, opened read-write (created if missing) with a busy
-/// timeout of 5 s.
+/// One connection to an SQLite file with a busy timeout of 5 s: read-write (created if missing),
+/// or read-only (SQLITE_OPEN_READONLY: never created, and no statement on it writes).
 class Database {
  public:
-  /// \throws std::runtime_error naming the file when it cannot be opened.
-  explicit Database(const std::filesystem::path& file);
+  /// Refuses, before SQLite opens it, a path that is there but not a regular file (a device, a
+  /// FIFO, a directory; a symbolic link is followed to what it names), so that SQLite never
+  /// puts a journal beside a device. \throws std::runtime_error naming the file when it cannot
+  /// be opened.
+  explicit Database(const std::filesystem::path& file, bool read_only = false);
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
 
   /// The file, as errors name it.
   const std::filesystem::path& file() const noexcept { return file_; }
+  /// Whether it was opened read-only.
+  bool read_only() const noexcept { return read_only_; }
   /// The raw handle, for what the wrapper has no call for (sqlite3_db_readonly ...).
   sqlite3* handle() const noexcept { return db_; }
   /// Runs statements without parameters: transaction control, pragmas, migration scripts.
@@ -72,6 +77,7 @@ class Database {
 
  private:
   std::filesystem::path file_;
+  bool read_only_ = false;
   sqlite3* db_ = nullptr;
 };
 

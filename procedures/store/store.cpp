@@ -75,12 +75,29 @@ CoefficientSet read_coefficient_set(const store::Database& db, const Statement& 
 
 }  // namespace
 
-Store::Store(const std::filesystem::path& file) : db_(file) {
+Store::Store(const std::filesystem::path& file, StoreAccess access)
+    : db_(file, access == StoreAccess::read) {
   // Checked before anything is written (even the journal mode), so a refused file is left as
   // it was.
-  const int version = store::checked_version(db_);
+  opened_version_ = store::checked_version(db_);
+  if (access == StoreAccess::read) {
+    if (opened_version_ == 0) {
+      throw std::runtime_error(file.string() + ": an empty SQLite file, not a bench store");
+    }
+    if (opened_version_ < store::schema_version()) {
+      throw StoreMigrationNeeded(
+          file.string() + ": store schema version " + std::to_string(opened_version_) +
+              " is older than this build's version " + std::to_string(store::schema_version()) +
+              ", and a read-only open does not migrate it",
+          opened_version_);
+    }
+    // The connection cannot write even by mistake (the file is opened read-only already; this
+    // also keeps SQLite from any write it would make for itself).
+    db_.exec("PRAGMA query_only = ON");
+    return;
+  }
   store::configure(db_);
-  store::migrate(db_, version);
+  store::migrate(db_, opened_version_);
 }
 
 void Store::check() {

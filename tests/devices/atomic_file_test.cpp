@@ -97,6 +97,50 @@ TEST_F(AtomicFile, FailedRenameRemovesTheTemporary) {
   EXPECT_EQ(entries(dir_), std::set<std::string>{"occupied"});
 }
 
+// A symbolic link is written through: its target gets the text, atomically beside itself, and
+// the link stays a link. A link to nothing and a target that is no regular file are refused,
+// and nothing is left behind.
+TEST_F(AtomicFile, WritesThroughASymbolicLinkAndRefusesWhatIsNoRegularFile) {
+  fs::create_directories(dir_ / "archive");
+  const fs::path target = dir_ / "archive" / "coefficients.yaml";
+  write_file_atomically(target, "old\n", "test");
+  const fs::path link = dir_ / "current.yaml";
+  fs::create_symlink("archive/coefficients.yaml", link);
+  write_file_atomically(link, "new\n", "test");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(link)));
+  EXPECT_EQ(fs::read_symlink(link), "archive/coefficients.yaml");
+  EXPECT_EQ(read_text(target), "new\n");
+  EXPECT_EQ(entries(dir_ / "archive"), std::set<std::string>{"coefficients.yaml"});
+
+  const fs::path dangling = dir_ / "dangling.yaml";
+  fs::create_symlink("missing/nothing.yaml", dangling);
+  try {
+    write_file_atomically(dangling, "text\n", "test");
+    ADD_FAILURE() << "wrote through a link to nothing";
+  } catch (const std::system_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("test: cannot write through the symbolic link '" +
+                                    dangling.string() + "'"));
+  }
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dangling)));
+
+  const fs::path fifo = dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  fs::create_symlink("fifo", dir_ / "to-fifo");
+  for (const fs::path& file : {fifo, dir_ / "to-fifo"}) {
+    SCOPED_TRACE(file.string());
+    try {
+      write_file_atomically(file, "text\n", "test");
+      ADD_FAILURE() << "replaced what is no regular file";
+    } catch (const std::system_error& e) {
+      EXPECT_THAT(e.what(),
+                  HasSubstr("test: cannot replace the non-regular file '" + fifo.string() + "'"));
+    }
+  }
+  EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
+  EXPECT_EQ(entries(dir_),
+            (std::set<std::string>{"archive", "current.yaml", "dangling.yaml", "fifo", "to-fifo"}));
+}
+
 TEST(UniqueFd, ClosesTheDescriptorWhenItGoesOutOfScope) {
   int raw = -1;
   {

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -66,8 +67,10 @@ TEST(Text, PrintableEscapesControlsAndBadBytesAndKeepsTheRest) {
             "a.yaml\\n2026-12-25 [error] forged");
   EXPECT_EQ(devices::printable("SN\x1b[31m1\r\t\x7f"), "SN\\x1b[31m1\\r\\t\\x7f");
   EXPECT_EQ(devices::printable("back\\slash"), "back\\\\slash");
-  EXPECT_EQ(devices::printable("\xc2\x9b" "2J"), "\\u009b2J");  // C1 CSI
-  EXPECT_EQ(devices::printable("caf\xe9"), "caf\\xe9");          // not UTF-8
+  EXPECT_EQ(devices::printable("\xc2\x9b"
+                               "2J"),
+            "\\u009b2J");                                // C1 CSI
+  EXPECT_EQ(devices::printable("caf\xe9"), "caf\\xe9");  // not UTF-8
   EXPECT_EQ(devices::printable(std::string("a\0b", 3)), "a\\x00b");
   EXPECT_EQ(devices::printable("\xc3\xa9 \xe2\x84\x83 ok"), "\xc3\xa9 \xe2\x84\x83 ok");
 }
@@ -86,6 +89,21 @@ TEST(Text, TitlesHaveALengthAndNoControlCharacter) {
   EXPECT_THAT(devices::title_fault("a\x7F").value_or(""), HasSubstr("control character"));
   EXPECT_THAT(devices::title_fault("a\xC2\x85").value_or(""), HasSubstr("control character"));
   EXPECT_THAT(devices::title_fault("a\xE9").value_or(""), HasSubstr("0xe9 at byte offset 1"));
+}
+
+// One check of a serial wherever one enters: printable ASCII of a plate, never a control
+// character, a space or an empty text.
+TEST(Text, SerialsAreLettersDigitsAndAFewMarks) {
+  for (const std::string& serial : {std::string("SIM-0001"), std::string("IMU_42.b"),
+                                    std::string("0012"), std::string("null"), std::string(64, 'A')})
+    EXPECT_EQ(devices::serial_fault(serial), std::nullopt) << serial;
+  for (const std::string& serial :
+       {std::string(), std::string(65, 'A'), std::string("IMU\x1b[31m"), std::string("IMU 42"),
+        std::string("IMU\n42"), std::string("IMU-\xc3\xa9"), std::string("a/b")}) {
+    const auto fault = devices::serial_fault(serial);
+    ASSERT_TRUE(fault.has_value()) << devices::printable(serial);
+    EXPECT_THAT(*fault, testing::HasSubstr("is not a serial number (1 to 64 letters, digits"));
+  }
 }
 
 TEST(Text, SplitsLinesAtLfCrlfAndBareCr) {

@@ -2,6 +2,7 @@
 // CAN link as `bench run`: every step kind, resume after SIGKILL or SIGINT, the dry run, and
 // refusals before anything moves. (Independence of the time scale: determinism_test.cpp.)
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -26,6 +27,7 @@
 #include "devices/sim/simulated_bench.hpp"
 #include "procedures/bench.hpp"
 #include "procedures/store/coefficient_files.hpp"
+#include "procedures/store/runner_lock.hpp"
 #include "procedures/trial.hpp"
 #include "reports/exports.hpp"
 #include "reports/report.hpp"
@@ -480,6 +482,59 @@ TEST(CampaignRun, DryRunPrintsThePlanAndTouchesNothing) {
   // starts of 4 h, the chamber profile: more than four days, as the plan must say.
   EXPECT_GT(plan["estimated_s"].get<double>(), 4.0 * 86400.0);
   EXPECT_FALSE(fs::exists(out));
+}
+
+// One runner at a time owns a store: while another holds it (benchd's worker, another `bench
+// run`), a run into the same store is refused in one line naming the holder, in this process
+// (the runner benchd's worker runs too) and by `bench run`, and nothing is stored.
+TEST(CampaignRun, ASecondRunnerOfAStoreIsRefusedNamingTheHolder) {
+  TempDir dir;
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  { const procedures::Store store(out / "bench.sqlite"); }
+  const fs::path campaign = dir.path() / "wait.yaml";
+  std::ofstream(campaign) << "name: wait\nsteps:\n  - {kind: soak, name: s, wait_stable: false, "
+                             "duration_s: 60}\n";
+  const std::string holder =
+      "(pid " + std::to_string(::getpid()) + " (" + program_invocation_short_name + ") since ";
+  {
+    const procedures::RunnerLock held(out / "bench.sqlite");
+    try {
+      run_in_process(campaign, out);
+      ADD_FAILURE() << "a second runner ran";
+    } catch (const procedures::StoreBusy& e) {
+      EXPECT_THAT(e.what(),
+                  testing::HasSubstr((out / "bench.sqlite").string() +
+                                     ": the store is in use by another campaign runner " + holder));
+    }
+    const test_process::RunResult r =
+        test_process::run({BENCH_EXECUTABLE, "run", campaign.string(), "--bench", bench_config,
+                           "--out", out.string()});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err,
+                testing::HasSubstr("the store is in use by another campaign runner " + holder));
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(procedures::Store(out / "bench.sqlite").campaigns().empty());
+  }
+  // Let go, the store runs the campaign.
+  EXPECT_EQ(run_in_process(campaign, out), 1);
+}
+
+// A dry run only reads the store of --out: an older one is refused (the run would migrate it)
+// and left as it was, byte for byte.
+TEST(CampaignRun, DryRunLeavesAnOlderStoreAsItWas) {
+  TempDir dir;
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  fs::copy_file(source("tests/procedures/fixtures/store-v4.sqlite"), out / "bench.sqlite");
+  const std::string before = read_text(out / "bench.sqlite");
+  const test_process::RunResult r = test_process::run(
+      {BENCH_EXECUTABLE, "run", "--dry-run", source("configs/campaigns/paper-table1.yaml").string(),
+       "--bench", bench_config, "--out", out.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, testing::HasSubstr("store schema version 4 is older"));
+  EXPECT_THAT(r.err, testing::HasSubstr("`bench run` without --dry-run migrates it"));
+  EXPECT_TRUE(read_text(out / "bench.sqlite") == before) << "the dry run changed the store";
 }
 
 TEST(CampaignRun, BadCampaignIsRefusedBeforeAnythingMoves) {

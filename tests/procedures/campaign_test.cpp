@@ -703,9 +703,22 @@ name: other
   EXPECT_THAT(error_of(p), HasSubstr(p.string() + ":4: a second YAML document"));
 }
 
+// A coefficients file of one temperature set for IMU `serial`, with axis x's range `x_range`.
+std::string coefficients_text(const std::string& serial = "SIM-0001",
+                              const std::string& x_range = "x_min_c: -40, x_max_c: 60") {
+  std::string text = "format: bench-coefficients\nversion: 3\nsets:\n  - imu_serial: \"" + serial +
+                     "\"\n    kind: temperature\n    source: \"\"\n    axes:\n";
+  for (const std::string axis : {"x", "y", "z"}) {
+    text += "      - {axis: " + axis + ", k: [1.0e-3, 0, 0, 0], " +
+            (axis == "x" ? x_range : "x_min_c: -40, x_max_c: 60") +
+            ", rms_residual_mps2: 1.0e-5, max_residual_mps2: 3.0e-5, points: 100}\n";
+  }
+  return text;
+}
+
 // What `bench submit` sends is what the daemon loads: the texts alone, with the files gone.
 TEST_F(CampaignFiles, LoadsFromTheTextsItReadWithoutTheDisk) {
-  write("coefficients.yaml", "format: bench-coefficients\n");
+  write("coefficients.yaml", coefficients_text());
   write("inc.yaml", "name: inc\nsteps:\n  - kind: soak\n    name: settle\n    duration_s: 60\n");
   const fs::path top = write("top.yaml",
                              "name: top\ncoefficients: coefficients.yaml\nsteps:\n"
@@ -730,6 +743,105 @@ TEST_F(CampaignFiles, LoadsFromTheTextsItReadWithoutTheDisk) {
     EXPECT_THAT(e.what(), HasSubstr("no campaign file " + (dir_ / "inc.yaml").string() +
                                     " among the files sent"));
   }
+}
+
+// The coefficients file is checked where the campaign is validated (a dry run, benchd's
+// submission), as the run would import it, not at the first step of the night.
+TEST_F(CampaignFiles, ACoefficientsFileIsCheckedAsTheRunWouldImportIt) {
+  const fs::path good = write("good.yaml", coefficients_text());
+  const std::string campaign =
+      "coefficients: COEFFICIENTS\nsteps:\n  - kind: soak\n"
+      "    name: s\n    wait_stable: false\n";
+  const auto with = [&](const std::string& name, const std::string& coefficients) {
+    std::string text = "name: " + name + "\n" + campaign;
+    text.replace(text.find("COEFFICIENTS"), 12, coefficients);
+    return write("campaign-" + name + ".yaml", text);
+  };
+  EXPECT_EQ(load_campaign(with("good", "good.yaml"), sim_bench()).coefficients_file,
+            dir_ / "good.yaml");
+
+  // A reversed range: the coefficients file's own line and key.
+  write("reversed.yaml", coefficients_text("SIM-0001", "x_min_c: 60, x_max_c: -40"));
+  EXPECT_THAT(
+      error_of(with("r", "reversed.yaml")),
+      HasSubstr((dir_ / "reversed.yaml").string() + ":4:sets[0]: temperature coefficients "
+                                                    "of IMU 'SIM-0001': axis x: range 60..-40 "
+                                                    "is empty or reversed"));
+  write("syntax.yaml", "format: bench-coefficients\nversion: [\n");
+  EXPECT_THAT(error_of(with("s", "syntax.yaml")), HasSubstr((dir_ / "syntax.yaml").string() + ":"));
+  // Sets of another IMU only: nothing the run could import, named at the campaign's key.
+  write("other.yaml", coefficients_text("IMU-0042"));
+  const fs::path other = with("o", "other.yaml");
+  EXPECT_THAT(error_of(other),
+              HasSubstr(other.string() + ":2:coefficients: " + (dir_ / "other.yaml").string() +
+                        " holds no coefficients for IMU SIM-0001"));
+  // From the texts (benchd's submission) the same.
+  procedures::SourceTexts texts = procedures::read_campaign_files(other);
+  try {
+    load_campaign(other, sim_bench(), texts);
+    ADD_FAILURE() << "loaded coefficients of another IMU from texts";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("holds no coefficients for IMU SIM-0001"));
+  }
+}
+
+// A chain of includes is bounded (the reader recurses once per file): one file beyond the bound is
+// refused naming where, one at the bound loads; from texts (benchd's submission) the same.
+TEST_F(CampaignFiles, IncludesNestAtMostTheBound) {
+  const std::size_t depth = procedures::max_campaign_depth;
+  const auto chain = [&](const std::string& prefix, std::size_t files) {
+    for (std::size_t i = 1; i < files; ++i) {
+      write(prefix + std::to_string(i) + ".yaml", "name: n" + std::to_string(i) +
+                                                      "\nsteps:\n  - include: " + prefix +
+                                                      std::to_string(i + 1) + ".yaml\n");
+    }
+    write(prefix + std::to_string(files) + ".yaml",
+          "name: leaf\nsteps:\n  - {kind: soak, name: s, wait_stable: false}\n");
+    return dir_ / (prefix + "1.yaml");
+  };
+  const fs::path at_bound = chain("a", depth);
+  EXPECT_EQ(load_campaign(at_bound, sim_bench()).steps.size(), 1U);
+  EXPECT_EQ(
+      load_campaign(at_bound, sim_bench(), procedures::read_campaign_files(at_bound)).steps.size(),
+      1U);
+
+  const fs::path beyond = chain("b", depth + 1);
+  const std::string last = (dir_ / ("b" + std::to_string(depth) + ".yaml")).string();
+  const std::string message = last + ":3:steps[0].include: include of " +
+                              (dir_ / ("b" + std::to_string(depth + 1) + ".yaml")).string() +
+                              " nested 17 files deep; a campaign nests at most 16 files";
+  EXPECT_THAT(error_of(beyond), HasSubstr(message));
+  try {
+    procedures::read_campaign_files(beyond);
+    ADD_FAILURE() << "read a chain beyond the bound";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(message));
+  }
+}
+
+// Calibration campaigns that share files (each level names the next as both calibrations) are
+// loaded once each: 2^15 paths through the web would otherwise be loaded, each file padded to
+// 30 kB (minutes); once each, the sixteen files take a moment.
+TEST_F(CampaignFiles, CalibrationsThatShareFilesAreLoadedOnce) {
+  const std::size_t levels = procedures::max_campaign_depth - 1;
+  const std::string padding = "description: \"" + std::string(30000, 'x') + "\"\n";
+  const std::string steps =
+      "steps:\n  - {kind: calibrate-temperature, name: t}\n  - {kind: calibrate-slope, name: l}\n";
+  for (std::size_t i = 1; i <= levels; ++i) {
+    const std::string next = "w" + std::to_string(i + 1) + ".yaml";
+    write(
+        "w" + std::to_string(i) + ".yaml",
+        "name: w" + std::to_string(i) + "\n" + padding +
+            (i < levels ? "calibrations: {temperature: " + next + ", slope: " + next + "}\n" : "") +
+            steps);
+  }
+  const fs::path top = write("web.yaml",
+                             "name: web\ncalibrations: {temperature: w1.yaml, slope: w1.yaml}\n"
+                             "steps:\n  - {kind: soak, name: s, wait_stable: false}\n");
+  const Campaign c = load_campaign(top, sim_bench());
+  EXPECT_EQ(c.files.size(), levels + 1);
+  EXPECT_EQ(load_campaign(top, sim_bench(), c.files).files.size(), levels + 1);
+  EXPECT_EQ(procedures::read_campaign_files(top).size(), levels + 1);
 }
 
 TEST_F(CampaignFiles, AnIncludeThatIsNoFileOrTooLongIsRefused) {
@@ -1044,6 +1156,12 @@ TEST_F(CampaignFiles, BadCharacterisationKeysAreRefusedNamingTheKey) {
       {"{kind: calibrate-static-multiposition, name: m, positions: 12}",
        ".positions: 12 positions: the schemes are 6"},
       {"{kind: calibrate-static-multiposition, name: m, dwell: 300}", ".dwell: unknown key"},
+      // A dwell of less than a sample (and one of a few) would pass here and fail at night.
+      {"{kind: calibrate-static-multiposition, name: m, dwell_s: 0.001}",
+       ".dwell_s: dwell_s 0.001 s is shorter than 10 s: a position's mean needs at least 10 s and "
+       "100 samples (the IMU's 200 Hz)"},
+      {"{kind: calibrate-static-multiposition, name: m, dwell_s: 9.9}",
+       ".dwell_s: dwell_s 9.9 s is shorter than 10 s"},
       {"{kind: calibrate-static-multiposition, name: m, revolutions: 2}",
        ".revolutions: unknown key"},
       {"{kind: calibrate-rate, name: r, rate_dps: 0.5}",

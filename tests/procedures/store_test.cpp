@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -29,6 +30,7 @@
 #include "procedures/records.hpp"
 #include "procedures/store/coefficient_files.hpp"
 #include "procedures/store/record_columns.hpp"
+#include "procedures/store/runner_lock.hpp"
 #include "tests/store_files.hpp"
 
 namespace {
@@ -443,6 +445,155 @@ TEST_F(StoreTest, RefusesANewerSchemaAndLeavesItAlone) {
     EXPECT_THAT(e.what(), HasSubstr("version " + std::to_string(Store::schema_version())));
   }
   EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(newer));
+}
+
+// A negative version is no schema any build wrote: refused like a newer one, by a writer and a
+// reader, never migrated (there is no migration from it) and left as it was.
+TEST_F(StoreTest, RefusesANegativeSchemaAndLeavesItAlone) {
+  { const Store store(file_); }
+  for (const int version : {-1, -7, std::numeric_limits<int>::min()}) {
+    SCOPED_TRACE(version);
+    Sqlite(file_).exec("PRAGMA user_version = " + std::to_string(version));
+    for (const procedures::StoreAccess access :
+         {procedures::StoreAccess::write, procedures::StoreAccess::read}) {
+      try {
+        const Store store(file_, access);
+        ADD_FAILURE() << "opened a store of a negative schema";
+      } catch (const std::runtime_error& e) {
+        EXPECT_THAT(e.what(),
+                    HasSubstr(file_.string() + ": store schema version " + std::to_string(version) +
+                              " is not a version any build writes"));
+      }
+    }
+    EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), std::to_string(version));
+  }
+}
+
+// The whole file's bytes.
+std::string bytes_of(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A read-only open creates nothing, migrates nothing and writes nothing: an older store is
+// refused with its version (StoreMigrationNeeded) and left byte for byte as it was; a current
+// one reads, and takes no write.
+TEST_F(StoreTest, AReadOnlyOpenNeverCreatesMigratesOrWrites) {
+  using procedures::StoreAccess;
+  EXPECT_THROW(Store(file_, StoreAccess::read), std::runtime_error);
+  EXPECT_FALSE(fs::exists(file_));
+
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite", file_);
+  const std::string before = bytes_of(file_);
+  try {
+    const Store store(file_, StoreAccess::read);
+    ADD_FAILURE() << "read an older store without migrating it";
+  } catch (const procedures::StoreMigrationNeeded& e) {
+    EXPECT_EQ(e.version(), 4);
+    EXPECT_THAT(e.what(), HasSubstr(file_.string() +
+                                    ": store schema version 4 is older than this "
+                                    "build's version " +
+                                    std::to_string(Store::schema_version()) +
+                                    ", and a read-only open does not migrate it"));
+  }
+  EXPECT_EQ(bytes_of(file_), before);
+  EXPECT_EQ(Sqlite(file_).text("PRAGMA user_version"), "4");
+
+  // A writer migrates it, and says from which version.
+  {
+    const Store writer(file_);
+    EXPECT_EQ(writer.opened_version(), 4);
+  }
+  EXPECT_EQ(Store(file_).opened_version(), Store::schema_version());
+  Store reader(file_, StoreAccess::read);
+  ASSERT_EQ(reader.campaigns().size(), 1U);
+  const std::int64_t id = reader.campaigns()[0].id;
+  const std::size_t events = reader.events(id).size();
+  const std::string current = bytes_of(file_);
+  EXPECT_THROW(reader.add_event(id, 0.0, "campaign", "a write"), procedures::StoreError);
+  EXPECT_EQ(bytes_of(file_), current);
+  EXPECT_EQ(reader.events(id).size(), events);
+}
+
+// A store is a regular file: a device, a FIFO or a directory (or a link to one) is refused
+// before SQLite opens it, so that no journal is made beside it. A link to a regular store is
+// followed, its -wal beside the file it names.
+TEST_F(StoreTest, RefusesAStoreThatIsNotARegularFile) {
+  const fs::path fifo = dir_ / "fifo.sqlite";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  fs::create_symlink("/dev/null", dir_ / "null.sqlite");
+  fs::create_directories(dir_ / "dir.sqlite");
+  const std::vector<std::pair<fs::path, std::string>> cases{
+      {fifo, "a FIFO (named pipe)"},
+      {dir_ / "null.sqlite", "a character device"},
+      {dir_ / "dir.sqlite", "a directory"}};
+  for (const auto& [file, kind] : cases) {
+    for (const procedures::StoreAccess access :
+         {procedures::StoreAccess::write, procedures::StoreAccess::read}) {
+      SCOPED_TRACE(file.string());
+      try {
+        const Store store(file, access);
+        ADD_FAILURE() << "opened what is not a regular file as a store";
+      } catch (const std::runtime_error& e) {
+        EXPECT_THAT(e.what(), HasSubstr(file.string() + ": is " + kind +
+                                        ", not a store file (a store is a regular file)"));
+      }
+    }
+  }
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir_))
+    names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"dir.sqlite", "fifo.sqlite", "null.sqlite"}));
+
+  fs::create_directories(dir_ / "data");
+  fs::create_symlink("data/bench.sqlite", dir_ / "link.sqlite");
+  {
+    Store store(dir_ / "link.sqlite");
+    create_campaign(store);
+    EXPECT_TRUE(fs::exists(dir_ / "data" / "bench.sqlite-wal"));
+  }
+  EXPECT_EQ(Store(dir_ / "data" / "bench.sqlite").campaigns().size(), 1U);
+}
+
+// One runner at a time owns a store: a second lock of it (from this process or another) is
+// refused naming the holder, and the store's lock is one whatever path reaches it.
+TEST_F(StoreTest, OneRunnerLockOfAStoreAtATime) {
+  { const Store store(file_); }
+  fs::create_symlink("bench.sqlite", dir_ / "link.sqlite");
+  std::optional<procedures::RunnerLock> first(std::in_place, file_);
+  EXPECT_EQ(procedures::RunnerLock::file_of(dir_ / "link.sqlite"),
+            fs::canonical(file_).string() + ".lock");
+  for (const fs::path& path : {file_, dir_ / "link.sqlite"}) {
+    try {
+      const procedures::RunnerLock second(path);
+      ADD_FAILURE() << "a second runner locked " << path;
+    } catch (const procedures::StoreBusy& e) {
+      EXPECT_THAT(e.what(), HasSubstr(path.string() +
+                                      ": the store is in use by another campaign "
+                                      "runner (pid " +
+                                      std::to_string(::getpid()) + " (" +
+                                      program_invocation_short_name + ") since 20"));
+      EXPECT_THAT(e.what(), HasSubstr("one runner at a time owns a store"));
+    }
+  }
+  // Another process is refused alike; once the holder lets go, the lock is free again.
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      const procedures::RunnerLock other(file_);
+    } catch (const procedures::StoreBusy&) {
+      ::_exit(3);
+    }
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 3);
+  first.reset();
+  EXPECT_EQ(bytes_of(procedures::RunnerLock::file_of(file_)), "");
+  const procedures::RunnerLock again(file_);
 }
 
 TEST_F(StoreTest, RefusesAFileThatIsNotSqliteAndLeavesItAlone) {
@@ -975,14 +1126,19 @@ std::vector<CoefficientSet> random_sets(std::uint64_t seed) {
   for (CoefficientSet& set : sets) {
     for (AxisCoefficients& axis : set.axes) {
       if (procedures::is_triad(set.kind)) {
+        // Any bits within what a triad may hold (|k| <= procedures::max_triad_k).
         for (double& k : axis.triad.k)
-          k = any_finite();
+          k = std::fmod(any_finite(), procedures::max_triad_k);
         axis.triad.bias = any_finite();
         continue;
       }
       for (double& k : axis.cubic.k)
         k = any_finite();
-      axis.cubic.x_max = any_finite();
+      // Any range that is one: x_max above x_min, x_min just below it.
+      do {
+        axis.cubic.x_max = any_finite();
+      } while (axis.cubic.x_max == lowest);
+      axis.cubic.x_min = std::nextafter(axis.cubic.x_max, lowest);
     }
   }
   return sets;
@@ -1122,6 +1278,81 @@ TEST_F(CoefficientsFile, TriadAxesAreCheckedLikeCubics) {
       write_text("infinite.yaml", infinite),
       std::to_string(line_of(infinite, "        k: [1.0e-5, .inf")) + ":sets[0].axes[1].k[1]",
       "is not a number");
+}
+
+// What no fit makes is refused on import (and by the store), naming the set's line and the
+// value: a singular or absurd triad, a negative sigma or residual, an empty or reversed range,
+// too few points, a serial that is none, no sets at all, and a kind or key its version lacks.
+TEST_F(CoefficientsFile, RefusesSetsNoFitMakes) {
+  const std::string good = yaml_text();
+  const auto changed = [&](const std::string& from, const std::string& to) {
+    std::string text = good;
+    text.replace(text.find(from), from.size(), to);
+    return text;
+  };
+  const int set_line = line_of(good, "  - imu_serial");
+  const std::vector<std::pair<std::string, std::string>> cubic_cases{
+      {changed("x_max_c: 60", "x_max_c: -40"), "axis x: range -40..-40 is empty or reversed"},
+      {changed("x_max_c: 60", "x_max_c: -50"), "axis x: range -40..-50 is empty or reversed"},
+      {changed("rms_residual_mps2: 1.0e-5", "rms_residual_mps2: -1.0e-5"),
+       "axis x: rms_residual -1e-05 is negative"},
+      {changed("points: 100", "points: 3"), "axis x: 3 points; a cubic fit takes at least four"}};
+  for (const auto& [text, reason] : cubic_cases) {
+    SCOPED_TRACE(reason);
+    expect_input_error(write_text("bad.yaml", text), std::to_string(set_line) + ":sets[0]",
+                       "temperature coefficients of IMU 'IMU-7': " + reason);
+  }
+  expect_input_error(write_text("serial.yaml", changed("\"IMU-7\"", "\"IMU\\e[31m\"")),
+                     std::to_string(set_line) + ":sets[0].imu_serial", "is not a serial number");
+  expect_input_error(write_text("empty-serial.yaml", changed("\"IMU-7\"", "\"\"")),
+                     std::to_string(set_line) + ":sets[0].imu_serial", "is not a serial number");
+  expect_input_error(
+      write_text("no-sets.yaml", "format: bench-coefficients\nversion: 3\nsets: []\n"), "3:sets",
+      "holds no sets");
+  // The air domain came with version 2, the triads with version 3.
+  expect_input_error(
+      write_text("air.yaml",
+                 changed("    source:", "    air_min_c: 0\n    air_max_c: 20\n    source:")),
+      std::to_string(set_line + 2) + ":sets[0].air_min_c", "the air domain came with version 2");
+
+  const auto triad = [](const std::string& version, const std::string& x_line,
+                        const std::string& sigma) {
+    std::string text = "format: bench-coefficients\nversion: " + version +
+                       "\nsets:\n  - imu_serial: \"IMU-7\"\n"
+                       "    kind: accelerometer-triad\n    source: \"\"\n    axes:\n";
+    for (const std::string axis : {"x", "y", "z"}) {
+      text += "      - axis: " + axis + "\n";
+      text += axis == "x" ? x_line : "        k: [1.0e-5, 2.0e-5, 3.0e-5]\n";
+      text += "        bias: 1.0e-4\n        bias_sigma: " + sigma +
+              "\n        k_sigma: [1.0e-7, 1.0e-7, 1.0e-7]\n        rms_residual: 1.0e-6\n"
+              "        max_residual: 2.0e-6\n";
+    }
+    return text;
+  };
+  const std::string k = "        k: [1.0e-5, 2.0e-5, 3.0e-5]\n";
+  EXPECT_EQ(
+      procedures::import_coefficients(write_text("triad.yaml", triad("3", k, "1.0e-9"))).size(),
+      1U);
+  // k_xx = -1 makes I + k singular: every compensated alignment would be an ERROR.
+  expect_input_error(write_text("singular.yaml", triad("3", "        k: [-1, 0, 0]\n", "1.0e-9")),
+                     "4:sets[0]",
+                     "axis x: k -1 is outside +-0.1 (no triad's; I + k could be singular)");
+  expect_input_error(write_text("sigma.yaml", triad("3", k, "-1.0e-9")), "4:sets[0]",
+                     "axis x: bias_sigma -1e-09 is negative");
+  for (const std::string version : {"1", "2"}) {
+    expect_input_error(
+        write_text("old.yaml", triad(version, k, "1.0e-9")), "5:sets[0].kind",
+        "accelerometer-triad sets came with version 3; this file is version " + version);
+  }
+
+  // The store refuses the same, and so does an export.
+  CoefficientSet singular = make_set("IMU-7", CoefficientKind::gyro_triad, 0, 1.0);
+  singular.axes[1].triad.k[1] = -1.0;
+  Store store(file_);
+  EXPECT_THROW(store.add_coefficients(singular), std::invalid_argument);
+  EXPECT_THROW(procedures::export_coefficients({singular}, dir_ / "out.yaml"),
+               std::invalid_argument);
+  EXPECT_FALSE(store.latest_coefficients("IMU-7", CoefficientKind::gyro_triad));
 }
 
 // A valid JSON file, with `extra` (a member) added to axis y and key `drop` left out of it.
