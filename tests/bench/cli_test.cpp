@@ -1,10 +1,13 @@
 // End-to-end tests of the `bench` tool: each test runs the built executable (BENCH_EXECUTABLE)
 // in a fresh directory and checks its exit status, stdout and stderr.
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -15,6 +18,7 @@
 #include <unistd.h>
 
 #include "tests/process.hpp"
+#include "tests/store_files.hpp"
 #include "tests/text.hpp"
 
 namespace {
@@ -520,6 +524,59 @@ TEST_F(BenchCli, AllanRefusesARecordTooShortForATau) {
   const RunResult no_site = run({"allan", "--input", file.string()});
   expect_one_line_refusal(no_site);
   EXPECT_THAT(no_site.err, HasSubstr("--latitude (or --bench) is required"));
+}
+
+// One runner at a time owns a store: `bench run --out DATA_DIR` into the data folder of a benchd
+// that runs a campaign there is refused in one line naming benchd, instead of resuming benchd's
+// campaign beside it; benchd's campaign goes on, and ends as the operator ends it (aborted),
+// not in error.
+TEST_F(BenchCli, RunIntoTheStoreOfARunningBenchdIsRefusedNamingIt) {
+  const fs::path campaign = path("hold.yaml");
+  test_text::write_text(campaign,
+                        "name: hold\nsteps:\n  - {kind: soak, name: hold, wait_stable: false, "
+                        "duration_s: 36000}\n");
+  const fs::path config = path("benchd.yaml");
+  // Real time (time_scale 1): the soak lasts ten hours unless aborted.
+  test_text::write_text(config, "bench: " + std::string(BENCH_SOURCE_DIR) +
+                                    "/configs/bench.sim.yaml\ndata_dir: " + path("data").string() +
+                                    "\ntime_scale: 1\n");
+  // Its log goes to DATA_DIR/benchd.log; standard error is dropped so that no pipe fills.
+  test_process::Child benchd({"/bin/sh", "-c", "exec \"$0\" --config \"$1\" 2>/dev/null",
+                              BENCHD_EXECUTABLE, config.string()});
+  const std::optional<std::string> socket_line = benchd.read_line(std::chrono::seconds(30));
+  ASSERT_TRUE(socket_line) << "benchd printed no socket line";
+  ASSERT_THAT(*socket_line, StartsWith("socket "));
+  const std::string socket = socket_line->substr(7);
+  ASSERT_EQ(run({"submit", "--socket", socket, campaign.string()}).exit_code, 0);
+  // Until its runner holds the store (the campaign is stored, the soak running).
+  bool running = false;
+  for (int i = 0; i < 600 && !running; ++i) {
+    const RunResult status = run({"status", "--socket", socket, "--json"});
+    running = status.exit_code == 0 && json::parse(status.out).value("state", "") == "running";
+    if (!running) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(running) << "benchd's campaign never ran";
+
+  // The same campaign file and bench config: without the lock this would resume benchd's run.
+  const RunResult second = run({"run", campaign.string(), "--bench",
+                                std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out",
+                                path("data").string()});
+  expect_one_line_refusal(second);
+  EXPECT_EQ(second.exit_code, 1);
+  EXPECT_THAT(second.err, HasSubstr((path("data") / "bench.sqlite").string() +
+                                    ": the store is in use by another campaign runner (pid " +
+                                    std::to_string(benchd.pid()) + " (benchd) since "));
+  const fs::path store = path("data") / "bench.sqlite";
+  EXPECT_EQ(test_store::sql_text(store, "SELECT count(*) FROM campaigns"), "1");
+  EXPECT_EQ(test_store::sql_text(store, "SELECT state FROM campaigns"), "running");
+
+  ASSERT_EQ(run({"abort", "--socket", socket}).exit_code, 0);
+  std::string state;
+  for (int i = 0; i < 600 && state != "aborted"; ++i) {
+    state = test_store::sql_text(store, "SELECT state FROM campaigns");
+    if (state != "aborted") std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(state, "aborted");
 }
 
 }  // namespace
