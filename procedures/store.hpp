@@ -92,8 +92,9 @@ struct CalibrationPoint {
 enum class StoreAccess {
   /// Read-write: created if missing, and migrated to this build's schema version.
   write,
-  /// Read-only (SQLITE_OPEN_READONLY): never created, migrated or written. This build reads its
-  /// own schema only, so a store of an older version is refused (StoreMigrationNeeded).
+  /// Read-only: never created, migrated or written (PRAGMA query_only: every statement that
+  /// would write fails). This build reads its own schema only, so a store of an older version is
+  /// refused (StoreMigrationNeeded).
   read,
 };
 

@@ -99,7 +99,10 @@ Database::Database(const fs::path& file, bool read_only) : file_(file), read_onl
     throw std::runtime_error(file.string() + ": is " + devices::file_kind(st.st_mode) +
                              ", not a store file (a store is a regular file)");
   }
-  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  // A reader is never created and never writes (the store sets PRAGMA query_only), but is not
+  // SQLITE_OPEN_READONLY: a read-only connection to a WAL store cannot remove the -wal and -shm
+  // files it opened when it closes, and would leave them beside the store it only read.
+  const int flags = read_only ? SQLITE_OPEN_READWRITE : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
   const int rc = sqlite3_open_v2(file.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
     const std::string reason = db_ != nullptr ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);

@@ -48,7 +48,7 @@ std::string statement_name(std::string_view sql);
 std::string utc_now();
 
 /// One connection to an SQLite file with a busy timeout of 5 s: read-write (created if missing),
-/// or read-only (SQLITE_OPEN_READONLY: never created, and no statement on it writes).
+/// or read-only (never created; the owner sets PRAGMA query_only, so no statement on it writes).
 class Database {
  public:
   /// Refuses, before SQLite opens it, a path that is there but not a regular file (a device, a

@@ -91,8 +91,7 @@ Store::Store(const std::filesystem::path& file, StoreAccess access)
               ", and a read-only open does not migrate it",
           opened_version_);
     }
-    // The connection cannot write even by mistake (the file is opened read-only already; this
-    // also keeps SQLite from any write it would make for itself).
+    // No statement of this connection writes, even by mistake (docs/store.md, "Opening").
     db_.exec("PRAGMA query_only = ON");
     return;
   }

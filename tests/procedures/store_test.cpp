@@ -505,14 +505,19 @@ TEST_F(StoreTest, AReadOnlyOpenNeverCreatesMigratesOrWrites) {
     EXPECT_EQ(writer.opened_version(), 4);
   }
   EXPECT_EQ(Store(file_).opened_version(), Store::schema_version());
-  Store reader(file_, StoreAccess::read);
-  ASSERT_EQ(reader.campaigns().size(), 1U);
-  const std::int64_t id = reader.campaigns()[0].id;
-  const std::size_t events = reader.events(id).size();
-  const std::string current = bytes_of(file_);
-  EXPECT_THROW(reader.add_event(id, 0.0, "campaign", "a write"), procedures::StoreError);
-  EXPECT_EQ(bytes_of(file_), current);
-  EXPECT_EQ(reader.events(id).size(), events);
+  {
+    Store reader(file_, StoreAccess::read);
+    ASSERT_EQ(reader.campaigns().size(), 1U);
+    const std::int64_t id = reader.campaigns()[0].id;
+    const std::size_t events = reader.events(id).size();
+    const std::string current = bytes_of(file_);
+    EXPECT_THROW(reader.add_event(id, 0.0, "campaign", "a write"), procedures::StoreError);
+    EXPECT_EQ(bytes_of(file_), current);
+    EXPECT_EQ(reader.events(id).size(), events);
+  }
+  // Nothing is left beside it either: its connection removes the -wal and -shm it opened.
+  EXPECT_FALSE(fs::exists(fs::path(file_) += "-wal"));
+  EXPECT_FALSE(fs::exists(fs::path(file_) += "-shm"));
 }
 
 // A store is a regular file: a device, a FIFO or a directory (or a link to one) is refused
