@@ -137,6 +137,18 @@ std::optional<std::string> title_fault(std::string_view text) {
   return std::nullopt;
 }
 
+std::optional<std::string> serial_fault(std::string_view text) {
+  const bool plain = std::all_of(text.begin(), text.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
+  });
+  if (text.empty() || text.size() > max_serial_length || !plain) {
+    return "is not a serial number (1 to " + std::to_string(max_serial_length) +
+           " letters, digits, '-', '_' or '.')";
+  }
+  return std::nullopt;
+}
+
 std::optional<std::string_view> take_line(std::string_view& rest) {
   if (rest.empty()) return std::nullopt;
   const std::size_t end = rest.find_first_of("\r\n");
