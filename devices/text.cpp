@@ -107,6 +107,17 @@ std::string printable(std::string_view text) {
   return out;
 }
 
+std::string quoted_excerpt(std::string_view text, std::size_t max_bytes) {
+  if (text.size() <= max_bytes) return "'" + printable(text) + "'";
+  std::size_t cut = max_bytes;
+  // Not inside a UTF-8 sequence: back to the lead byte of the one the cut would split (at most
+  // three continuation bytes; more are not UTF-8, and printable() escapes them).
+  for (int back = 0; back < 3 && cut > 0 && (static_cast<std::uint8_t>(text[cut]) & 0xC0) == 0x80;
+       ++back)
+    --cut;
+  return "'" + printable(text.substr(0, cut)) + "...'";
+}
+
 std::optional<std::string> title_fault(std::string_view text) {
   if (text.empty()) return "is empty";
   if (const auto fault = find_text_fault(text)) {
@@ -142,16 +153,17 @@ std::optional<std::string_view> take_line(std::string_view& rest) {
   return line;
 }
 
-void check_text_file(std::string_view text, const std::string& file) {
+void check_text_file(std::string_view text, const std::string& file, std::size_t first_line,
+                     std::size_t first_offset) {
   const auto fault = find_text_fault(text);
   if (!fault) return;
   // A line ends at LF, CRLF or a bare CR, as the CSV readers split them.
-  std::size_t line = 1;
+  std::size_t line = first_line;
   for (std::size_t i = 0; i < fault->offset; ++i) {
     line += text[i] == '\n' || (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n'));
   }
   throw InputError(file, "line " + std::to_string(line),
-                   fault->what + " at byte offset " + std::to_string(fault->offset) +
+                   fault->what + " at byte offset " + std::to_string(first_offset + fault->offset) +
                        " (a text file must be UTF-8, with no NUL byte)");
 }
 

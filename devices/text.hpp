@@ -30,6 +30,14 @@ std::string valid_utf8(std::string_view text);
 /// or send an escape sequence to the reader's terminal.
 std::string printable(std::string_view text);
 
+/// The longest part of a field a message quotes [bytes]: enough to recognise it.
+inline constexpr std::size_t max_excerpt_bytes = 40;
+
+/// A field of foreign text as a message quotes it: in single quotes, printable(), cut after at
+/// most `max_bytes` of it (at a character's boundary, "..." marking the cut), so that a garbage
+/// file cannot flood a log line or write to the terminal through it.
+std::string quoted_excerpt(std::string_view text, std::size_t max_bytes = max_excerpt_bytes);
+
 /// The longest title (a report table's, a results CSV's series) [characters, i.e. code points]:
 /// a heading that fits a printed page's width.
 inline constexpr std::size_t max_title_length = 100;
@@ -44,7 +52,9 @@ std::optional<std::string_view> take_line(std::string_view& rest);
 
 /// Refuses the contents of a text file with a fault.
 /// \throws InputError(file, "line N", "WHAT at byte offset K ...") naming the fault's line, with
-/// lines counted as take_line() splits them.
-void check_text_file(std::string_view text, const std::string& file);
+/// lines counted as take_line() splits them. A part of a file read in pieces gives the line and
+/// the byte offset in the file it starts at (`first_line`, `first_offset`).
+void check_text_file(std::string_view text, const std::string& file, std::size_t first_line = 1,
+                     std::size_t first_offset = 0);
 
 }  // namespace devices

@@ -113,6 +113,28 @@ std::optional<procedures::TrialRecord> realign_trial(
 // ---------------------------------------------------------------------------------------------
 // report.md and report.csv
 
+// Whether a row's numbers are a result: an ERROR or ABORTED row's are not, whatever its
+// alignment holds (a data fault voids the window; an alignment that failed has no heading), so
+// they are never shown nor compared.
+bool is_result(const TrialRow& row) {
+  return row.outcome == Outcome::pass || row.outcome == Outcome::fail;
+}
+
+// A row's heading cell: the heading, with its outcome when it is not PASS; the outcome alone
+// when the row is no result.
+std::string heading_cell(const TrialRow& row) {
+  return is_result(row) ? md_heading_cell(row) : procedures::to_string(row.outcome);
+}
+
+// A number of a row for report.md (3 decimals) or report.csv (exact), empty when it is no
+// result.
+std::string md_number(const TrialRow& row, double value) {
+  return is_result(row) ? fixed3(value) : std::string();
+}
+std::string csv_number(const TrialRow& row, double value) {
+  return is_result(row) ? exact(value) : std::string();
+}
+
 std::string statistics_cell(const SeriesReport& series, double accuracy_deg) {
   if (series.statistics.n == 0) return "no PASS trial";
   return md_statistics_cell(series, accuracy_deg) + " (n " + std::to_string(series.statistics.n) +
@@ -177,11 +199,11 @@ std::string markdown(const RealignReport& report) {
       append_cell(line, std::to_string(a.trial_index + 1));
       append_cell(line, fixed3(a.position_deg));
       append_cell(line, fixed3(a.truth_heading_deg));
-      append_cell(line, md_heading_cell(a));
-      append_cell(line, md_heading_cell(b));
-      append_cell(line, fixed3(a.error_deg));
-      append_cell(line, fixed3(b.error_deg));
-      append_cell(line, fixed3(b.error_deg - a.error_deg));
+      append_cell(line, heading_cell(a));
+      append_cell(line, heading_cell(b));
+      append_cell(line, md_number(a, a.error_deg));
+      append_cell(line, md_number(b, b.error_deg));
+      append_cell(line, is_result(a) && is_result(b) ? fixed3(b.error_deg - a.error_deg) : "");
       md += line + "\n";
     }
     md += "\n";
@@ -204,10 +226,10 @@ std::string csv(const RealignReport& report) {
       const TrialRow& a = s.trials[t];
       const TrialRow& b = report.realigned[i].trials[t];
       text += lead + std::to_string(a.trial_index) + "," + exact(a.position_deg) + "," +
-              exact(a.truth_heading_deg) + "," + exact(a.heading_deg) + "," + exact(a.error_deg) +
-              "," + procedures::to_string(a.outcome) + "," + exact(b.heading_deg) + "," +
-              exact(b.error_deg) + "," + exact(b.slope_indicator_deg) + "," +
-              procedures::to_string(b.outcome) + "\n";
+              exact(a.truth_heading_deg) + "," + csv_number(a, a.heading_deg) + "," +
+              csv_number(a, a.error_deg) + "," + procedures::to_string(a.outcome) + "," +
+              csv_number(b, b.heading_deg) + "," + csv_number(b, b.error_deg) + "," +
+              csv_number(b, b.slope_indicator_deg) + "," + procedures::to_string(b.outcome) + "\n";
     }
   }
   return text;

@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -170,7 +172,8 @@ class Reader {
         if (name == column_specs[c].name) known = c;
       }
       if (known == absent) {
-        fail(at(line_number, name), "unknown column (known: " + known_columns() + ")");
+        fail(at(line_number, devices::quoted_excerpt(name)),
+             "unknown column (known: " + known_columns() + ")");
       }
       if (index_[known] != absent) fail(at(line_number, name), "column named twice");
       index_[known] = i;
@@ -200,11 +203,11 @@ class Reader {
     const auto value = finite_number(text);
     if (!value) {
       fail(at(line_number, column_name(column)),
-           "'" + std::string(text) + "' is not a finite number");
+           devices::quoted_excerpt(text) + " is not a finite number");
     }
     if (std::abs(*value) > max_angle_deg) {
       fail(at(line_number, column_name(column)),
-           "'" + std::string(text) + "' deg is outside -720..720 deg (two turns either way)");
+           devices::quoted_excerpt(text) + " deg is outside -720..720 deg (two turns either way)");
     }
     return *value;
   }
@@ -225,7 +228,7 @@ class Reader {
     const auto start = procedures::from_name<Start>(start_text);
     if (!start) {
       fail(at(line_number, column_name(Column::start)),
-           "unknown start '" + std::string(start_text) + "' (cold or warm)");
+           "unknown start " + devices::quoted_excerpt(start_text) + " (cold or warm)");
     }
 
     // Empty optional fields take their defaults, like absent columns.
@@ -234,8 +237,8 @@ class Reader {
       const auto set = procedures::from_name<CompensationSet>(text);
       if (!set) {
         fail(at(line_number, column_name(Column::compensation)),
-             "unknown compensation '" + std::string(text) +
-                 "' (none, temperature or temperature+slope)");
+             "unknown compensation " + devices::quoted_excerpt(text) +
+                 " (none, temperature or temperature+slope)");
       }
       compensation = *set;
     }
@@ -258,24 +261,29 @@ class Reader {
     row.slope_indicator_deg = std::numeric_limits<double>::quiet_NaN();
     row.outcome = procedures::Outcome::pass;
 
-    SeriesReport* series = nullptr;
-    for (std::size_t i = 0; i < report.series.size(); ++i) {
-      SeriesReport& s = report.series[i];
-      if (s.name != series_name) continue;
-      // All rows of a series are one set of trials: one start and one table.
+    // All rows of a series are one set of trials: one start and one table, those of the
+    // series' first row (every set of the name was made with them).
+    const auto [first, new_name] = first_of_name_.try_emplace(series_name, report.series.size());
+    if (!new_name) {
+      const SeriesReport& s = report.series[first->second];
       if (s.start != *start) {
         fail(at(line_number, column_name(Column::start)),
-             "series '" + series_name + "' is " + procedures::to_string(s.start) + " on line " +
-                 std::to_string(first_line_[i]));
+             "series " + devices::quoted_excerpt(series_name) + " is " +
+                 procedures::to_string(s.start) + " on line " +
+                 std::to_string(first_line_[first->second]));
       }
       if (s.table != table) {
         fail(at(line_number, column_name(Column::table)),
-             "series '" + series_name + "' is in table '" + s.table + "' on line " +
-                 std::to_string(first_line_[i]));
+             "series " + devices::quoted_excerpt(series_name) + " is in table " +
+                 devices::quoted_excerpt(s.table) + " on line " +
+                 std::to_string(first_line_[first->second]));
       }
-      if (s.compensation == compensation) series = &s;
     }
-    if (series == nullptr) {
+    // One series per (name, compensation), found by its key: a file of many series reads in
+    // n log n, not in the square of their number.
+    const auto [at_key, new_series] =
+        series_of_.try_emplace({series_name, compensation}, report.series.size());
+    if (new_series) {
       SeriesReport s;
       s.name = series_name;
       s.table = std::move(table);
@@ -283,16 +291,19 @@ class Reader {
       s.compensation = compensation;
       report.series.push_back(std::move(s));
       first_line_.push_back(line_number);
-      series = &report.series.back();
     }
-    row.trial_index = series->trials.size();
-    series->trials.push_back(row);
+    SeriesReport& series = report.series[at_key->second];
+    row.trial_index = series.trials.size();
+    series.trials.push_back(row);
   }
 
   std::string file_;
   std::array<std::size_t, column_count> index_{};  // field index of each Column, or `absent`
   std::size_t field_count_ = 0;
   std::vector<std::size_t> first_line_;  // the line each series first appears on
+  // The index in report.series of each name's first series, and of each (name, compensation).
+  std::unordered_map<std::string, std::size_t> first_of_name_;
+  std::map<std::pair<std::string, CompensationSet>, std::size_t> series_of_;
 };
 
 }  // namespace

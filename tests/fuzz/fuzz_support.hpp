@@ -53,4 +53,21 @@ inline std::filesystem::path input_file(std::string_view name, const std::uint8_
   return file;
 }
 
+/// The most a refusal of a file says beside the file's name [bytes]: its reasons quote at most a
+/// short excerpt of a field (devices::quoted_excerpt), never a line of the file.
+inline constexpr std::size_t max_refusal_bytes = 400;
+
+/// Whether a reader's refusal is what the operator may be shown: one line of bounded length
+/// with no control character (C0, DEL), whatever bytes the file held.
+inline bool fit_to_print(const std::string& location, const std::string& reason) {
+  if (location.size() + reason.size() > max_refusal_bytes) return false;
+  for (const std::string* text : {&location, &reason}) {
+    for (const char c : *text) {
+      const auto byte = static_cast<unsigned char>(c);
+      if (byte < 0x20 || byte == 0x7F) return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace fuzz

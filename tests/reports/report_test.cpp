@@ -21,6 +21,7 @@
 #include "alignment/units.hpp"
 #include "devices/text.hpp"
 #include "procedures/calibration.hpp"
+#include "reports/realign.hpp"
 #include "tests/text.hpp"
 
 namespace {
@@ -289,6 +290,54 @@ TEST_F(WriteReport, ShowsHostileNamesAsTextAndLoadsNothingFromTheNetwork) {
   const auto json = nlohmann::json::parse(read_text(dir_ / "report.json"));
   EXPECT_EQ(json["events"][0]["message"], "<img src=http://evil.example/y.png> \xEF\xBF\xBD");
   EXPECT_EQ(json["series"][0]["name"], image);
+}
+
+// An ERROR or ABORTED row is no result: whatever numbers its alignment holds (a failed
+// alignment's heading of 0), the re-alignment report shows its outcome, no error and no
+// difference, in report.md and in report.csv, while PASS and FAIL rows keep theirs.
+TEST_F(WriteReport, RealignShowsErrorRowsAsTheirOutcomeWithoutADifference) {
+  reports::RealignReport report;
+  report.campaign.id = 3;
+  report.campaign.name = "errors";
+  reports::SeriesReport stored;
+  stored.name = "warm";
+  stored.table = "warm";
+  const Outcome outcomes[] = {Outcome::pass, Outcome::error, Outcome::aborted, Outcome::fail};
+  // What an ERROR or ABORTED alignment stores: zeros, not a heading.
+  const double headings[] = {90.01, 0.0, 0.0, 90.04};
+  const double errors[] = {0.01, 0.0, 0.0, 0.04};
+  for (std::size_t i = 0; i < 4; ++i) {
+    reports::TrialRow row;
+    row.trial_index = i;
+    row.position_deg = row.truth_heading_deg = 90.0;
+    row.heading_deg = headings[i];
+    row.error_deg = errors[i];
+    row.slope_indicator_deg = 0.0;
+    row.outcome = outcomes[i];
+    stored.trials.push_back(row);
+  }
+  reports::SeriesReport realigned = stored;
+  realigned.trials[0].heading_deg = 90.02;
+  realigned.trials[0].error_deg = 0.02;
+  // Re-aligned, the FAIL trial's alignment fails: ERROR now, with zeros again.
+  realigned.trials[3].outcome = Outcome::error;
+  realigned.trials[3].heading_deg = realigned.trials[3].error_deg = 0.0;
+  report.stored = {stored};
+  report.realigned = {realigned};
+  reports::write_realign_report(report, dir_);
+
+  const std::string md = read_text(dir_ / "report.md");
+  EXPECT_THAT(md, HasSubstr("| 1 | 90.000 | 90.000 | 90.010 | 90.020 | 0.010 | 0.020 | 0.010 |\n"));
+  EXPECT_THAT(md, HasSubstr("| 2 | 90.000 | 90.000 | ERROR | ERROR | | | |\n"));
+  EXPECT_THAT(md, HasSubstr("| 3 | 90.000 | 90.000 | ABORTED | ABORTED | | | |\n"));
+  EXPECT_THAT(md, HasSubstr("| 4 | 90.000 | 90.000 | 90.040 (FAIL) | ERROR | 0.040 | | |\n"));
+  EXPECT_THAT(md, Not(HasSubstr("0.000 (ERROR)")));
+
+  const std::string csv = read_text(dir_ / "report.csv");
+  EXPECT_THAT(csv, HasSubstr(",1,90,90,,,ERROR,,,,ERROR\n"));
+  EXPECT_THAT(csv, HasSubstr(",2,90,90,,,ABORTED,,,,ABORTED\n"));
+  EXPECT_THAT(csv, HasSubstr(",3,90,90,90.04,0.04,FAIL,,,,ERROR\n"));
+  EXPECT_THAT(csv, HasSubstr(",0,90,90,90.01,0.01,PASS,90.02,0.02,0,PASS\n"));
 }
 
 TEST_F(WriteReport, CreatesItsDirectory) {

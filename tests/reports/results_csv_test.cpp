@@ -171,7 +171,64 @@ TEST_F(ResultsCsvFile, RefusesAMissingRequiredColumn) {
 
 TEST_F(ResultsCsvFile, RefusesAnUnknownColumn) {
   expect_refused("series,start,position_deg,heading_deg,pitch_deg\nx,cold,0,0,1\n",
-                 "line 1, column pitch_deg", "unknown column");
+                 "line 1, column 'pitch_deg'", "unknown column");
+}
+
+// A message quotes at most a short excerpt of the field at fault, escaped: never a whole line of
+// whatever file was given, nor an escape sequence for the terminal it is printed on.
+TEST_F(ResultsCsvFile, QuotesAShortEscapedExcerptOfTheFieldAtFault) {
+  const std::string header = "series,start,position_deg,heading_deg\n";
+  const std::string garbage = "\x1b]0;owned\x07\x1b[2J" + std::string(10000, '9');
+  const auto refusal = [&](const std::string& text) {
+    try {
+      (void)reports::read_results_csv(write(text));
+    } catch (const devices::InputError& e) {
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "accepted";
+    return std::string();
+  };
+  // The field: at most 40 bytes of it, each control character as an escape.
+  const std::string quoted = "'\\x1b]0;owned\\x07\\x1b[2J" + std::string(26, '9') + "...'";
+  for (const std::string& what :
+       {refusal(header + "x,cold,0," + garbage + "\n"), refusal(header + "x," + garbage + ",0,0\n"),
+        refusal(header + "x,cold," + garbage + ",0\n"), refusal(garbage + "\nx\n")}) {
+    EXPECT_THAT(what, HasSubstr(quoted));
+    EXPECT_LT(what.size(), 400U) << what;
+    EXPECT_EQ(what.find('\x1b'), std::string::npos) << what;
+  }
+  // A short field is quoted whole.
+  EXPECT_THAT(refusal(header + "x,c\told,0,0\n"), HasSubstr("unknown start 'c\\told'"));
+}
+
+// Every row finds its series by its key, in any number of series (a file of 80,000 series once
+// took 38 s, each row searching all series before it): their order is that of first appearance.
+TEST_F(ResultsCsvFile, ManySeriesKeepTheOrderOfFirstAppearance) {
+  std::string text = "series,start,position_deg,heading_deg,compensation\n";
+  constexpr std::size_t series = 2000;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t i = 0; i < series; ++i) {
+      const std::string name = "s" + std::to_string(i);
+      text += name + ",warm,0," + std::to_string(pass) + ",none\n";
+      text += name + ",warm,0," + std::to_string(pass) + ",temperature\n";
+    }
+  }
+  const auto report = reports::read_results_csv(write(text));
+  ASSERT_EQ(report.series.size(), 2 * series);
+  for (std::size_t i = 0; i < series; ++i) {
+    const auto& none = report.series[2 * i];
+    const auto& temperature = report.series[2 * i + 1];
+    EXPECT_EQ(none.name, "s" + std::to_string(i));
+    EXPECT_EQ(none.compensation, CompensationSet::none);
+    EXPECT_EQ(temperature.name, none.name);
+    EXPECT_EQ(temperature.compensation, CompensationSet::temperature);
+    ASSERT_EQ(none.trials.size(), 2U);
+    EXPECT_EQ(none.trials[1].trial_index, 1U);
+    EXPECT_EQ(none.trials[1].heading_deg, 1.0);
+  }
+  // The first row of a name still fixes its start for all its sets.
+  expect_refused(text + "s1999,cold,0,0,temperature+slope\n", "line 8002, column start",
+                 "series 's1999' is warm on line 4000");
 }
 
 TEST_F(ResultsCsvFile, RefusesABadNumber) {
