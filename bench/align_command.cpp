@@ -1,9 +1,11 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -87,11 +89,26 @@ void print_json(const alignment::AlignmentResult& r) {
 }
 
 void run_align(const AlignOptions& o) {
-  const auto samples = read_recording(o.input, o.can, o.rate_hz);
   alignment::FineAlignmentConfig config;
   config.window_s = o.window_s;
   config.coarse_s = o.coarse_s;
   config.keep_history = false;
+  // The whole recording is read and checked, but only the samples the alignment takes are kept
+  // (the window from the first sample, counted from the first interval as alignment::align
+  // counts them): a recording of any length aligns in the memory of its window.
+  std::vector<alignment::ImuSample> samples;
+  std::size_t needed = 0;  // known from the second sample on
+  read_recording(o.input, o.can, o.rate_hz, [&](const alignment::ImuSample& s) {
+    if (needed != 0 && samples.size() >= needed) return;
+    samples.push_back(s);
+    if (samples.size() == 2) {
+      const double interval = samples[1].t_s - samples[0].t_s;
+      // A first interval that is no interval fails the alignment whatever follows.
+      // (1e15: a bound far above any window, below the range where the cast would overflow.)
+      const double count = interval > 0.0 ? std::round(config.window_s / interval) : 2.0;
+      needed = std::max<std::size_t>(2, static_cast<std::size_t>(std::min(count, 1e15)));
+    }
+  });
   const alignment::Site site{o.latitude_deg * deg, o.height_m};
   const alignment::AlignmentResult r = alignment::align(samples, site, config);
   if (r.status != alignment::Status::ok) {

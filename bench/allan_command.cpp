@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -117,26 +118,38 @@ void print_json(const AllanOptions& o, const reports::StaticRecordFigures& f,
 
 void run_allan(const AllanOptions& o) {
   // The IMU's framing and rate, and the site: a bench config's, or the options'.
-  std::vector<alignment::ImuSample> samples;
+  std::optional<devices::ImuFraming> framing;  // a bench config's, else the options'
   double rate_hz = o.rate_hz;
   alignment::Site site;
   if (!o.bench.empty()) {
     const procedures::BenchSetup setup = bench_setup(devices::config::load_bench_config(o.bench));
+    framing = setup.imu.framing;
     rate_hz = setup.imu.rate_hz;
     site = {setup.latitude_rad, setup.height_m};
     if (o.latitude_deg) site = {*o.latitude_deg * deg, o.height_m};
-    samples = read_recording(o.input, setup.imu.framing, rate_hz);
   } else {
     if (!o.latitude_deg) throw CLI::RequiredError("--latitude (or --bench)");
     site = {*o.latitude_deg * deg, o.height_m};
-    samples = read_recording(o.input, o.can, rate_hz);
   }
+  const auto read = [&](const std::function<void(const alignment::ImuSample&)>& on_sample) {
+    if (framing) return read_recording(o.input, *framing, rate_hz, on_sample);
+    return read_recording(o.input, o.can, rate_hz, on_sample);
+  };
 
   // A CSV carries its time stamps: its rate is theirs (a lost sample still shows as an
-  // irregular step); --rate is a .log's, whose frames carry only a counter.
-  if (std::filesystem::path(o.input).extension() == ".csv" && samples.size() >= 2 &&
-      samples.back().t_s > samples.front().t_s) {
-    rate_hz = static_cast<double>(samples.size() - 1) / (samples.back().t_s - samples.front().t_s);
+  // irregular step); --rate is a .log's, whose frames carry only a counter. The record is read
+  // twice then, its rate first, so that it is never held in memory (hours to days of samples).
+  if (std::filesystem::path(o.input).extension() == ".csv") {
+    double first_s = 0.0;
+    double last_s = 0.0;
+    std::size_t count = 0;
+    read([&](const alignment::ImuSample& s) {
+      if (count++ == 0) first_s = s.t_s;
+      last_s = s.t_s;
+    });
+    if (count >= 2 && last_s > first_s) {
+      rate_hz = static_cast<double>(count - 1) / (last_s - first_s);
+    }
   }
 
   reports::StaticRecordOptions options;
@@ -152,7 +165,9 @@ void run_allan(const AllanOptions& o) {
     options.specific_force_b = rest.specific_force_b;
     options.rate_b = rest.rate_b;
   }
-  const reports::StaticRecordFigures f = reports::static_record_figures(samples, rate_hz, options);
+  reports::StaticRecordAccumulator accumulator(rate_hz, options);
+  read([&](const alignment::ImuSample& s) { accumulator.add(s); });
+  const reports::StaticRecordFigures f = accumulator.figures();
   // A cluster time asked for is a requirement: a record too short for it is an error.
   if (!f.unresolved_cluster_times_s.empty()) {
     const double tau = f.unresolved_cluster_times_s.front();

@@ -24,7 +24,7 @@ Format format_of(const std::filesystem::path& file) {
                                 "' (expected .csv samples or a .log candump of CAN frames)");
 }
 
-devices::ImuFraming framing_of(const CanLogOptions& o) {
+devices::ImuFraming can_framing(const CanLogOptions& o) {
   devices::can::ImuFraming f;
   const std::string& text = o.base_id;
   const bool hex = text.size() > 2 && text[0] == '0' && (text[1] == 'x' || text[1] == 'X');
@@ -65,15 +65,35 @@ void add_site_options(CLI::App& cmd, double& latitude_deg, double& height_m) {
 std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
                                                  const CanLogOptions& can, double rate_hz) {
   if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file);
-  return read_recording(file, framing_of(can), rate_hz);
+  return read_recording(file, can_framing(can), rate_hz);
+}
+
+std::size_t read_recording(const std::filesystem::path& file, const CanLogOptions& can,
+                           double rate_hz,
+                           const std::function<void(const alignment::ImuSample&)>& on_sample) {
+  if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file, on_sample);
+  return read_recording(file, can_framing(can), rate_hz, on_sample);
 }
 
 std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
                                                  const devices::ImuFraming& framing,
                                                  double rate_hz) {
-  if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file);
-  const devices::can::ImuLog log = devices::can::read_imu_log(file, framing, rate_hz);
-  const auto& n = log.counts;
+  std::vector<alignment::ImuSample> samples;
+  read_recording(file, framing, rate_hz,
+                 [&](const alignment::ImuSample& s) { samples.push_back(s); });
+  return samples;
+}
+
+std::size_t read_recording(const std::filesystem::path& file, const devices::ImuFraming& framing,
+                           double rate_hz,
+                           const std::function<void(const alignment::ImuSample&)>& on_sample) {
+  if (format_of(file) == Format::csv) return devices::recording::read_samples_csv(file, on_sample);
+  std::size_t samples = 0;
+  const devices::DecodeCounts n =
+      devices::can::read_imu_log(file, framing, rate_hz, [&](const alignment::ImuSample& s) {
+        ++samples;
+        on_sample(s);
+      });
   if (n.lost_samples + n.crc_errors + n.out_of_order + n.malformed_frames > 0) {
     throw devices::InputError(
         file.string(), "",
@@ -83,13 +103,13 @@ std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& fi
             std::to_string(n.out_of_order) + " out of order, " +
             std::to_string(n.malformed_frames) + " malformed frames): the recording has gaps");
   }
-  if (log.samples.empty()) {
+  if (samples == 0) {
     char id[16];
     std::snprintf(id, sizeof id, "0x%x", static_cast<unsigned>(framing.base_id));
     throw devices::InputError(file.string(), "",
                               std::string("no IMU frames at CAN id ") + id + " (see --can-id)");
   }
-  return log.samples;
+  return samples;
 }
 
 void write_recording(const std::filesystem::path& file,
@@ -98,7 +118,7 @@ void write_recording(const std::filesystem::path& file,
   if (format_of(file) == Format::csv) {
     devices::recording::write_samples_csv(file, samples);
   } else {
-    devices::can::write_imu_log(file, samples, framing_of(can), rate_hz);
+    devices::can::write_imu_log(file, samples, can_framing(can), rate_hz);
   }
 }
 

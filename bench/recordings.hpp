@@ -1,6 +1,8 @@
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,6 +40,19 @@ std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& fi
 std::vector<alignment::ImuSample> read_recording(const std::filesystem::path& file,
                                                  const devices::ImuFraming& framing,
                                                  double rate_hz);
+
+/// Reads a recording as read_recording() does, in the memory of one line whatever its length:
+/// each sample goes to `on_sample` in order, and the same faults throw, a log's gaps once it
+/// has been read to its end (the samples given before are then to be discarded). Returns the
+/// number of samples.
+std::size_t read_recording(const std::filesystem::path& file, const devices::ImuFraming& framing,
+                           double rate_hz,
+                           const std::function<void(const alignment::ImuSample&)>& on_sample);
+
+/// As above, with the framing of --can-id and --can-extended (parsed for a `.log` only).
+std::size_t read_recording(const std::filesystem::path& file, const CanLogOptions& can,
+                           double rate_hz,
+                           const std::function<void(const alignment::ImuSample&)>& on_sample);
 
 /// Writes a recording in the format its extension names (`.csv` or `.log`).
 void write_recording(const std::filesystem::path& file,

@@ -32,42 +32,49 @@ __attribute__((format(printf, 1, 2))) std::string format(const char* pattern, ..
   return text;
 }
 
-/// Consecutive means of a rate over blocks of `block` samples.
+/// Consecutive means of a rate over blocks of `block` samples: their count and spread from
+/// running sums (Welford's update), and, when `keep`, the means themselves and their times.
 class BlockMeans {
  public:
-  BlockMeans(std::size_t block, double interval_s) : block_(block), interval_s_(interval_s) {}
+  BlockMeans(std::size_t block, double interval_s, bool keep)
+      : block_(block), interval_s_(interval_s), keep_(keep) {}
   /// Adds one increment, stamped at the end of its interval.
   void add(const Eigen::Vector3d& increment, double t_s) {
     if (count_ == 0) start_s_ = t_s - interval_s_;
     sum_ += increment;
     if (++count_ < block_) return;
-    means_.push_back(sum_ / (static_cast<double>(block_) * interval_s_));
-    centres_.push_back(0.5 * (start_s_ + t_s));
+    const Eigen::Vector3d m = sum_ / (static_cast<double>(block_) * interval_s_);
+    ++means_count_;
+    const Eigen::Vector3d delta = m - mean_;
+    mean_ += delta / static_cast<double>(means_count_);
+    squares_ += delta.cwiseProduct(m - mean_);
+    if (keep_) {
+      means_.push_back(m);
+      centres_.push_back(0.5 * (start_s_ + t_s));
+    }
     sum_.setZero();
     count_ = 0;
   }
+  std::size_t count() const { return means_count_; }
   const std::vector<Eigen::Vector3d>& means() const { return means_; }
   const std::vector<double>& centres() const { return centres_; }
 
   /// The sample standard deviation (n - 1) of the means per axis; zero with fewer than two.
   Eigen::Vector3d sigma() const {
-    if (means_.size() < 2) return Eigen::Vector3d::Zero();
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const Eigen::Vector3d& m : means_)
-      mean += m;
-    mean /= static_cast<double>(means_.size());
-    Eigen::Vector3d squares = Eigen::Vector3d::Zero();
-    for (const Eigen::Vector3d& m : means_)
-      squares += (m - mean).cwiseAbs2();
-    return (squares / static_cast<double>(means_.size() - 1)).cwiseSqrt();
+    if (means_count_ < 2) return Eigen::Vector3d::Zero();
+    return (squares_ / static_cast<double>(means_count_ - 1)).cwiseSqrt();
   }
 
  private:
   std::size_t block_;
   double interval_s_;
+  bool keep_;
   Eigen::Vector3d sum_ = Eigen::Vector3d::Zero();
   std::size_t count_ = 0;
   double start_s_ = 0.0;
+  std::size_t means_count_ = 0;
+  Eigen::Vector3d mean_ = Eigen::Vector3d::Zero();     // of the means so far
+  Eigen::Vector3d squares_ = Eigen::Vector3d::Zero();  // sum of squared deviations from it
   std::vector<Eigen::Vector3d> means_;
   std::vector<double> centres_;
 };
@@ -104,24 +111,38 @@ void warn_terms(const std::array<alignment::NoiseTerms, 3>& terms, std::string_v
 
 }  // namespace
 
-StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> samples,
-                                          double rate_hz, const StaticRecordOptions& options) {
-  StaticRecordFigures f;
-  if (!std::isfinite(rate_hz) || !(rate_hz > 0.0)) {
-    f.warnings.push_back(format("the sample rate %g Hz is not a rate: no figures", rate_hz));
-    return f;
-  }
-  const double interval = 1.0 / rate_hz;
-  alignment::AllanAccumulator gyro(interval);
-  alignment::AllanAccumulator accel(interval);
-  const bool averaging = std::isfinite(options.averaging_s) && options.averaging_s > 0.0;
-  const auto in_run_block =
-      static_cast<std::size_t>(std::llround(averaging ? options.averaging_s * rate_hz : 0.0));
-  BlockMeans gyro_means(std::max<std::size_t>(1, in_run_block), interval);
-  BlockMeans accel_means(std::max<std::size_t>(1, in_run_block), interval);
-  const auto warmup_block = static_cast<std::size_t>(std::llround(warmup_mean_s * rate_hz));
-  BlockMeans warmup_means(std::max<std::size_t>(1, warmup_block), interval);
+/// What a StaticRecordAccumulator keeps between samples.
+struct StaticRecordAccumulator::State {
+  State(double rate, const StaticRecordOptions& o)
+      : rate_hz(rate),
+        options(o),
+        valid(std::isfinite(rate) && rate > 0.0),
+        interval(valid ? 1.0 / rate : 0.0),
+        averaging(std::isfinite(o.averaging_s) && o.averaging_s > 0.0),
+        in_run_block(static_cast<std::size_t>(
+            std::llround(averaging && valid ? o.averaging_s * rate : 0.0))),
+        gyro(interval),
+        accel(interval),
+        gyro_means(std::max<std::size_t>(1, in_run_block), interval, false),
+        accel_means(std::max<std::size_t>(1, in_run_block), interval, false),
+        warmup_means(
+            std::max<std::size_t>(
+                1, static_cast<std::size_t>(std::llround(valid ? warmup_mean_s * rate : 0.0))),
+            interval, true) {}
 
+  double rate_hz;
+  StaticRecordOptions options;
+  bool valid;
+  double interval;
+  bool averaging;
+  std::size_t in_run_block;
+  alignment::AllanAccumulator gyro;
+  alignment::AllanAccumulator accel;
+  BlockMeans gyro_means;
+  BlockMeans accel_means;
+  BlockMeans warmup_means;
+  std::size_t samples = 0;
+  std::size_t rejected = 0;
   // The mean output, summed about the first sample so that hours of g dt keep their digits.
   Eigen::Vector3d first_dtheta = Eigen::Vector3d::Zero();
   Eigen::Vector3d first_dv = Eigen::Vector3d::Zero();
@@ -131,33 +152,55 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
   long long lost = 0;
   double first_irregular_s = 0.0;
   std::optional<double> last_t;
-  for (const alignment::ImuSample& s : samples) {
-    if (!s.dtheta.allFinite() || !s.dv.allFinite() || !std::isfinite(s.t_s)) {
-      ++f.rejected;
-      continue;
-    }
-    if (last_t) {
-      const double steps = (s.t_s - *last_t) * rate_hz;
-      if (std::abs(steps - 1.0) > step_tolerance) {
-        if (irregular++ == 0) first_irregular_s = s.t_s;
-        lost += std::llround(steps) - 1;
-      }
-    }
-    last_t = s.t_s;
-    if (f.samples++ == 0) {
-      first_dtheta = s.dtheta;
-      first_dv = s.dv;
-    }
-    sum_dtheta += s.dtheta - first_dtheta;
-    sum_dv += s.dv - first_dv;
-    gyro.add(s.dtheta);
-    accel.add(s.dv);
-    if (in_run_block > 0) {
-      gyro_means.add(s.dtheta, s.t_s);
-      accel_means.add(s.dv, s.t_s);
-    }
-    if (options.warmup_band_mps2) warmup_means.add(s.dv, s.t_s);
+};
+
+StaticRecordAccumulator::StaticRecordAccumulator(double rate_hz, const StaticRecordOptions& options)
+    : state_(std::make_unique<State>(rate_hz, options)) {}
+
+StaticRecordAccumulator::~StaticRecordAccumulator() = default;
+
+void StaticRecordAccumulator::add(const alignment::ImuSample& s) {
+  State& a = *state_;
+  if (!a.valid) return;
+  if (!s.dtheta.allFinite() || !s.dv.allFinite() || !std::isfinite(s.t_s)) {
+    ++a.rejected;
+    return;
   }
+  if (a.last_t) {
+    const double steps = (s.t_s - *a.last_t) * a.rate_hz;
+    if (std::abs(steps - 1.0) > step_tolerance) {
+      if (a.irregular++ == 0) a.first_irregular_s = s.t_s;
+      a.lost += std::llround(steps) - 1;
+    }
+  }
+  a.last_t = s.t_s;
+  if (a.samples++ == 0) {
+    a.first_dtheta = s.dtheta;
+    a.first_dv = s.dv;
+  }
+  a.sum_dtheta += s.dtheta - a.first_dtheta;
+  a.sum_dv += s.dv - a.first_dv;
+  a.gyro.add(s.dtheta);
+  a.accel.add(s.dv);
+  if (a.in_run_block > 0) {
+    a.gyro_means.add(s.dtheta, s.t_s);
+    a.accel_means.add(s.dv, s.t_s);
+  }
+  if (a.options.warmup_band_mps2) a.warmup_means.add(s.dv, s.t_s);
+}
+
+StaticRecordFigures StaticRecordAccumulator::figures() const {
+  const State& a = *state_;
+  const StaticRecordOptions& options = a.options;
+  const double rate_hz = a.rate_hz;
+  StaticRecordFigures f;
+  if (!a.valid) {
+    f.warnings.push_back(format("the sample rate %g Hz is not a rate: no figures", rate_hz));
+    return f;
+  }
+  const double interval = a.interval;
+  f.samples = a.samples;
+  f.rejected = a.rejected;
   f.hours = static_cast<double>(f.samples) * interval / alignment::hour;
 
   if (f.rejected > 0) {
@@ -166,12 +209,12 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
                "figures treat it as contiguous",
                f.rejected));
   }
-  if (irregular > 0) {
+  if (a.irregular > 0) {
     f.warnings.push_back(format(
         "%zu irregular sample steps (the first at t = %.3f s), %lld samples lost (negative: "
         "repeated): the time stamps do not step by 1/%g s and the figures treat the record as "
         "contiguous",
-        irregular, first_irregular_s, lost, rate_hz));
+        a.irregular, a.first_irregular_s, a.lost, rate_hz));
   }
   if (f.samples == 0) {
     f.warnings.emplace_back("no usable samples: no figures");
@@ -179,11 +222,11 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
   }
 
   const double n = static_cast<double>(f.samples);
-  f.gyro_bias = (sum_dtheta / n + first_dtheta) / interval - options.rate_b;
-  f.accel_bias = (sum_dv / n + first_dv) / interval - options.specific_force_b;
+  f.gyro_bias = (a.sum_dtheta / n + a.first_dtheta) / interval - options.rate_b;
+  f.accel_bias = (a.sum_dv / n + a.first_dv) / interval - options.specific_force_b;
 
-  f.gyro_adev = alignment::allan_deviation(gyro);
-  f.accel_adev = alignment::allan_deviation(accel);
+  f.gyro_adev = alignment::allan_deviation(a.gyro);
+  f.accel_adev = alignment::allan_deviation(a.accel);
   f.gyro_terms = alignment::noise_terms(f.gyro_adev);
   f.accel_terms = alignment::noise_terms(f.accel_adev);
   warn_terms(f.gyro_terms, "gyro", "angle random walk", "rate random walk", f.warnings);
@@ -191,7 +234,7 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
              f.warnings);
 
   for (const double tau : options.cluster_times_s) {
-    const alignment::Status status = alignment::check_cluster_time(gyro, tau);
+    const alignment::Status status = alignment::check_cluster_time(a.gyro, tau);
     if (status != alignment::Status::ok) f.unresolved_cluster_times_s.push_back(tau);
     if (status == alignment::Status::too_short) {
       f.warnings.push_back(format(
@@ -203,17 +246,17 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
       f.warnings.push_back(
           format("cluster time %g s not resolvable: not positive or below the sample interval "
                  "%g s",
-                 tau, gyro.base_interval_s()));
+                 tau, a.gyro.base_interval_s()));
     }
   }
 
-  if (!averaging) {
+  if (!a.averaging) {
     f.warnings.push_back(
         format("averaging time %g s is not a time: no in-run bias stability", options.averaging_s));
   } else {
-    f.in_run_means = gyro_means.means().size();
-    f.gyro_in_run_sigma = gyro_means.sigma();
-    f.accel_in_run_sigma = accel_means.sigma();
+    f.in_run_means = a.gyro_means.count();
+    f.gyro_in_run_sigma = a.gyro_means.sigma();
+    f.accel_in_run_sigma = a.accel_means.sigma();
     if (f.in_run_means < 2) {
       f.warnings.push_back(
           format("the %.0f s record is too short for two %g s means: no in-run bias stability",
@@ -226,12 +269,11 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
     // warm-up's time constant for the figure to mean anything (alignment::warmup_time).
     const double final_window = 0.25 * n * interval;
     const alignment::WarmupTime w = alignment::warmup_time(
-        warmup_means.centres(), warmup_means.means(), *options.warmup_band_mps2, final_window);
+        a.warmup_means.centres(), a.warmup_means.means(), *options.warmup_band_mps2, final_window);
     if (w.status != alignment::Status::ok) {
       f.warnings.push_back("no warm-up time: " + std::string(alignment::describe(w.status)) +
-                           format(" (%zu means of %g s, band %g micro-g)",
-                                  warmup_means.means().size(), warmup_mean_s,
-                                  *options.warmup_band_mps2 / micro_g));
+                           format(" (%zu means of %g s, band %g micro-g)", a.warmup_means.count(),
+                                  warmup_mean_s, *options.warmup_band_mps2 / micro_g));
     } else if (!w.settled) {
       f.warnings.push_back(format(
           "warm-up not settled: the accelerometer bias was still outside +-%g micro-g of its "
@@ -241,6 +283,14 @@ StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> 
     f.warmup = w;
   }
   return f;
+}
+
+StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> samples,
+                                          double rate_hz, const StaticRecordOptions& options) {
+  StaticRecordAccumulator accumulator(rate_hz, options);
+  for (const alignment::ImuSample& s : samples)
+    accumulator.add(s);
+  return accumulator.figures();
 }
 
 }  // namespace reports
@@ -373,9 +423,11 @@ std::vector<StaticRecordReport> static_record_reports(
       continue;
     }
     r.recording = file.filename().string();
-    const std::vector<alignment::ImuSample> samples =
-        devices::can::read_imu_log(file, imu.framing, imu.rate_hz).samples;
-    r.figures = static_record_figures(samples, imu.rate_hz, r.options);
+    // Streamed: a static record is hours to days of samples, never held in memory.
+    StaticRecordAccumulator accumulator(imu.rate_hz, r.options);
+    devices::can::read_imu_log(file, imu.framing, imu.rate_hz,
+                               [&](const alignment::ImuSample& s) { accumulator.add(s); });
+    r.figures = accumulator.figures();
     out.push_back(std::move(r));
   }
   return out;
@@ -405,16 +457,17 @@ std::vector<RepeatabilityReport> repeatability_reports(
         missing.push_back("the recording " + t.recording + ": left out of the repeatability");
         continue;
       }
-      const std::vector<alignment::ImuSample> samples =
-          devices::can::read_imu_log(file, imu.framing, imu.rate_hz).samples;
       // The trial's window: the recording's first `samples` samples, as it was aligned.
-      const std::size_t n = std::min<std::size_t>(samples.size(), t.samples);
+      std::size_t n = 0;
       Eigen::Vector3d dtheta = Eigen::Vector3d::Zero();
       Eigen::Vector3d dv = Eigen::Vector3d::Zero();
-      for (std::size_t i = 0; i < n; ++i) {
-        dtheta += samples[i].dtheta;
-        dv += samples[i].dv;
-      }
+      devices::can::read_imu_log(file, imu.framing, imu.rate_hz,
+                                 [&](const alignment::ImuSample& s) {
+                                   if (n == t.samples) return;
+                                   dtheta += s.dtheta;
+                                   dv += s.dv;
+                                   ++n;
+                                 });
       const double seconds = static_cast<double>(n) / imu.rate_hz;
       const alignment::RestInput rest =
           rest_at(t.truth_heading_deg, t.truth_pitch_deg, t.truth_roll_deg, site);

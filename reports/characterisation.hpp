@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -77,6 +78,29 @@ struct StaticRecordFigures {
 /// (otherwise a warning and nothing else).
 StaticRecordFigures static_record_figures(std::span<const alignment::ImuSample> samples,
                                           double rate_hz, const StaticRecordOptions& options);
+
+/// static_record_figures() of a record given sample by sample, as it is read, so that a record
+/// of any length is never held in memory: what is kept is the Allan sums (at most
+/// alignment::AllanAccumulator's cap, 100 MB a triad, after which they halve their resolution),
+/// running sums for the biases and the in-run stability, and the warm-up's 10 s means (32 bytes
+/// each, 0.3 MB a day of record). The figures are those static_record_figures() gives for the
+/// same samples in memory.
+class StaticRecordAccumulator {
+ public:
+  StaticRecordAccumulator(double rate_hz, const StaticRecordOptions& options);
+  ~StaticRecordAccumulator();
+  StaticRecordAccumulator(const StaticRecordAccumulator&) = delete;
+  StaticRecordAccumulator& operator=(const StaticRecordAccumulator&) = delete;
+
+  /// Takes the record's next sample.
+  void add(const alignment::ImuSample& sample);
+  /// The figures of the samples added so far.
+  StaticRecordFigures figures() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 /// The units a data sheet quotes a triad's figures in, as factors from SI.
 struct SensorUnits {

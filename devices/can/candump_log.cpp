@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <string_view>
 #include <system_error>
@@ -13,6 +11,7 @@
 
 #include "devices/input_error.hpp"
 #include "devices/text.hpp"
+#include "devices/text_file.hpp"
 
 namespace devices::can {
 namespace {
@@ -141,12 +140,12 @@ bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason
       std::from_chars(stamp.data() + dot + 1, stamp.data() + stamp.size(), usec).ptr ==
           stamp.data() + stamp.size();
   if (!stamp_ok || sec < 0 || usec < 0) {
-    reason = "bad time stamp '" + std::string(stamp) + "'";
+    reason = "bad time stamp " + quoted_excerpt(stamp);
     return false;
   }
   // Frames carry nanoseconds in an int64, which end in 2262: a later stamp would overflow.
   if (sec >= std::numeric_limits<std::int64_t>::max() / 1000000000) {
-    reason = "time stamp '" + std::string(stamp) + "' out of range (after the year 2262)";
+    reason = "time stamp " + quoted_excerpt(stamp) + " out of range (after the year 2262)";
     return false;
   }
   frame.timestamp_ns = sec * 1000000000 + usec * 1000;
@@ -172,7 +171,7 @@ bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason
   for (std::size_t i = 0; i < hash; ++i) {
     const int v = hex_value(text[i]);
     if (v < 0) {
-      reason = "bad identifier '" + std::string(text.substr(0, hash)) + "'";
+      reason = "bad identifier " + quoted_excerpt(text.substr(0, hash));
       return false;
     }
     id = (id << 4) | static_cast<canid_t>(v);
@@ -205,7 +204,7 @@ bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason
     const int hi = hex_value(data[2 * i]);
     const int lo = hex_value(data[2 * i + 1]);
     if (hi < 0 || lo < 0) {
-      reason = "bad payload byte '" + std::string(data.substr(2 * i, 2)) + "'";
+      reason = "bad payload byte " + quoted_excerpt(data.substr(2 * i, 2));
       return false;
     }
     frame.raw.data[i] = static_cast<std::uint8_t>(hi * 16 + lo);
@@ -214,26 +213,27 @@ bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason
   return true;
 }
 
-std::vector<Frame> read_candump(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string(), "", "cannot open the CAN log");
-  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  // Checked first, so that no reason below can quote bytes that are not text.
-  check_text_file(text, file.string());
-  std::vector<Frame> frames;
+std::size_t read_candump(const std::filesystem::path& file,
+                         const std::function<void(const Frame&)>& on_frame) {
+  devices::TextLineReader lines(file);
   std::string reason;
-  std::size_t number = 0;
-  std::string_view rest = text;
-  while (const auto line = take_line(rest)) {
-    ++number;
+  std::size_t frames = 0;
+  while (const auto line = lines.next()) {
     if (line->empty()) continue;
     Frame f;
     if (!parse_candump_line(*line, f, reason)) {
-      throw InputError(file.string(), "line " + std::to_string(number), reason);
+      throw InputError(file.string(), "line " + std::to_string(lines.line_number()), reason);
     }
-    frames.push_back(f);
+    ++frames;
+    on_frame(f);
   }
-  if (frames.empty()) throw InputError(file.string(), "", "the CAN log holds no frames");
+  if (frames == 0) throw InputError(file.string(), "", "the CAN log holds no frames");
+  return frames;
+}
+
+std::vector<Frame> read_candump(const std::filesystem::path& file) {
+  std::vector<Frame> frames;
+  read_candump(file, [&](const Frame& f) { frames.push_back(f); });
   return frames;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -50,8 +51,16 @@ class CandumpWriter {
 /// line that is not one; a blank line is not a frame either.
 bool parse_candump_line(std::string_view line, Frame& frame, std::string& reason);
 
-/// Reads a whole candump log. \throws InputError naming the file and line of the first line that
-/// is not a valid frame (a log that cannot be trusted is refused, never read around).
+/// Reads a candump log frame by frame, in the memory of one line whatever its length
+/// (devices::TextLineReader: regular files only, each line checked as text), and gives each
+/// frame to `on_frame` in file order; blank lines are skipped. Returns the number of frames.
+/// \throws InputError naming the file and line of the first line that is not a valid frame (a
+/// log that cannot be trusted is refused, never read around), or the file when it is not a
+/// readable regular file or holds no frame.
+std::size_t read_candump(const std::filesystem::path& file,
+                         const std::function<void(const Frame&)>& on_frame);
+
+/// Reads a whole candump log into memory, as above.
 std::vector<Frame> read_candump(const std::filesystem::path& file);
 
 }  // namespace devices::can

@@ -9,13 +9,20 @@
 namespace devices::can {
 
 ImuLog read_imu_log(const std::filesystem::path& file, const ImuFraming& framing, double rate_hz) {
-  ImuDecoder decoder(framing, rate_hz);
   ImuLog log;
-  for (const Frame& f : read_candump(file)) {
-    if (auto s = decoder.feed(f)) log.samples.push_back(s->sample);
-  }
-  log.counts = decoder.counts();
+  log.counts = read_imu_log(file, framing, rate_hz,
+                            [&](const alignment::ImuSample& s) { log.samples.push_back(s); });
   return log;
+}
+
+DecodeCounts read_imu_log(const std::filesystem::path& file, const ImuFraming& framing,
+                          double rate_hz,
+                          const std::function<void(const alignment::ImuSample&)>& on_sample) {
+  ImuDecoder decoder(framing, rate_hz);
+  read_candump(file, [&](const Frame& f) {
+    if (auto s = decoder.feed(f)) on_sample(s->sample);
+  });
+  return decoder.counts();
 }
 
 void write_imu_log(const std::filesystem::path& file, std::span<const alignment::ImuSample> samples,

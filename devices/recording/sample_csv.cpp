@@ -1,20 +1,16 @@
 #include "devices/recording/sample_csv.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
 #include <string>
 #include <system_error>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include "devices/atomic_file.hpp"
 #include "devices/input_error.hpp"
 #include "devices/text.hpp"
+#include "devices/text_file.hpp"
 
 namespace devices::recording {
 namespace {
@@ -67,74 +63,39 @@ std::string_view trim(std::string_view text) {
   return text.substr(first, last - first + 1);
 }
 
-// Quotes a field for a message, cut short so a garbage line cannot flood the log.
-std::string quoted(std::string_view field) {
-  constexpr std::size_t max_length = 40;
-  if (field.size() <= max_length) return "'" + std::string(field) + "'";
-  return "'" + std::string(field.substr(0, max_length)) + "...'";
-}
-
-// The whole file in memory: one read loop and an in-place parse are far faster than iostream
-// extraction (a 60,000-row file reads in about 50 ms). An open or read failure names no line.
-std::string read_whole_file(const std::filesystem::path& file) {
-  const UniqueFd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
-  if (!fd.valid()) {
-    throw InputError(file.string(), "", "cannot open: " + std::generic_category().message(errno));
-  }
-  std::string text;
-  struct stat info {};
-  if (::fstat(fd.get(), &info) == 0 && info.st_size > 0) {
-    text.reserve(static_cast<std::size_t>(info.st_size));
-  }
-  // Read until EOF rather than trusting st_size: the file may still be growing.
-  char chunk[1 << 16];
-  while (true) {
-    const ssize_t got = ::read(fd.get(), chunk, sizeof chunk);
-    if (got < 0) {
-      if (errno == EINTR) continue;
-      throw InputError(file.string(), "", "cannot read: " + std::generic_category().message(errno));
-    }
-    if (got == 0) break;
-    text.append(chunk, static_cast<std::size_t>(got));
-  }
-  return text;
-}
-
-// Parses the text of one file; every fault throws InputError with the current line number.
+// Parses one file line by line; every fault throws InputError with the current line number.
 class Parser {
  public:
-  Parser(const std::filesystem::path& file, std::string_view text)
-      : file_(file.string()), rest_(text) {
-    // A UTF-8 byte order mark (spreadsheet exports write one) is not part of the header.
-    if (rest_.starts_with("\xEF\xBB\xBF")) rest_.remove_prefix(3);
-  }
+  explicit Parser(const std::filesystem::path& file) : file_(file.string()), lines_(file) {}
 
-  std::vector<alignment::ImuSample> parse() {
+  std::size_t parse(const std::function<void(const alignment::ImuSample&)>& on_sample) {
     std::string_view line;
     do {
       if (!next_line(line)) {
         fail(line_ + 1, "no header line (the file is empty or holds only comments)");
       }
+      // A UTF-8 byte order mark (spreadsheet exports write one) is not part of the header.
+      if (line_ == 1 && line.starts_with("\xEF\xBB\xBF")) line.remove_prefix(3);
     } while (line.starts_with('#'));
     parse_header(line);
     const std::size_t header_line = line_;
 
-    // One row per remaining line, so a single reservation fits (a 60,000-row file is ~10 MB).
-    std::vector<alignment::ImuSample> samples;
-    samples.reserve(static_cast<std::size_t>(std::count(rest_.begin(), rest_.end(), '\n')) + 1);
+    std::size_t count = 0;
+    double previous = 0.0;
     double first_interval = 0.0;
+    std::size_t blank_line = 0;  // the first empty line after the rows, if any
     while (next_line(line)) {
       if (trim(line).empty()) {
-        // Empty lines are fine at the very end only; between rows they would hide a gap.
-        if (rest_.find_first_not_of("\r\n \t") == std::string_view::npos) break;
-        fail(line_, "empty line between rows");
+        if (blank_line == 0) blank_line = line_;
+        continue;
       }
+      // Empty lines are fine at the very end only; between rows they would hide a gap.
+      if (blank_line != 0) fail(blank_line, "empty line between rows");
       if (line.starts_with('#')) {
         fail(line_, "comment line after the header (comments are allowed only before it)");
       }
       const alignment::ImuSample sample = from_fields(parse_row(line));
-      if (!samples.empty()) {
-        const double previous = samples.back().t_s;
+      if (count > 0) {
         // Time stamps come from the IMU's sample counter, so they must rise strictly.
         if (!(sample.t_s > previous)) {
           fail(line_, std::string(sample.t_s < previous ? "time goes backwards"
@@ -144,7 +105,7 @@ class Parser {
         const double interval = sample.t_s - previous;
         // The file names no nominal rate, so the first interval is the reference. A counter gives
         // a constant interval up to rounding; beyond the tolerance a sample is lost or repeated.
-        if (samples.size() == 1) {
+        if (count == 1) {
           first_interval = interval;
         } else if (std::abs(interval - first_interval) >
                    sample_interval_tolerance * first_interval) {
@@ -152,10 +113,12 @@ class Parser {
                           rounded_text(first_interval) + " s: a lost or repeated sample?");
         }
       }
-      samples.push_back(sample);
+      previous = sample.t_s;
+      ++count;
+      on_sample(sample);
     }
-    if (samples.empty()) fail(header_line, "no samples: the header is not followed by any row");
-    return samples;
+    if (count == 0) fail(header_line, "no samples: the header is not followed by any row");
+    return count;
   }
 
  private:
@@ -163,12 +126,12 @@ class Parser {
     throw InputError(file_, "line " + std::to_string(line), reason);
   }
 
-  // Takes the next line without its end (LF, CRLF or a bare CR); false at the end of the text.
+  // Takes the next line without its end (LF, CRLF or a bare CR); false at the end of the file.
   bool next_line(std::string_view& line) {
-    const auto next = take_line(rest_);
+    const auto next = lines_.next();
     if (!next) return false;
     line = *next;
-    ++line_;
+    line_ = lines_.line_number();
     return true;
   }
 
@@ -186,11 +149,11 @@ class Parser {
         for (const auto column : sample_csv_columns) {
           expected += (expected.empty() ? "" : ",") + std::string(column);
         }
-        fail(line_,
-             "unknown column " + quoted(name) + " in the header (expected " + expected + ")");
+        fail(line_, "unknown column " + quoted_excerpt(name) + " in the header (expected " +
+                        expected + ")");
       }
       const auto column = static_cast<std::size_t>(it - sample_csv_columns.begin());
-      if (seen[column]) fail(line_, "duplicated column " + quoted(name) + " in the header");
+      if (seen[column]) fail(line_, "duplicated column " + quoted_excerpt(name) + " in the header");
       seen[column] = true;
       column_at_[position] = column;
       if (comma == std::string_view::npos) break;
@@ -238,11 +201,11 @@ class Parser {
     // takes "nan" and "inf" as numbers, hence the explicit checks below.
     const auto result = std::from_chars(text.data(), end, value);
     if (result.ec == std::errc::result_out_of_range) {
-      fail(line_,
-           quoted(text) + " in column " + std::string(column) + " is out of the range of a double");
+      fail(line_, quoted_excerpt(text) + " in column " + std::string(column) +
+                      " is out of the range of a double");
     }
     if (result.ec != std::errc() || result.ptr != end) {
-      fail(line_, quoted(text) + " in column " + std::string(column) + " is not a number");
+      fail(line_, quoted_excerpt(text) + " in column " + std::string(column) + " is not a number");
     }
     if (std::isnan(value)) fail(line_, "NaN in column " + std::string(column));
     if (std::isinf(value)) fail(line_, "infinite value in column " + std::string(column));
@@ -250,7 +213,7 @@ class Parser {
   }
 
   std::string file_;
-  std::string_view rest_;
+  TextLineReader lines_;
   std::size_t line_ = 0;
   // column_at_[i] is the index into sample_csv_columns of the file's i-th column.
   std::array<std::size_t, column_count> column_at_{};
@@ -279,11 +242,15 @@ void write_samples_csv(const std::filesystem::path& file,
   write_file_atomically(file, text, "write_samples_csv");
 }
 
+std::size_t read_samples_csv(const std::filesystem::path& file,
+                             const std::function<void(const alignment::ImuSample&)>& on_sample) {
+  return Parser(file).parse(on_sample);
+}
+
 std::vector<alignment::ImuSample> read_samples_csv(const std::filesystem::path& file) {
-  const std::string text = read_whole_file(file);
-  // Checked first, so that no message below can quote bytes that are not text (a NUL among them).
-  check_text_file(text, file.string());
-  return Parser(file, text).parse();
+  std::vector<alignment::ImuSample> samples;
+  read_samples_csv(file, [&](const alignment::ImuSample& s) { samples.push_back(s); });
+  return samples;
 }
 
 }  // namespace devices::recording

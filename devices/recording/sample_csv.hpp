@@ -1,7 +1,9 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -31,6 +33,13 @@ void write_samples_csv(const std::filesystem::path& file,
 /// Reads a sample CSV file, checking every row: fields, finite numbers, regular time.
 ///
 /// \throws devices::InputError naming the file, "line N" and the reason; no bad row is skipped.
+/// Also for what is not a readable regular file (devices::TextLineReader's guards).
 std::vector<alignment::ImuSample> read_samples_csv(const std::filesystem::path& file);
+
+/// As above, row by row in the memory of one line whatever the file's length: each sample goes
+/// to `on_sample` as its row is read and checked (a fault later in the file throws after the
+/// rows before it were given). Returns the number of samples.
+std::size_t read_samples_csv(const std::filesystem::path& file,
+                             const std::function<void(const alignment::ImuSample&)>& on_sample);
 
 }  // namespace devices::recording

@@ -1,5 +1,6 @@
 // End-to-end tests of the `bench` tool: each test runs the built executable (BENCH_EXECUTABLE)
 // in a fresh directory and checks its exit status, stdout and stderr.
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -226,7 +227,7 @@ TEST_F(BenchCli, RefusesAMissingFileNamingIt) {
   const RunResult r = run({"align", "--input", file.string(), "--latitude", latitude_deg});
   expect_one_line_refusal(r);
   EXPECT_THAT(r.err, HasSubstr(file.string()));
-  EXPECT_THAT(r.err, HasSubstr("cannot open"));
+  EXPECT_THAT(r.err, HasSubstr("cannot be read: No such file or directory"));
 }
 
 // A config-like file is a regular file of at most 1 MiB: a FIFO (which would hold the command
@@ -520,6 +521,41 @@ TEST_F(BenchCli, AllanRefusesARecordTooShortForATau) {
   const RunResult no_site = run({"allan", "--input", file.string()});
   expect_one_line_refusal(no_site);
   EXPECT_THAT(no_site.err, HasSubstr("--latitude (or --bench) is required"));
+}
+
+// A recording is read from a regular file only, and line by line: a FIFO (which would hold the
+// command until something writes to it), a device behind a recording's name (/dev/zero is
+// endless), a directory, or a file of NUL bytes without a line end is refused at once, named,
+// by `bench allan` and `bench align`, in both formats.
+TEST_F(BenchCli, AllanAndAlignRefuseWhatIsNoRegularFileAtOnce) {
+  std::vector<std::pair<fs::path, std::string>> inputs;
+  for (const char* ext : {".log", ".csv"}) {
+    const fs::path fifo = path(std::string("fifo") + ext);
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    inputs.emplace_back(fifo, ": is a FIFO (named pipe), not a file");
+    const fs::path zero = path(std::string("zero") + ext);
+    fs::create_symlink("/dev/zero", zero);
+    inputs.emplace_back(zero, ": is a character device, not a file");
+    const fs::path dir = path(std::string("dir") + ext);
+    fs::create_directory(dir);
+    inputs.emplace_back(dir, ": is a directory, not a file");
+    // What /dev/zero would give, as a file: refused on its first line, not read to its end.
+    const fs::path nul = path(std::string("nul") + ext);
+    test_text::write_text(nul, std::string(std::size_t{1} << 20, '\0'));
+    inputs.emplace_back(nul, ":line 1: a NUL byte at byte offset 0");
+  }
+  for (const char* command : {"allan", "align"}) {
+    for (const auto& [input, reason] : inputs) {
+      SCOPED_TRACE(std::string(command) + " " + input.string());
+      const auto start = std::chrono::steady_clock::now();
+      const RunResult r = run({command, "--input", input.string(), "--latitude", latitude_deg});
+      // A blocked open or an endless read would never end: any answer within a minute is one
+      // the command gave by itself (it gives this one in well under a second).
+      EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60));
+      expect_one_line_refusal(r);
+      EXPECT_THAT(r.err, HasSubstr(input.string() + reason));
+    }
+  }
 }
 
 }  // namespace

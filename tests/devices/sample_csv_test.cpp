@@ -253,7 +253,7 @@ TEST_F(SampleCsv, RefusesFileThatCannotBeOpened) {
     ADD_FAILURE() << "read a missing file";
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), HasSubstr(file.string()));
-    EXPECT_THAT(e.what(), HasSubstr("cannot open"));
+    EXPECT_THAT(e.what(), HasSubstr("cannot be read: No such file or directory"));
     EXPECT_EQ(e.location(), "");
   }
 }

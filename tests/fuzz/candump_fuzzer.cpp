@@ -24,8 +24,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         __builtin_trap();
       }
     }
-  } catch (const devices::InputError&) {
-    // The expected refusal of a bad log.
+  } catch (const devices::InputError& e) {
+    // The expected refusal of a bad log, which must be fit to print.
+    if (!fuzz::fit_to_print(e.location(), e.reason())) __builtin_trap();
   }
   return 0;
 }

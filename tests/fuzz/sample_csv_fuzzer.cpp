@@ -18,8 +18,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         __builtin_trap();
       }
     }
-  } catch (const devices::InputError&) {
-    // The expected refusal of a bad file.
+  } catch (const devices::InputError& e) {
+    // The expected refusal of a bad file, which must be fit to print.
+    if (!fuzz::fit_to_print(e.location(), e.reason())) __builtin_trap();
   }
   return 0;
 }

@@ -3,6 +3,7 @@
 #include "reports/characterisation.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <random>
 #include <string>
@@ -10,8 +11,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "alignment/units.hpp"
+#include "devices/can/imu_log.hpp"
+#include "procedures/runner.hpp"
 
 namespace {
 
@@ -159,6 +163,120 @@ TEST(StaticRecordFigures, WarmupTimeOfAColdRecord) {
   ASSERT_TRUE(slow.warmup.has_value());
   EXPECT_FALSE(slow.warmup->settled);
   EXPECT_TRUE(warned(slow, "warm-up not settled")) << testing::PrintToString(slow.warnings);
+}
+
+// The report reads a static record's log sample by sample (hours to days of it are never held
+// in memory): its figures are those of the same samples in memory, computed here the way they
+// were before the record was streamed (the Allan sums of every sample, two-pass statistics of
+// the means kept in a vector), within the rounding of the running sums.
+TEST(StaticRecordReports, StreamedFiguresAreThoseOfTheRecordInMemory) {
+  namespace fs = std::filesystem;
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("static_stream_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "recordings");
+  const devices::ImuFraming framing;
+  procedures::ImuSetup imu;
+  imu.rate_hz = rate_hz;
+  imu.framing = framing;
+  // 400 s of a cold start: white noise and a warm-up of 1000 micro-g that settles in a minute.
+  const auto warming = [](double t) {
+    return Eigen::Vector3d(1000e-6 * alignment::g0 * std::exp(-t / 20.0), 0.0, 0.0);
+  };
+  const fs::path file = procedures::recording_file(dir, 1, "static", 0, 1);
+  devices::can::write_imu_log(file, record(400.0, 4, warming), framing, rate_hz);
+
+  procedures::StepRecord step;
+  step.name = "static";
+  step.kind = "static-record";
+  step.total_trials = step.done_trials = 1;
+  step.start = procedures::Start::cold;
+  const alignment::Site site{45.0 * alignment::deg, 0.0};
+  std::vector<std::string> missing;
+  const auto reports = reports::static_record_reports({step}, 1, dir, imu, site, nullptr, missing);
+  ASSERT_EQ(reports.size(), 1U);
+  const reports::StaticRecordFigures& streamed = reports[0].figures;
+  const reports::StaticRecordOptions& o = reports[0].options;
+  ASSERT_TRUE(o.warmup_band_mps2.has_value());
+
+  // In memory: the samples as the log gives them back (quantised by the IMU's frames).
+  const std::vector<ImuSample> samples = devices::can::read_imu_log(file, framing, rate_hz).samples;
+  fs::remove_all(dir);
+  ASSERT_EQ(streamed.samples, samples.size());
+  ASSERT_EQ(samples.size(), 40000U);
+  alignment::AllanAccumulator gyro(dt);
+  alignment::AllanAccumulator accel(dt);
+  Eigen::Vector3d sum_dtheta = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_dv = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> gyro_means, accel_means, warmup_means;
+  std::vector<double> warmup_centres;
+  Eigen::Vector3d block_dtheta = Eigen::Vector3d::Zero(), block_dv = Eigen::Vector3d::Zero(),
+                  warmup_dv = Eigen::Vector3d::Zero();
+  const auto in_run_block = static_cast<std::size_t>(std::llround(o.averaging_s * rate_hz));
+  const auto warmup_block = static_cast<std::size_t>(std::llround(10.0 * rate_hz));
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const ImuSample& s = samples[k];
+    gyro.add(s.dtheta);
+    accel.add(s.dv);
+    sum_dtheta += s.dtheta;
+    sum_dv += s.dv;
+    block_dtheta += s.dtheta;
+    block_dv += s.dv;
+    warmup_dv += s.dv;
+    if ((k + 1) % in_run_block == 0) {
+      gyro_means.push_back(block_dtheta / (static_cast<double>(in_run_block) * dt));
+      accel_means.push_back(block_dv / (static_cast<double>(in_run_block) * dt));
+      block_dtheta.setZero();
+      block_dv.setZero();
+    }
+    if ((k + 1) % warmup_block == 0) {
+      warmup_means.push_back(warmup_dv / (static_cast<double>(warmup_block) * dt));
+      warmup_centres.push_back(s.t_s - 0.5 * static_cast<double>(warmup_block) * dt);
+      warmup_dv.setZero();
+    }
+  }
+  const auto sigma = [](const std::vector<Eigen::Vector3d>& means) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& m : means)
+      mean += m;
+    mean /= static_cast<double>(means.size());
+    Eigen::Vector3d squares = Eigen::Vector3d::Zero();
+    for (const auto& m : means)
+      squares += (m - mean).cwiseAbs2();
+    return (squares / static_cast<double>(means.size() - 1)).cwiseSqrt().eval();
+  };
+  // Relative rounding of sums of 40,000 samples (or of 4 means) about other origins: below
+  // 1e-12; a figure that differed by a sample or a mean would differ by 1e-5 or more.
+  constexpr double rounding = 1e-9;
+  const auto expect_close = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(a(i), b(i), rounding * std::max(std::abs(b(i)), 1e-30)) << i;
+  };
+  const auto gyro_adev = alignment::allan_deviation(gyro);
+  const auto accel_adev = alignment::allan_deviation(accel);
+  ASSERT_EQ(streamed.gyro_adev.size(), gyro_adev.size());
+  ASSERT_EQ(streamed.accel_adev.size(), accel_adev.size());
+  for (std::size_t i = 0; i < gyro_adev.size(); ++i) {
+    EXPECT_EQ(streamed.gyro_adev[i].tau_s, gyro_adev[i].tau_s);
+    expect_close(streamed.gyro_adev[i].adev, gyro_adev[i].adev);
+    expect_close(streamed.accel_adev[i].adev, accel_adev[i].adev);
+  }
+  const double n = static_cast<double>(samples.size());
+  expect_close(streamed.gyro_bias, sum_dtheta / n / dt - o.rate_b);
+  expect_close(streamed.accel_bias, sum_dv / n / dt - o.specific_force_b);
+  ASSERT_EQ(streamed.in_run_means, gyro_means.size());
+  expect_close(streamed.gyro_in_run_sigma, sigma(gyro_means));
+  expect_close(streamed.accel_in_run_sigma, sigma(accel_means));
+  const alignment::WarmupTime warmup =
+      alignment::warmup_time(warmup_centres, warmup_means, *o.warmup_band_mps2, 0.25 * n * dt);
+  ASSERT_TRUE(streamed.warmup.has_value());
+  ASSERT_EQ(warmup.status, alignment::Status::ok);
+  EXPECT_EQ(streamed.warmup->time_s, warmup.time_s);
+  EXPECT_EQ(streamed.warmup->settled, warmup.settled);
+  // And the in-memory entry point gives the streamed figures to the last bit.
+  const auto in_memory = reports::static_record_figures(samples, rate_hz, o);
+  EXPECT_EQ(in_memory.warnings, streamed.warnings);
+  EXPECT_EQ(in_memory.gyro_in_run_sigma, streamed.gyro_in_run_sigma);
 }
 
 }  // namespace
