@@ -5,8 +5,11 @@
 #include <cstdlib>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 
 #include <cmark-gfm-core-extensions.h>
 #include <cmark-gfm.h>
@@ -48,27 +51,31 @@ std::string slug(const std::string& text) {
 // Heading error of every trial, one figure per table: by trial number, or by position when the
 // table's trials are at several positions (a full circle).
 void heading_figures(const CampaignReport& report, std::vector<Figure>& out) {
-  std::vector<std::string> tables;
+  // Each table's series in one pass, the table found by its name (a results CSV may hold tens
+  // of thousands of tables).
+  std::vector<std::vector<const SeriesReport*>> tables;
+  std::unordered_map<std::string_view, std::size_t> table_of;
   for (const auto& s : report.series) {
-    if (std::find(tables.begin(), tables.end(), s.table) == tables.end()) tables.push_back(s.table);
+    const auto [it, added] = table_of.try_emplace(s.table, tables.size());
+    if (added) tables.emplace_back();
+    tables[it->second].push_back(&s);
   }
-  for (const auto& table : tables) {
-    std::vector<double> positions;
-    for (const auto& s : report.series) {
-      if (s.table != table) continue;
-      for (const auto& row : s.trials) {
-        if (std::find(positions.begin(), positions.end(), row.position_deg) == positions.end()) {
-          positions.push_back(row.position_deg);
-        }
+  for (const auto& members : tables) {
+    const std::string& table = members.front()->table;
+    std::optional<double> first_position;
+    bool by_position = false;
+    for (const SeriesReport* s : members) {
+      for (const auto& row : s->trials) {
+        if (!first_position) first_position = row.position_deg;
+        by_position = by_position || row.position_deg != *first_position;
       }
     }
-    const bool by_position = positions.size() > 1;
     Plot plot;
     plot.title = "Heading error, " + table;
     plot.x_label = by_position ? "Turntable position (deg)" : "Trial";
     plot.y_label = "Heading error (deg)";
-    for (const auto& s : report.series) {
-      if (s.table != table) continue;
+    for (const SeriesReport* series : members) {
+      const SeriesReport& s = *series;
       PlotSeries line;
       line.label = s.name + " (" + procedures::to_string(s.start) + "), " +
                    procedures::to_string(s.compensation);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <optional>
 #include <string_view>
+#include <unordered_map>
 
 #include "alignment/units.hpp"
 #include "reports/characterisation.hpp"
@@ -63,23 +64,28 @@ struct TableGroup {
 
 // Groups series by table (in order of first appearance), then by compensation set (likewise).
 std::vector<TableGroup> group_tables(const std::vector<SeriesReport>& series) {
-  std::vector<TableGroup> groups;
-  std::vector<std::string> tables;
+  // Each table's series in one pass, the table found by its name: a results CSV may hold tens
+  // of thousands of tables.
+  std::vector<std::vector<const SeriesReport*>> tables;
+  std::unordered_map<std::string_view, std::size_t> table_of;
   for (const auto& s : series) {
-    if (std::find(tables.begin(), tables.end(), s.table) == tables.end()) tables.push_back(s.table);
+    const auto [it, added] = table_of.try_emplace(s.table, tables.size());
+    if (added) tables.emplace_back();
+    tables[it->second].push_back(&s);
   }
-  for (const auto& table : tables) {
+  std::vector<TableGroup> groups;
+  for (const auto& members : tables) {
     const std::size_t first_group = groups.size();
-    for (const auto& s : series) {
-      if (s.table != table) continue;
+    for (const SeriesReport* s : members) {
+      // At most one group per compensation set: a search of three.
       auto group =
           std::find_if(groups.begin() + static_cast<std::ptrdiff_t>(first_group), groups.end(),
-                       [&](const TableGroup& g) { return g.compensation == s.compensation; });
+                       [&](const TableGroup& g) { return g.compensation == s->compensation; });
       if (group == groups.end()) {
-        groups.push_back(TableGroup{table, s.compensation, {}});
+        groups.push_back(TableGroup{s->table, s->compensation, {}});
         group = groups.end() - 1;
       }
-      group->columns.push_back(&s);
+      group->columns.push_back(s);
     }
   }
   return groups;
@@ -95,6 +101,11 @@ std::string column_title(const TableGroup& group, const SeriesReport& series) {
 }
 
 const TrialRow* find_row(const SeriesReport& series, std::size_t trial_index) {
+  // Rows are in trial order, one per index from 0 unless a trial is missing: looked up there
+  // first, so that a series of many rows is not searched once per row.
+  if (trial_index < series.trials.size() && series.trials[trial_index].trial_index == trial_index) {
+    return &series.trials[trial_index];
+  }
   for (const auto& row : series.trials) {
     if (row.trial_index == trial_index) return &row;
   }
@@ -129,24 +140,22 @@ double cold_warm_difference(const SeriesReport& cold, const SeriesReport& warm, 
 void write_table_group(std::string& md, const TableGroup& group, double accuracy_deg) {
   // Rows are matched by trial index: a series without that trial leaves its cells empty.
   std::vector<std::size_t> indices;
-  std::vector<double> positions;
+  std::optional<double> first_position;
+  bool multi_position = false;
   for (const auto* series : group.columns) {
     for (const auto& row : series->trials) {
-      if (std::find(indices.begin(), indices.end(), row.trial_index) == indices.end()) {
-        indices.push_back(row.trial_index);
-      }
+      indices.push_back(row.trial_index);
       // Commanded positions are set values, so equal ones compare equal.
-      if (std::find(positions.begin(), positions.end(), row.position_deg) == positions.end()) {
-        positions.push_back(row.position_deg);
-      }
+      if (!first_position) first_position = row.position_deg;
+      multi_position = multi_position || row.position_deg != *first_position;
     }
   }
   std::sort(indices.begin(), indices.end());
-  const bool multi_position = positions.size() > 1;
+  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
 
   md += std::string("#### Compensation: ") + procedures::to_string(group.compensation) + "\n\n";
-  if (positions.size() == 1) {
-    md += "Turntable position (outer axis): " + fixed3(positions.front()) + " deg.\n\n";
+  if (first_position && !multi_position) {
+    md += "Turntable position (outer axis): " + fixed3(*first_position) + " deg.\n\n";
   }
   std::string line = "|";
   std::string rule = "|";

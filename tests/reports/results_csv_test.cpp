@@ -229,6 +229,15 @@ TEST_F(ResultsCsvFile, ManySeriesKeepTheOrderOfFirstAppearance) {
   // The first row of a name still fixes its start for all its sets.
   expect_refused(text + "s1999,cold,0,0,temperature+slope\n", "line 8002, column start",
                  "series 's1999' is warm on line 4000");
+  // report.md groups them by table (here each series' own) in the same order, in one pass.
+  reports::write_report(report, dir_, reports::ReportFiles{true, false, false, false});
+  const std::string md = read_text(dir_ / "report.md");
+  const auto first = md.find("### Table: s0\n");
+  const auto last = md.find("### Table: s1999\n");
+  ASSERT_NE(first, std::string::npos);
+  ASSERT_NE(last, std::string::npos);
+  EXPECT_LT(first, md.find("### Table: s1\n"));
+  EXPECT_LT(md.find("### Table: s1998\n"), last);
 }
 
 TEST_F(ResultsCsvFile, RefusesABadNumber) {
