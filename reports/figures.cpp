@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <unordered_set>
 
 #include <cmark-gfm-core-extensions.h>
 #include <cmark-gfm.h>
@@ -337,10 +338,13 @@ std::vector<Figure> report_figures(const CampaignReport& report) {
   calibration_figures(report, figures);
   cold_start_figures(report, figures);
   allan_figures(report, figures);
-  // Names that slug to the same id (two tables "T 1" and "T-1") get a number.
+  // Names that slug to the same id (two tables "T 1" and "T-1") get a number; one set of the ids
+  // so far, as a results CSV may hold tens of thousands of tables.
+  std::unordered_set<std::string> ids;
   for (std::size_t i = 0; i < figures.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (figures[j].id == figures[i].id) figures[i].id += "-" + std::to_string(i + 1);
+    if (!ids.insert(figures[i].id).second) {
+      figures[i].id += "-" + std::to_string(i + 1);
+      ids.insert(figures[i].id);
     }
   }
   return figures;

@@ -1091,15 +1091,19 @@ TEST_F(StoreTest, KillDuringCommitsLosesNothingCommittedAndLeavesNothingPartial)
     ::kill(child, SIGKILL);
     int status = 0;
     ::waitpid(child, &status, 0);
-    ::close(fds[0]);
     ASSERT_EQ(received, acknowledged) << "the child stopped on its own, status " << status;
     ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+    // The child does not wait for its acknowledgements to be read: those of the commits it made
+    // before the kill landed are still in the pipe.
+    while (::read(fds[0], &ack, 1) == 1)
+      ++received;
+    ::close(fds[0]);
 
     const Store store(file_);
     const std::vector<TrialRecord> trials = store.trials(id);
     // Every acknowledged commit is there; at most the one in flight when killed is added.
-    ASSERT_GE(trials.size(), committed + acknowledged);
-    ASSERT_LE(trials.size(), committed + acknowledged + 1);
+    ASSERT_GE(trials.size(), committed + received);
+    ASSERT_LE(trials.size(), committed + received + 1);
     for (std::size_t i = 0; i < trials.size(); ++i)
       expect_same(make_trial(id, 0, i), trials[i]);
     EXPECT_EQ(store.steps(id)[0].done_trials, trials.size());
