@@ -158,13 +158,18 @@ TEST_F(BenchdSoak, ServesManyClientsThroughACampaign) {
                             "    compensation: [none]\n    preheat_s: 60\n");
   const std::string token = "soak-token-0123456789";
   start_devsim();
-  // Above the default cap of 256: every client, and the probe's connection, must be admitted.
-  // The idle clients stay for the whole soak, so the idle timeout is longer than the soak.
-  const std::size_t cap = idle_count + busy_count + 8;
+  // Above the default cap of 256: every client, and the probe's connection, must be admitted,
+  // though all are one peer (this user on the socket, 127.0.0.1 over TCP). The idle clients stay
+  // for the whole soak, so the idle timeout is longer than the soak. The reserved places are the
+  // socket's alone, so the cap is beyond the clients by those too.
+  const std::size_t reserved = 16;
+  const std::size_t cap = idle_count + busy_count + 8 + reserved;
   const fs::path config = daemon_config(
       devsim_bench().string(),
       "time_scale: " + std::to_string(time_scale_) +
           "\nsuspend: {clear_s: 20, probe_s: 2}\nmax_connections: " + std::to_string(cap) +
+          "\nmax_connections_per_peer: " + std::to_string(cap) +
+          "\nreserved_connections: " + std::to_string(reserved) +
           "\nidle_timeout_s: 3600\n"
           "tcp: {address: 127.0.0.1, port: 0, token: " +
           token + "}\n");
@@ -329,8 +334,14 @@ TEST_F(BenchdSoak, ServesStatusAndTheConsoleThroughAOnePeerFlood) {
   const std::optional<std::string> tcp = benchd_->read_line(10s);
   ASSERT_TRUE(tcp);
   const std::string port = tcp->substr(tcp->rfind(':') + 1);
-  test_process::Child web(
-      {BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0", "--daemon", address_.socket});
+  // The console's tokens, in a file of the user's only, as bench web keeps those it makes.
+  const fs::path tokens = dir_ / "web-tokens.yaml";
+  test_text::write_text(tokens,
+                        "viewer_token: soak-viewer-0123456789\n"
+                        "operator_token: soak-operator-0123456789\n");
+  fs::permissions(tokens, fs::perms::owner_read | fs::perms::owner_write);
+  test_process::Child web({BENCH_EXECUTABLE, "web", "--listen", "127.0.0.1:0", "--daemon",
+                           address_.socket, "--token-file", tokens.string()});
   const std::optional<std::string> web_line = web.read_line(20s);
   ASSERT_TRUE(web_line && web_line->starts_with("web ")) << web_line.value_or("no line");
   const std::string web_port = web_line->substr(web_line->rfind(':') + 1);
@@ -357,7 +368,9 @@ TEST_F(BenchdSoak, ServesStatusAndTheConsoleThroughAOnePeerFlood) {
   std::string console_fault;  // the first reply without benchd
   const auto console_reachable = [&] {
     RawClient c("", web_port);
-    c.send("GET /api/state?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+    c.send(
+        "GET /api/state?bench=0 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
+        "Authorization: Bearer soak-viewer-0123456789\r\n\r\n");
     const std::string reply = c.rest(10s);
     const bool reachable = reply.find("\"reachable\":true") != std::string::npos;
     if (!reachable && console_fault.empty()) console_fault = reply.substr(0, 2000);
