@@ -28,8 +28,8 @@ using nlohmann::json;
 // be able to write into it).
 class Refused : public std::runtime_error {
  public:
-  explicit Refused(const std::string& why, std::string logged = "")
-      : std::runtime_error(why), logged_(logged.empty() ? why : std::move(logged)) {}
+  explicit Refused(const std::string& why, const std::string& logged = "")
+      : std::runtime_error(why), logged_(logged.empty() ? why : logged) {}
   const std::string& logged() const noexcept { return logged_; }
 
  private:

@@ -33,14 +33,14 @@ bool cookie_octet(char ch) {
 // A viewer's or an operator's token: a token (daemon::token_of: 16 characters at least, no blank
 // or control character) that a cookie can carry whole.
 std::string console_token(const YamlNode& node) {
-  const std::string token = daemon::token_of(node);
-  const auto bad = std::find_if_not(token.begin(), token.end(), cookie_octet);
+  std::string token = daemon::token_of(node);
+  const auto bad = std::find_if_not(token.cbegin(), token.cend(), cookie_octet);
   if (bad != token.end()) {
     node.fail(
         "a console token is kept in a cookie, so it is printable ASCII without '\"', ',', "
         "';' or '\\' (this one has " +
         devices::printable(std::string(1, *bad)) + " at byte offset " +
-        std::to_string(bad - token.begin()) + ")");
+        std::to_string(bad - token.cbegin()) + ")");
   }
   return token;
 }
