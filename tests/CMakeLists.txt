@@ -57,16 +57,24 @@ endfunction()
 
 bench_test(alignment_tests
   SOURCES
-    alignment/allan_test.cpp
     alignment/attitude_test.cpp
     alignment/bias_figures_test.cpp
     alignment/compensation_test.cpp
     alignment/earth_test.cpp
     alignment/error_theory_test.cpp
-    alignment/fine_alignment_test.cpp
     alignment/sensor_model_test.cpp
     alignment/strapdown_test.cpp
   LIBS bench::alignment bench::devices)
+
+# The error theory at every test heading and the Allan curves of long records: 3 s in the release
+# build, two minutes under ASan, which runs the same fine alignment and Allan code in the campaign
+# and bench align / bench allan tests.
+bench_test(alignment_record_tests
+  SOURCES
+    alignment/allan_test.cpp
+    alignment/fine_alignment_test.cpp
+  LIBS bench::alignment bench::devices
+  LABELS slow)
 
 bench_test(alignment_statistics_tests
   SOURCES alignment/warm_cold_statistics_test.cpp

@@ -1,7 +1,7 @@
 # End-to-end tests of the `bench` command-line tool: they run the built executable.
 # Their campaign runs take up to a minute under ASan: they start first, beside the daemon's.
 bench_test(bench_cli_tests
-  SOURCES cli_test.cpp report_store_test.cpp
+  SOURCES cli_test.cpp
   LIBS nlohmann_json::nlohmann_json SQLite::SQLite3
   PROPERTIES COST 1000)
 # The tests spawn this exact binary, so it must be built first and its path compiled in.
@@ -10,6 +10,18 @@ target_compile_definitions(bench_cli_tests PRIVATE "BENCH_EXECUTABLE=\"$<TARGET_
                                                    BENCH_PROJECT_VERSION="${PROJECT_VERSION}"
                                                    BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bench_cli_tests bench benchd)
+
+# A campaign run and six reports of its store through the real bench: 10 s in the release build,
+# a minute and a half under ASan, which runs the same report code in the campaign tests
+# (CampaignRun.ReportReadsTheMonitorLogAndTheRecordings) and the older store's in bench_cli_tests.
+bench_test(report_store_tests
+  SOURCES report_store_test.cpp
+  LIBS nlohmann_json::nlohmann_json SQLite::SQLite3
+  LABELS slow
+  DEFINES "BENCH_EXECUTABLE=\"$<TARGET_FILE:bench>\"" BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET report_store_tests)  # not in the sanitizer build
+  add_dependencies(report_store_tests bench)
+endif()
 
 # benchd as a process, against bench devsim as a process and against its in-process simulation.
 bench_test(benchd_tests

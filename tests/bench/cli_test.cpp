@@ -1,5 +1,6 @@
 // End-to-end tests of the `bench` tool: each test runs the built executable (BENCH_EXECUTABLE)
 // in a fresh directory and checks its exit status, stdout and stderr.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -612,6 +613,70 @@ TEST_F(BenchCli, AllanAndAlignRefuseWhatIsNoRegularFileAtOnce) {
       EXPECT_THAT(r.err, HasSubstr(input.string() + reason));
     }
   }
+}
+
+// The commands that only read a store (report, realign, coefficients export) open it read-only:
+// an older one is refused, naming --migrate, and left byte for byte as it was; with --migrate
+// it is migrated in place, and the command says so.
+TEST_F(BenchCli, ReadersRefuseAnOlderStoreUnchangedUnlessAskedToMigrate) {
+  fs::create_directories(path("run"));
+  const fs::path store = path("run/bench.sqlite");
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite", store);
+  const std::string before = test_text::read_text(store);
+  const std::string golden = std::string(BENCH_SOURCE_DIR) + "/tests/golden/coefficients.json";
+  const std::vector<std::vector<std::string>> readers{
+      {"report", "--campaign", "1", "--store", store.string(), "--out", path("r").string()},
+      {"realign", "--campaign", "1", "--store", store.string(), "--coefficients", golden, "--out",
+       path("a").string()},
+      {"coefficients", "export", "--store", store.string(), "--serial", "SIM-0001", "--out",
+       path("c.yaml").string()}};
+  for (const std::vector<std::string>& args : readers) {
+    SCOPED_TRACE(args[0]);
+    const RunResult r = run(args);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, testing::StartsWith("bench: " + store.string() +
+                                           ": store schema version 4 is older than this build's "
+                                           "version "));
+    EXPECT_THAT(r.err, testing::EndsWith(", and a read-only open does not migrate it: add "
+                                         "--migrate to migrate it in place (then older builds "
+                                         "cannot open it)\n"));
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+    EXPECT_TRUE(test_text::read_text(store) == before) << "the store changed";
+  }
+  EXPECT_EQ(test_store::sql_text(store, "PRAGMA user_version"), "4");
+
+  const RunResult r = run({"coefficients", "export", "--store", store.string(), "--serial",
+                           "SIM-0001", "--out", path("c.yaml").string(), "--migrate"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, testing::StartsWith("bench: " + store.string() +
+                                         ": store migrated from schema version 4 to "));
+  EXPECT_NE(test_store::sql_text(store, "PRAGMA user_version"), "4");
+}
+
+// A store written before the runs kept what a report needs still reports, and says what it
+// lacks instead of showing another bench's figures as its own.
+TEST_F(BenchCli, AnOlderStoreStillReportsAndSaysWhatItLacks) {
+  fs::create_directories(path("run"));
+  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite",
+                path("run/bench.sqlite"));
+  const fs::path out = path("old");
+  const RunResult r =
+      run({"report", "--campaign", "1", "--store", (path("run/bench.sqlite")).string(), "--bench",
+           std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out", out.string(),
+           "--migrate"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = test_text::read_text(out / "report.md");
+  EXPECT_THAT(md, HasSubstr("it lacks:"));
+  EXPECT_THAT(md, HasSubstr("the IMU's framing and rate: taken from the bench config now"));
+  EXPECT_THAT(md, HasSubstr("a series' table is its step's name"));
+  EXPECT_THAT(md, HasSubstr("the recordings of 2 cold starts (first: c1-cold-001-a1.log)"));
+  EXPECT_THAT(md, HasSubstr("### Table: cold"));
+  // Version 4 recorded no software version.
+  EXPECT_THAT(md, HasSubstr("- Software version: unknown (not recorded: stores before schema "
+                            "version 6 have none)\n"));
+  const json report = json::parse(test_text::read_text(out / "report.json"));
+  EXPECT_FALSE(report["missing"].empty());
+  EXPECT_TRUE(report["campaign"]["software_version"].is_null());
 }
 
 }  // namespace

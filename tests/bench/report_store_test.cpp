@@ -1,8 +1,7 @@
 // A stored campaign's report is a function of its store (docs/report-format.md): `bench report
 // --campaign` gives the same report.md, report.csv, report.json, report.html and figures after
-// the IMU is recalibrated in the same store and after the bench config is edited or deleted;
-// and a store written before it kept what a report needs (the version-4 fixture) still
-// reports, saying what it lacks. Every step runs the built executable.
+// the IMU is recalibrated in the same store and after the bench config is edited or deleted.
+// Every step runs the built executable. (How an older store is read: tests/bench/cli_test.cpp.)
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -157,71 +156,6 @@ TEST_F(ReportFromStore, IsTheSameAfterARecalibrationAndWithoutTheBenchConfigWith
   const fs::path again = report("older-version");
   EXPECT_THAT(file_text(again / "report.md"), HasSubstr("\n- Software version: " + older + "\n"));
   EXPECT_EQ(json::parse(file_text(again / "report.json"))["campaign"]["software_version"], older);
-}
-
-// A store written before the runs kept what a report needs still reports, and says what it
-// lacks instead of showing another bench's figures as its own.
-// The commands that only read a store (report, realign, coefficients export) open it read-only:
-// an older one is refused, naming --migrate, and left byte for byte as it was; with --migrate
-// it is migrated in place, and the command says so.
-TEST_F(ReportFromStore, ReadersRefuseAnOlderStoreUnchangedUnlessAskedToMigrate) {
-  fs::create_directories(dir_ / "run");
-  const fs::path store = dir_ / "run/bench.sqlite";
-  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite", store);
-  const std::string before = file_text(store);
-  const std::string golden = std::string(BENCH_SOURCE_DIR) + "/tests/golden/coefficients.json";
-  const std::vector<std::vector<std::string>> readers{
-      {"report", "--campaign", "1", "--store", store.string(), "--out", (dir_ / "r").string()},
-      {"realign", "--campaign", "1", "--store", store.string(), "--coefficients", golden, "--out",
-       (dir_ / "a").string()},
-      {"coefficients", "export", "--store", store.string(), "--serial", "SIM-0001", "--out",
-       (dir_ / "c.yaml").string()}};
-  for (const std::vector<std::string>& args : readers) {
-    SCOPED_TRACE(args[0]);
-    const test_process::RunResult r = bench(args);
-    EXPECT_EQ(r.exit_code, 1);
-    EXPECT_THAT(r.err, testing::StartsWith("bench: " + store.string() +
-                                           ": store schema version 4 is older than this build's "
-                                           "version "));
-    EXPECT_THAT(r.err, testing::EndsWith(", and a read-only open does not migrate it: add "
-                                         "--migrate to migrate it in place (then older builds "
-                                         "cannot open it)\n"));
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
-    EXPECT_TRUE(file_text(store) == before) << "the store changed";
-  }
-  EXPECT_EQ(test_store::sql_text(store, "PRAGMA user_version"), "4");
-
-  const test_process::RunResult r =
-      bench({"coefficients", "export", "--store", store.string(), "--serial", "SIM-0001", "--out",
-             (dir_ / "c.yaml").string(), "--migrate"});
-  EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.err, testing::StartsWith("bench: " + store.string() +
-                                         ": store migrated from schema version 4 to "));
-  EXPECT_NE(test_store::sql_text(store, "PRAGMA user_version"), "4");
-}
-
-TEST_F(ReportFromStore, AnOlderStoreStillReportsAndSaysWhatItLacks) {
-  fs::create_directories(dir_ / "run");
-  fs::copy_file(fs::path(BENCH_SOURCE_DIR) / "tests/procedures/fixtures/store-v4.sqlite",
-                dir_ / "run/bench.sqlite");
-  const fs::path out = dir_ / "old";
-  const test_process::RunResult r =
-      bench({"report", "--campaign", "1", "--store", (dir_ / "run/bench.sqlite").string(),
-             "--bench", std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out",
-             out.string(), "--migrate"});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string md = file_text(out / "report.md");
-  EXPECT_THAT(md, HasSubstr("it lacks:"));
-  EXPECT_THAT(md, HasSubstr("the IMU's framing and rate: taken from the bench config now"));
-  EXPECT_THAT(md, HasSubstr("a series' table is its step's name"));
-  EXPECT_THAT(md, HasSubstr("the recordings of 2 cold starts (first: c1-cold-001-a1.log)"));
-  EXPECT_THAT(md, HasSubstr("### Table: cold"));
-  // Version 4 recorded no software version.
-  EXPECT_THAT(md, HasSubstr("- Software version: unknown (not recorded: stores before schema "
-                            "version 6 have none)\n"));
-  const json report = json::parse(file_text(out / "report.json"));
-  EXPECT_FALSE(report["missing"].empty());
-  EXPECT_TRUE(report["campaign"]["software_version"].is_null());
 }
 
 }  // namespace
