@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <string_view>
+#include <vector>
 
 namespace devices {
 
@@ -40,5 +41,17 @@ class UniqueFd {
 /// \throws std::system_error with the errno and the what() "WHO: cannot ACTION 'PATH': REASON".
 void write_file_atomically(const std::filesystem::path& file, std::string_view text,
                            std::string_view who);
+
+/// One file of a batch and its new text.
+struct FileText {
+  std::filesystem::path file;
+  std::string_view text;
+};
+
+/// Replaces each file as write_file_atomically does, with one sync of their file system for all
+/// (syncfs(2)) instead of one for each, for the many files of one report: each file is its old or
+/// its new text, never torn; on failure no temporary file is left, and the files not yet renamed
+/// are as they were.
+void write_files_atomically(const std::vector<FileText>& files, std::string_view who);
 
 }  // namespace devices

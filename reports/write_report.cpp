@@ -30,12 +30,15 @@ std::vector<std::filesystem::path> write_report(const CampaignReport& report,
     written.push_back(dir / "report.html");
     devices::write_file_atomically(written.back(), report_html(report, report_md(report), figures),
                                    "write_report");
+    // The figures together: a results CSV may make tens of thousands, one sync for all.
     const std::filesystem::path figure_dir = dir / "figures";
     std::filesystem::create_directories(figure_dir);
+    std::vector<devices::FileText> figure_files;
     for (const Figure& figure : figures) {
       written.push_back(figure_dir / (figure.id + ".svg"));
-      devices::write_file_atomically(written.back(), figure.svg, "write_report");
+      figure_files.push_back({written.back(), figure.svg});
     }
+    devices::write_files_atomically(figure_files, "write_report");
   }
   if (files.csv) {
     written.push_back(dir / "report.csv");

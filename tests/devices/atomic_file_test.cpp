@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include <fcntl.h>
 #include <gmock/gmock.h>
@@ -139,6 +140,48 @@ TEST_F(AtomicFile, WritesThroughASymbolicLinkAndRefusesWhatIsNoRegularFile) {
   EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
   EXPECT_EQ(entries(dir_),
             (std::set<std::string>{"archive", "current.yaml", "dangling.yaml", "fifo", "to-fifo"}));
+}
+
+// A batch replaces every file (with one sync for all) and leaves no temporary. When a rename
+// fails midway, the files before it have their new text, the rest their old one, and no
+// temporary of any is left; a file that cannot be replaced is refused before any is written.
+TEST_F(AtomicFile, ABatchReplacesEachFileOrLeavesItAsItWas) {
+  std::vector<std::string> names;
+  for (int i = 0; i < 5; ++i)
+    names.push_back("figure-" + std::to_string(i) + ".svg");
+  const auto batch = [&](const std::string& text) {
+    std::vector<devices::FileText> files;
+    for (const std::string& name : names)
+      files.push_back({dir_ / name, text});
+    return files;
+  };
+  const std::string first = "first\n";
+  devices::write_files_atomically(batch(first), "test");
+  EXPECT_EQ(entries(dir_), std::set<std::string>(names.begin(), names.end()));
+  for (const std::string& name : names)
+    EXPECT_EQ(read_text(dir_ / name), first);
+
+  // The fourth is now a non-empty directory: its rename fails (whoever runs the test).
+  fs::remove(dir_ / names[3]);
+  fs::create_directories(dir_ / names[3] / "inside");
+  const std::string second = "second\n";
+  try {
+    devices::write_files_atomically(batch(second), "test");
+    ADD_FAILURE() << "renamed over a directory";
+  } catch (const std::system_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("' to '" + (dir_ / names[3]).string() + "': "));
+  }
+  EXPECT_EQ(entries(dir_), std::set<std::string>(names.begin(), names.end()));
+  for (int i : {0, 1, 2})
+    EXPECT_EQ(read_text(dir_ / names[i]), second) << names[i];
+  EXPECT_EQ(read_text(dir_ / names[4]), first);
+
+  // A FIFO among them: refused before anything is written.
+  fs::remove_all(dir_ / names[3]);
+  ASSERT_EQ(::mkfifo((dir_ / names[3]).c_str(), 0600), 0);
+  EXPECT_THROW(devices::write_files_atomically(batch("third\n"), "test"), std::system_error);
+  EXPECT_EQ(entries(dir_), std::set<std::string>(names.begin(), names.end()));
+  EXPECT_EQ(read_text(dir_ / names[0]), second);
 }
 
 TEST(UniqueFd, ClosesTheDescriptorWhenItGoesOutOfScope) {
