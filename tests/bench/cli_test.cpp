@@ -661,7 +661,7 @@ TEST_F(BenchCli, AnOlderStoreStillReportsAndSaysWhatItLacks) {
                 path("run/bench.sqlite"));
   const fs::path out = path("old");
   const RunResult r =
-      run({"report", "--campaign", "1", "--store", (path("run/bench.sqlite")).string(), "--bench",
+      run({"report", "--campaign", "1", "--store", path("run/bench.sqlite").string(), "--bench",
            std::string(BENCH_SOURCE_DIR) + "/configs/bench.sim.yaml", "--out", out.string(),
            "--migrate"});
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -170,6 +170,19 @@ class WebConsole : public daemon_test::BenchdFixture {
 
   fs::path token_file() const { return dir_ / "web-tokens.yaml"; }
 
+  // A self-signed certificate for 127.0.0.1: DIR/web.pem holds the key and the certificate, as
+  // --certificate takes them, DIR/cert.pem the certificate alone, for a client to trust.
+  fs::path make_certificate() const {
+    const fs::path pem = dir_ / "web.pem";
+    const test_process::RunResult made =
+        test_process::run({"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes",
+                           "-subj", "/CN=127.0.0.1", "-days", "1", "-keyout", pem.string(), "-out",
+                           (dir_ / "cert.pem").string()});
+    EXPECT_EQ(made.exit_code, 0) << made.err;
+    test_text::write_text(pem, test_text::read_text(pem) + test_text::read_text(dir_ / "cert.pem"));
+    return pem;
+  }
+
   // A request with the operator's token, as a script sends it.
   HttpReply op_get(const std::string& path) const { return get(port_, path, bearer(operator_)); }
   HttpReply op_post(const std::string& path, const std::string& body) const {
@@ -654,13 +667,7 @@ TEST_F(WebConsole, ShowsADaemonThatStopsAnsweringAndReconnects) {
 
 TEST_F(WebConsole, ServesHttpsWithTheConfiguredCertificate) {
   start_daemon();
-  const fs::path pem = dir_ / "web.pem";
-  const test_process::RunResult made =
-      test_process::run({"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes",
-                         "-subj", "/CN=127.0.0.1", "-days", "1", "-keyout", pem.string(), "-out",
-                         (dir_ / "cert.pem").string()});
-  ASSERT_EQ(made.exit_code, 0) << made.err;
-  test_text::write_text(pem, test_text::read_text(pem) + test_text::read_text(dir_ / "cert.pem"));
+  const fs::path pem = make_certificate();
   start_web("request_timeout_s: 2\n", {"--certificate", pem.string()});
   EXPECT_THAT(url_, testing::StartsWith("https://127.0.0.1:"));
   // Clients that never finish their handshake (silent, or sending bytes that are no TLS) hold
@@ -693,13 +700,7 @@ TEST_F(WebConsole, ServesHttpsWithTheConfiguredCertificate) {
 
 TEST_F(WebConsole, OneClientCannotHoldTheHttpsListener) {
   start_daemon();
-  const fs::path pem = dir_ / "web.pem";
-  const test_process::RunResult made =
-      test_process::run({"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes",
-                         "-subj", "/CN=127.0.0.1", "-days", "1", "-keyout", pem.string(), "-out",
-                         (dir_ / "cert.pem").string()});
-  ASSERT_EQ(made.exit_code, 0) << made.err;
-  test_text::write_text(pem, test_text::read_text(pem) + test_text::read_text(dir_ / "cert.pem"));
+  const fs::path pem = make_certificate();
   // At most 2 + 16 + 64 = 82 connections at once, 24 of them from one client; a handshake may
   // take 10 s.
   start_web("max_streams: 2\n", {"--certificate", pem.string()});
