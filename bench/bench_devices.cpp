@@ -103,6 +103,7 @@ BenchDevices::Parts::Parts(const devices::config::BenchConfig& given, double tim
     imu_options.rate_hz = given.imu.rate_hz;
     imu_options.framing = given.imu.framing;
     imu_options.seed = given.simulation->seed;
+    imu_options.model = devices::sim::simulated_imu_model(*given.simulation);
     simulation = std::make_unique<devices::sim::SimulatedBench>(given, imu_options, time_scale);
     c = simulation->config();  // the simulators' real addresses
     floor_response_timeouts(c);

@@ -80,7 +80,15 @@ void Bench::start_power() {
   if (power_ != nullptr && power_->lifecycle() != devices::Lifecycle::active) {
     if (power_->lifecycle() != devices::Lifecycle::connected) power_->connect();
     power_->activate();
-    imu_on_ = power_->read().feedback_on;
+    const bool on = power_->read().feedback_on;
+    // At the first start, or when a reconnect finds the power other than it was left, what came
+    // before is not known: the history starts again with the state seen now.
+    if (!std::isfinite(power_since_s_) || on != imu_on_) {
+      intervals_.intervals_s.clear();
+      power_on_history_.intervals_s.clear();
+      power_since_s_ = now_s();
+    }
+    imu_on_ = on;
   }
 }
 
@@ -322,6 +330,20 @@ void Bench::set_imu_power(bool on) {
     awaiting_first_sample_ = true;
   }
   await(power_->set(on), 10.0, on ? "power: switching the IMU on" : "power: switching the IMU off");
+  if (on != imu_on_) {
+    // The interval that ends now, signed by its state; a long history keeps its recent part,
+    // which is all that is left of the state before it.
+    constexpr std::size_t kept = 64;
+    const double now = now_s();
+    const double lasted = now - power_since_s_;
+    if (std::isfinite(lasted)) {
+      std::vector<double>& v = intervals_.intervals_s;
+      v.push_back(imu_on_ ? lasted : -lasted);
+      if (v.size() > kept) v.erase(v.begin(), v.end() - static_cast<std::ptrdiff_t>(kept));
+    }
+    power_since_s_ = now;
+    if (on) power_on_history_ = intervals_;
+  }
   imu_on_ = on;
 }
 

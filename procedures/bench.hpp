@@ -17,6 +17,7 @@
 #include "devices/chamber.hpp"
 #include "devices/clock.hpp"
 #include "devices/imu_source.hpp"
+#include "alignment/warmup.hpp"
 #include "devices/power_switch.hpp"
 #include "devices/turntable.hpp"
 #include "procedures/bench_setup.hpp"
@@ -111,6 +112,9 @@ class Bench {
   /// The sensor temperature of the first sample after the last power-on [deg C]; NaN before
   /// it came, or when the bench did not switch the IMU on itself.
   double power_on_temp_c() const noexcept { return power_on_temp_c_; }
+  /// How the bench switched the IMU before its last power-on (eq. 16's argument), from the
+  /// first state it saw; empty when it has not switched the IMU on itself.
+  const alignment::PowerHistory& power_history() const noexcept { return power_on_history_; }
   /// Keeps the bench alive until `count` samples reached the sink since the call, or throws
   /// ImuStreamError when no sample came for `stall_s` of bench time.
   void collect(std::size_t count, double stall_s = 10.0);
@@ -153,6 +157,10 @@ class Bench {
   bool imu_on_ = false;
   double power_on_temp_c_ = std::numeric_limits<double>::quiet_NaN();
   bool awaiting_first_sample_ = false;
+  // The power's closed intervals (alignment::PowerHistory's signs) and when the open one began.
+  alignment::PowerHistory intervals_;
+  double power_since_s_ = std::numeric_limits<double>::quiet_NaN();
+  alignment::PowerHistory power_on_history_;
   std::optional<devices::TurntableState> turntable_state_;
   std::optional<devices::ChamberState> chamber_state_;
   double chamber_read_s_ = 0.0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -16,23 +17,20 @@ namespace procedures {
 namespace {
 
 // Feeds one record's samples into its bins: the error against the specific force the IMU must
-// sense at rest at its attitude, less the `known` compensation, with the chamber air of the
-// record's start as eq. 16's reference.
+// sense at rest at its attitude, less the `known` compensation.
 class RecordBins {
  public:
   RecordBins(Bench& bench, alignment::CalibrationArgument argument,
-             const Eigen::Vector3d& specific_force_b, const alignment::ImuCompensation& known)
-      : bins_(argument),
+             const Eigen::Vector3d& specific_force_b, const alignment::ImuCompensation& known,
+             const alignment::CalibrationBinning& binning = {})
+      : bins_(argument, binning),
         specific_force_b_(specific_force_b),
         known_(known),
-        interval_s_(1.0 / bench.config().imu.rate_hz),
-        air_c_(bench.chamber_air_c()) {}
+        interval_s_(1.0 / bench.config().imu.rate_hz) {}
 
   Bench::SampleSink sink() {
     return [this](std::span<const alignment::ImuSample> samples) {
-      if (!first_rise_c_ && !samples.empty()) first_rise_c_ = samples.front().temp_c - air_c_;
-      if (bins_.add(samples, interval_s_, specific_force_b_, known_, air_c_) !=
-          alignment::Status::ok) {
+      if (bins_.add(samples, interval_s_, specific_force_b_, known_) != alignment::Status::ok) {
         ++refused_;
       }
     };
@@ -45,7 +43,7 @@ class RecordBins {
       const auto n = static_cast<double>(bin.count);
       CalibrationPoint p;
       p.record = record;
-      p.argument_c = bin.argument_sum / n;
+      p.argument = bin.argument_sum / n;
       for (Eigen::Index axis = 0; axis < 3; ++axis)
         p.bias[axis] = bin.error_sum(axis) / n;
       p.samples = bin.count;
@@ -55,17 +53,13 @@ class RecordBins {
   }
 
   std::size_t refused() const noexcept { return refused_; }
-  /// The first sample's rise above the chamber air [deg C], once a sample came.
-  std::optional<double> first_rise_c() const noexcept { return first_rise_c_; }
 
  private:
   alignment::BiasBins bins_;
   Eigen::Vector3d specific_force_b_;
   alignment::ImuCompensation known_;
   double interval_s_;
-  double air_c_;  // the chamber air at the record's start: the chamber holds it
   std::size_t refused_ = 0;
-  std::optional<double> first_rise_c_;
 };
 
 // The bins of an eq. 15 fit from its stored records.
@@ -76,16 +70,18 @@ alignment::BiasBins temperature_bins(const std::vector<CalibrationPoint>& points
   return bins;
 }
 
-// Commits a record's points, keeping them for the fit.
-void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t record) {
+// Commits a record's points and info, keeping them for the fit.
+void commit(CalibrationRecords& records, const RecordBins& bins, std::size_t record,
+            const CalibrationRecordInfo& info = {}) {
   std::vector<CalibrationPoint> points = bins.points(record);
   if (bins.refused() > 0) {
     throw std::runtime_error("calibration record " + std::to_string(record) + ": " +
                              std::to_string(bins.refused()) +
                              " batches of samples were not finite");
   }
-  records.commit(record, points);
+  records.commit(record, points, info);
   records.done.insert(records.done.end(), points.begin(), points.end());
+  records.info[record] = info;
   records.committed = record + 1;
 }
 
@@ -95,42 +91,100 @@ alignment::BiasBins::Bin to_bin(const CalibrationPoint& point) {
   alignment::BiasBins::Bin b;
   b.count = point.samples;
   const auto n = static_cast<double>(point.samples);
-  b.argument_sum = point.argument_c * n;
+  b.argument_sum = point.argument * n;
   b.error_sum = Eigen::Vector3d(point.bias[0], point.bias[1], point.bias[2]) * n;
   return b;
 }
 
-Eigen::Vector3d warm_level(const std::vector<CalibrationPoint>& points, std::size_t record) {
-  double top = -std::numeric_limits<double>::infinity();
+std::vector<alignment::WarmupRecord> warmup_records(
+    const std::vector<CalibrationPoint>& points,
+    const std::map<std::size_t, CalibrationRecordInfo>& info,
+    std::optional<std::size_t> leave_out, std::vector<std::size_t>* record_indices) {
+  const alignment::CalibrationBinning binning;
+  std::map<std::size_t, alignment::WarmupRecord> by_record;
   for (const CalibrationPoint& p : points) {
-    if (p.record == record && p.samples > 0) top = std::max(top, p.argument_c);
+    if (p.record == leave_out || p.samples < binning.min_samples) continue;
+    const auto i = info.find(p.record);
+    if (i == info.end()) continue;
+    alignment::WarmupRecord& r = by_record[p.record];
+    r.history = i->second.power_history;
+    r.ambient_c = i->second.power_on_temp_c;
+    r.bins.push_back({p.argument, Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]),
+                      static_cast<double>(p.samples)});
   }
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  double n = 0.0;
-  for (const CalibrationPoint& p : points) {
-    if (p.record != record || p.argument_c < top - warm_level_band_c) continue;
-    const auto w = static_cast<double>(p.samples);
-    sum += Eigen::Vector3d(p.bias[0], p.bias[1], p.bias[2]) * w;
-    n += w;
+  std::vector<alignment::WarmupRecord> out;
+  for (auto& [record, r] : by_record) {
+    out.push_back(std::move(r));
+    if (record_indices != nullptr) record_indices->push_back(record);
   }
-  return n > 0.0 ? Eigen::Vector3d(sum / n) : Eigen::Vector3d::Zero();
+  return out;
 }
 
-alignment::BiasBins slope_bins(const std::vector<CalibrationPoint>& points,
-                               std::optional<std::size_t> leave_out) {
-  std::map<std::size_t, Eigen::Vector3d> levels;
-  for (const CalibrationPoint& p : points) {
-    if (p.record != leave_out && !levels.contains(p.record))
-      levels[p.record] = warm_level(points, p.record);
+namespace {
+
+// The weighted least-squares slope of y against t over the bins up to `until_s`.
+Eigen::Vector3d weighted_slope(const std::vector<alignment::WarmupBin>& bins,
+                               const std::vector<Eigen::Vector3d>& y, double until_s) {
+  double sw = 0.0;
+  double st = 0.0;
+  Eigen::Vector3d sy = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < bins.size(); ++i) {
+    if (bins[i].t_s > until_s) continue;
+    sw += bins[i].weight;
+    st += bins[i].weight * bins[i].t_s;
+    sy += bins[i].weight * y[i];
   }
-  alignment::BiasBins bins(alignment::CalibrationArgument::rise_above_air);
-  for (const CalibrationPoint& p : points) {
-    if (p.record == leave_out) continue;
-    alignment::BiasBins::Bin b = to_bin(p);
-    b.error_sum -= levels.at(p.record) * static_cast<double>(p.samples);
-    bins.add_bin(b);
+  if (!(sw > 0.0)) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double mt = st / sw;
+  const Eigen::Vector3d my = sy / sw;
+  double stt = 0.0;
+  Eigen::Vector3d sty = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < bins.size(); ++i) {
+    if (bins[i].t_s > until_s) continue;
+    stt += bins[i].weight * (bins[i].t_s - mt) * (bins[i].t_s - mt);
+    sty += bins[i].weight * (bins[i].t_s - mt) * (y[i] - my);
   }
-  return bins;
+  return stt > 0.0 ? Eigen::Vector3d(sty / stt)
+                   : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+}  // namespace
+
+std::vector<HeldOutRecord> leave_one_out(const std::vector<CalibrationPoint>& points,
+                                         const std::map<std::size_t, CalibrationRecordInfo>& info,
+                                         const alignment::WarmupCompensation& set,
+                                         double window_s) {
+  std::vector<std::size_t> indices;
+  const std::vector<alignment::WarmupRecord> all =
+      warmup_records(points, info, std::nullopt, &indices);
+  std::vector<HeldOutRecord> out;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const alignment::WarmupRecord& r = all[i];
+    HeldOutRecord h;
+    h.record = indices[i];
+    h.ambient_c = r.ambient_c;
+    h.warmup_left = alignment::warmup_left(r.history, set.thermal).mid();
+    h.cold = h.warmup_left >= cold_start_left;
+    h.off_s = !r.history.intervals_s.empty() && r.history.intervals_s.back() < 0.0
+                  ? -r.history.intervals_s.back()
+                  : std::numeric_limits<double>::quiet_NaN();
+    std::vector<Eigen::Vector3d> raw;
+    for (const alignment::WarmupBin& b : r.bins)
+      raw.push_back(b.error);
+    h.raw_ramp = weighted_slope(r.bins, raw, window_s) * window_s;
+    std::vector<alignment::WarmupRecord> others = all;
+    others.erase(others.begin() + static_cast<std::ptrdiff_t>(i));
+    const alignment::WarmupFit fit = alignment::fit_warmup(others, set.thermal);
+    if (fit.status == alignment::Status::ok) {
+      h.residual_ramp =
+          weighted_slope(r.bins, alignment::warmup_residuals(fit.set, r, Eigen::Vector3d::Zero()),
+                         window_s) *
+          window_s;
+      h.fitted = true;
+    }
+    out.push_back(h);
+  }
+  return out;
 }
 
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept {
@@ -138,7 +192,7 @@ std::size_t record_count(const TemperatureCalibrationStep& step) noexcept {
 }
 
 std::size_t record_count(const SlopeCalibrationStep& step) noexcept {
-  return step.temperatures_c.size() * step.starts_per_temperature;
+  return step.temperatures_c.size() * (step.starts_per_temperature + step.restart_off_s.size());
 }
 
 std::string step_source(const std::string& step_name) {
@@ -199,41 +253,65 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
   alignment::ImuCompensation known;
   known.accel_triad = temperature.accel_triad;
   known.temperature = temperature.temperature;
+  const std::size_t per_temperature = step.starts_per_temperature + step.restart_off_s.size();
+  const double rate_hz = bench.config().imu.rate_hz;
   for (std::size_t record = 0; record < record_count(step); ++record) {
     if (record < records.committed) continue;
-    // A cold start at this record's chamber temperature: unpowered and soaked, then recorded
-    // from power-on through the warm-up.
-    bench.set_imu_power(false);
-    bench.set_chamber(step.temperatures_c[record / step.starts_per_temperature], true);
-    bench.move_to(step.position);
-    bench.rest_turntable();
-    bench.hold(step.cold_soak_s);
-    bench.move_to(step.position);
-    RecordBins bins(bench, alignment::CalibrationArgument::rise_above_air,
-                    bench.rest_specific_force_b(), known);
+    const double chamber_c = step.temperatures_c[record / per_temperature];
+    const std::size_t at = record % per_temperature;
+    const bool cold = at < step.starts_per_temperature;
+    if (cold) {
+      // A cold start at this record's chamber temperature: unpowered and soaked, then recorded
+      // from power-on through the warm-up.
+      bench.set_imu_power(false);
+      bench.set_chamber(chamber_c, true);
+      bench.move_to(step.position);
+      bench.rest_turntable();
+      bench.hold(step.cold_soak_s);
+      bench.move_to(step.position);
+    } else {
+      // A restart: the IMU has been on since the record before (or, in a resumed step, is
+      // warmed for a cold start's record first), then is off for this record's off time.
+      bench.set_chamber(chamber_c, true);
+      bench.move_to(step.position);
+      if (!bench.imu_powered()) {
+        bench.set_imu_power(true);
+        bench.hold(step.record_s);
+      }
+      bench.set_imu_power(false);
+      bench.hold(step.restart_off_s[at - step.starts_per_temperature]);
+    }
+    RecordBins bins(bench, alignment::CalibrationArgument::time_since_power_on,
+                    bench.rest_specific_force_b(), known, {slope_bin_s, 200});
     Recording rec(bench, records.recording(record), bins.sink());
     bench.set_imu_power(true);
-    bench.collect(window_samples(step.record_s, bench.config().imu.rate_hz));
+    bench.collect(window_samples(cold ? step.record_s : step.restart_record_s, rate_hz));
     rec.finish();
-    // Eq. 16 is fitted against the rise above the air from a soaked start: an IMU not yet at
-    // the air's temperature would put its case's lag into the fit. A soaked start is at the air
-    // within the reading's noise and the chamber's band; a tenth of the self-heating the fit
-    // spans is far outside those and far inside a short soak's error.
-    if (const auto rise = bins.first_rise_c(); !rise || std::abs(*rise) > max_soaked_rise_c) {
-      throw std::runtime_error(
-          step.name + ": cold start " + std::to_string(record + 1) + " was " +
-          (rise ? std::to_string(*rise) + " deg C from the chamber air" : "without samples") +
-          " at power-on: not soaked (lengthen cold_soak_s)");
-    }
-    commit(records, bins, record);
+    commit(records, bins, record, {bench.power_history(), bench.power_on_temp_c()});
   }
-  CoefficientSet set = coefficient_set(slope_bins(records.done).fit(), CoefficientKind::slope,
-                                       bench.config().imu.serial, step.name);
-  // The set holds in the chamber air it was fitted in.
-  const auto [lo, hi] = std::minmax_element(step.temperatures_c.begin(), step.temperatures_c.end());
-  set.air_min_c = *lo;
-  set.air_max_c = *hi;
-  return set;
+  const std::vector<alignment::WarmupRecord> data = warmup_records(records.done, records.info);
+  const alignment::WarmupFit fit = alignment::fit_warmup(data);
+  if (fit.status != alignment::Status::ok) {
+    throw std::runtime_error(step.name + ": eq. 16 fit failed: " +
+                             std::string(alignment::describe(fit.status)) +
+                             (fit.status == alignment::Status::ill_conditioned
+                                  ? " (the records do not pin the inner state's time constants)"
+                                  : ""));
+  }
+  // A cold start is worth its place in the fit only if its soak left its state known.
+  for (const auto& [index, info] : records.info) {
+    const alignment::WarmupLeft left = alignment::warmup_left(info.power_history, fit.set.thermal);
+    if (index % per_temperature < step.starts_per_temperature &&
+        left.hi - left.lo > max_cold_start_uncertainty) {
+      throw std::runtime_error(step.name + ": cold start " + std::to_string(index + 1) +
+                               " may have kept " + std::to_string(100.0 * (1.0 - left.lo)) +
+                               " % of its warmth: its soak is short against the unpowered time "
+                               "constant of " +
+                               std::to_string(fit.set.thermal.off_tau_s) +
+                               " s (lengthen cold_soak_s)");
+    }
+  }
+  return slope_coefficient_set(fit.set, bench.config().imu.serial, step_source(step.name));
 }
 
 }  // namespace procedures

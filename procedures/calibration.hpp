@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <vector>
 
@@ -23,32 +24,60 @@ struct CalibrationRecords {
   std::size_t committed = 0;
   /// The bin means of the committed records, any order.
   std::vector<CalibrationPoint> done;
+  /// What the committed records hold beside their points, by record.
+  std::map<std::size_t, CalibrationRecordInfo> info;
   /// The raw recording's file of a record.
   std::function<std::filesystem::path(std::size_t record)> recording;
-  /// Commits one record's bin means (called once per record, in order).
-  std::function<void(std::size_t record, const std::vector<CalibrationPoint>& points)> commit;
+  /// Commits one record's bin means and its info (called once per record, in order).
+  std::function<void(std::size_t record, const std::vector<CalibrationPoint>& points,
+                     const CalibrationRecordInfo& info)>
+      commit;
 };
 
-/// How far from the chamber air a slope calibration's cold start may be at power-on [deg C].
-inline constexpr double max_soaked_rise_c = 0.1;
+/// The bin width of a slope calibration record, in time since power-on [s]: the warm-up moves
+/// by under 1 % of itself in 2 s (its time constant is hundreds of seconds).
+inline constexpr double slope_bin_s = 2.0;
+
+/// How uncertain a cold start's warm-up left may be at its power-on (its soak against the
+/// identified unpowered time constant) for the fit to use it [1].
+inline constexpr double max_cold_start_uncertainty = 0.05;
 
 /// A stored bin mean as the sums a BiasBins holds (to refit stored points).
 alignment::BiasBins::Bin to_bin(const CalibrationPoint& point);
 
-/// How far below a cold start's highest rise its warm level is taken [deg C]: the bins of its
-/// last 0.05 deg C, where under 2 % of its warm-up is left.
-inline constexpr double warm_level_band_c = 0.05;
+/// The records of an eq. 16 fit from stored points (bins of the time since power-on) and their
+/// records' info, in record order; bins with fewer than `min_samples` are left out (a record's
+/// last, partial bin). `leave_out`: a record not included (a leave-one-out fit).
+std::vector<alignment::WarmupRecord> warmup_records(
+    const std::vector<CalibrationPoint>& points,
+    const std::map<std::size_t, CalibrationRecordInfo>& info,
+    std::optional<std::size_t> leave_out = std::nullopt,
+    std::vector<std::size_t>* record_indices = nullptr);
 
-/// The bins of an eq. 16 fit from stored cold starts, each start's own level (the mean of its
-/// bins within warm_level_band_c of its highest rise) taken out first: the starts' turn-on
-/// biases and the eq. 15 residuals at their chamber temperatures differ by tens of micro-g, and
-/// pooled as they are, a bin that only some starts reach would carry their levels as warm-up.
-/// `leave_out`: a record whose points are not added (a leave-one-out fit).
-alignment::BiasBins slope_bins(const std::vector<CalibrationPoint>& points,
-                               std::optional<std::size_t> leave_out = std::nullopt);
+/// The warm-up left at power-on from which a record counts as a cold start: a soaked unit's.
+inline constexpr double cold_start_left = 0.95;
 
-/// A cold start's warm level per axis [m/s^2] (see slope_bins), from its own points.
-Eigen::Vector3d warm_level(const std::vector<CalibrationPoint>& points, std::size_t record);
+/// One record of a slope calibration left out of the fit and compensated by the fit of the
+/// others (the time constants searched again near the set's): what is left of its warm-up.
+struct HeldOutRecord {
+  std::size_t record = 0;
+  double ambient_c = 0.0;       ///< its temperature at power-on [deg C]
+  double warmup_left = 0.0;     ///< at its power-on, by the set's constants
+  double off_s = 0.0;           ///< the unpowered time before its power-on [s]
+  bool cold = false;            ///< at least cold_start_left of its warm-up left
+  /// Change over the first window_s after power-on, per body axis [m/s^2]: the weighted
+  /// straight-line slope of its bins times window_s, of the residual and of the raw error.
+  Eigen::Vector3d residual_ramp = Eigen::Vector3d::Zero();
+  Eigen::Vector3d raw_ramp = Eigen::Vector3d::Zero();
+  bool fitted = false;  ///< false when the others alone could not be fitted
+};
+
+/// The leave-one-out of a slope set's records (warmup_records() of its points and info), in
+/// record order.
+std::vector<HeldOutRecord> leave_one_out(const std::vector<CalibrationPoint>& points,
+                                         const std::map<std::size_t, CalibrationRecordInfo>& info,
+                                         const alignment::WarmupCompensation& set,
+                                         double window_s);
 
 /// Records in a calibration step: one per profile set point, or one per cold start.
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;
@@ -61,10 +90,10 @@ CoefficientSet calibrate_temperature(Bench& bench, const TemperatureCalibrationS
                                      const std::optional<alignment::SensorModel>& accel_triad,
                                      CalibrationRecords& records);
 
-/// Runs the cold starts of an eq. 16 calibration not yet done and fits the cubics of the error
-/// left after `temperature` (its accelerometer triad and eq. 15) against the sensor's rise above
-/// the chamber air; the set's air domain is the step's chamber temperatures. \throws
-/// std::runtime_error when a fit fails.
+/// Runs the cold starts and restarts of an eq. 16 calibration not yet done and fits eq. 16 to
+/// the error left after `temperature` (its accelerometer triad and eq. 15): the inner state's
+/// time constants and the cubics in the warm-up left (alignment::fit_warmup). \throws
+/// std::runtime_error when a fit fails or a cold start was not soaked long enough.
 CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
                                const alignment::ImuCompensation& temperature,
                                CalibrationRecords& records);

@@ -368,7 +368,7 @@ Step temperature_calibration_of(const YamlNode& n, const BenchSetup& bench) {
 
 Step slope_calibration_of(const YamlNode& n, const BenchSetup& bench) {
   n.allow_only({"kind", "name", "position", "temperatures_c", "starts_per_temperature",
-                "cold_soak_s", "record_s"});
+                "cold_soak_s", "record_s", "restart_off_s", "restart_record_s"});
   require(n["kind"], "a slope calibration", {Device::chamber, Device::turntable, Device::power},
           bench);
   SlopeCalibrationStep s;
@@ -380,6 +380,18 @@ Step slope_calibration_of(const YamlNode& n, const BenchSetup& bench) {
   }
   s.cold_soak_s = seconds_or(n, "cold_soak_s", s.cold_soak_s);
   s.record_s = seconds_or(n, "record_s", s.record_s);
+  if (const auto list = n.optional("restart_off_s")) {
+    s.restart_off_s.clear();
+    for (const YamlNode& item : list->items())
+      s.restart_off_s.push_back(seconds_of(item, false));
+    // The cold starts' soak is one off time; the fit needs another to find how the inner state
+    // relaxes unpowered.
+    if (s.restart_off_s.empty()) {
+      list->fail("needs at least one off time: eq. 16's unpowered time constant is found from "
+                 "restarts");
+    }
+  }
+  s.restart_record_s = seconds_or(n, "restart_record_s", s.restart_record_s);
   return s;
 }
 

@@ -82,7 +82,12 @@ struct SlopeCalibrationStep {
   std::vector<double> temperatures_c{0.0, 20.0, 40.0};  ///< chamber set points [deg C]
   std::size_t starts_per_temperature = 2;
   double cold_soak_s = 14400.0;  ///< unpowered soak once the chamber is stable [s]
-  double record_s = 1800.0;      ///< recorded time from power-on [s]
+  double record_s = 1800.0;      ///< recorded time from power-on of a cold start [s]
+  /// After the cold starts at each temperature, one restart per off time [s]: the IMU, on since
+  /// the record before, is switched off for it and recorded from power-on again. Restarts after
+  /// several off times make the inner state's time constants identifiable (docs/alignment.md).
+  std::vector<double> restart_off_s{10.0, 300.0, 1200.0, 3600.0};
+  double restart_record_s = 600.0;  ///< recorded time from power-on of a restart [s]
 };
 
 /// `calibrate-static-multiposition`: the accelerometer triad's bias, scale factors and

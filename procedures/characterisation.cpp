@@ -65,7 +65,7 @@ class RecordMeans {
     if (lost_ > 0) refuse(step, record, std::to_string(lost_) + " samples lost");
     CalibrationPoint p;
     p.record = record;
-    p.argument_c = temp_sum_ / static_cast<double>(count_);
+    p.argument = temp_sum_ / static_cast<double>(count_);
     for (Eigen::Index axis = 0; axis < 3; ++axis)
       p.bias[axis] = mean_output(axis) - truth(axis);
     p.samples = count_;
@@ -95,7 +95,7 @@ Eigen::Matrix3d c_bn_of(const Position& p) {
 
 // Commits a record's point, keeping it for the fit.
 void commit(CalibrationRecords& records, const CalibrationPoint& point) {
-  records.commit(point.record, {point});
+  records.commit(point.record, {point}, {});
   records.done.push_back(point);
   records.committed = point.record + 1;
 }

@@ -9,9 +9,12 @@
 #include <type_traits>
 #include <utility>
 
+#include "alignment/warmup.hpp"
+
 /// The enumerations that campaign files, the store, the reports and the command line spell out,
 /// each with its one table of names: to_string() and from_name() read the same table, so a
 /// name is written once and an enumerator without a name fails to compile (names_cover()).
+
 namespace procedures {
 
 /// How a series' trials start: the paper's two cases, and the short restart between them.
@@ -95,7 +98,16 @@ struct EnumNames<CampaignState> {
       std::pair{CampaignState::running, "running"}, std::pair{CampaignState::complete, "complete"},
       std::pair{CampaignState::error, "error"}, std::pair{CampaignState::aborted, "aborted"}};
 };
+template <>
+struct EnumNames<alignment::SlopeUse> {
+  static constexpr std::array values{
+      std::pair{alignment::SlopeUse::applied, "applied"},
+      std::pair{alignment::SlopeUse::no_set, "no-set"},
+      std::pair{alignment::SlopeUse::ambient_outside, "ambient-outside"},
+      std::pair{alignment::SlopeUse::state_unknown, "state-unknown"}};
+};
 static_assert(names_cover(EnumNames<Start>::values));
+static_assert(names_cover(EnumNames<alignment::SlopeUse>::values));
 static_assert(names_cover(EnumNames<CompensationSet>::values));
 static_assert(names_cover(EnumNames<CoefficientKind>::values));
 static_assert(names_cover(EnumNames<Outcome>::values));

@@ -133,13 +133,23 @@ PlannedStep plan_step(const TemperatureCalibrationStep& s, Estimator& e) {
 PlannedStep plan_step(const SlopeCalibrationStep& s, Estimator& e) {
   PlannedStep p;
   p.estimated_s = e.move(s.position);
+  const std::size_t per_temperature = s.starts_per_temperature + s.restart_off_s.size();
   for (std::size_t i = 0; i < record_count(s); ++i) {
-    const double t_c = s.temperatures_c[i / s.starts_per_temperature];
-    p.estimated_s +=
-        (i % s.starts_per_temperature == 0 ? e.chamber(t_c) : 0.0) + s.cold_soak_s + s.record_s;
-    p.details.push_back("record " + std::to_string(i + 1) + ": cold start at " + one_decimal(t_c) +
-                        " C: unpowered soak " + format_duration(s.cold_soak_s) + ", record " +
-                        format_duration(s.record_s));
+    const double t_c = s.temperatures_c[i / per_temperature];
+    const std::size_t at = i % per_temperature;
+    const std::string record = "record " + std::to_string(i + 1) + ": ";
+    if (at < s.starts_per_temperature) {
+      p.estimated_s += (at == 0 ? e.chamber(t_c) : 0.0) + s.cold_soak_s + s.record_s;
+      p.details.push_back(record + "cold start at " + one_decimal(t_c) + " C: unpowered soak " +
+                          format_duration(s.cold_soak_s) + ", record " +
+                          format_duration(s.record_s));
+    } else {
+      const double off = s.restart_off_s[at - s.starts_per_temperature];
+      p.estimated_s += off + s.restart_record_s;
+      p.details.push_back(record + "restart at " + one_decimal(t_c) + " C: off " +
+                          format_duration(off) + ", record " +
+                          format_duration(s.restart_record_s));
+    }
   }
   return p;
 }

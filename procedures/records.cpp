@@ -64,6 +64,20 @@ void check_coefficients(const CoefficientSet& set) {
                                   number(set.air_max_c) + " deg C is not a range");
     }
   }
+  if (has_warmup_argument(set)) {
+    for (const double tau : {set.thermal.on_tau_s, set.thermal.off_tau_s}) {
+      if (!(tau > 0.0 && std::isfinite(tau))) {
+        throw std::invalid_argument(what + ": thermal time constant " + number(tau) +
+                                    " s is not a positive number");
+      }
+    }
+    if (!std::isfinite(set.ambient_ref_c) || !(set.ambient_min_c <= set.ambient_max_c) ||
+        !std::isfinite(set.ambient_min_c) || !std::isfinite(set.ambient_max_c)) {
+      throw std::invalid_argument(what + ": ambient " + number(set.ambient_min_c) + ".." +
+                                  number(set.ambient_max_c) + " deg C about " +
+                                  number(set.ambient_ref_c) + " is not a range");
+    }
+  }
   std::array<bool, 3> seen{};
   for (const AxisCoefficients& axis : set.axes) {
     if (axis.axis >= seen.size() || seen[axis.axis]) {
@@ -79,8 +93,10 @@ void check_coefficients(const CoefficientSet& set) {
         triad ? std::vector<double>{t.bias,         t.k[0],        t.k[1],       t.k[2],
                                     t.bias_sigma,   t.k_sigma[0],  t.k_sigma[1], t.k_sigma[2],
                                     t.rms_residual, t.max_residual}
-              : std::vector<double>{c.k[0],  c.k[1],  c.k[2],         c.k[3],
-                                    c.x_min, c.x_max, c.rms_residual, c.max_residual};
+              : std::vector<double>{c.k[0],         c.k[1],         c.k[2],
+                                    c.k[3],         c.x_min,        c.x_max,
+                                    c.rms_residual, c.max_residual, axis.ambient_k[0],
+                                    axis.ambient_k[1], axis.ambient_k[2]};
     for (const double value : values) {
       if (!std::isfinite(value)) throw std::invalid_argument(at + "a value is not finite");
     }
@@ -120,6 +136,52 @@ void check_coefficients(const CoefficientSet& set) {
   }
 }
 
+bool has_warmup_argument(const CoefficientSet& set) noexcept {
+  return set.kind == CoefficientKind::slope && !std::isnan(set.thermal.on_tau_s);
+}
+
+alignment::WarmupCompensation warmup_compensation(const CoefficientSet& set) {
+  check_kind(set, CoefficientKind::slope);
+  if (!has_warmup_argument(set)) {
+    throw std::invalid_argument("slope coefficients of IMU '" + devices::printable(set.imu_serial) +
+                                "' (" + set.source +
+                                ") are fitted against the rise above the chamber air, which this "
+                                "build does not apply: run calibrate-slope again");
+  }
+  alignment::WarmupCompensation w;
+  w.thermal = set.thermal;
+  w.ambient_ref_c = set.ambient_ref_c;
+  w.ambient_min_c = set.ambient_min_c;
+  w.ambient_max_c = set.ambient_max_c;
+  for (const AxisCoefficients& axis : set.axes) {
+    w.axes[axis.axis] = axis.cubic;
+    for (std::size_t j = 0; j < 3; ++j)
+      w.ambient_k[axis.axis][j] = axis.ambient_k[j];
+  }
+  return w;
+}
+
+CoefficientSet slope_coefficient_set(const alignment::WarmupCompensation& w,
+                                     const std::string& imu_serial, const std::string& source) {
+  CoefficientSet set;
+  set.imu_serial = imu_serial;
+  set.kind = CoefficientKind::slope;
+  set.source = source;
+  set.thermal = w.thermal;
+  set.ambient_ref_c = w.ambient_ref_c;
+  set.ambient_min_c = w.ambient_min_c;
+  set.ambient_max_c = w.ambient_max_c;
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    AxisCoefficients a;
+    a.axis = axis;
+    a.cubic = w.axes[axis];
+    for (std::size_t j = 0; j < 3; ++j)
+      a.ambient_k[j] = w.ambient_k[axis][j];
+    set.axes.push_back(a);
+  }
+  return set;
+}
+
 bool accel_triad_applies(const std::optional<CoefficientSet>& temperature,
                          const CoefficientSet& accel_triad) noexcept {
   return !temperature || accel_triad.id < temperature->id;
@@ -149,12 +211,9 @@ alignment::ImuCompensation to_compensation(const std::optional<CoefficientSet>& 
   if (temperature) {
     compensation.temperature = cubics_by_axis(*temperature, CoefficientKind::temperature);
   }
-  if (slope) {
-    compensation.slope = cubics_by_axis(*slope, CoefficientKind::slope);
-    // A set stored before its domain was recorded holds at any chamber air.
-    if (!std::isnan(slope->air_min_c)) compensation.slope_air_min_c = slope->air_min_c;
-    if (!std::isnan(slope->air_max_c)) compensation.slope_air_max_c = slope->air_max_c;
-  }
+  // A slope set of the former argument (the rise above the chamber air) is not applied: the
+  // alignments that asked for it say that it is missing.
+  if (slope && has_warmup_argument(*slope)) compensation.slope = warmup_compensation(*slope);
   return compensation;
 }
 

@@ -34,6 +34,9 @@ struct AlignmentRecord {
   /// What the compensation did not do, for a PASS too: "eq. 16 not applied: ..." (empty when
   /// every part of the set was applied).
   std::string note;
+  /// Eq. 16's verdict for the window (schema version 9): `applied`, or why not (an alignment
+  /// with temperature+slope is then ERROR); no-set for the other sets and for older stores.
+  alignment::SlopeUse slope_use = alignment::SlopeUse::no_set;
   /// The stored coefficient sets the alignment was compensated with (CoefficientSet::id): eq. 15
   /// for `temperature` and `temperature+slope`, eq. 16 for `temperature+slope`; 0 for none (and
   /// in stores older than schema version 5, which did not record them).
@@ -60,6 +63,8 @@ struct TrialRecord {
   double truth_pitch_deg = 0.0;
   double truth_roll_deg = 0.0;
   double power_on_temp_c = 0.0;  ///< IMU sensor temperature at its power-on
+  /// How the bench switched the IMU before that power-on (schema version 9; empty: not known).
+  alignment::PowerHistory power_history;
   double start_temp_c = 0.0;     ///< IMU sensor temperature at the window's start and end
   double end_temp_c = 0.0;
   double chamber_temp_c = 0.0;  ///< chamber air at the window's start
@@ -105,8 +110,13 @@ struct TriadRow {
 /// triad model (the triad kinds); the other part stays zero.
 struct AxisCoefficients {
   std::size_t axis = 0;    ///< 0 = x, 1 = y, 2 = z (body)
-  alignment::Cubic cubic;  ///< bias [m/s^2] against temperature or temperature rise [deg C]
-  TriadRow triad;          ///< (schema version 7)
+  /// Bias [m/s^2] against the temperature [deg C] (eq. 15) or the warm-up left [1] (eq. 16;
+  /// the rise above the chamber air [deg C] in sets stored before schema version 9).
+  alignment::Cubic cubic;
+  TriadRow triad;  ///< (schema version 7)
+  /// Eq. 16: d k_j / d ambient, j = 1..3 (alignment::WarmupCompensation::ambient_k) [m/s^2 per
+  /// deg C] (schema version 9).
+  double ambient_k[3] = {0.0, 0.0, 0.0};
 };
 
 /// A calibration's coefficients for one IMU.
@@ -118,10 +128,16 @@ struct CoefficientSet {
   std::string source;                  ///< "step NAME" (its fitting step), or the imported file
   std::string created_utc;             ///< when the store took it (ISO 8601); empty before
   std::vector<AxisCoefficients> axes;  ///< three, x first
-  /// A slope set's domain in chamber air [deg C] (its argument's is each cubic's x range); NaN
-  /// when not known (a temperature set, or a slope set stored before domains were).
+  /// The domain in chamber air of a slope set stored before schema version 9, whose argument was
+  /// the rise above the chamber air [deg C]; NaN otherwise. This build does not apply such a set.
   double air_min_c = std::numeric_limits<double>::quiet_NaN();
   double air_max_c = std::numeric_limits<double>::quiet_NaN();
+  /// A slope set's thermal time constants and ambients (schema version 9: the warm-up left as
+  /// argument, alignment::WarmupCompensation); NaN for other sets and older slope sets.
+  alignment::ThermalConstants thermal;
+  double ambient_ref_c = std::numeric_limits<double>::quiet_NaN();
+  double ambient_min_c = std::numeric_limits<double>::quiet_NaN();
+  double ambient_max_c = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The body axes as coefficient files and messages name them, by index.
@@ -142,6 +158,18 @@ inline constexpr double max_triad_k = 0.1;
 /// element of k within +-max_triad_k; a slope set's air domain, when given, not reversed.
 /// \throws std::invalid_argument naming the set, the axis and the value.
 void check_coefficients(const CoefficientSet& set);
+
+/// Whether a set is an eq. 16 set of the warm-up argument (schema version 9 on), which this build
+/// applies; a slope set of the former argument (the rise above the chamber air) is not.
+bool has_warmup_argument(const CoefficientSet& set) noexcept;
+
+/// The eq. 16 compensation of a slope set. \throws std::invalid_argument for another kind, a set
+/// without each axis once, or a slope set of the former argument.
+alignment::WarmupCompensation warmup_compensation(const CoefficientSet& set);
+
+/// The slope set of an eq. 16 fit.
+CoefficientSet slope_coefficient_set(const alignment::WarmupCompensation& w,
+                                     const std::string& imu_serial, const std::string& source);
 
 /// Whether sets of `kind` hold a triad model (else cubics).
 constexpr bool is_triad(CoefficientKind kind) noexcept {

@@ -56,7 +56,9 @@ std::uint64_t sample_log_bytes(const devices::ImuFraming& framing) {
 double recorded_s(const Step& step, const BenchSetup& bench) {
   if (const auto* a = std::get_if<AlignStep>(&step)) return a->align.duration_s;
   if (const auto* s = std::get_if<SeriesStep>(&step)) return s->align.duration_s;
-  if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) return s->record_s;
+  if (const auto* s = std::get_if<SlopeCalibrationStep>(&step)) {
+    return std::max(s->record_s, s->restart_record_s);
+  }
   if (const auto* m = std::get_if<MultipositionCalibrationStep>(&step)) return m->dwell_s;
   if (const auto* r = std::get_if<RateCalibrationStep>(&step)) {
     return static_cast<double>(r->revolutions) * 360.0 / r->rate_dps;
@@ -624,21 +626,25 @@ void CampaignRunner::run_align(std::size_t index, const AlignStep& step) {
 }
 
 void CampaignRunner::run_series(std::size_t index, const SeriesStep& series) {
+  // The stored trials in order: what a resumed series has done, and eq. 16's hysteresis.
+  std::vector<TrialRecord> earlier = store_.trials(id_, index);
   std::set<std::size_t> done;
-  for (const TrialRecord& t : store_.trials(id_, index))
+  for (const TrialRecord& t : earlier)
     done.insert(t.trial_index);
   const std::size_t n = series.positions.size() * series.repeats;
   for (std::size_t trial = 0; trial < n; ++trial) {
     if (done.count(trial) != 0) continue;
     check_space(index, true);
     for (std::size_t attempt = 1;; ++attempt) {
-      TrialRecord t =
-          run_series_trial(bench_, series, trial, recording(index, trial), coefficients());
+      const alignment::ImuCompensation c = coefficients();
+      TrialRecord t = run_series_trial(bench_, series, trial, recording(index, trial), c,
+                                       slope_was_inside(earlier, c));
       if (t.outcome == Outcome::error && attempt < max_attempts) {
         event("trial",
               series.name + " trial " + std::to_string(trial + 1) + " repeated: " + t.message);
         continue;
       }
+      earlier.push_back(t);
       store_trial(index, std::move(t));
       break;
     }
@@ -649,12 +655,14 @@ CalibrationRecords CampaignRunner::calibration_records(std::size_t index) {
   CalibrationRecords r;
   r.committed = store_.steps(id_).at(index).done_trials;
   r.done = store_.calibration_points(id_, index);
+  r.info = store_.calibration_records(id_, index);
   r.recording = [this, index](std::size_t record) {
     check_space(index, true);
     return recording(index, record);
   };
-  r.commit = [this, index](std::size_t record, const std::vector<CalibrationPoint>& points) {
-    store_.add_calibration_points(id_, index, record, points);
+  r.commit = [this, index](std::size_t record, const std::vector<CalibrationPoint>& points,
+                           const CalibrationRecordInfo& info) {
+    store_.add_calibration_points(id_, index, record, points, info);
     ++units_done_;
     event("calibration", step_name(campaign_.steps[index]) + " record " +
                              std::to_string(record + 1) + " committed");

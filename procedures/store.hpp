@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
@@ -82,10 +83,19 @@ struct EventRecord {
 /// A calibration record kept for the fit: the samples of one record reduced to bin means.
 /// (Calibrations commit these per record, so an interrupted calibration resumes.)
 struct CalibrationPoint {
-  std::size_t record = 0;            ///< which record of the step (a dwell, a cold start)
-  double argument_c = 0.0;           ///< bin centre: temperature or temperature rise [deg C]
+  std::size_t record = 0;  ///< which record of the step (a dwell, a cold start, a restart)
+  /// Bin centre: the temperature [deg C] of an eq. 15 record; the time since power-on [s] of an
+  /// eq. 16 record (schema version 9; before it, the rise above the chamber air [deg C]).
+  double argument = 0.0;
   double bias[3] = {0.0, 0.0, 0.0};  ///< mean accelerometer error in the bin [m/s^2]
   std::uint64_t samples = 0;
+};
+
+/// What a slope calibration's record holds beside its points: how the IMU was switched before
+/// the record's power-on and its temperature then (schema version 9).
+struct CalibrationRecordInfo {
+  alignment::PowerHistory power_history;
+  double power_on_temp_c = std::numeric_limits<double>::quiet_NaN();  ///< [deg C]
 };
 
 /// How a store is opened (docs/store.md, "Opening").
@@ -167,9 +177,14 @@ class Store {
   std::vector<TrialRecord> trials(std::int64_t campaign_id,
                                   std::optional<std::size_t> step_index = std::nullopt) const;
 
-  /// Commits one calibration record's points and counts it in its step, in one transaction.
+  /// Commits one calibration record's points (and what its record holds beside them) and counts
+  /// it in its step, in one transaction.
   void add_calibration_points(std::int64_t campaign_id, std::size_t step_index, std::size_t record,
-                              const std::vector<CalibrationPoint>& points);
+                              const std::vector<CalibrationPoint>& points,
+                              const CalibrationRecordInfo& info = {});
+  /// What the records of a calibration step hold beside their points, by record.
+  std::map<std::size_t, CalibrationRecordInfo> calibration_records(std::int64_t campaign_id,
+                                                                   std::size_t step_index) const;
   /// The points of a calibration step, by record.
   std::vector<CalibrationPoint> calibration_points(std::int64_t campaign_id,
                                                    std::size_t step_index) const;

@@ -1,6 +1,8 @@
 #include "procedures/trial.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <string>
 
 #include "alignment/fine_alignment.hpp"
@@ -20,9 +22,26 @@ std::string missing_coefficients(CompensationSet set,
   if (set == CompensationSet::none) return {};
   if (!coefficients.temperature) return "no temperature (eq. 15) coefficients for this IMU";
   if (set == CompensationSet::temperature_slope && !coefficients.slope) {
-    return "no slope (eq. 16) coefficients for this IMU";
+    return "no slope (eq. 16) coefficients for this IMU (a set fitted against the rise above the "
+           "chamber air, before schema version 9, is not applied: run calibrate-slope again)";
   }
   return {};
+}
+
+// Why eq. 16 was not applied, with the figures that decided it.
+std::string slope_refusal(const alignment::WarmupCompensation& set, const TrialRecord& trial,
+                          alignment::SlopeUse use) {
+  char text[192];
+  const alignment::WarmupArgument a = warmup_argument(trial, set);
+  if (use == alignment::SlopeUse::ambient_outside) {
+    std::snprintf(text, sizeof text, " (%.2f C; fitted over %.2f to %.2f C, tolerance %.1f C)",
+                  a.ambient_c, set.ambient_min_c, set.ambient_max_c,
+                  alignment::ambient_tolerance_c);
+  } else {
+    std::snprintf(text, sizeof text, " (warm-up left at power-on %.3f to %.3f)",
+                  a.at_power_on.lo, a.at_power_on.hi);
+  }
+  return alignment::describe(use) + std::string(text);
 }
 
 }  // namespace
@@ -34,12 +53,28 @@ alignment::ImuCompensation coefficients_of(CompensationSet set,
   c.accel_triad = all.accel_triad;
   c.gyro_triad = all.gyro_triad;
   c.temperature = all.temperature;
-  if (set == CompensationSet::temperature_slope) {
-    c.slope = all.slope;
-    c.slope_air_min_c = all.slope_air_min_c;
-    c.slope_air_max_c = all.slope_air_max_c;
-  }
+  if (set == CompensationSet::temperature_slope) c.slope = all.slope;
   return c;
+}
+
+alignment::WarmupArgument warmup_argument(const TrialRecord& trial,
+                                          const alignment::WarmupCompensation& set) {
+  alignment::WarmupArgument a;
+  a.at_power_on = alignment::warmup_left(trial.power_history, set.thermal);
+  a.ambient_c = std::isfinite(trial.power_on_temp_c) ? trial.power_on_temp_c : trial.start_temp_c;
+  return a;
+}
+
+bool slope_was_inside(std::span<const TrialRecord> earlier,
+                      const alignment::ImuCompensation& coefficients) {
+  if (!coefficients.slope) return true;
+  bool inside = true;
+  for (const TrialRecord& t : earlier) {
+    if (t.outcome == Outcome::error || t.outcome == Outcome::aborted) continue;
+    inside = alignment::ambient_inside(*coefficients.slope,
+                                       warmup_argument(t, *coefficients.slope).ambient_c, inside);
+  }
+  return inside;
 }
 
 std::size_t window_samples(double duration_s, double rate_hz) {
@@ -51,7 +86,10 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
                                           const AlignSettings& settings,
                                           std::span<const CompensationSet> sets,
                                           const alignment::ImuCompensation& coefficients,
-                                          double air_c, const alignment::Euler& truth) {
+                                          const TrialRecord& trial, bool was_inside) {
+  const alignment::Euler truth{trial.truth_heading_deg * alignment::deg,
+                               trial.truth_pitch_deg * alignment::deg,
+                               trial.truth_roll_deg * alignment::deg};
   alignment::FineAlignmentConfig config;
   config.window_s = settings.duration_s;
   config.coarse_s = settings.coarse_s;
@@ -66,9 +104,16 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
       continue;
     }
     std::vector<alignment::ImuSample> data(samples.begin(), samples.end());
-    const alignment::SlopeUse slope =
-        alignment::compensate(data, coefficients_of(set, coefficients), air_c);
-    r.note = alignment::describe(slope);
+    const alignment::ImuCompensation c = coefficients_of(set, coefficients);
+    std::optional<alignment::WarmupArgument> argument;
+    if (c.slope && !data.empty()) {
+      argument = warmup_argument(trial, *c.slope);
+      r.slope_use = alignment::slope_use(*c.slope, *argument, data.front().t_s,
+                                         settings.duration_s, was_inside);
+      r.note = alignment::describe(r.slope_use);
+      if (r.slope_use != alignment::SlopeUse::applied) argument.reset();
+    }
+    alignment::compensate(data, c, argument);
     const alignment::AlignmentResult a = alignment::align(data, site, config);
     if (a.status != alignment::Status::ok) {
       r.outcome = Outcome::error;
@@ -87,6 +132,11 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
     r.roll_error_deg = angle_error_deg(a.attitude.roll, truth.roll);
     r.slope_indicator_deg = alignment::degrees(a.slope_indicator);
     r.slope_indicator_sigma_deg = alignment::degrees(a.slope_indicator_sigma);
+    // Aligned without the eq. 16 it was asked for: kept, but no compensated result.
+    if (c.slope && r.slope_use != alignment::SlopeUse::applied) {
+      r.outcome = Outcome::error;
+      r.message = slope_refusal(*c.slope, trial, r.slope_use);
+    }
     records.push_back(r);
   }
   return records;
@@ -101,7 +151,8 @@ alignment::Euler attitude_of(const devices::TurntableState& table) {
 TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
                              std::span<const CompensationSet> sets, const Position& position,
                              const std::filesystem::path& recording,
-                             const alignment::ImuCompensation& coefficients, bool power_on) {
+                             const alignment::ImuCompensation& coefficients, bool power_on,
+                             bool was_inside) {
   TrialRecord t;
   t.position_deg[0] = alignment::degrees(position.outer_rad);
   t.position_deg[1] = alignment::degrees(position.middle_rad);
@@ -131,6 +182,7 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
   t.recording = recording.filename().string();
   t.start_temp_c = window.front().temp_c;
   t.power_on_temp_c = bench.power_on_temp_c();
+  t.power_history = bench.power_history();
   t.end_temp_c = window.back().temp_c;
 
   const alignment::Euler truth = attitude_of(bench.turntable_state());
@@ -148,13 +200,13 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
     return t;
   }
   t.alignments =
-      align_window(window, bench.site(), settings, sets, coefficients, t.chamber_temp_c, truth);
+      align_window(window, bench.site(), settings, sets, coefficients, t, was_inside);
   return t;
 }
 
 TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t trial_index,
                              const std::filesystem::path& recording,
-                             const alignment::ImuCompensation& coefficients) {
+                             const alignment::ImuCompensation& coefficients, bool was_inside) {
   const Position& position = series.positions.at(trial_index / series.repeats);
   if (series.start == Start::cold) {
     // Cold: unpowered in the stable chamber until the IMU has the chamber's temperature, then
@@ -186,7 +238,7 @@ TrialRecord run_series_trial(Bench& bench, const SeriesStep& series, std::size_t
     bench.move_to(position);
   }
   TrialRecord t = record_and_align(bench, series.align, series.compensation, position, recording,
-                                   coefficients, series.start != Start::warm);
+                                   coefficients, series.start != Start::warm, was_inside);
   t.step_name = series.name;
   t.start = series.start;
   t.trial_index = trial_index;

@@ -76,7 +76,7 @@ GivenSets given_sets(const std::vector<procedures::CoefficientSet>& sets,
 // was not aligned (a data fault voids its window; it failed before it could align).
 std::optional<procedures::TrialRecord> realign_trial(
     const procedures::TrialRecord& trial, const ReportSources& sources,
-    const alignment::ImuCompensation& coefficients) {
+    const alignment::ImuCompensation& coefficients, bool was_inside) {
   if (trial.outcome == Outcome::error || trial.outcome == Outcome::aborted ||
       trial.alignments.empty() || trial.recording.empty()) {
     return std::nullopt;
@@ -100,13 +100,10 @@ std::optional<procedures::TrialRecord> realign_trial(
   std::vector<procedures::CompensationSet> sets;
   for (const auto& alignment : trial.alignments)
     sets.push_back(alignment.compensation);
-  const alignment::Euler truth{trial.truth_heading_deg * alignment::deg,
-                               trial.truth_pitch_deg * alignment::deg,
-                               trial.truth_roll_deg * alignment::deg};
   procedures::TrialRecord out = trial;
   out.alignments = procedures::align_window(window, *sources.site,
                                             align_settings(*sources.campaign, trial.step_name),
-                                            sets, coefficients, trial.chamber_temp_c, truth);
+                                            sets, coefficients, trial, was_inside);
   return out;
 }
 
@@ -265,6 +262,15 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
 
   const auto steps = store.steps(campaign_id);
   const auto trials = store.trials(campaign_id);
+  // Eq. 16's hysteresis runs along each step's trials, in order, from what is stored of them.
+  std::vector<char> was_inside(trials.size(), 1);
+  for (std::size_t i = 1; i < trials.size(); ++i) {
+    std::size_t first = i;
+    while (first > 0 && trials[first - 1].step_index == trials[i].step_index)
+      --first;
+    was_inside[i] = procedures::slope_was_inside(
+        std::span(trials).subspan(first, i - first), coefficients);
+  }
   // Trials are independent (decode a file, align copies of it), and half the time is decoding
   // the recordings' text: one worker per core, each taking the next trial. Results and errors
   // are kept by trial, so the output and the error reported are those of the serial order.
@@ -274,7 +280,7 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
   const auto work = [&] {
     for (std::size_t i = next++; i < trials.size(); i = next++) {
       try {
-        again[i] = realign_trial(trials[i], sources, coefficients);
+        again[i] = realign_trial(trials[i], sources, coefficients, was_inside[i] != 0);
       } catch (...) {
         errors[i] = std::current_exception();
       }

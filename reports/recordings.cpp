@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <stdexcept>
 
@@ -63,8 +64,17 @@ std::vector<ColdStartTrace> cold_start_traces(const std::vector<SeriesReport>& s
       trace.trial_index = row.trial_index;
       trace.compensation = s.compensation;
       one_second_means(samples, sources.imu->rate_hz, &trace.time_s, trace.raw_mps2);
-      alignment::compensate(samples, compensation_of(*trial, s.compensation),
-                            trial->chamber_temp_c);
+      // Eq. 16 as the trial's alignment applied it.
+      const alignment::ImuCompensation with = compensation_of(*trial, s.compensation);
+      const auto aligned =
+          std::find_if(trial->alignments.begin(), trial->alignments.end(),
+                       [&](const auto& a) { return a.compensation == s.compensation; });
+      std::optional<alignment::WarmupArgument> argument;
+      if (with.slope && aligned != trial->alignments.end() &&
+          aligned->slope_use == alignment::SlopeUse::applied) {
+        argument = procedures::warmup_argument(*trial, *with.slope);
+      }
+      alignment::compensate(samples, with, argument);
       one_second_means(samples, sources.imu->rate_hz, nullptr, trace.compensated_mps2);
       traces.push_back(std::move(trace));
     }

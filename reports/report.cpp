@@ -144,162 +144,274 @@ void append_step_series(std::vector<SeriesReport>& out, const procedures::StepRe
 // ---------------------------------------------------------------------------------------------
 // Calibration spreads and the slope calibration's cross-validation.
 
-// The spread of the points of the step that fitted `set` (procedures::step_source).
-std::optional<CalibrationSpread> calibration_spread(
-    const procedures::Store& store, std::int64_t campaign_id,
-    const std::vector<procedures::StepRecord>& steps, const procedures::CoefficientSet& set) {
+// The stored step that fitted `set` (procedures::step_source).
+const procedures::StepRecord* fitting_step(const std::vector<procedures::StepRecord>& steps,
+                                           const procedures::CoefficientSet& set) {
   const auto step = std::find_if(steps.begin(), steps.end(), [&](const auto& s) {
     return set.source == procedures::step_source(s.name);
   });
-  if (step == steps.end() || set.axes.size() != 3) return std::nullopt;
+  return step == steps.end() ? nullptr : &*step;
+}
+
+// A slope set's calibration records and the fit of all of them near the set's constants: the
+// records' own levels.
+struct SlopeRecords {
+  std::vector<alignment::WarmupRecord> records;
+  alignment::WarmupFit fit;
+};
+
+std::optional<SlopeRecords> slope_records(const std::vector<procedures::CalibrationPoint>& points,
+                                          const std::map<std::size_t, procedures::CalibrationRecordInfo>& info,
+                                          const procedures::CoefficientSet& set) {
+  if (!procedures::has_warmup_argument(set)) return std::nullopt;
+  SlopeRecords s;
+  s.records = procedures::warmup_records(points, info);
+  s.fit = alignment::fit_warmup(s.records, set.thermal);
+  if (s.fit.status != alignment::Status::ok) return std::nullopt;
+  return s;
+}
+
+// The spread of the points of the step that fitted `set`: before and after the set (a slope
+// set's points each less its record's level).
+std::optional<CalibrationSpread> calibration_spread(
+    const procedures::Store& store, std::int64_t campaign_id,
+    const std::vector<procedures::StepRecord>& steps, const procedures::CoefficientSet& set) {
+  const procedures::StepRecord* step = fitting_step(steps, set);
+  if (step == nullptr || set.axes.size() != 3) return std::nullopt;
   const auto points = store.calibration_points(campaign_id, step->index);
-  CalibrationSpread spread;
-  for (const auto& axis : set.axes) {
-    double before_min = std::numeric_limits<double>::infinity();
-    double before_max = -before_min;
-    double after_min = before_min;
-    double after_max = -before_min;
-    for (const auto& p : points) {
-      if (p.samples == 0 || axis.axis >= 3) continue;
-      const double before = p.bias[axis.axis];
-      const double after = before - axis.cubic(p.argument_c);
-      before_min = std::min(before_min, before);
-      before_max = std::max(before_max, before);
-      after_min = std::min(after_min, after);
-      after_max = std::max(after_max, after);
+  std::vector<Eigen::Vector3d> before;
+  std::vector<Eigen::Vector3d> after;
+  if (set.kind == procedures::CoefficientKind::slope) {
+    const auto slope =
+        slope_records(points, store.calibration_records(campaign_id, step->index), set);
+    if (!slope) return std::nullopt;
+    const alignment::WarmupCompensation w = procedures::warmup_compensation(set);
+    for (std::size_t r = 0; r < slope->records.size(); ++r) {
+      for (const auto& bin : slope->records[r].bins)
+        before.push_back(bin.error - slope->fit.levels[r]);
+      const auto res = alignment::warmup_residuals(w, slope->records[r], slope->fit.levels[r]);
+      after.insert(after.end(), res.begin(), res.end());
     }
-    if (before_min > before_max) return std::nullopt;
-    spread.before_mps2[axis.axis] = before_max - before_min;
-    spread.after_mps2[axis.axis] = after_max - after_min;
+  } else {
+    for (const auto& p : points) {
+      if (p.samples == 0) continue;
+      const Eigen::Vector3d b(p.bias[0], p.bias[1], p.bias[2]);
+      Eigen::Vector3d model;
+      for (const auto& axis : set.axes)
+        model(static_cast<Eigen::Index>(axis.axis)) = axis.cubic(p.argument);
+      before.push_back(b);
+      after.push_back(b - model);
+    }
+  }
+  if (before.empty()) return std::nullopt;
+  CalibrationSpread spread;
+  for (Eigen::Index axis = 0; axis < 3; ++axis) {
+    const auto range = [axis](const std::vector<Eigen::Vector3d>& v) {
+      const auto [lo, hi] = std::minmax_element(
+          v.begin(), v.end(), [axis](const auto& a, const auto& b) { return a(axis) < b(axis); });
+      return (*hi)(axis) - (*lo)(axis);
+    };
+    spread.before_mps2[axis] = range(before);
+    spread.after_mps2[axis] = range(after);
   }
   spread.points = points.size();
   return spread;
 }
 
-// The slope calibration step that fitted `set`: as the run stored it (schema version 5), else
-// from the campaign file the caller loaded, if it holds it.
-std::optional<procedures::SlopeCalibrationStep> slope_step(
-    const std::vector<procedures::StepRecord>& steps, const procedures::Campaign* campaign,
-    const procedures::CoefficientSet& set) {
-  for (const auto& s : steps) {
-    if (s.kind != "calibrate-slope" || set.source != procedures::step_source(s.name) ||
-        s.temperatures_c.empty()) {
-      continue;
-    }
-    procedures::SlopeCalibrationStep step;
-    step.name = s.name;
-    step.position = {s.position_deg[0] * alignment::deg, s.position_deg[1] * alignment::deg,
-                     s.position_deg[2] * alignment::deg};
-    step.temperatures_c = s.temperatures_c;
-    step.starts_per_temperature = s.starts_per_temperature;
-    step.record_s = s.record_s;
-    return step;
+// Groups of records by ambient: sorted, a new group wherever the next is more than 1 deg C on.
+std::vector<std::vector<std::size_t>> ambient_groups(const std::vector<double>& ambient_c) {
+  std::vector<std::size_t> order(ambient_c.size());
+  for (std::size_t i = 0; i < order.size(); ++i)
+    order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return ambient_c[a] < ambient_c[b]; });
+  std::vector<std::vector<std::size_t>> groups;
+  for (const std::size_t i : order) {
+    if (groups.empty() || ambient_c[i] - ambient_c[groups.back().back()] > 1.0) groups.emplace_back();
+    groups.back().push_back(i);
   }
-  if (campaign == nullptr) return std::nullopt;
-  for (const auto& step : campaign->steps) {
-    const auto* slope = std::get_if<procedures::SlopeCalibrationStep>(&step);
-    if (slope != nullptr && set.source == procedures::step_source(slope->name)) return *slope;
-  }
-  return std::nullopt;
+  return groups;
 }
 
-// The weighted least-squares slope of y against t.
-double weighted_slope(const std::vector<double>& t, const std::vector<double>& y,
-                      const std::vector<double>& w) {
-  double sw = 0.0;
-  double st = 0.0;
-  double sy = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    sw += w[i];
-    st += w[i] * t[i];
-    sy += w[i] * y[i];
+// The pooled within-group scatter of vectors about their group's mean: the sum of squares and
+// its degrees of freedom (n - groups).
+std::pair<Eigen::Vector3d, std::size_t> within_group_scatter(
+    const std::vector<Eigen::Vector3d>& v, const std::vector<double>& ambient_c) {
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero();
+  std::size_t dof = 0;
+  for (const auto& group : ambient_groups(ambient_c)) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const std::size_t i : group)
+      mean += v[i];
+    mean /= static_cast<double>(group.size());
+    for (const std::size_t i : group)
+      sq += (v[i] - mean).cwiseProduct(v[i] - mean);
+    dof += group.size() - 1;
   }
-  const double mt = st / sw;
-  const double my = sy / sw;
-  double stt = 0.0;
-  double sty = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    stt += w[i] * (t[i] - mt) * (t[i] - mt);
-    sty += w[i] * (t[i] - mt) * (y[i] - my);
-  }
-  return stt > 0.0 ? sty / stt : nan;
+  return {sq, dof};
 }
 
-// Leave-one-out check of the slope set a campaign fitted (docs/report-format.md): each cold start
-// left out of the fit in turn, compensated by the fit of the others, and its residual ramp over
-// the first window_s. A record's bins are in the order of its rise above the air, which a cold
-// start climbs monotonically; their sample counts give each bin's time since power-on over the
-// step's record_s.
+// The largest z a held-out cold start may have: its two horizontal components over a scatter
+// estimated on `dof` degrees of freedom make z^2 / 2 an F(2, dof) variable, whose survival is
+// (1 + 2 f / dof)^(-dof / 2); the limit leaves cross_validation_false_fail over `starts`
+// starts (Bonferroni).
+double max_z(std::size_t dof, std::size_t starts) {
+  const double nu = static_cast<double>(dof);
+  const double p = cross_validation_false_fail / static_cast<double>(std::max<std::size_t>(starts, 1));
+  return std::sqrt(2.0 * 0.5 * nu * (std::pow(p, -2.0 / nu) - 1.0));
+}
+
+// Leave-one-out check of the slope set a campaign fitted (docs/report-format.md): each record
+// left out of the fit in turn, compensated by the fit of the others; a cold start judged
+// against the turn-on scatter that its peers at the same ambient show.
 std::optional<CrossValidation> cross_validation(const procedures::Store& store,
                                                 std::int64_t campaign_id,
                                                 const std::vector<procedures::StepRecord>& steps,
                                                 const procedures::CoefficientSet& set,
                                                 const ReportSources& sources) {
-  const std::optional<procedures::SlopeCalibrationStep> step =
-      slope_step(steps, sources.campaign, set);
-  if (set.kind != procedures::CoefficientKind::slope || !step || !sources.site) {
+  const procedures::StepRecord* step = fitting_step(steps, set);
+  if (set.kind != procedures::CoefficientKind::slope || step == nullptr || !sources.site) {
     return std::nullopt;
   }
-  const auto stored =
-      std::find_if(steps.begin(), steps.end(), [&](const auto& s) { return s.name == step->name; });
-  if (stored == steps.end()) return std::nullopt;
-  const auto points = store.calibration_points(campaign_id, stored->index);
-  std::map<std::size_t, std::vector<procedures::CalibrationPoint>> by_record;
-  for (const auto& p : points)
-    by_record[p.record].push_back(p);
+  return cross_validate(store.calibration_points(campaign_id, step->index),
+                        store.calibration_records(campaign_id, step->index), set,
+                        alignment::Euler{step->position_deg[0] * alignment::deg,
+                                         step->position_deg[1] * alignment::deg,
+                                         step->position_deg[2] * alignment::deg},
+                        *sources.site, sources.accuracy_deg);
+}
+
+}  // namespace
+
+std::optional<CrossValidation> cross_validate(
+    const std::vector<procedures::CalibrationPoint>& points,
+    const std::map<std::size_t, procedures::CalibrationRecordInfo>& info,
+    const procedures::CoefficientSet& set, const alignment::Euler& position,
+    const alignment::Site& site, double accuracy_deg) {
+  const auto slope = slope_records(points, info, set);
+  if (!slope) return std::nullopt;
+  const alignment::WarmupCompensation w = procedures::warmup_compensation(set);
 
   CrossValidation cv;
-  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(
-      {step->position.outer_rad, step->position.middle_rad, step->position.inner_rad});
+  const Eigen::Matrix3d c_bn = alignment::dcm_from_euler(position);
+  // Eq. 14 of a body-axis ramp over the window at the calibration's position.
   const auto heading_of = [&](const Eigen::Vector3d& rate_n) {
     alignment::EquivalentErrors e;
     e.accel_bias_rate_n = rate_n;
-    return alignment::heading_error_terms(e, *sources.site).north_ramp / alignment::deg;
+    return alignment::heading_error_terms(e, site).north_ramp / alignment::deg;
   };
-  for (auto& [record, own] : by_record) {
-    const alignment::AxisFits fits = procedures::slope_bins(points, record).fit();
-    if (fits.status != alignment::Status::ok) continue;
-    std::sort(own.begin(), own.end(),
-              [](const auto& a, const auto& b) { return a.argument_c < b.argument_c; });
-    double total = 0.0;
-    for (const auto& p : own)
-      total += static_cast<double>(p.samples);
-    std::vector<double> t;
-    std::vector<double> w;
-    std::array<std::vector<double>, 3> residual;
-    double before = 0.0;
-    for (const auto& p : own) {
-      const double mid = (before + 0.5 * static_cast<double>(p.samples)) / total * step->record_s;
-      before += static_cast<double>(p.samples);
-      if (mid > cv.window_s) break;
-      t.push_back(mid);
-      w.push_back(static_cast<double>(p.samples));
-      for (std::size_t axis = 0; axis < 3; ++axis)
-        residual[axis].push_back(p.bias[axis] - fits.axes[axis].cubic(p.argument_c));
+  const auto horizontal_n = [&](const Eigen::Vector3d& ramp_b) {
+    return Eigen::Vector2d((c_bn * ramp_b).head<2>());
+  };
+  const auto worst = [&](double horizontal_ramp) {
+    return std::abs(heading_of({0.0, horizontal_ramp / cv.window_s, 0.0}));
+  };
+
+  const std::vector<procedures::HeldOutRecord> held =
+      procedures::leave_one_out(points, info, w, cv.window_s);
+  // The turn-on scatter: the cold starts' raw ramps in the navigation frame about the mean of
+  // their ambient, per horizontal component [m/s^2], on its degrees of freedom; `leave_out`: a
+  // cold start not counted (the one judged).
+  std::vector<Eigen::Vector3d> raw_n;
+  std::vector<double> cold_ambient;
+  for (const auto& h : held) {
+    if (h.cold && h.fitted) {
+      raw_n.push_back(c_bn * h.raw_ramp);
+      cold_ambient.push_back(h.ambient_c);
     }
-    if (t.size() < 2) continue;
+  }
+  const auto scatter = [&](std::optional<std::size_t> leave_out) -> std::pair<double, std::size_t> {
+    std::vector<Eigen::Vector3d> v;
+    std::vector<double> a;
+    for (std::size_t i = 0; i < raw_n.size(); ++i) {
+      if (i == leave_out) continue;
+      v.push_back(raw_n[i]);
+      a.push_back(cold_ambient[i]);
+    }
+    const auto [sq, dof] = within_group_scatter(v, a);
+    if (dof == 0) return {std::numeric_limits<double>::quiet_NaN(), 0};
+    return {std::sqrt(sq.head<2>().sum() / (2.0 * static_cast<double>(dof))), dof};
+  };
+  const auto [sigma_all, dof_all] = scatter(std::nullopt);
+  cv.scatter_dof = dof_all;
+  cv.predicted_sigma_deg = std::isnan(sigma_all) ? sigma_all : worst(sigma_all);
+  const std::size_t cold_count = raw_n.size();
+
+  double sum_sq = 0.0;
+  std::size_t cold_index = 0;
+  for (const auto& h : held) {
+    if (!h.fitted) continue;
     CrossValidationRow row;
-    row.record = record;
-    row.air_c = step->temperatures_c[std::min(record / step->starts_per_temperature,
-                                              step->temperatures_c.size() - 1)];
-    Eigen::Vector3d rate_b;
-    for (std::size_t axis = 0; axis < 3; ++axis) {
-      rate_b(static_cast<Eigen::Index>(axis)) = weighted_slope(t, residual[axis], w);
-      row.ramp_ug[axis] = to_ug(rate_b(static_cast<Eigen::Index>(axis)) * cv.window_s);
-    }
-    const Eigen::Vector3d rate_n = c_bn * rate_b;
-    row.heading_deg = heading_of(rate_n);
-    row.worst_heading_deg = heading_of({0.0, rate_n.head<2>().norm(), 0.0});
-    if (!(std::abs(row.worst_heading_deg) <= sources.accuracy_deg)) {
-      cv.verdict = procedures::Outcome::fail;
+    row.record = h.record;
+    row.cold = h.cold;
+    row.ambient_c = h.ambient_c;
+    row.off_s = h.off_s;
+    row.warmup_left = h.warmup_left;
+    for (Eigen::Index axis = 0; axis < 3; ++axis)
+      row.ramp_ug[axis] = to_ug(h.residual_ramp(axis));
+    row.heading_deg = heading_of(c_bn * h.residual_ramp / cv.window_s);
+    const Eigen::Vector2d e = horizontal_n(h.residual_ramp);
+    row.worst_heading_deg = worst(e.norm());
+    row.z = std::numeric_limits<double>::quiet_NaN();
+    row.max_z = std::numeric_limits<double>::quiet_NaN();
+    if (row.cold) {
+      sum_sq += row.worst_heading_deg * row.worst_heading_deg;
+      // Its residual is its own turn-on draw against the others' mean: the scatter of the
+      // others, times sqrt(1 + 1 / (n - 1)), predicts it.
+      const auto [sigma, dof] = scatter(cold_index);
+      if (dof > 0) {
+        const double inflation = std::sqrt(1.0 + 1.0 / static_cast<double>(cold_count - 1));
+        row.z = e.norm() / (sigma * inflation);
+        row.max_z = max_z(dof, cold_count);
+        if (!(row.z <= row.max_z)) row.outcome = Outcome::fail;
+      } else if (!(row.worst_heading_deg <= accuracy_deg)) {
+        row.outcome = Outcome::fail;
+      }
+      if (row.outcome == Outcome::fail) cv.verdict = Outcome::fail;
+      ++cold_index;
     }
     cv.rows.push_back(row);
   }
   if (cv.rows.empty()) return std::nullopt;
-  for (const auto& axis : set.axes) {
-    if (axis.axis < 3) cv.per_axis_rms_ug[axis.axis] = to_ug(axis.cubic.rms_residual);
+  cv.rms_worst_heading_deg =
+      cold_count > 0 ? std::sqrt(sum_sq / static_cast<double>(cold_count)) : 0.0;
+  if (!(cv.rms_worst_heading_deg <= accuracy_deg)) cv.verdict = Outcome::fail;
+
+  // The records' levels about their ambient's mean: the turn-on biases.
+  std::vector<double> ambient;
+  for (const auto& r : slope->records)
+    ambient.push_back(r.ambient_c);
+  const auto [level_sq, level_dof] = within_group_scatter(slope->fit.levels, ambient);
+  for (Eigen::Index axis = 0; axis < 3; ++axis) {
+    cv.turn_on_sigma_ug[axis] =
+        level_dof > 0 ? to_ug(std::sqrt(level_sq(axis) / static_cast<double>(level_dof)))
+                      : std::numeric_limits<double>::quiet_NaN();
   }
-  const alignment::SharedShapeFit shared = procedures::slope_bins(points).fit_shared_shape();
+
+  // The bins by warm-up left, each less its record's level: one cubic per axis and the paper's
+  // shared shape through the same means.
+  alignment::BiasBins by_left(alignment::CalibrationArgument::time_since_power_on,
+                              {0.005, alignment::CalibrationBinning{}.min_samples});
+  for (std::size_t r = 0; r < slope->records.size(); ++r) {
+    const auto& record = slope->records[r];
+    const double u0 = alignment::warmup_left(record.history, w.thermal).mid();
+    for (const auto& bin : record.bins) {
+      alignment::BiasBins::Bin b;
+      b.count = static_cast<std::size_t>(bin.weight);
+      b.argument_sum = w.left_after(u0, bin.t_s) * bin.weight;
+      b.error_sum = (bin.error - slope->fit.levels[r]) * bin.weight;
+      by_left.add_bin(b);
+    }
+  }
+  std::vector<double> x;
+  std::array<std::vector<double>, 3> y;
+  by_left.means(x, y);
+  const alignment::AxisFits per_axis = by_left.fit();
+  const alignment::SharedShapeFit shared = alignment::fit_shared_shape(x, y);
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    if (per_axis.axes[axis].status == alignment::Status::ok)
+      cv.per_axis_rms_ug[axis] = to_ug(per_axis.axes[axis].cubic.rms_residual);
+  }
   if (shared.status == alignment::Status::ok) {
     cv.shared_fitted = true;
     for (std::size_t axis = 0; axis < 3; ++axis)
@@ -307,8 +419,6 @@ std::optional<CrossValidation> cross_validation(const procedures::Store& store,
   }
   return cv;
 }
-
-}  // namespace
 
 std::vector<SeriesReport> build_series(const std::vector<procedures::StepRecord>& steps,
                                        const std::vector<procedures::TrialRecord>& trials,

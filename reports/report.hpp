@@ -3,11 +3,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "alignment/attitude.hpp"
 #include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
 #include "procedures/campaign.hpp"
@@ -74,28 +76,66 @@ struct CalibrationSpread {
   std::size_t points = 0;  ///< bin means over all axes' range
 };
 
-/// One cold start of a slope calibration left out of the eq. 16 fit and compensated by the fit
-/// of the others: what is left of its warm-up over the alignment window (docs/report-format.md).
+/// One record of a slope calibration (a cold start or a restart) left out of the eq. 16 fit and
+/// compensated by the fit of the others: what is left of its warm-up over the alignment window
+/// (docs/report-format.md).
 struct CrossValidationRow {
   std::size_t record = 0;               ///< the record's index in its step
-  double air_c = 0.0;                   ///< the step's chamber set point for the record [deg C]
-  double ramp_ug[3] = {0.0, 0.0, 0.0};  ///< residual change over the first 300 s [micro-g]
+  bool cold = false;                    ///< a cold start (procedures::cold_start_left)
+  double ambient_c = 0.0;               ///< its temperature at power-on [deg C]
+  double off_s = 0.0;                   ///< unpowered before its power-on [s]
+  double warmup_left = 0.0;             ///< at its power-on
+  double ramp_ug[3] = {0.0, 0.0, 0.0};  ///< residual change over the window [micro-g]
   double heading_deg = 0.0;             ///< eq. 14 of that ramp at the calibration's position
   double worst_heading_deg = 0.0;       ///< eq. 14 with the horizontal ramp on north (any heading)
+  /// A cold start's worst heading over what the other cold starts' turn-on scatter predicts,
+  /// the largest z it may have (NaN for a restart, or with no prediction: one cold start per
+  /// ambient), and its verdict.
+  double z = 0.0;
+  double max_z = 0.0;
+  procedures::Outcome outcome = procedures::Outcome::pass;
 };
 
 /// The leave-one-out check of an eq. 16 fit, and the paper's shared-shape fit beside it.
 struct CrossValidation {
   std::vector<CrossValidationRow> rows;
   double window_s = 300.0;  ///< the alignment window the ramps are over [s]
-  /// RMS residual of the bin means per axis: the stored per-axis cubics, and one shared cubic
-  /// shape with a gain per axis (the paper's "three axes follow basically the same trend").
+  /// RMS residual of the bins, binned by warm-up left, per axis: one cubic per axis, and one
+  /// shared cubic shape with a gain per axis (the paper's "three axes follow basically the same
+  /// trend").
   double per_axis_rms_ug[3] = {0.0, 0.0, 0.0};
   double shared_rms_ug[3] = {0.0, 0.0, 0.0};
   bool shared_fitted = false;
-  /// PASS when every left-out start's worst heading is within the IMU's heading accuracy.
+  /// The turn-on scatter of the cold starts: the 1-sigma of one horizontal component of their raw
+  /// ramps about the mean of their ambient [deg of heading], on `scatter_dof` degrees of
+  /// freedom (NaN with none). Each held-out start is judged against the scatter of the others.
+  double predicted_sigma_deg = 0.0;
+  std::size_t scatter_dof = 0;
+  /// RMS over the held-out cold starts of their worst heading [deg].
+  double rms_worst_heading_deg = 0.0;
+  /// The spread of the records' own levels about their ambient's mean (their turn-on biases),
+  /// per axis [micro-g]: how much of one power-on's bias eq. 15's constant term, fitted over one
+  /// power-on, may carry into every other start.
+  double turn_on_sigma_ug[3] = {0.0, 0.0, 0.0};
+  /// PASS when every cold start's z is within max_z and the RMS of their worst headings is
+  /// within the IMU's heading accuracy; with no turn-on prediction (one cold start per ambient),
+  /// every cold start's worst heading within the accuracy.
   procedures::Outcome verdict = procedures::Outcome::pass;
 };
+
+/// The rate at which a healthy calibration's leave-one-out check fails one of its cold starts by
+/// chance (for normal turn-on draws): each start's limit is set for this over all of them.
+inline constexpr double cross_validation_false_fail = 0.01;
+
+/// The leave-one-out check of a slope set from its calibration step's points and records, the
+/// calibration at `position` (the IMU's heading, pitch and roll on the table) at `site`, judged
+/// with the IMU's heading accuracy; nothing for a set that is not of the warm-up argument or
+/// whose records do not fit.
+std::optional<CrossValidation> cross_validate(
+    const std::vector<procedures::CalibrationPoint>& points,
+    const std::map<std::size_t, procedures::CalibrationRecordInfo>& info,
+    const procedures::CoefficientSet& set, const alignment::Euler& position,
+    const alignment::Site& site, double accuracy_deg);
 
 /// The accelerometer error through one cold-start alignment window, one-second means since the
 /// window's start: raw and with the series' compensation set (docs/report-format.md).

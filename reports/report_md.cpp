@@ -310,23 +310,48 @@ void write_summary(std::string& md, const std::vector<TableGroup>& groups, std::
 
 void write_cross_validation(std::string& md, const CrossValidation& cv, double accuracy_deg) {
   md +=
-      "Leave-one-out cross-validation: each cold start left out of the fit, compensated by "
-      "the fit of the others; its residual ramp over the first " +
-      duration_text(cv.window_s) + " and the heading error eq. 14 gives it:\n\n";
+      "Leave-one-out cross-validation: each record left out of the fit, compensated by the fit "
+      "of the others; its residual ramp over the first " +
+      duration_text(cv.window_s) +
+      " after power-on and the heading error eq. 14 gives it. A cold start's z is its worst "
+      "heading over the turn-on scatter its peers at the same ambient show (";
+  md += std::isnan(cv.predicted_sigma_deg)
+            ? std::string("none: one cold start per ambient")
+            : fixed3(cv.predicted_sigma_deg) + " deg per horizontal component, " +
+                  std::to_string(cv.scatter_dof) + " degrees of freedom";
+  md += "):\n\n";
   md +=
-      "| Start | Chamber (°C) | Ramp x (µg) | Ramp y (µg) | Ramp z (µg) | Heading here (deg) "
-      "| Worst heading (deg) |\n|---:|---:|---:|---:|---:|---:|---:|\n";
+      "| Record | Start | Ambient (°C) | Off before (s) | Warm-up left | Ramp x (µg) | Ramp y (µg) "
+      "| Ramp z (µg) | Heading here (deg) | Worst heading (deg) | z | Largest z | Verdict |\n"
+      "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
   for (const auto& row : cv.rows) {
-    md += "| " + std::to_string(row.record + 1) + " | " + fixed3(row.air_c);
+    md += "| " + std::to_string(row.record + 1) + " | " + (row.cold ? "cold" : "restart") + " | " +
+          fixed3(row.ambient_c) + " | " + significant4(row.off_s) + " | " +
+          fixed3(row.warmup_left);
     for (const double r : row.ramp_ug)
       md += " | " + significant4(r);
-    md += " | " + fixed3(row.heading_deg) + " | " + fixed3(row.worst_heading_deg) + " |\n";
+    md += " | " + fixed3(row.heading_deg) + " | " + fixed3(row.worst_heading_deg) + " | " +
+          (std::isnan(row.z) ? std::string("—") : fixed3(row.z)) + " | " +
+          (std::isnan(row.max_z) ? std::string("—") : fixed3(row.max_z)) + " | " +
+          (row.cold ? procedures::to_string(row.outcome) : "—") + " |\n";
   }
-  md += std::string("\nVerdict against the heading accuracy (±") + fixed3(accuracy_deg) +
-        " deg, worst heading of every start): " + procedures::to_string(cv.verdict) + ".\n\n";
+  md += "\nVerdict: " + std::string(procedures::to_string(cv.verdict)) +
+        ". A cold start fails beyond its largest z, where a healthy calibration fails one of its "
+        "cold starts by chance 1 % of the time (z^2 / 2 is F(2, dof) with the others' scatter; "
+        "one cold start per ambient: its worst heading beyond the accuracy); the RMS of the "
+        "cold starts' worst headings, " +
+        fixed3(cv.rms_worst_heading_deg) + " deg, must be within the heading accuracy (±" +
+        fixed3(accuracy_deg) + " deg).\n\n";
   md +=
-      "RMS residual of the bin means (µg), one cubic per axis and one shared shape with a gain "
-      "per axis (the paper's fit):\n\n| Axis | Per axis | Shared shape |\n|---|---:|---:|\n";
+      "Eq. 15 is fitted over one power-on, so its constant term carries that power-on's turn-on "
+      "bias into every start. How much it can, the spread of the slope calibration's records' "
+      "own levels about their ambient's mean (1-sigma, µg): x " +
+      significant4(cv.turn_on_sigma_ug[0]) + ", y " + significant4(cv.turn_on_sigma_ug[1]) +
+      ", z " + significant4(cv.turn_on_sigma_ug[2]) + ".\n\n";
+  md +=
+      "RMS residual of the bin means by warm-up left (µg), one cubic per axis and one shared "
+      "shape with a gain per axis (the paper's fit):\n\n| Axis | Per axis | Shared shape |\n"
+      "|---|---:|---:|\n";
   for (std::size_t axis = 0; axis < 3; ++axis) {
     md += "| " + axis_name(axis) + " | " + significant4(cv.per_axis_rms_ug[axis]) + " | " +
           (cv.shared_fitted ? significant4(cv.shared_rms_ug[axis]) : std::string("—")) + " |\n";
@@ -374,19 +399,43 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
   const bool slope = set.kind == procedures::CoefficientKind::slope;
   md += std::string("### ") + procedures::to_string(set.kind) + ", IMU " + md_cell(set.imu_serial) +
         "\n\n";
-  md += "Source: " + md_cell(set.source) + ". Bias against the sensor " +
-        (slope ? "rise above the chamber air (eq. 16, zero at the warm end of its range)"
-               : "temperature (eq. 15)") +
-        ": B = k0 + k1 T + k2 T^2 + k3 T^3.\n\n";
-  if (slope && !std::isnan(set.air_min_c)) {
-    md += "Fitted in chamber air from " + fixed3(set.air_min_c) + " to " + fixed3(set.air_max_c) +
-          " °C; outside that, or for a start already above the fitted rise, it corrects "
-          "nothing.\n\n";
+  const bool warmup = procedures::has_warmup_argument(set);
+  md += "Source: " + md_cell(set.source) + ". " +
+        (!slope    ? std::string("Bias against the sensor temperature T (eq. 15): B = k0 + k1 T + "
+                                 "k2 T^2 + k3 T^3.")
+         : warmup ? std::string("Warm-up bias against the warm-up left u (eq. 16): B = k1 u + "
+                                "k2 u^2 + k3 u^3 at the reference ambient, each k moving with the "
+                                "ambient by its ambient term.")
+                  : std::string("Bias against the sensor's rise above the chamber air (eq. 16 "
+                                "of builds before schema version 9): not applied by this build; "
+                                "run calibrate-slope again.")) +
+        "\n\n";
+  if (warmup) {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "Inner thermal state: time constant %.0f s powered, %.0f s unpowered. Ambient "
+                  "(the IMU's temperature at power-on): fitted over %.2f to %.2f °C about %.2f "
+                  "°C; a window more than %.1f °C outside is not corrected and is an ERROR.\n\n",
+                  set.thermal.on_tau_s, set.thermal.off_tau_s, set.ambient_min_c,
+                  set.ambient_max_c, set.ambient_ref_c, alignment::ambient_tolerance_c);
+    md += text;
+    md += "| Axis | Ambient term of k1 (µg/°C) | of k2 (µg/°C) | of k3 (µg/°C) |\n"
+          "|---|---:|---:|---:|\n";
+    for (const auto& axis : set.axes) {
+      md += "| " + axis_name(axis.axis) + " |";
+      for (const double k : axis.ambient_k)
+        md += " " + significant4(to_ug(k)) + " |";
+      md += "\n";
+    }
+    md += "\n";
   }
-  md +=
-      "| Axis | k0 (m/s^2) | k1 (m/s^2/°C) | k2 (m/s^2/°C^2) | k3 (m/s^2/°C^3) | k0 (µg) "
-      "| k1 (µg/°C) | k2 (µg/°C^2) | k3 (µg/°C^3) | Fitted range (°C) | RMS residual (µg) "
-      "| Max residual (µg) | Points |\n";
+  // The cubic's argument: a temperature, or the warm-up left (no unit).
+  const std::string per = warmup ? "" : "/°C";
+  md += "| Axis | k0 (m/s^2) | k1 (m/s^2" + per + ") | k2 (m/s^2" + per + (warmup ? "" : "^2") +
+        ") | k3 (m/s^2" + per + (warmup ? "" : "^3") + ") | k0 (µg) | k1 (µg" + per +
+        ") | k2 (µg" + per + (warmup ? "" : "^2") + ") | k3 (µg" + per + (warmup ? "" : "^3") +
+        ") | Fitted range" + (warmup ? "" : " (°C)") +
+        " | RMS residual (µg) | Max residual (µg) | Points |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& axis : set.axes) {
     const auto& cubic = axis.cubic;

@@ -64,6 +64,7 @@ bench_test(alignment_tests
     alignment/error_theory_test.cpp
     alignment/sensor_model_test.cpp
     alignment/strapdown_test.cpp
+    alignment/warmup_test.cpp
   LIBS bench::alignment bench::devices)
 
 # The error theory at every test heading and the Allan curves of long records: 3 s in the release
@@ -78,6 +79,11 @@ bench_test(alignment_record_tests
 
 bench_test(alignment_statistics_tests
   SOURCES alignment/warm_cold_statistics_test.cpp
+  LIBS bench::alignment bench::devices
+  LABELS slow)
+
+bench_test(warmup_robustness_tests
+  SOURCES alignment/warmup_robustness_test.cpp
   LIBS bench::alignment bench::devices
   LABELS slow)
 

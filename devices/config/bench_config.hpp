@@ -50,6 +50,20 @@ struct ImuConfig {
 /// simulated devices in its own process instead of talking to hardware.
 struct SimulationConfig {
   std::uint64_t seed = 1;  ///< of the simulated IMU: the same seed gives the same data
+  /// Draws the IMU's thermal constants as one unit of the ranges of docs/imu-model.md
+  /// ("Units"); absent: the shipped unit's.
+  std::optional<std::uint64_t> unit_seed;
+  /// Thermal constants set outright (after a unit's draw), any absent keeps its value: the
+  /// inner state's time constants powered and unpowered [s], the self-heating [deg C] and its
+  /// time constant [s], the case's time constant [s].
+  std::optional<double> inner_on_tau_s;
+  std::optional<double> inner_off_tau_s;
+  std::optional<double> self_heating_c;
+  std::optional<double> self_heating_tau_s;
+  std::optional<double> case_tau_s;
+  /// What the chamber's air reading adds to the true air [deg C] (a controller's sensor
+  /// offset).
+  double air_reading_offset_c = 0.0;
 };
 
 /// A bench configuration (docs/bench-config.md), in SI units after loading.

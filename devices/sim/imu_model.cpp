@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <stdexcept>
 
 #include "alignment/attitude.hpp"
@@ -21,10 +22,16 @@ double thermal_shape(int axis, double temp_c) {
   return std::sinh((temp_c - thermal_centre_c[axis]) / thermal_width_c[axis]);
 }
 
-// Nominal amplitude of the warm-up from warmth 0: the bias is -A (1 - warmth), and a fully cold
-// start's warmth 1 - exp(-t / tau) makes A (1 - exp(-300 / tau)) the 5-minute change.
+// The warm-up's shape against the inner deficit u = 1 - warmth: g(0) = 0, g(1) = 1.
+double warmup_shape(double u, double curvature) {
+  return u * (1.0 + curvature * (u - 1.0));
+}
+
+// Nominal amplitude of the warm-up from warmth 0: the bias is -A g(1 - warmth), and a fully cold
+// start's deficit exp(-t / tau) makes A (1 - g(exp(-300 / tau))) the 5-minute change.
 Eigen::Vector3d nominal_warmup_amplitude(const ImuErrorModel& m) {
-  return m.warmup_change / -std::expm1(-300.0 / m.warmup_tau_s);
+  return m.warmup_change /
+         (1.0 - warmup_shape(std::exp(-300.0 / m.warmup_tau_s), m.warmup_curvature));
 }
 
 }  // namespace
@@ -61,9 +68,33 @@ ImuErrorModel ImuErrorModel::ideal() {
   m.warmup_amplitude_spread = 0.0;
   m.warmup_tau_spread = 0.0;
   m.warmup_ambient_coefficient = 0.0;
+  m.warmup_ambient_curvature = 0.0;
   m.temperature_noise_c = 0.0;
   m.accel_k.setZero();
   m.gyro_k.setZero();
+  return m;
+}
+
+ImuErrorModel ImuErrorModel::drawn_unit(std::uint64_t unit_seed) const {
+  std::mt19937_64 rng(unit_seed);
+  const auto uniform = [&rng](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  // Log-uniform: a ratio as likely halved as doubled.
+  const auto ratio = [&uniform](double lo, double hi) {
+    return std::exp(uniform(std::log(lo), std::log(hi)));
+  };
+  ImuErrorModel m = *this;
+  m.self_heating_tau_s = uniform(400.0, 700.0);
+  m.self_heating_c = uniform(0.7, 2.0);
+  m.warmup_tau_s = m.self_heating_tau_s * ratio(0.5, 4.0);
+  m.warmup_off_tau_s = m.self_heating_tau_s * ratio(0.5, 4.0);
+  m.case_tau_s = uniform(1200.0, 2400.0);
+  for (int k = 0; k < 3; ++k)
+    m.warmup_change(k) *= uniform(0.7, 1.3);
+  m.warmup_curvature = uniform(-0.3, 0.3);
+  m.warmup_ambient_coefficient = uniform(0.0, 0.006);
+  m.warmup_ambient_curvature = uniform(-3e-5, 3e-5);
   return m;
 }
 
@@ -101,9 +132,11 @@ void ImuModel::set_power(bool on) {
     gyro_rrw_.setZero();
     // This turn-on's warm-up: its amplitude (spread, and larger for a colder IMU) and its time
     // constant; a negative draw beyond -1 sigma / spread is clipped to keep both positive.
+    const double below = model_.warmup_reference_c - case_c_;
     const double amplitude =
         std::max(0.0, 1.0 + model_.warmup_amplitude_spread * turn_on_normal_()) *
-        (1.0 + model_.warmup_ambient_coefficient * (model_.warmup_reference_c - case_c_));
+        (1.0 + model_.warmup_ambient_coefficient * below +
+         model_.warmup_ambient_curvature * below * below);
     warmup_amplitude_ = nominal_warmup_amplitude(model_) * std::max(0.0, amplitude);
     warmup_tau_s_ =
         model_.warmup_tau_s * std::max(0.1, 1.0 + model_.warmup_tau_spread * turn_on_normal_());
@@ -166,11 +199,12 @@ Eigen::Vector3d ImuModel::thermal_bias(double temp_c) const {
 }
 
 Eigen::Vector3d ImuModel::warmup_bias() const {
-  return -warmup_amplitude_ * (1.0 - warmth_);
+  return -warmup_amplitude_ * warmup_shape(1.0 - warmth_, model_.warmup_curvature);
 }
 
 Eigen::Vector3d ImuModel::warmup_bias_after(double time_on_s) const {
-  return -warmup_amplitude_ * ((1.0 - warmth_) * std::exp(-time_on_s / warmup_tau_s_));
+  const double deficit = (1.0 - warmth_) * std::exp(-time_on_s / warmup_tau_s_);
+  return -warmup_amplitude_ * warmup_shape(deficit, model_.warmup_curvature);
 }
 
 Eigen::Vector3d ImuModel::accel_bias() const {

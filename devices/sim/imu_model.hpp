@@ -38,20 +38,24 @@ struct ImuErrorModel {
   /// bias there.
   double thermal_reference_c = 21.0;
   /// Warm-up transient of a fully cold IMU: change over the first 300 s after power-on per axis
-  /// [m/s^2]. It is carried by the IMU's inner thermal state (the electronics' heat reaching the
-  /// proof mass), which settles while powered and relaxes back while unpowered, so a short
-  /// restart of a warm IMU has almost none of it.
+  /// [m/s^2]. It is carried by the IMU's inner thermal state w (the electronics' heat reaching
+  /// the proof mass), which settles while powered and relaxes back while unpowered, so a short
+  /// restart of a warm IMU has almost none of it. The bias is -A g(1 - w) with
+  /// g(u) = u (1 + warmup_curvature (u - 1)): not proportional to the inner deficit.
   Eigen::Vector3d warmup_change{1.3e-4 * alignment::g0, -1.0e-4 * alignment::g0,
                                 2.0e-4 * alignment::g0};
-  double warmup_tau_s = 500.0;      ///< time constant of the inner state while powered [s]
-  double warmup_off_tau_s = 600.0;  ///< its relaxation while unpowered [s]
+  double warmup_tau_s = 500.0;       ///< time constant of the inner state while powered [s]
+  double warmup_off_tau_s = 1000.0;  ///< its relaxation while unpowered [s]
+  double warmup_curvature = 0.15;    ///< the shape g's curvature, |value| < 1 [1]
   /// Turn-on to turn-on spread (1-sigma, relative) of the transient's amplitude and of its time
   /// constant.
   double warmup_amplitude_spread = 0.04;
   double warmup_tau_spread = 0.03;
   /// Relative change of the amplitude per deg C of case temperature at power-on below
-  /// warmup_reference_c (a colder IMU has more to warm up) [1/deg C].
+  /// warmup_reference_c (a colder IMU has more to warm up) [1/deg C], and its curvature
+  /// [1/deg C^2].
   double warmup_ambient_coefficient = 0.003;
+  double warmup_ambient_curvature = 1e-5;
   double warmup_reference_c = 20.0;
   double self_heating_c = 1.0;         ///< sensor rise above the case when powered [deg C]
   double self_heating_tau_s = 600.0;   ///< its time constant [s]
@@ -71,6 +75,9 @@ struct ImuErrorModel {
 
   /// An IMU without errors or noise (the thermal lags stay), for checks against theory.
   static ImuErrorModel ideal();
+  /// This model with the thermal constants of one unit drawn within the ranges of
+  /// docs/imu-model.md ("Units"): the same `unit_seed` gives the same unit.
+  ImuErrorModel drawn_unit(std::uint64_t unit_seed) const;
 };
 
 /// The simulated IMU: true increments for an attitude history at a site, plus the error model.

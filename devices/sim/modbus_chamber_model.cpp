@@ -55,7 +55,7 @@ void ChamberModel::start(RegisterImage& image) {
 void ChamberModel::refresh(RegisterImage& image) {
   const bool f = fahrenheit(image);
   auto shown = [f](double c) { return f ? c * 1.8 + 32.0 : c; };
-  const double air = world_->air_temp_c();
+  const double air = world_->air_reading_c();
   const double working = world_->working_set_point_c();
   image.set(*temperature_, shown(air));
   if (working_set_point_ != nullptr) image.set(*working_set_point_, shown(working));

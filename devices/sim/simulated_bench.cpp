@@ -37,7 +37,19 @@ WorldConfig world_config(const config::BenchConfig& bench) {
     const modbus::RegisterMap& relay = bench.power->device.profile;
     c.imu_power_output = RelayModel::output_of(relay, relay.at(bench.power->imu_output));
   }
+  if (bench.simulation) c.air_reading_offset_c = bench.simulation->air_reading_offset_c;
   return c;
+}
+
+ImuErrorModel simulated_imu_model(const config::SimulationConfig& simulation) {
+  ImuErrorModel m;
+  if (simulation.unit_seed) m = m.drawn_unit(*simulation.unit_seed);
+  m.warmup_tau_s = simulation.inner_on_tau_s.value_or(m.warmup_tau_s);
+  m.warmup_off_tau_s = simulation.inner_off_tau_s.value_or(m.warmup_off_tau_s);
+  m.self_heating_c = simulation.self_heating_c.value_or(m.self_heating_c);
+  m.self_heating_tau_s = simulation.self_heating_tau_s.value_or(m.self_heating_tau_s);
+  m.case_tau_s = simulation.case_tau_s.value_or(m.case_tau_s);
+  return m;
 }
 
 std::unique_ptr<ModbusServer> start_device_server(const config::DeviceConfig& device, World& world,

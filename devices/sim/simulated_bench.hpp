@@ -29,8 +29,13 @@ class WorldImuEnvironment final : public ImuEnvironment {
   const World& world_;
 };
 
-/// The world's constants for a bench config: the relay output that powers the IMU.
+/// The world's constants for a bench config: the relay output that powers the IMU, the chamber
+/// reading's offset.
 WorldConfig world_config(const config::BenchConfig& bench);
+
+/// The simulated IMU's error model for a bench config's `simulation`: the shipped unit, or one
+/// drawn by its unit_seed, with the thermal constants it sets.
+ImuErrorModel simulated_imu_model(const config::SimulationConfig& simulation);
 
 /// Starts the Modbus simulator of one configured device (its endpoint; TCP port 0: a free one),
 /// serving its profile from the world: what `bench devsim` and the in-process bench run.

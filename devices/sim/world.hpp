@@ -43,6 +43,8 @@ struct WorldConfig {
   double air_time_constant_s = 105.0;
   double air_damping = 0.7;
   double air_max_rate_c_per_s = 5.0 / 60.0;
+  /// What the controller's air reading adds to the true air [deg C]: its sensor's offset.
+  double air_reading_offset_c = 0.0;
   /// Relay module: number of coils, and which one switches the IMU's power.
   std::size_t relay_outputs = 8;
   std::size_t imu_power_output = 0;
@@ -138,6 +140,9 @@ class World {
   void set_chamber_control(double set_point_c, double ramp_c_per_s);
   /// True air temperature in the chamber [deg C].
   double air_temp_c() const;
+  /// The air as the controller reads it, and regulates it: the true air plus the reading's
+  /// offset, so the true air settles the offset away from the set point [deg C].
+  double air_reading_c() const;
   /// The controller's working (ramping) set point [deg C].
   double working_set_point_c() const;
   /// Set point given to set_chamber_control() [deg C].

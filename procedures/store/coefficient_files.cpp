@@ -26,9 +26,10 @@ namespace fs = std::filesystem;
 using devices::config::YamlNode;
 
 constexpr std::string_view coefficients_format = "bench-coefficients";
-// Version 2 adds a slope set's air domain (air_min_c, air_max_c), version 3 the triad kinds;
-// older files still read.
-constexpr int coefficients_version = 3;
+// Version 2 adds a slope set's air domain (air_min_c, air_max_c), version 3 the triad kinds,
+// version 4 the slope sets of the warm-up left (their time constants, ambients and each axis'
+// ambient terms); older files still read.
+constexpr int coefficients_version = 4;
 
 enum class FileType { yaml, json };
 
@@ -64,6 +65,14 @@ std::string yaml_text(const std::vector<CoefficientSet>& sets) {
       out << YAML::Key << "air_min_c" << YAML::Value << exact_text(set.air_min_c);
       out << YAML::Key << "air_max_c" << YAML::Value << exact_text(set.air_max_c);
     }
+    const bool warmup = has_warmup_argument(set);
+    if (warmup) {
+      out << YAML::Key << "on_tau_s" << YAML::Value << exact_text(set.thermal.on_tau_s);
+      out << YAML::Key << "off_tau_s" << YAML::Value << exact_text(set.thermal.off_tau_s);
+      out << YAML::Key << "ambient_ref_c" << YAML::Value << exact_text(set.ambient_ref_c);
+      out << YAML::Key << "ambient_min_c" << YAML::Value << exact_text(set.ambient_min_c);
+      out << YAML::Key << "ambient_max_c" << YAML::Value << exact_text(set.ambient_max_c);
+    }
     out << YAML::Key << "axes" << YAML::Value << YAML::BeginSeq;
     for (const AxisCoefficients& axis : set.axes) {
       const alignment::Cubic& c = axis.cubic;
@@ -95,6 +104,12 @@ std::string yaml_text(const std::vector<CoefficientSet>& sets) {
       out << YAML::Key << "rms_residual_mps2" << YAML::Value << exact_text(c.rms_residual);
       out << YAML::Key << "max_residual_mps2" << YAML::Value << exact_text(c.max_residual);
       out << YAML::Key << "points" << YAML::Value << c.points;
+      if (warmup) {
+        out << YAML::Key << "ambient_k" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+        for (const double k : axis.ambient_k)
+          out << exact_text(k);
+        out << YAML::EndSeq;
+      }
       out << YAML::EndMap;
     }
     out << YAML::EndSeq << YAML::EndMap;
@@ -119,6 +134,14 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
       item["air_min_c"] = set.air_min_c;
       item["air_max_c"] = set.air_max_c;
     }
+    const bool warmup = has_warmup_argument(set);
+    if (warmup) {
+      item["on_tau_s"] = set.thermal.on_tau_s;
+      item["off_tau_s"] = set.thermal.off_tau_s;
+      item["ambient_ref_c"] = set.ambient_ref_c;
+      item["ambient_min_c"] = set.ambient_min_c;
+      item["ambient_max_c"] = set.ambient_max_c;
+    }
     item["axes"] = nlohmann::ordered_json::array();
     for (const AxisCoefficients& axis : set.axes) {
       const alignment::Cubic& c = axis.cubic;
@@ -141,6 +164,7 @@ std::string json_text(const std::vector<CoefficientSet>& sets) {
       a["rms_residual_mps2"] = c.rms_residual;
       a["max_residual_mps2"] = c.max_residual;
       a["points"] = c.points;
+      if (warmup) a["ambient_k"] = axis.ambient_k;
       item["axes"].push_back(std::move(a));
     }
     root["sets"].push_back(std::move(item));
@@ -163,8 +187,8 @@ AxisCoefficients read_axis(const YamlNode& node, bool triad, std::array<bool, 3>
   if (triad) {
     node.allow_only({"axis", "bias", "k", "bias_sigma", "k_sigma", "rms_residual", "max_residual"});
   } else {
-    node.allow_only(
-        {"axis", "k", "x_min_c", "x_max_c", "rms_residual_mps2", "max_residual_mps2", "points"});
+    node.allow_only({"axis", "k", "x_min_c", "x_max_c", "rms_residual_mps2", "max_residual_mps2",
+                     "points", "ambient_k"});
   }
   AxisCoefficients a;
   const YamlNode name = node["axis"];
@@ -193,12 +217,14 @@ AxisCoefficients read_axis(const YamlNode& node, bool triad, std::array<bool, 3>
   a.cubic.max_residual = node["max_residual_mps2"].as_double();
   a.cubic.points =
       static_cast<std::size_t>(node["points"].as_int(0, std::numeric_limits<std::int64_t>::max()));
+  if (node.optional("ambient_k")) read_triple(node, "ambient_k", a.ambient_k);
   return a;
 }
 
 // A set of a file of format version `version`.
 CoefficientSet read_set(const YamlNode& node, int version) {
-  node.allow_only({"imu_serial", "kind", "source", "air_min_c", "air_max_c", "axes"});
+  node.allow_only({"imu_serial", "kind", "source", "air_min_c", "air_max_c", "on_tau_s",
+                   "off_tau_s", "ambient_ref_c", "ambient_min_c", "ambient_max_c", "axes"});
   CoefficientSet set;
   const YamlNode serial = node["imu_serial"];
   set.imu_serial = serial.as_string();
@@ -220,6 +246,18 @@ CoefficientSet read_set(const YamlNode& node, int version) {
     set.air_min_c = lo->as_double();
     set.air_max_c = node["air_max_c"].as_double();
     if (!(set.air_min_c <= set.air_max_c)) lo->fail("is above air_max_c");
+  }
+  if (const auto on = node.optional("on_tau_s")) {
+    if (version < 4) {
+      on->fail("the warm-up sets came with version 4; this file is version " +
+               std::to_string(version));
+    }
+    if (set.kind != CoefficientKind::slope) on->fail("only a slope set has time constants");
+    set.thermal.on_tau_s = on->as_double();
+    set.thermal.off_tau_s = node["off_tau_s"].as_double();
+    set.ambient_ref_c = node["ambient_ref_c"].as_double();
+    set.ambient_min_c = node["ambient_min_c"].as_double();
+    set.ambient_max_c = node["ambient_max_c"].as_double();
   }
   const YamlNode axes = node["axes"];
   std::array<bool, 3> seen{};

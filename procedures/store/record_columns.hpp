@@ -84,6 +84,8 @@ inline constexpr std::array trial_columns{
     column<&TrialRecord::malformed_frames>("malformed_frames", "INTEGER NOT NULL"),
     column<&TrialRecord::recording>("recording", "TEXT NOT NULL"),
     column<&TrialRecord::bench_start_s>("bench_start_s", "ANY"),
+    field < TrialRecord,
+    [](auto& t) -> auto& { return t.power_history.intervals_s; } > ("power_history", "TEXT", 9),
 };
 inline constexpr Table<TrialRecord> trials_table{"trials", trial_keys, trial_columns};
 
@@ -112,6 +114,7 @@ inline constexpr std::array alignment_columns{
                                                     "INTEGER REFERENCES coefficient_sets (id)", 7),
     reference<&AlignmentRecord::gyro_triad_set_id>("gyro_triad_set_id",
                                                    "INTEGER REFERENCES coefficient_sets (id)", 7),
+    column<&AlignmentRecord::slope_use>("slope_use", "TEXT NOT NULL DEFAULT 'no-set'", 9),
 };
 inline constexpr Table<AlignmentRecord> alignments_table{"alignments", alignment_keys,
                                                          alignment_columns};
@@ -119,7 +122,8 @@ inline constexpr Table<AlignmentRecord> alignments_table{"alignments", alignment
 inline constexpr std::array calibration_point_keys{"campaign_id", "step_index", "record",
                                                    "point_index"};
 inline constexpr std::array calibration_point_columns{
-    column<&CalibrationPoint::argument_c>("argument_c", "ANY"),
+    // Named when every argument was a temperature: it holds CalibrationPoint::argument.
+    column<&CalibrationPoint::argument>("argument_c", "ANY"),
     element<&CalibrationPoint::bias, 0>("bias_x_mps2", "ANY"),
     element<&CalibrationPoint::bias, 1>("bias_y_mps2", "ANY"),
     element<&CalibrationPoint::bias, 2>("bias_z_mps2", "ANY"),
@@ -127,6 +131,15 @@ inline constexpr std::array calibration_point_columns{
 };
 inline constexpr Table<CalibrationPoint> calibration_points_table{
     "calibration_points", calibration_point_keys, calibration_point_columns};
+
+inline constexpr std::array calibration_record_keys{"campaign_id", "step_index", "record"};
+inline constexpr std::array calibration_record_columns{
+    field < CalibrationRecordInfo,
+    [](auto& r) -> auto& { return r.power_history.intervals_s; } > ("power_history", "TEXT", 9),
+    column<&CalibrationRecordInfo::power_on_temp_c>("power_on_temp_c", "ANY", 9),
+};
+inline constexpr Table<CalibrationRecordInfo> calibration_records_table{
+    "calibration_records", calibration_record_keys, calibration_record_columns};
 
 inline constexpr std::array coefficient_set_keys{"id"};
 inline constexpr std::array coefficient_set_columns{
@@ -137,6 +150,13 @@ inline constexpr std::array coefficient_set_columns{
     column<&CoefficientSet::created_utc>("created_utc", "TEXT NOT NULL"),
     column<&CoefficientSet::air_min_c>("air_min_c", "ANY", 4),
     column<&CoefficientSet::air_max_c>("air_max_c", "ANY", 4),
+    field < CoefficientSet,
+    [](auto& s) -> auto& { return s.thermal.on_tau_s; } > ("on_tau_s", "ANY", 9),
+    field < CoefficientSet,
+    [](auto& s) -> auto& { return s.thermal.off_tau_s; } > ("off_tau_s", "ANY", 9),
+    column<&CoefficientSet::ambient_ref_c>("ambient_ref_c", "ANY", 9),
+    column<&CoefficientSet::ambient_min_c>("ambient_min_c", "ANY", 9),
+    column<&CoefficientSet::ambient_max_c>("ambient_max_c", "ANY", 9),
 };
 inline constexpr Table<CoefficientSet> coefficient_sets_table{
     "coefficient_sets", coefficient_set_keys, coefficient_set_columns};
@@ -198,6 +218,9 @@ inline constexpr std::array axis_columns{
     triad_k<&TriadRow::k_sigma, 2>("triad_k_z_sigma", 7),
     triad<&TriadRow::rms_residual>("triad_rms_residual", 7),
     triad<&TriadRow::max_residual>("triad_max_residual", 7),
+    element<&AxisCoefficients::ambient_k, 0>("ambient_k1", "ANY NOT NULL DEFAULT 0", 9),
+    element<&AxisCoefficients::ambient_k, 1>("ambient_k2", "ANY NOT NULL DEFAULT 0", 9),
+    element<&AxisCoefficients::ambient_k, 2>("ambient_k3", "ANY NOT NULL DEFAULT 0", 9),
 };
 inline constexpr Table<AxisCoefficients> coefficients_table{"coefficients", axis_keys,
                                                             axis_columns};

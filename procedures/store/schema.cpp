@@ -280,6 +280,7 @@ void for_each_table(F&& f) {
   f(steps_table);
   f(trials_table);
   f(alignments_table);
+  f(calibration_records_table);
   f(calibration_points_table);
   f(coefficient_sets_table);
   f(coefficients_table);

@@ -274,7 +274,8 @@ std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
 
 void Store::add_calibration_points(std::int64_t campaign_id, std::size_t step_index,
                                    std::size_t record,
-                                   const std::vector<CalibrationPoint>& points) {
+                                   const std::vector<CalibrationPoint>& points,
+                                   const CalibrationRecordInfo& info) {
   Transaction transaction(db_, Transaction::Kind::write);
   Statement existing(db_,
                      "SELECT 1 FROM calibration_records "
@@ -285,10 +286,11 @@ void Store::add_calibration_points(std::int64_t campaign_id, std::size_t step_in
                              std::to_string(record) + " is already stored");
   }
   count_in_step(db_, campaign_id, step_index);
-  Statement insert_record(db_,
-                          "INSERT INTO calibration_records (campaign_id, step_index, record) "
-                          "VALUES (?1, ?2, ?3)");
-  insert_record.bind(campaign_id, step_index, record).run();
+  Statement insert_record(db_, store::insert_sql(store::calibration_records_table,
+                                                 {"campaign_id", "step_index", "record"}));
+  insert_record.bind(campaign_id, step_index, record);
+  store::bind_columns(insert_record, 4, store::calibration_records_table, info);
+  insert_record.run();
   Statement insert_point(db_,
                          store::insert_sql(store::calibration_points_table,
                                            {"campaign_id", "step_index", "record", "point_index"}));
@@ -313,6 +315,21 @@ std::vector<CalibrationPoint> Store::calibration_points(std::int64_t campaign_id
     CalibrationPoint& p = out.emplace_back();
     row.read(p.record);
     store::read_columns(row, store::calibration_points_table, p);
+  }
+  return out;
+}
+
+std::map<std::size_t, CalibrationRecordInfo> Store::calibration_records(
+    std::int64_t campaign_id, std::size_t step_index) const {
+  Statement select(db_, store::select_sql(store::calibration_records_table, {"record"}) +
+                            " WHERE campaign_id = ?1 AND step_index = ?2 ORDER BY record");
+  select.bind(campaign_id, step_index);
+  std::map<std::size_t, CalibrationRecordInfo> out;
+  while (select.next()) {
+    Row row(select);
+    std::size_t record = 0;
+    row.read(record);
+    store::read_columns(row, store::calibration_records_table, out[record]);
   }
   return out;
 }

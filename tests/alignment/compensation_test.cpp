@@ -112,98 +112,95 @@ TEST(Compensation, RemovesThePredictedTemperatureAndSlopeBias) {
   alignment::ImuCompensation c;
   c.temperature = {exact_cubic(known, -40, 60), exact_cubic({0, 1e-4, 0, 0}, -40, 60),
                    exact_cubic({-1e-3, 0, 0, 0}, -40, 60)};
-  c.slope = {exact_cubic({0, 0, 0, 0}, 0, 3), exact_cubic({0, 2e-4, -3e-5, 0}, 0, 3),
-             exact_cubic({0, 0, 0, 0}, 0, 3)};
-  const double air_c = 20.0;  // the IMU starts at the air's temperature, as after a soak
+  alignment::WarmupCompensation w;
+  w.thermal = {400.0, 900.0};
+  w.axes = {exact_cubic({0, 0, 0, 0}, 0, 1), exact_cubic({0, 2e-4, -3e-5, 0}, 0, 1),
+            exact_cubic({0, 0, 0, 0}, 0, 1)};
+  w.ambient_k[1] = {1e-6, 0.0, 0.0};
+  w.ambient_ref_c = 20.0;
+  w.ambient_min_c = 0.0;
+  w.ambient_max_c = 40.0;
+  c.slope = w;
+  // A cold start at 10 deg C: all of its warm-up left at power-on, decaying with 400 s.
+  const alignment::WarmupArgument argument{{1.0, 1.0}, 10.0};
   const double dt = 0.005;
   std::vector<alignment::ImuSample> samples(400);
   for (std::size_t i = 0; i < samples.size(); ++i) {
     auto& s = samples[i];
     s.t_s = dt * static_cast<double>(i + 1);
-    s.temp_c = air_c + 2.0 * static_cast<double>(i) / 400.0;
-    const double rise = s.temp_c - air_c;
+    s.temp_c = 10.0 + 2.0 * static_cast<double>(i) / 400.0;
+    const double u = std::exp(-s.t_s / 400.0);
     s.dv = Eigen::Vector3d(cubic(known, s.temp_c),
-                           1e-4 * s.temp_c + 2e-4 * rise - 3e-5 * rise * rise, -1e-3) *
+                           1e-4 * s.temp_c + (2e-4 - 10.0 * 1e-6) * u - 3e-5 * u * u, -1e-3) *
            dt;
   }
-  EXPECT_EQ(alignment::compensate(samples, c, air_c), alignment::SlopeUse::applied);
+  alignment::compensate(samples, c, argument);
   for (const auto& s : samples)
     EXPECT_LT(s.dv.norm(), 1e-15) << s.t_s;
 }
 
-TEST(Compensation, AppliesEq16OnlyInsideItsDomain) {
+TEST(Compensation, LeavesEq16OutWithoutAnArgument) {
   alignment::ImuCompensation c;
-  c.slope = {exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1), exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1),
-             exact_cubic({1e-4, -1e-4, 0, 0}, 0, 1)};
-  c.slope_air_min_c = 0.0;
-  c.slope_air_max_c = 40.0;
-  using alignment::SlopeUse;
-  // The first sample's rise above the air decides for the whole window.
-  EXPECT_EQ(alignment::slope_use(c, 20.0, 20.0), SlopeUse::applied);
-  EXPECT_EQ(alignment::slope_use(c, 20.0 - 0.5 * alignment::slope_argument_margin_c, 20.0),
-            SlopeUse::applied);
-  EXPECT_EQ(alignment::slope_use(c, 20.9, 20.0), SlopeUse::applied);
-  EXPECT_EQ(alignment::slope_use(c, 21.01, 20.0), SlopeUse::already_warm);
-  EXPECT_EQ(alignment::slope_use(c, 19.9, 20.0), SlopeUse::below_range);
-  EXPECT_EQ(alignment::slope_use(c, -9.0, -10.0), SlopeUse::air_outside);
-  EXPECT_EQ(alignment::slope_use(c, 41.0, 41.0), SlopeUse::air_outside);
-  EXPECT_EQ(alignment::slope_use({}, 20.0, 20.0), SlopeUse::no_set);
-  EXPECT_NE(std::string(alignment::describe(SlopeUse::already_warm)), "");
-
-  // Outside, the slope part corrects nothing (the temperature part would still apply).
+  alignment::WarmupCompensation w;
+  w.thermal = {400.0, 900.0};
+  w.axes = {exact_cubic({0, 1e-4, 0, 0}, 0, 1), exact_cubic({0, 1e-4, 0, 0}, 0, 1),
+            exact_cubic({0, 1e-4, 0, 0}, 0, 1)};
+  c.slope = w;
   std::vector<alignment::ImuSample> samples(10);
   for (std::size_t i = 0; i < samples.size(); ++i) {
     samples[i].t_s = 0.005 * static_cast<double>(i + 1);
-    samples[i].temp_c = 21.5;
     samples[i].dv = {1.0, 2.0, 3.0};
   }
-  EXPECT_EQ(alignment::compensate(samples, c, 20.0), SlopeUse::already_warm);
+  alignment::compensate(samples, c);
   for (const auto& s : samples)
     EXPECT_EQ(s.dv, Eigen::Vector3d(1.0, 2.0, 3.0));
 }
 
-TEST(Compensation, Eq16IsFittedRelativeToTheWarmStateWithAndWithoutASharedShape) {
-  // Records whose error against the rise above the air is g_k * s(x) plus a level per axis:
-  // the per-axis fit and the shared-shape fit both find the shape, and both are zero at the
-  // warm end of the range (the level is eq. 15's, not eq. 16's).
+TEST(Compensation, FindsTheSharedShapeOfThreeAxes) {
+  // Means g_k s(x) plus a level per axis: the shared-shape fit finds the shape and the gains.
   const Eigen::Vector3d gain(1.3, -1.0, 2.0);
   const Eigen::Vector3d level(5e-5, -2e-5, 1e-5);
-  const auto shape = [](double x) { return -1e-3 * std::pow(1.0 - x, 1.2); };
-  std::vector<alignment::ImuSample> samples;
-  const double dt = 0.005;
-  // A rise with a 300 s lag over 2000 s, so that every 0.01 deg C bin has its 200 samples.
-  for (int i = 0; i < 400000; ++i) {
-    alignment::ImuSample s;
-    s.t_s = dt * (i + 1);
-    s.temp_c = 10.0 + 0.96 * (1.0 - std::exp(-s.t_s / 300.0));
-    const double x = s.temp_c - 10.0;
-    s.dv = (level + gain * shape(x)) * dt;
-    samples.push_back(s);
+  const auto shape = [](double x) { return -1e-3 * std::pow(x, 1.2); };
+  std::vector<double> x;
+  std::array<std::vector<double>, 3> y;
+  for (int i = 1; i <= 100; ++i) {
+    x.push_back(0.01 * i);
+    for (Eigen::Index k = 0; k < 3; ++k)
+      y[static_cast<std::size_t>(k)].push_back(level(k) + gain(k) * shape(x.back()));
   }
-  alignment::BiasBins bins(alignment::CalibrationArgument::rise_above_air);
-  ASSERT_EQ(bins.add(samples, dt, Eigen::Vector3d::Zero(), {}, 10.0), Status::ok);
-  const alignment::AxisFits fits = bins.fit();
-  ASSERT_EQ(fits.status, Status::ok);
-  const alignment::SharedShapeFit shared = bins.fit_shared_shape();
+  const alignment::SharedShapeFit shared = alignment::fit_shared_shape(x, y);
   ASSERT_EQ(shared.status, Status::ok);
-  for (std::size_t k = 0; k < 3; ++k) {
-    const alignment::Cubic& c = fits.axes[k].cubic;
-    EXPECT_NEAR(c(c.x_max), 0.0, 1e-18) << k;
-    // A cubic through (1 - x)^1.2 leaves a few 1e-7 of the 1e-3 shape (times the gain).
-    const auto i = static_cast<Eigen::Index>(k);
-    EXPECT_NEAR(c(0.1) - c(0.9), gain(i) * (shape(0.1) - shape(0.9)), 2e-6) << k;
-    EXPECT_NEAR(shared.gain(i) * (shared.shape(0.1) - shared.shape(0.9)),
-                gain(i) * (shape(0.1) - shape(0.9)), 2e-6)
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    // A cubic through x^1.2 over 0.01..1 misses it by about 0.1 % of its range: 1e-6 of the
+    // 1e-3 shape, times the gain.
+    EXPECT_NEAR(shared.gain(k) * (shared.shape(0.9) - shared.shape(0.1)),
+                gain(k) * (shape(0.9) - shape(0.1)), 2e-6 * std::abs(gain(k)))
         << k;
-    EXPECT_LT(shared.rms_residual(i), 2e-6) << k;
+    EXPECT_LT(shared.rms_residual(k), 1.5e-6 * std::abs(gain(k))) << k;
   }
-  EXPECT_NEAR(shared.shape(shared.shape.x_max), 0.0, 1e-18);
+  EXPECT_EQ(alignment::fit_shared_shape(std::span(x).first(3), y).status, Status::too_few_distinct);
+}
+
+TEST(Compensation, BinsRecordsByTimeSincePowerOn) {
+  std::vector<alignment::ImuSample> samples(1000);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    samples[i].t_s = 0.01 * static_cast<double>(i + 1);
+    samples[i].dv = Eigen::Vector3d(1e-3 * samples[i].t_s, 0.0, 0.0) * 0.01;
+  }
+  alignment::BiasBins bins(alignment::CalibrationArgument::time_since_power_on, {1.0, 50});
+  ASSERT_EQ(bins.add(samples, 0.01, Eigen::Vector3d::Zero(), {}), Status::ok);
+  std::vector<double> x;
+  std::array<std::vector<double>, 3> y;
+  bins.means(x, y);
+  ASSERT_EQ(x.size(), 10U);  // 0.5 to 10.5 s, each bin of 100 samples (the first half of one)
+  for (std::size_t i = 0; i < x.size(); ++i)
+    EXPECT_NEAR(y[0][i], 1e-3 * x[i], 1e-12) << i;
 }
 
 TEST(Compensation, LeavesSamplesAloneWithoutModels) {
   std::vector<alignment::ImuSample> samples(3);
   samples[0].dv = {1, 2, 3};
-  alignment::compensate(samples, {}, 20.0);
+  alignment::compensate(samples, {});
   EXPECT_EQ(samples[0].dv, Eigen::Vector3d(1, 2, 3));
 }
 

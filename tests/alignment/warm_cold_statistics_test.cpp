@@ -12,6 +12,7 @@
 #include "alignment/compensation.hpp"
 #include "alignment/fine_alignment.hpp"
 #include "tests/alignment/simulated_recording.hpp"
+#include "tests/alignment/switched_imu.hpp"
 
 namespace {
 
@@ -84,35 +85,37 @@ ImuErrorModel ramp_only() {
   return m;
 }
 
-/// Eq. 16 fitted the way a slope calibration does it: cold starts at rest at a known attitude,
-/// recorded through the warm-up for `record_s`; the accelerometer output less the known gravity
-/// against the sensor's rise above the air. Nothing comes from the simulator's truth model.
-/// The cold starts have the default model's turn-on spread of the warm-up, so the fit is of the
-/// mean warm-up; 60 records bring its error to 7 % / sqrt(60) = 1 % of the ramp. Every record
-/// spans the same time so that each bin averages the same records' turn-on biases. The
-/// information is in the bias against time, not in the rate: 50 Hz keeps the test quick.
+/// Eq. 15 and 16 fitted the way the calibrations do them: eq. 15 a cubic through the whole
+/// thermal curve, eq. 16 from a slope calibration at the ambient (bench_test::
+/// slope_calibration_records): cold starts recorded for `record_s` from power-on and restarts
+/// after 10 s to an hour off, against the known gravity at rest, nothing from the simulator's
+/// truth but the thermal curve eq. 15 stands for. The cold starts have the default model's
+/// turn-on spread of the warm-up, so the fit is of the mean warm-up; 20 of them bring its error
+/// to 4.6 % / sqrt(20) = 1 % of the ramp.
 alignment::ImuCompensation slope_calibration(double record_s) {
-  constexpr int records = 60;
-  constexpr double calibration_rate_hz = 50.0;
-  const Euler level{0.0, 0.0, 0.0};
-  const Eigen::Vector3d f_b =
-      alignment::dcm_from_euler(level).transpose() * alignment::static_specific_force_n(site);
-  std::vector<std::vector<ImuSample>> runs;
-  for (int i = 0; i < records; ++i) {
-    runs.push_back(start(ImuErrorModel{}, 10001 + static_cast<std::uint64_t>(i), level, Kind::cold,
-                         record_s, calibration_rate_hz));
-  }
-  std::vector<alignment::CalibrationRecord> calibration;
-  for (const auto& run : runs)
-    calibration.push_back({run, f_b, ambient_c});
-  const auto fits = alignment::fit_accel_bias(
-      calibration, alignment::CalibrationArgument::rise_above_air, {}, {0.01, 50});
-  EXPECT_EQ(fits.status, alignment::Status::ok);
-  alignment::ImuCompensation c;
-  c.slope = {fits.axes[0].cubic, fits.axes[1].cubic, fits.axes[2].cubic};
-  c.slope_air_min_c = ambient_c;
-  c.slope_air_max_c = ambient_c;
+  bench_test::SlopeCalibrationPlan plan;
+  plan.ambients_c = {ambient_c};
+  plan.cold_starts = 20;
+  plan.record_s = record_s;
+  alignment::ImuCompensation c = bench_test::eq15_of(ImuErrorModel{}, site);
+  const auto records = bench_test::slope_calibration_records(ImuErrorModel{}, site, 10001, plan, c);
+  const alignment::WarmupFit fit = alignment::fit_warmup(records);
+  EXPECT_EQ(fit.status, alignment::Status::ok);
+  c.slope = fit.set;
   return c;
+}
+
+/// Eq. 16's argument for a window of `model` and `seed` after `history`, at the ambient.
+alignment::WarmupArgument argument_of(const alignment::ImuCompensation& c,
+                                      const alignment::PowerHistory& history) {
+  return {alignment::warmup_left(history, c.slope->thermal), ambient_c};
+}
+
+/// The power histories start() gives its windows: a soak of unknown length before the first
+/// power-on (the IMU was made soaked), then the preheat and the off time.
+alignment::PowerHistory history_of(Kind kind, double off_s = 10.0) {
+  if (kind == Kind::cold) return {{-1e9}};
+  return {{-1e9, preheat_s, kind == Kind::warm ? -10.0 : -off_s}};
 }
 
 double mean(const std::vector<double>& v) {
@@ -189,13 +192,17 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
     // turn-on) compensated by the fitted eq. 16: what is left is the turn-on's departure from
     // the mean warm-up, relative to the ramp response.
     auto cold = start(ImuErrorModel{}, id, truth, Kind::cold);
-    auto cold_raw = cold;
-    EXPECT_EQ(alignment::compensate(cold, compensation, ambient_c), alignment::SlopeUse::applied);
+    const alignment::WarmupArgument cold_argument = argument_of(compensation, history_of(Kind::cold));
+    EXPECT_EQ(alignment::slope_use(*compensation.slope, cold_argument, cold.front().t_s, 300.0),
+              alignment::SlopeUse::applied);
+    alignment::compensate(cold, compensation, cold_argument);
     // The warm start of the same turn-on (the seed's first) with the default model.
     ImuModel same(ImuErrorModel{}, site, rate_hz, id, ambient_c);
     same.set_power(true);
     same.advance(preheat_s, ambient_c);
-    const double same_warm = heading_error(record_at_rest(same, truth, 300.0, ambient_c), truth);
+    auto same_window = record_at_rest(same, truth, 300.0, ambient_c);
+    alignment::compensate(same_window, compensation);
+    const double same_warm = heading_error(same_window, truth);
     compensated_relative.push_back((heading_error(cold, truth) - same_warm) / ramp_response[h]);
   }
 
@@ -237,49 +244,53 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
     std::printf("ramp response at %.1f deg: %+.4f deg\n", h, r / deg);
 }
 
-TEST(WarmColdStatistics, CompensationNeverHurtsWarmStartsOrRestarts) {
-  // Eq. 15 + 16 against eq. 15 alone is eq. 16 against nothing: the temperature part is the
-  // same on both sides. Two calibrations: the 30-minute records of the shipped campaigns
-  // (warm and 10 s restarts then start above the fitted rise, 0.95 deg C, and are not
-  // corrected) and 70-minute ones, whose range reaches a warm IMU's rise so that the cubic's
-  // warm end acts on warm starts (a 10 s restart, at 0.98 deg C, is then inside the range
-  // and rightly corrected for the 1.65 % of a warm-up it has: not a warm start any more).
+TEST(WarmColdStatistics, Eq16BarelyMovesWarmStartsAndShortRestarts) {
+  // Eq. 15 + 16 against eq. 15 alone is eq. 16 against nothing. A warm start after the hour's
+  // preheat has exp(-3600 / 500) = 0.07 % of its warm-up left; a 10 s restart after it has
+  // 1 - exp(-10 / 1000) = 1 % of a cold start's, whose ramp response is 0.35-0.51 deg: eq. 16
+  // moves them by at most 0.0003 and 0.005 deg (the correction is right: that is what they
+  // carry). Tilt: 1 % of the 3e-4 g warm-up is 3 micro-g, under 0.0002 deg.
   for (const double record_s : {1800.0, 4200.0}) {
     const alignment::ImuCompensation compensation = slope_calibration(record_s);
-    double worst_heading = 0.0;
+    alignment::ImuCompensation eq15 = compensation;
+    eq15.slope.reset();
+    double worst_warm = 0.0;
+    double worst_restart = 0.0;
     double worst_tilt = 0.0;
     for (int seed = 1; seed <= 40; ++seed) {
       const double h = bench_test::test_headings_deg()[static_cast<std::size_t>(seed) % 8];
       const Euler truth{h * deg, 0.0, 0.0};
       for (const Kind kind : {Kind::warm, Kind::restart}) {
-        if (kind == Kind::restart && record_s > 1800.0) continue;
         auto raw = start(ImuErrorModel{}, 500 + static_cast<std::uint64_t>(seed), truth, kind);
         auto compensated = raw;
-        alignment::compensate(compensated, compensation, ambient_c);
+        alignment::compensate(raw, eq15);
+        const alignment::WarmupArgument argument = argument_of(compensation, history_of(kind));
+        ASSERT_EQ(alignment::slope_use(*compensation.slope, argument, compensated.front().t_s,
+                                       300.0),
+                  alignment::SlopeUse::applied);
+        alignment::compensate(compensated, compensation, argument);
         const auto a = aligned(raw);
         const auto b = aligned(compensated);
-        worst_heading = std::max(
-            worst_heading, std::abs(alignment::wrap_pi(b.attitude.heading - a.attitude.heading)));
+        double& worst = kind == Kind::warm ? worst_warm : worst_restart;
+        worst = std::max(worst,
+                         std::abs(alignment::wrap_pi(b.attitude.heading - a.attitude.heading)));
         worst_tilt = std::max({worst_tilt, std::abs(b.attitude.pitch - a.attitude.pitch),
                                std::abs(b.attitude.roll - a.attitude.roll)});
       }
     }
-    // Heading: after the hour's preheat a warm IMU's rise moves by under 1e-3 deg C over a
-    // window, where the fitted cubic's slope is about 1e-4 g per deg C: under 1e-6 g of north
-    // ramp, 0.003 deg by eq. 14, under 0.005 deg. Tilt: the cubic is zero at its warm end and
-    // within 1e-5 g of it here: 2 arcsec, under 0.002 deg.
     std::printf(
-        "records of %.0f s: eq. 16 moves warm and restart headings by at most %.4f deg, "
-        "tilts by %.4f deg\n",
-        record_s, worst_heading / deg, worst_tilt / deg);
-    EXPECT_LT(worst_heading, 0.005 * deg) << record_s;
-    EXPECT_LT(worst_tilt, 0.002 * deg) << record_s;
+        "records of %.0f s: eq. 16 moves warm headings by at most %.4f deg, 10 s restarts by "
+        "%.4f deg, tilts by %.4f deg\n",
+        record_s, worst_warm / deg, worst_restart / deg, worst_tilt / deg);
+    EXPECT_LT(worst_warm, 0.001 * deg) << record_s;
+    EXPECT_LT(worst_restart, 0.006 * deg) << record_s;
+    EXPECT_LT(worst_tilt, 0.0005 * deg) << record_s;
   }
 }
 
 TEST(WarmColdStatistics, ARestartAfterTenSecondsIsAWarmStartAndAfterASoakACold) {
   // The same seed's warm start and restart share their turn-on errors and white noise: a 10 s
-  // restart carries 1.65 % of a cold start's warm-up (0.005 deg of heading) and the slow drifts
+  // restart carries 1 % of a cold start's warm-up (0.005 deg of heading) and the slow drifts
   // of the preheat it skipped (0.015 deg at 1 sigma), well within 0.05 deg. A restart after
   // 4 h off is a cold start: the full ramp response, within that same 0.015 deg of drifts and
   // the 4.6 % spread of the warm-up (0.025 deg at 33.7 deg): 4 sigma, 0.12 deg.

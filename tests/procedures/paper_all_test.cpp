@@ -57,16 +57,17 @@ std::vector<double> errors(const reports::SeriesReport& s) {
 }
 
 // The compensated drift of the simulated IMU's accelerometers over the first 300 s after a cold
-// start in chamber air at `ambient_c` [m/s^2], and the raw one.
+// start (a soak: all of its warm-up left) in chamber air at `ambient_c` [m/s^2], and the raw one.
 std::pair<Eigen::Vector3d, Eigen::Vector3d> warm_up_drift(
     const alignment::ImuCompensation& compensation, double ambient_c, const alignment::Site& site) {
   const BiasHistory h = cold_start_bias(ambient_c, 300.0, site);
   const Eigen::Vector3d raw = h.bias.back() - h.bias.front();
-  const Eigen::Vector3d end =
-      h.bias.back() - alignment::predicted_bias(compensation, h.temp_c.back(), ambient_c);
-  const Eigen::Vector3d start =
-      h.bias.front() - alignment::predicted_bias(compensation, h.temp_c.front(), ambient_c);
-  return {end - start, raw};
+  const alignment::WarmupCompensation& w = *compensation.slope;
+  const auto left = [&](std::size_t i) {
+    return h.bias[i] - alignment::temperature_bias(compensation, h.temp_c[i]) -
+           w.bias(w.left_after(1.0, h.t_s[i]), h.temp_c.front());
+  };
+  return {left(h.bias.size() - 1) - left(0), raw};
 }
 
 TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
@@ -112,9 +113,9 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
   // the paper reports, about 1e-5 g over the 5-minute alignment, at every chamber temperature
   // the slope calibration visited. The raw warm-up is 1e-4 to 2e-4 g there. What is left: the
   // fit estimates the mean warm-up of six cold starts, each off by its turn-on spread (4 % of
-  // amplitude, 3 % of time constant: 4.6 % of the change), so to 1.9 %, 3 sigma 5.7 %; and the
-  // nominal warm-up at ambient T is 0.3 %/deg C x |20 - T| from the mean of 0, 20 and 40 C the
-  // fit saw (docs/imu-model.md); plus 2 micro-g of white noise in a 300 s slope.
+  // amplitude, 3 % of time constant: 4.6 % of the change), so to 1.9 %, 3 sigma 5.7 %; plus
+  // 2 micro-g of white noise in a 300 s slope. The ambient's 0.3 %/deg C (docs/imu-model.md)
+  // is the fit's to model: no allowance for it.
   const alignment::ImuCompensation compensation =
       procedures::latest_compensation(store, "SIM-0001");
   ASSERT_TRUE(compensation.temperature && compensation.slope);
@@ -127,8 +128,7 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
         "compensated [%+.2f %+.2f %+.2f] ug\n",
         ambient, raw_ug.x(), raw_ug.y(), raw_ug.z(), drift_ug.x(), drift_ug.y(), drift_ug.z());
     for (Eigen::Index axis = 0; axis < 3; ++axis) {
-      const double tolerance_ug =
-          (0.057 + 0.003 * std::abs(20.0 - ambient)) * std::abs(raw_ug(axis)) + 2.0;
+      const double tolerance_ug = 0.057 * std::abs(raw_ug(axis)) + 2.0;
       EXPECT_LE(std::abs(drift_ug(axis)), tolerance_ug)
           << "axis " << axis << " at " << ambient << " C";
       EXPECT_GT(std::abs(raw_ug(axis)), 5.0 * std::abs(drift_ug(axis)));
@@ -220,9 +220,11 @@ TEST(PaperAll, ReportShowsThePapersFindingsForTheSimulationsReasons) {
     }
   }
   ASSERT_EQ(j["calibrations"].size(), 2U);
-  // The slope calibration's leave-one-out check, one row per cold start.
+  // The slope calibration's leave-one-out check, one row per record: six cold starts and twelve
+  // restarts, and its verdict.
   ASSERT_TRUE(j["calibrations"][1].contains("cross_validation"));
-  EXPECT_EQ(j["calibrations"][1]["cross_validation"]["starts"].size(), 6U);
+  EXPECT_EQ(j["calibrations"][1]["cross_validation"]["records"].size(), 18U);
+  EXPECT_EQ(j["calibrations"][1]["cross_validation"]["verdict"], "PASS");
   for (const nlohmann::json& c : j["calibrations"]) {
     ASSERT_EQ(c["axes"].size(), 3U);
     EXPECT_EQ(c["axes"][0]["coefficients"].size(), 4U);

@@ -217,7 +217,19 @@ CoefficientSet make_set(const std::string& serial, CoefficientKind kind, std::in
     c.cubic.rms_residual = subnormal * a;
     c.cubic.max_residual = 3e-5 / a;
     c.cubic.points = 100 + axis;
+    if (kind == CoefficientKind::slope) {
+      c.ambient_k[0] = 1e-7 * a;
+      c.ambient_k[1] = negative_zero;
+      c.ambient_k[2] = subnormal;
+    }
     set.axes.push_back(c);
+  }
+  if (kind == CoefficientKind::slope) {
+    // A set of the warm-up argument (schema version 9).
+    set.thermal = {1000.0 * third, 1300.0 + seed};
+    set.ambient_ref_c = 20.0 + third;
+    set.ambient_min_c = negative_zero;
+    set.ambient_max_c = 40.0 + seed;
   }
   return set;
 }
@@ -230,7 +242,10 @@ std::vector<double> doubles_of(const CoefficientSet& set) {
     const procedures::TriadRow& t = a.triad;
     v.insert(v.end(), {t.bias, t.k[0], t.k[1], t.k[2], t.bias_sigma, t.k_sigma[0], t.k_sigma[1],
                        t.k_sigma[2], t.rms_residual, t.max_residual});
+    v.insert(v.end(), std::begin(a.ambient_k), std::end(a.ambient_k));
   }
+  v.insert(v.end(), {set.thermal.on_tau_s, set.thermal.off_tau_s, set.ambient_ref_c,
+                     set.ambient_min_c, set.ambient_max_c});
   return v;
 }
 
@@ -362,6 +377,9 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   drop_later(procedures::store::steps_table);
   drop_later(procedures::store::alignments_table);
   drop_later(procedures::store::coefficients_table);
+  drop_later(procedures::store::trials_table);
+  drop_later(procedures::store::coefficient_sets_table);
+  drop_later(procedures::store::calibration_records_table);
   Sqlite(file_).exec(later);
   Sqlite(file_).exec(
       "DROP TABLE monitor; DROP TABLE queue; "
@@ -870,7 +888,7 @@ TEST_F(StoreTest, CalibrationPointsRoundTripAndARecordIsStoredOnce) {
   for (std::size_t i = 0; i < record0.size(); ++i) {
     const double x = static_cast<double>(i);
     record0[i].record = 0;
-    record0[i].argument_c = -40.0 + 0.01 * x;
+    record0[i].argument = -40.0 + 0.01 * x;
     record0[i].bias[0] = 1e-3 * third * x;
     record0[i].bias[1] = negative_zero;
     record0[i].bias[2] = subnormal;
@@ -878,10 +896,13 @@ TEST_F(StoreTest, CalibrationPointsRoundTripAndARecordIsStoredOnce) {
   }
   std::vector<CalibrationPoint> record1(1, record0[1]);
   record1[0].record = 1;
+  procedures::CalibrationRecordInfo info;
+  info.power_history.intervals_s = {-14400.0 * third, 1800.0, negative_zero, -subnormal};
+  info.power_on_temp_c = 19.0 + third;
   {
     Store store(file_);
     id = create_campaign(store);
-    store.add_calibration_points(id, 1, 1, record1);
+    store.add_calibration_points(id, 1, 1, record1, info);
     store.add_calibration_points(id, 1, 0, record0);
     EXPECT_THROW(store.add_calibration_points(id, 1, 0, record0), std::runtime_error);
     EXPECT_THROW(store.add_calibration_points(id, 7, 0, record0), std::runtime_error);
@@ -895,11 +916,18 @@ TEST_F(StoreTest, CalibrationPointsRoundTripAndARecordIsStoredOnce) {
     EXPECT_EQ(points[i].record, expected[i].record);
     EXPECT_EQ(points[i].samples, expected[i].samples);
     expect_same_bits(
-        {expected[i].argument_c, expected[i].bias[0], expected[i].bias[1], expected[i].bias[2]},
-        {points[i].argument_c, points[i].bias[0], points[i].bias[1], points[i].bias[2]});
+        {expected[i].argument, expected[i].bias[0], expected[i].bias[1], expected[i].bias[2]},
+        {points[i].argument, points[i].bias[0], points[i].bias[1], points[i].bias[2]});
   }
   EXPECT_EQ(store.steps(id)[1].done_trials, 2U);
   EXPECT_TRUE(store.calibration_points(id, 0).empty());
+  // What a record holds beside its points: a record stored without it reads as not known.
+  const auto records = store.calibration_records(id, 1);
+  ASSERT_EQ(records.size(), 2U);
+  expect_same_bits(info.power_history.intervals_s, records.at(1).power_history.intervals_s);
+  expect_same_bits({info.power_on_temp_c}, {records.at(1).power_on_temp_c});
+  EXPECT_TRUE(records.at(0).power_history.intervals_s.empty());
+  EXPECT_TRUE(std::isnan(records.at(0).power_on_temp_c));
 }
 
 // The runner then compares the stored text with the files' (a changed one refuses the resume),
@@ -969,16 +997,20 @@ TEST_F(StoreTest, TriadSetsRoundTripAndAVersion6StoreTakesThem) {
     id = create_campaign(store);
     store.add_coefficients(make_set("IMU-1", CoefficientKind::temperature, id, 1.0));
   }
-  // A store as version 6 left it: no triad columns, and a CHECK that knows two kinds.
+  // A store as version 6 left it: no triad columns (nor any of the versions after), and a CHECK
+  // that knows two kinds.
   std::string sql;
   const auto drop_7 = [&](const auto& table) {
     for (const auto& c : table.columns) {
-      if (c.since == 7)
+      if (c.since >= 7)
         sql += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
     }
   };
   drop_7(procedures::store::coefficients_table);
   drop_7(procedures::store::alignments_table);
+  drop_7(procedures::store::coefficient_sets_table);
+  drop_7(procedures::store::trials_table);
+  drop_7(procedures::store::calibration_records_table);
   sql += R"sql(
 CREATE TABLE coefficient_sets_v6 (
   id INTEGER PRIMARY KEY,
@@ -1455,8 +1487,15 @@ TEST(Records, CompensationTakesEachCubicByItsAxis) {
   EXPECT_FALSE(c.temperature.has_value());
   ASSERT_TRUE(c.slope.has_value());
   for (const AxisCoefficients& axis : slope.axes) {
-    EXPECT_TRUE(same_bits((*c.slope)[axis.axis].x_max, axis.cubic.x_max)) << axis.axis;
+    EXPECT_TRUE(same_bits(c.slope->axes[axis.axis].x_max, axis.cubic.x_max)) << axis.axis;
+    EXPECT_TRUE(same_bits(c.slope->ambient_k[axis.axis][0], axis.ambient_k[0])) << axis.axis;
   }
+  EXPECT_TRUE(same_bits(c.slope->thermal.off_tau_s, slope.thermal.off_tau_s));
+  // A slope set of the former argument (the rise above the chamber air) is not applied.
+  CoefficientSet former = slope;
+  former.thermal = {};
+  EXPECT_FALSE(procedures::to_compensation(std::nullopt, former).slope.has_value());
+  EXPECT_THROW(procedures::warmup_compensation(former), std::invalid_argument);
   EXPECT_THROW(procedures::to_compensation(slope, std::nullopt), std::invalid_argument);
   CoefficientSet two_axes = slope;
   two_axes.axes.pop_back();

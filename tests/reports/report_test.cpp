@@ -762,8 +762,56 @@ TEST_F(StoreReport, MarkdownShowsPaperStyleTables) {
 class SlopeCalibrationReport : public ScratchDir {
  protected:
   static constexpr double ug = 1e-6 * alignment::g0;
-  static constexpr double rate_hz = 200.0;
-  static constexpr double extra_ug = 30.0;  // the odd start's own ramp over 5 minutes
+  static constexpr double extra_ug = 60.0;  // the odd start's own ramp over 5 minutes
+  static constexpr std::size_t odd = 6;     // the second cold start at 20 deg C
+
+  // A unit whose warm-up is k u per axis (u the warm-up left, constants 450 s on, 1300 s off):
+  // at 0 and 20 deg C, three cold starts each, a few per cent apart in amplitude (their turn-on
+  // scatter), then restarts after 10 s and 20 min off; record `odd_record` has an extra ramp on
+  // y of extra_ug per 5 minutes. Bins of 2 s, 400 samples each.
+  void store_calibration(std::optional<std::size_t> odd_record) {
+    const alignment::ThermalConstants truth{450.0, 1300.0};
+    const Eigen::Vector3d k(-130.0 * ug, 100.0 * ug, -200.0 * ug);
+    constexpr double spread[] = {0.03, -0.02, 0.0, 0.02, -0.03, 0.01};
+    std::size_t record = 0;
+    std::size_t cold = 0;
+    for (const double ambient : {0.0, 20.0}) {
+      std::vector<alignment::PowerHistory> histories(3, {{-14400.0}});
+      histories.push_back({{-14400.0, 1800.0, -10.0}});
+      histories.push_back({{-14400.0, 1800.0, -1200.0}});
+      for (const auto& h : histories) {
+        const bool is_cold = h.intervals_s.size() == 1;
+        const double gain = 1.0 + (is_cold ? spread[cold++] : 0.0);
+        const double u0 = alignment::warmup_left(h, truth).mid();
+        std::vector<procedures::CalibrationPoint> points;
+        for (double t = 1.0; t < (is_cold ? 1800.0 : 600.0); t += 2.0) {
+          procedures::CalibrationPoint p;
+          p.record = record;
+          p.argument = t;
+          p.samples = 400;
+          const Eigen::Vector3d b = k * gain * u0 * std::exp(-t / truth.on_tau_s) +
+                                    Eigen::Vector3d(5e-6 * record, -2e-5, 1e-5 * ambient);
+          for (Eigen::Index a = 0; a < 3; ++a)
+            p.bias[a] = b(a);
+          if (record == odd_record) p.bias[1] += extra_ug * ug * t / 300.0;
+          points.push_back(p);
+        }
+        procedures::CalibrationRecordInfo info;
+        info.power_history = h;
+        info.power_on_temp_c = ambient;
+        store_->add_calibration_points(id_, 0, record, points, info);
+        ++record;
+      }
+    }
+    const auto records = procedures::warmup_records(store_->calibration_points(id_, 0),
+                                                    store_->calibration_records(id_, 0));
+    const alignment::WarmupFit fit = alignment::fit_warmup(records);
+    ASSERT_EQ(fit.status, alignment::Status::ok);
+    procedures::CoefficientSet set = procedures::slope_coefficient_set(
+        fit.set, "IMU-7", procedures::step_source("slope-cal"));
+    set.campaign_id = id_;
+    store_->add_coefficients(set);
+  }
 
   void SetUp() override {
     ScratchDir::SetUp();
@@ -772,48 +820,12 @@ class SlopeCalibrationReport : public ScratchDir {
     record.name = "slope";
     record.imu_serial = "IMU-7";
     id_ = store_->create_campaign(
-        record, {step(0, "slope-cal", "calibrate-slope", 4), step(1, "cold", "series", 1)});
-    // Four cold starts' bin means against the rise above the air, x(t) = 0.96 (1 - exp(-t/600)):
-    // a cubic warm-up (so the others' fit is exact) and, on start 4 only, an extra ramp on y
-    // of extra_ug per 5 minutes. Each bin holds the samples the rise spends in it.
-    for (std::size_t r = 0; r < 4; ++r) {
-      std::vector<procedures::CalibrationPoint> points;
-      for (int k = 0; k < 95; ++k) {
-        const double x = 0.01 * k + 0.005;
-        const auto time_at = [](double rise) { return -600.0 * std::log(1.0 - rise / 0.96); };
-        const double t = time_at(x);
-        procedures::CalibrationPoint p;
-        p.record = r;
-        p.argument_c = x;
-        p.samples = static_cast<std::uint64_t>(
-            std::llround((time_at(x + 0.005) - time_at(x - 0.005)) * rate_hz));
-        const double shape = std::pow(1.0 - x / 0.96, 3);
-        p.bias[0] = 130.0 * ug * shape + 5.0 * ug * static_cast<double>(r);
-        p.bias[1] = -100.0 * ug * shape + (r == 3 ? extra_ug * ug * t / 300.0 : 0.0);
-        p.bias[2] = 200.0 * ug * shape;
-        points.push_back(p);
-      }
-      store_->add_calibration_points(id_, 0, r, points);
-    }
-    procedures::CoefficientSet set;
-    set.imu_serial = "IMU-7";
-    set.kind = procedures::CoefficientKind::slope;
-    set.campaign_id = id_;
-    set.source = procedures::step_source("slope-cal");
-    set.air_min_c = 0.0;
-    set.air_max_c = 20.0;
-    for (std::size_t axis = 0; axis < 3; ++axis) {
-      procedures::AxisCoefficients a;
-      a.axis = axis;
-      a.cubic.x_min = 0.005;
-      a.cubic.x_max = 0.945;
-      a.cubic.points = 95;
-      set.axes.push_back(a);
-    }
-    store_->add_coefficients(set);
+        record, {step(0, "slope-cal", "calibrate-slope", 10), step(1, "cold", "series", 1)});
+  }
 
-    // A compensated cold start whose indicator is still beyond 3 sigma, and a warm one whose
-    // eq. 16 was not applied.
+  // The campaign, finished with a compensated cold start whose indicator is still beyond
+  // 3 sigma and whose eq. 16 was not applied.
+  reports::CampaignReport build(bool with_site = true) const {
     procedures::TrialRecord trial;
     trial.campaign_id = id_;
     trial.step_index = 1;
@@ -823,81 +835,97 @@ class SlopeCalibrationReport : public ScratchDir {
     a.compensation = CompensationSet::temperature_slope;
     a.slope_indicator_deg = 0.05;
     a.slope_indicator_sigma_deg = 0.009;
-    a.note = "eq. 16 not applied: the IMU started above the fitted rise over the air";
+    a.note = alignment::describe(alignment::SlopeUse::ambient_outside);
+    a.slope_use = alignment::SlopeUse::ambient_outside;
     trial.alignments = {a};
     store_->add_trial(trial);
     store_->finish_campaign(id_, procedures::CampaignState::complete, "", 3600.0, 1.0);
-
-    procedures::SlopeCalibrationStep step;
-    step.name = "slope-cal";
-    step.temperatures_c = {0.0, 20.0};
-    step.starts_per_temperature = 2;
-    // The record's length is the time its bins span (up to a rise of 0.95 deg C).
-    step.record_s = -600.0 * std::log(1.0 - 0.95 / 0.96);
-    plan_.name = "slope";
-    plan_.steps.emplace_back(step);
-    procedures::SeriesStep cold;
-    cold.name = "cold";
-    cold.start = Start::cold;
-    cold.compensation = {CompensationSet::temperature_slope};
-    plan_.steps.emplace_back(cold);
-  }
-
-  reports::CampaignReport build() const {
     reports::ReportSources sources;
-    sources.campaign = &plan_;
-    sources.site = alignment::Site{29.5 * alignment::deg, 0.0};
+    if (with_site) sources.site = alignment::Site{29.5 * alignment::deg, 0.0};
     return reports::build_report(*store_, id_, sources);
   }
 
   std::unique_ptr<procedures::Store> store_;
   std::int64_t id_ = 0;
-  procedures::Campaign plan_;
 };
 
-TEST_F(SlopeCalibrationReport, LeavesEachColdStartOutAndGivesItsRampAndHeading) {
+TEST_F(SlopeCalibrationReport, LeavesEachRecordOutAndJudgesColdStartsByTheirPeersScatter) {
+  store_calibration(odd);
   const reports::CampaignReport report = build();
   ASSERT_EQ(report.cross_validations.size(), 1U);
   ASSERT_TRUE(report.cross_validations[0]);
   const reports::CrossValidation& cv = *report.cross_validations[0];
-  ASSERT_EQ(cv.rows.size(), 4U);
-  // Start 4 left out: the others' fit is the exact warm-up, so its own ramp is what is left
-  // (the bins' times come from their sample counts: a bin's width in time, 0.5 % of the ramp).
-  const reports::CrossValidationRow& odd = cv.rows[3];
-  EXPECT_EQ(odd.record, 3U);
-  EXPECT_EQ(odd.air_c, 20.0);
-  EXPECT_NEAR(odd.ramp_ug[1], extra_ug, 0.02 * extra_ug);
-  EXPECT_NEAR(odd.ramp_ug[0], 0.0, 0.5);  // x's levels differ by start, its shape does not
-  EXPECT_NEAR(odd.ramp_ug[2], 0.0, 0.5);
-  // Level, heading 0: y points north, so eq. 14's ramp term of 30 micro-g per 5 minutes
-  // (0.30092 deg per 1e-4 g at g = 9.8: docs) is the heading here and the worst heading.
-  EXPECT_NEAR(odd.heading_deg, 0.3009 * extra_ug / 100.0, 0.003);
-  EXPECT_NEAR(std::abs(odd.worst_heading_deg), std::abs(odd.heading_deg), 1e-6);
-  // The others see a third of start 4's ramp in their fit, of the other sign.
-  for (std::size_t r = 0; r < 3; ++r) {
-    EXPECT_LT(std::abs(cv.rows[r].ramp_ug[1]), 0.5 * extra_ug) << r;
-    EXPECT_GT(std::abs(cv.rows[r].ramp_ug[1]), 0.2 * extra_ug) << r;
-  }
-  // 0.09 deg is beyond the default 0.05 deg accuracy.
+  ASSERT_EQ(cv.rows.size(), 10U);
+  // The odd start left out: the others' fit is the warm-up within their few per cent of
+  // scatter (3 % of a 50 micro-g ramp), so its own extra ramp is what is left.
+  const reports::CrossValidationRow& row = cv.rows[odd];
+  EXPECT_EQ(row.record, odd);
+  EXPECT_TRUE(row.cold);
+  EXPECT_EQ(row.ambient_c, 20.0);
+  EXPECT_NEAR(row.ramp_ug[1], extra_ug, 5.0);
+  EXPECT_NEAR(row.ramp_ug[0], 0.0, 5.0);  // the levels differ by start, the warm-up does not
+  // Level, heading 0: y points north, so eq. 14's ramp term (0.30092 deg per 1e-4 g over
+  // 5 minutes: docs/alignment.md) is the heading here and the worst heading.
+  EXPECT_NEAR(row.heading_deg, 0.3009 * row.ramp_ug[1] / 100.0, 0.003);
+  EXPECT_NEAR(row.worst_heading_deg, std::hypot(row.heading_deg, 0.3009 * row.ramp_ug[0] / 100.0),
+              1e-3);
+  // Against its peers' few per cent, far beyond its largest z: the calibration fails.
+  EXPECT_GT(row.z, row.max_z);
+  EXPECT_EQ(row.outcome, Outcome::fail);
   EXPECT_EQ(cv.verdict, Outcome::fail);
+  // The restarts are shown, not judged; their warm-up left is what their history gives with the
+  // fitted constants (the odd start bends those a little).
+  EXPECT_FALSE(cv.rows[3].cold);
+  const alignment::ThermalConstants fitted = report.calibrations.at(0).thermal;
+  EXPECT_NEAR(cv.rows[3].warmup_left,
+              1.0 - (1.0 - std::exp(-1800.0 / fitted.on_tau_s)) * std::exp(-10.0 / fitted.off_tau_s),
+              1e-5);  // and half what the 4 h soak may have left of an unknown start
+  EXPECT_EQ(cv.rows[3].off_s, 10.0);
   EXPECT_TRUE(cv.shared_fitted);
+  // The levels' spread about their ambient: 5e-6 m/s^2 per record on x.
+  EXPECT_GT(cv.turn_on_sigma_ug[0], 0.1);
 }
 
-TEST_F(SlopeCalibrationReport, WritesTheCrossValidationAndTheFlags) {
+TEST_F(SlopeCalibrationReport, AHealthyCalibrationPasses) {
+  store_calibration(std::nullopt);
+  const reports::CampaignReport report = build();
+  ASSERT_TRUE(report.cross_validations.at(0));
+  const reports::CrossValidation& cv = *report.cross_validations[0];
+  for (const auto& row : cv.rows) {
+    if (!row.cold) continue;
+    EXPECT_LE(row.z, row.max_z) << row.record;
+    EXPECT_LT(row.worst_heading_deg, 0.05) << row.record;
+  }
+  EXPECT_EQ(cv.verdict, Outcome::pass);
+  EXPECT_EQ(cv.scatter_dof, 4U);  // six cold starts at two ambients
+  // The constants, through the cold starts' few per cent of scatter.
+  const alignment::ThermalConstants fitted = report.calibrations.at(0).thermal;
+  EXPECT_NEAR(fitted.on_tau_s, 450.0, 0.05 * 450.0);
+  EXPECT_NEAR(fitted.off_tau_s, 1300.0, 0.2 * 1300.0);
+}
+
+TEST_F(SlopeCalibrationReport, WritesTheCrossValidationAndTheVerdicts) {
+  store_calibration(odd);
   const reports::CampaignReport report = build();
   reports::write_report(report, dir_);
   const std::string md = read_text(dir_ / "report.md");
   EXPECT_THAT(md, HasSubstr("Leave-one-out cross-validation"));
   EXPECT_THAT(md, HasSubstr("Shared shape"));
-  EXPECT_THAT(md, HasSubstr("Fitted in chamber air from 0.000 to 20.000"));
+  EXPECT_THAT(md, HasSubstr("Inner thermal state: time constant "));
+  EXPECT_THAT(md, HasSubstr("Ambient (the IMU's temperature at power-on): fitted over 0.00 to "
+                            "20.00"));
+  EXPECT_THAT(md, HasSubstr("| 7 | cold | 20.000 |"));
   EXPECT_THAT(md, HasSubstr("beyond 3σ"));
   EXPECT_THAT(md, HasSubstr("eq. 16 not applied"));
   const nlohmann::json j = nlohmann::json::parse(read_text(dir_ / "report.json"));
   const nlohmann::json& cv = j["calibrations"][0]["cross_validation"];
-  ASSERT_EQ(cv["starts"].size(), 4U);
+  ASSERT_EQ(cv["records"].size(), 10U);
   EXPECT_EQ(cv["verdict"], "FAIL");
-  EXPECT_NEAR(cv["starts"][3]["ramp_ug"][1].get<double>(), extra_ug, 0.02 * extra_ug);
-  EXPECT_EQ(j["calibrations"][0]["air_c"], nlohmann::json::array({0.0, 20.0}));
+  EXPECT_EQ(cv["records"][odd]["verdict"], "FAIL");
+  EXPECT_EQ(cv["records"][3]["verdict"], nullptr);
+  EXPECT_NEAR(cv["records"][odd]["ramp_ug"][1].get<double>(), extra_ug, 5.0);
+  EXPECT_EQ(j["calibrations"][0]["thermal_tau_s"]["on"].get<double>(),
+            report.calibrations.at(0).thermal.on_tau_s);
   const nlohmann::json& row = j["series"][0]["trials"][0];
   EXPECT_EQ(row["ramp_left"], true);
   EXPECT_EQ(row["slope_indicator_sigma_deg"], 0.009);
@@ -905,9 +933,8 @@ TEST_F(SlopeCalibrationReport, WritesTheCrossValidationAndTheFlags) {
 }
 
 TEST_F(SlopeCalibrationReport, WithoutTheSiteThereIsNoCrossValidation) {
-  reports::ReportSources sources;
-  sources.campaign = &plan_;
-  const reports::CampaignReport report = reports::build_report(*store_, id_, sources);
+  store_calibration(std::nullopt);
+  const reports::CampaignReport report = build(false);
   ASSERT_EQ(report.cross_validations.size(), 1U);
   EXPECT_FALSE(report.cross_validations[0]);
 }

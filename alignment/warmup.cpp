@@ -1,0 +1,341 @@
+#include "alignment/warmup.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <Eigen/Cholesky>
+
+namespace alignment {
+
+WarmupLeft warmup_left(const PowerHistory& history, const ThermalConstants& constants) {
+  // Both maps are increasing in w, so the bounds of the unknown start carry through.
+  double w_lo = 0.0;
+  double w_hi = 1.0;
+  for (const double d : history.intervals_s) {
+    if (d > 0.0) {
+      const double keep = std::exp(-d / constants.on_tau_s);
+      w_lo = 1.0 - (1.0 - w_lo) * keep;
+      w_hi = 1.0 - (1.0 - w_hi) * keep;
+    } else {
+      const double keep = std::exp(d / constants.off_tau_s);
+      w_lo *= keep;
+      w_hi *= keep;
+    }
+  }
+  return {1.0 - w_hi, 1.0 - w_lo};
+}
+
+Eigen::Vector3d WarmupCompensation::bias(double u, double ambient_c) const {
+  const double delta = std::clamp(ambient_c, ambient_min_c, ambient_max_c) - ambient_ref_c;
+  Eigen::Vector3d b;
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const Cubic& c = axes[axis];
+    const double x = std::clamp(u, c.x_min, c.x_max);
+    double sum = c.k[0];
+    double power = 1.0;
+    for (std::size_t j = 1; j <= 3; ++j) {
+      power *= x;
+      sum += (c.k[j] + ambient_k[axis][j - 1] * delta) * power;
+    }
+    b(static_cast<Eigen::Index>(axis)) = sum;
+  }
+  return b;
+}
+
+double WarmupCompensation::left_after(double at_power_on, double time_on_s) const {
+  return at_power_on * std::exp(-std::max(time_on_s, 0.0) / thermal.on_tau_s);
+}
+
+const char* describe(SlopeUse use) noexcept {
+  switch (use) {
+    case SlopeUse::applied:
+    case SlopeUse::no_set:
+      return "";
+    case SlopeUse::ambient_outside:
+      return "eq. 16 not applied: the IMU's ambient (its temperature at power-on) is outside the "
+             "ambients the set was fitted over";
+    case SlopeUse::state_unknown:
+      return "eq. 16 not applied: the IMU's power history does not tell how much warm-up is left";
+  }
+  return "";
+}
+
+bool ambient_inside(const WarmupCompensation& set, double ambient_c, bool was_inside) noexcept {
+  const double outside =
+      std::max({set.ambient_min_c - ambient_c, ambient_c - set.ambient_max_c, 0.0});
+  const double allowed =
+      was_inside ? ambient_tolerance_c : ambient_tolerance_c - ambient_hysteresis_c;
+  return outside <= allowed;
+}
+
+SlopeUse slope_use(const WarmupCompensation& set, const WarmupArgument& argument,
+                   double window_start_s, double window_s, bool was_inside) {
+  const double a = argument.ambient_c;
+  if (!ambient_inside(set, a, was_inside)) return SlopeUse::ambient_outside;
+  // The correction's change over the window, at either bound of the warm-up left.
+  const auto change = [&](double u0) -> Eigen::Vector3d {
+    return set.bias(set.left_after(u0, window_start_s), a) -
+           set.bias(set.left_after(u0, window_start_s + window_s), a);
+  };
+  const Eigen::Vector3d spread = change(argument.at_power_on.hi) - change(argument.at_power_on.lo);
+  if (!(0.5 * spread.cwiseAbs().maxCoeff() <= warmup_state_tolerance_mps2))
+    return SlopeUse::state_unknown;
+  return SlopeUse::applied;
+}
+
+namespace {
+
+// The ambient terms' regressors are (ambient - ref) / scale times u^j: of the size of u^j.
+constexpr double ambient_scale_c = 20.0;
+
+// The solution of the linear part for one pair of time constants.
+struct Solution {
+  double cost = std::numeric_limits<double>::infinity();
+  Eigen::MatrixXd beta;                 // regressors x axes
+  std::vector<Eigen::Vector3d> levels;  // per record
+};
+
+// Which powers of u the model has (1: u alone; 3: the cubic) and whether each has its ambient
+// term.
+struct Model {
+  Eigen::Index degree = 3;
+  bool ambient = false;
+  Eigen::Index size() const { return ambient ? 2 * degree : degree; }
+};
+
+// The regressors of one bin: u .. u^degree and, with the ambient terms, the same times the
+// scaled ambient.
+Eigen::VectorXd regressors(double u, double delta, const Model& m) {
+  Eigen::VectorXd x(m.size());
+  double power = 1.0;
+  for (Eigen::Index j = 0; j < m.degree; ++j) {
+    power *= u;
+    x(j) = power;
+    if (m.ambient) x(m.degree + j) = power * delta;
+  }
+  return x;
+}
+
+// Weighted least squares of every axis on the regressors, each record with its own level: the
+// normal equations of the regressors less their per-record weighted means.
+Solution solve(std::span<const WarmupRecord> records, const ThermalConstants& c, double ref,
+               const Model& model) {
+  const Eigen::Index p = model.size();
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(p, p);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(p, 3);
+  Eigen::Vector3d yy = Eigen::Vector3d::Zero();
+  struct Sums {
+    double w = 0.0;
+    Eigen::VectorXd x;
+    Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  };
+  std::vector<Sums> sums(records.size());
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    const WarmupRecord& record = records[r];
+    const double u0 = warmup_left(record.history, c).mid();
+    const double delta = (record.ambient_c - ref) / ambient_scale_c;
+    Sums& s = sums[r];
+    s.x = Eigen::VectorXd::Zero(p);
+    Eigen::MatrixXd xx = Eigen::MatrixXd::Zero(p, p);
+    Eigen::MatrixXd xy = Eigen::MatrixXd::Zero(p, 3);
+    Eigen::Vector3d y2 = Eigen::Vector3d::Zero();
+    for (const WarmupBin& bin : record.bins) {
+      const Eigen::VectorXd x = regressors(u0 * std::exp(-bin.t_s / c.on_tau_s), delta, model);
+      s.w += bin.weight;
+      s.x += bin.weight * x;
+      s.y += bin.weight * bin.error;
+      xx.noalias() += bin.weight * x * x.transpose();
+      xy.noalias() += bin.weight * x * bin.error.transpose();
+      y2 += bin.weight * bin.error.cwiseProduct(bin.error);
+    }
+    if (!(s.w > 0.0)) continue;
+    a += xx - s.x * s.x.transpose() / s.w;
+    b += xy - s.x * s.y.transpose() / s.w;
+    yy += y2 - s.y.cwiseProduct(s.y) / s.w;
+  }
+  Solution out;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
+  const Eigen::VectorXd d = ldlt.vectorD().cwiseAbs();
+  if (ldlt.info() != Eigen::Success || !(d.minCoeff() > 1e-12 * d.maxCoeff())) return out;
+  out.beta = ldlt.solve(b);
+  out.cost = 0.0;
+  for (Eigen::Index k = 0; k < 3; ++k)
+    out.cost += yy(k) - b.col(k).dot(out.beta.col(k));
+  for (const Sums& s : sums) {
+    out.levels.push_back(s.w > 0.0 ? Eigen::Vector3d((s.y - out.beta.transpose() * s.x) / s.w)
+                                   : Eigen::Vector3d::Zero());
+  }
+  return out;
+}
+
+// The best pair on a log grid of n x n points `step` apart (in ln s) about `centre`.
+struct GridBest {
+  double ln_on = 0.0;
+  double ln_off = 0.0;
+  double cost = std::numeric_limits<double>::infinity();
+  bool at_edge = false;
+};
+
+template <class Cost>
+GridBest search(const Cost& cost, double ln_on, double ln_off, double step, int half) {
+  GridBest best;
+  const double lo = std::log(min_thermal_tau_s);
+  const double hi = std::log(max_thermal_tau_s);
+  int best_i = 0;
+  int best_j = 0;
+  for (int i = -half; i <= half; ++i) {
+    for (int j = -half; j <= half; ++j) {
+      const double on = std::clamp(ln_on + i * step, lo, hi);
+      const double off = std::clamp(ln_off + j * step, lo, hi);
+      const double c = cost(std::exp(on), std::exp(off));
+      if (c < best.cost) {
+        best = {on, off, c, false};
+        best_i = i;
+        best_j = j;
+      }
+    }
+  }
+  best.at_edge = std::abs(best_i) == half || std::abs(best_j) == half;
+  return best;
+}
+
+}  // namespace
+
+WarmupFit fit_warmup(std::span<const WarmupRecord> records,
+                     const std::optional<ThermalConstants>& near) {
+  WarmupFit fit;
+  if (records.empty()) {
+    fit.status = Status::empty_input;
+    return fit;
+  }
+  std::set<long long> off_times;
+  double ambient_lo = std::numeric_limits<double>::infinity();
+  double ambient_hi = -ambient_lo;
+  double ambient_sum = 0.0;
+  std::size_t points = 0;
+  for (const WarmupRecord& r : records) {
+    bool finite = std::isfinite(r.ambient_c);
+    for (const double d : r.history.intervals_s)
+      finite = finite && std::isfinite(d);
+    for (const WarmupBin& b : r.bins)
+      finite = finite && std::isfinite(b.t_s) && b.error.allFinite() && std::isfinite(b.weight);
+    if (!finite) {
+      fit.status = Status::non_finite;
+      return fit;
+    }
+    if (!r.history.intervals_s.empty() && r.history.intervals_s.back() < 0.0)
+      off_times.insert(std::llround(-r.history.intervals_s.back()));
+    ambient_lo = std::min(ambient_lo, r.ambient_c);
+    ambient_hi = std::max(ambient_hi, r.ambient_c);
+    ambient_sum += r.ambient_c;
+    points += r.bins.size();
+  }
+  if (off_times.size() < 2) {
+    fit.status = Status::too_few_distinct;
+    return fit;
+  }
+  const double ref = ambient_sum / static_cast<double>(records.size());
+  // The constants are searched with the warm-up proportional to what is left of it (the
+  // physics of a first-order heat path): with the cubic's freedom, a longer powered time
+  // constant and a bent cubic fit a record's 30 minutes nearly alike. The cubic then takes the
+  // shape the constants leave.
+  const bool ambient = ambient_hi - ambient_lo > 1.0;
+  const Model search_model{1, ambient};
+  const Model model{3, ambient};
+  const auto cost = [&](double on, double off) {
+    return solve(records, {on, off}, ref, search_model).cost;
+  };
+
+  // A coarse grid over the whole range (or about the constants of a refit of nearly the same
+  // records), then 5 x 5 grids about the best point: moved while the best is on their edge,
+  // halved while it is inside, down to 0.03 % of either constant.
+  constexpr int coarse_half = 12;
+  const double lo = std::log(min_thermal_tau_s);
+  const double hi = std::log(max_thermal_tau_s);
+  double step = (hi - lo) / (2 * coarse_half);
+  GridBest best;
+  if (near) {
+    step /= 4.0;
+    best = search(cost, std::log(near->on_tau_s), std::log(near->off_tau_s), step, 2);
+  } else {
+    best = search(cost, 0.5 * (lo + hi), 0.5 * (lo + hi), step, coarse_half);
+    const double edge = 0.5 * step;
+    if (best.ln_on < lo + edge || best.ln_on > hi - edge || best.ln_off < lo + edge ||
+        best.ln_off > hi - edge) {
+      fit.status = Status::ill_conditioned;
+      return fit;
+    }
+  }
+  for (int moves = 0; step > 3e-4 && moves < 200; ++moves) {
+    const GridBest next = search(cost, best.ln_on, best.ln_off, step, 2);
+    if (next.cost <= best.cost) best = next;
+    if (!next.at_edge) step /= 2.0;
+  }
+  WarmupCompensation& set = fit.set;
+  set.thermal = {std::exp(best.ln_on), std::exp(best.ln_off)};
+  const Solution s = solve(records, set.thermal, ref, model);
+  fit.levels = s.levels;
+  fit.cost = s.cost;
+  set.ambient_ref_c = ref;
+  // The ambient domain is that of the records that carry the warm-up (at least half of it left
+  // at power-on): a restart sits above its chamber by its self-heating, with little warm-up.
+  set.ambient_min_c = std::numeric_limits<double>::infinity();
+  set.ambient_max_c = -set.ambient_min_c;
+  double u_max = 0.0;
+  for (const WarmupRecord& r : records) {
+    const double u0 = warmup_left(r.history, set.thermal).mid();
+    u_max = std::max(u_max, u0);
+    if (u0 >= 0.5) {
+      set.ambient_min_c = std::min(set.ambient_min_c, r.ambient_c);
+      set.ambient_max_c = std::max(set.ambient_max_c, r.ambient_c);
+    }
+  }
+  if (set.ambient_min_c > set.ambient_max_c) {
+    set.ambient_min_c = ambient_lo;
+    set.ambient_max_c = ambient_hi;
+  }
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    Cubic& c = set.axes[axis];
+    const auto k = static_cast<Eigen::Index>(axis);
+    c.k = {0.0, s.beta(0, k), s.beta(1, k), s.beta(2, k)};
+    for (std::size_t j = 0; j < 3 && ambient; ++j)
+      set.ambient_k[axis][j] = s.beta(static_cast<Eigen::Index>(3 + j), k) / ambient_scale_c;
+    c.x_min = 0.0;
+    c.x_max = u_max;
+    c.points = points;
+  }
+  // Residuals per axis, against the fitted levels.
+  Eigen::Vector3d sq = Eigen::Vector3d::Zero();
+  Eigen::Vector3d worst = Eigen::Vector3d::Zero();
+  double weight = 0.0;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    const std::vector<Eigen::Vector3d> res = warmup_residuals(set, records[r], s.levels[r]);
+    for (std::size_t i = 0; i < res.size(); ++i) {
+      sq += records[r].bins[i].weight * res[i].cwiseProduct(res[i]);
+      worst = worst.cwiseMax(res[i].cwiseAbs());
+      weight += records[r].bins[i].weight;
+    }
+  }
+  for (std::size_t axis = 0; axis < 3; ++axis) {
+    const auto k = static_cast<Eigen::Index>(axis);
+    set.axes[axis].rms_residual = weight > 0.0 ? std::sqrt(sq(k) / weight) : 0.0;
+    set.axes[axis].max_residual = worst(k);
+  }
+  return fit;
+}
+
+std::vector<Eigen::Vector3d> warmup_residuals(const WarmupCompensation& set,
+                                              const WarmupRecord& record,
+                                              const Eigen::Vector3d& level) {
+  const double u0 = warmup_left(record.history, set.thermal).mid();
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(record.bins.size());
+  for (const WarmupBin& bin : record.bins) {
+    out.push_back(bin.error - level -
+                  set.bias(set.left_after(u0, bin.t_s), record.ambient_c));
+  }
+  return out;
+}
+
+}  // namespace alignment
