@@ -72,13 +72,17 @@ bool ambient_inside(const WarmupCompensation& set, double ambient_c, bool was_in
 SlopeUse slope_use(const WarmupCompensation& set, const WarmupArgument& argument,
                    double window_start_s, double window_s, bool was_inside) {
   const double a = argument.ambient_c;
-  if (!ambient_inside(set, a, was_inside)) return SlopeUse::ambient_outside;
   // The correction's change over the window, at either bound of the warm-up left.
   const auto change = [&](double u0) -> Eigen::Vector3d {
     return set.bias(set.left_after(u0, window_start_s), a) -
            set.bias(set.left_after(u0, window_start_s + window_s), a);
   };
-  const Eigen::Vector3d spread = change(argument.at_power_on.hi) - change(argument.at_power_on.lo);
+  const Eigen::Vector3d most = change(argument.at_power_on.hi);
+  // With so little warm-up left that even its largest correction is within the tolerance,
+  // neither the ambient nor the history can make it wrong by more.
+  if (most.cwiseAbs().maxCoeff() <= warmup_state_tolerance_mps2) return SlopeUse::applied;
+  if (!ambient_inside(set, a, was_inside)) return SlopeUse::ambient_outside;
+  const Eigen::Vector3d spread = most - change(argument.at_power_on.lo);
   if (!(0.5 * spread.cwiseAbs().maxCoeff() <= warmup_state_tolerance_mps2))
     return SlopeUse::state_unknown;
   return SlopeUse::applied;
@@ -212,6 +216,10 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   std::set<long long> off_times;
   double ambient_lo = std::numeric_limits<double>::infinity();
   double ambient_hi = -ambient_lo;
+  // The ambients of the records after at least half an hour off: their power-on temperature is
+  // their chamber's within a fraction of their self-heating.
+  double soaked_lo = ambient_lo;
+  double soaked_hi = ambient_hi;
   double ambient_sum = 0.0;
   std::size_t points = 0;
   for (const WarmupRecord& r : records) {
@@ -228,6 +236,10 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
       off_times.insert(std::llround(-r.history.intervals_s.back()));
     ambient_lo = std::min(ambient_lo, r.ambient_c);
     ambient_hi = std::max(ambient_hi, r.ambient_c);
+    if (!r.history.intervals_s.empty() && r.history.intervals_s.back() <= -1800.0) {
+      soaked_lo = std::min(soaked_lo, r.ambient_c);
+      soaked_hi = std::max(soaked_hi, r.ambient_c);
+    }
     ambient_sum += r.ambient_c;
     points += r.bins.size();
   }
@@ -240,7 +252,9 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   // physics of a first-order heat path): with the cubic's freedom, a longer powered time
   // constant and a bent cubic fit a record's 30 minutes nearly alike. The cubic then takes the
   // shape the constants leave.
-  const bool ambient = ambient_hi - ambient_lo > 1.0;
+  // Ambient terms where the soaked records' ambients differ (a restart's residual self-heating
+  // is no ambient to fit).
+  const bool ambient = soaked_hi - soaked_lo > 1.0;
   const Model search_model{1, ambient};
   const Model model{3, ambient};
   const auto cost = [&](double on, double off) {
@@ -278,23 +292,13 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   fit.levels = s.levels;
   fit.cost = s.cost;
   set.ambient_ref_c = ref;
-  // The ambient domain is that of the records that carry the warm-up (at least half of it left
-  // at power-on): a restart sits above its chamber by its self-heating, with little warm-up.
-  set.ambient_min_c = std::numeric_limits<double>::infinity();
-  set.ambient_max_c = -set.ambient_min_c;
+  // The ambient domain is every record's: a restart's is its chamber's plus what is left of its
+  // self-heating, as a warm start's is.
+  set.ambient_min_c = ambient_lo;
+  set.ambient_max_c = ambient_hi;
   double u_max = 0.0;
-  for (const WarmupRecord& r : records) {
-    const double u0 = warmup_left(r.history, set.thermal).mid();
-    u_max = std::max(u_max, u0);
-    if (u0 >= 0.5) {
-      set.ambient_min_c = std::min(set.ambient_min_c, r.ambient_c);
-      set.ambient_max_c = std::max(set.ambient_max_c, r.ambient_c);
-    }
-  }
-  if (set.ambient_min_c > set.ambient_max_c) {
-    set.ambient_min_c = ambient_lo;
-    set.ambient_max_c = ambient_hi;
-  }
+  for (const WarmupRecord& r : records)
+    u_max = std::max(u_max, warmup_left(r.history, set.thermal).mid());
   for (std::size_t axis = 0; axis < 3; ++axis) {
     Cubic& c = set.axes[axis];
     const auto k = static_cast<Eigen::Index>(axis);

@@ -104,7 +104,9 @@ bool ambient_inside(const WarmupCompensation& set, double ambient_c, bool was_in
 
 /// The verdict for a window of `window_s` whose first sample is `window_start_s` after its
 /// power-on, the series' previous window having been inside the domain (`was_inside`, the
-/// hysteresis) or not.
+/// hysteresis) or not. A window whose largest possible correction changes by no more than
+/// warmup_state_tolerance_mps2 over it is applied whatever its ambient and history: neither can
+/// make that correction wrong by more.
 SlopeUse slope_use(const WarmupCompensation& set, const WarmupArgument& argument,
                    double window_start_s, double window_s, bool was_inside = true);
 
@@ -138,8 +140,9 @@ inline constexpr double min_thermal_tau_s = 30.0;
 inline constexpr double max_thermal_tau_s = 20000.0;
 
 /// Fits eq. 16 to calibration records: the time constants by a search of the weighted residual
-/// (each record's own level and the cubics solved for every pair), then the cubics. The ambient
-/// terms are fitted when the records' ambients span more than 1 deg C. `near`: search only
+/// (each record's own level and the warm-up proportional to what is left of it solved for every
+/// pair), then the cubics. The ambient terms are fitted when the ambients of the records after at
+/// least half an hour off span more than 1 deg C. `near`: search only
 /// around these constants (a refit of nearly the same records, as a leave-one-out is).
 /// Refuses no records (empty_input), a NaN (non_finite), records that do not pin the constants
 /// (too_few_distinct: fewer than two distinct off times before a power-on) and constants found

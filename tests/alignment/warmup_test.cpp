@@ -32,10 +32,10 @@ TEST(WarmupLeft, FollowsThePowerHistoryFromAnUnknownStart) {
   EXPECT_LT(left.hi - left.lo, 1e-6);
 }
 
-// Records of a unit whose warm-up bias is a k (u + 0.2 u^2) per axis, u the warm-up left, plus
-// a level per record: cold starts at three ambients (the amplitude growing 0.3 %/deg C colder)
-// and restarts after several off times, each off following 30 min on.
-std::vector<WarmupRecord> exact_records(const ThermalConstants& truth) {
+// Records of a unit whose warm-up bias is a k (u + curvature u^2) per axis, u the warm-up left,
+// plus a level per record: cold starts at three ambients (the amplitude growing 0.3 %/deg C
+// colder) and restarts after several off times, each off following 30 min on.
+std::vector<WarmupRecord> exact_records(const ThermalConstants& truth, double curvature = 0.0) {
   const Eigen::Vector3d k(-3e-4, 2.5e-4, -5e-4);
   std::vector<WarmupRecord> records;
   for (const double ambient : {0.0, 20.0, 40.0}) {
@@ -51,7 +51,7 @@ std::vector<WarmupRecord> exact_records(const ThermalConstants& truth) {
       for (double t = 1.0; t < 1200.0; t += 2.0) {
         const double u = u0 * std::exp(-t / truth.on_tau_s);
         const double gain = 1.0 + 0.003 * (20.0 - ambient);
-        r.bins.push_back({t, level + k * gain * (u + 0.2 * u * u), 400.0});
+        r.bins.push_back({t, level + k * gain * (u + curvature * u * u), 400.0});
       }
       records.push_back(std::move(r));
     }
@@ -64,17 +64,15 @@ TEST(WarmupFit, FindsTheTimeConstantsTheCubicsAndTheAmbientTerms) {
     const auto records = exact_records(truth);
     const alignment::WarmupFit fit = alignment::fit_warmup(records);
     ASSERT_EQ(fit.status, Status::ok);
-    // The search ends at grid steps of 0.03 % of either constant.
-    EXPECT_NEAR(fit.set.thermal.on_tau_s, truth.on_tau_s, 2e-3 * truth.on_tau_s);
-    EXPECT_NEAR(fit.set.thermal.off_tau_s, truth.off_tau_s, 2e-3 * truth.off_tau_s);
-    // The model holds the truth: the cubics and the ambient terms give it back within what
-    // the constants' last digit leaves (1e-3 of a 5e-4 bias).
+    // A warm-up proportional to what is left, the search's own model: the constants to its last
+    // grid step (0.03 %), and the cubics and ambient terms give the truth back.
+    EXPECT_NEAR(fit.set.thermal.on_tau_s, truth.on_tau_s, 1e-3 * truth.on_tau_s);
+    EXPECT_NEAR(fit.set.thermal.off_tau_s, truth.off_tau_s, 1e-3 * truth.off_tau_s);
     for (const double ambient : {0.0, 10.0, 40.0}) {
       for (const double u : {0.05, 0.5, 1.0}) {
         const double gain = 1.0 + 0.003 * (20.0 - ambient);
-        const Eigen::Vector3d expected =
-            Eigen::Vector3d(-3e-4, 2.5e-4, -5e-4) * gain * (u + 0.2 * u * u);
-        EXPECT_LT((fit.set.bias(u, ambient) - expected).cwiseAbs().maxCoeff(), 1e-6)
+        const Eigen::Vector3d expected = Eigen::Vector3d(-3e-4, 2.5e-4, -5e-4) * gain * u;
+        EXPECT_LT((fit.set.bias(u, ambient) - expected).cwiseAbs().maxCoeff(), 2e-7)
             << ambient << " " << u;
       }
     }
@@ -85,7 +83,27 @@ TEST(WarmupFit, FindsTheTimeConstantsTheCubicsAndTheAmbientTerms) {
     // A refit near the constants finds them again.
     const alignment::WarmupFit again = alignment::fit_warmup(records, fit.set.thermal);
     ASSERT_EQ(again.status, Status::ok);
-    EXPECT_NEAR(again.set.thermal.on_tau_s, fit.set.thermal.on_tau_s, 2e-3 * truth.on_tau_s);
+    EXPECT_NEAR(again.set.thermal.on_tau_s, fit.set.thermal.on_tau_s, 1e-3 * truth.on_tau_s);
+  }
+}
+
+TEST(WarmupFit, TheCubicTakesTheShapeTheConstantsLeave) {
+  // A warm-up bent by u^2 / 5: the first-order search finds constants a little off (the shape
+  // pulls them), and the cubic, fitted with them, gives the bias back within 1.2 % of the
+  // 250 micro-g warm-up (3e-5 m/s^2) over the whole range of u.
+  const ThermalConstants truth{450.0, 1300.0};
+  const alignment::WarmupFit fit = alignment::fit_warmup(exact_records(truth, 0.2));
+  ASSERT_EQ(fit.status, Status::ok);
+  EXPECT_NEAR(fit.set.thermal.on_tau_s, truth.on_tau_s, 0.15 * truth.on_tau_s);
+  EXPECT_NEAR(fit.set.thermal.off_tau_s, truth.off_tau_s, 0.15 * truth.off_tau_s);
+  for (const double ambient : {0.0, 10.0, 40.0}) {
+    for (const double u : {0.05, 0.5, 1.0}) {
+      const double gain = 1.0 + 0.003 * (20.0 - ambient);
+      const Eigen::Vector3d expected =
+          Eigen::Vector3d(-3e-4, 2.5e-4, -5e-4) * gain * (u + 0.2 * u * u);
+      EXPECT_LT((fit.set.bias(u, ambient) - expected).cwiseAbs().maxCoeff(), 3e-5)
+          << ambient << " " << u;
+    }
   }
 }
 

@@ -23,6 +23,8 @@ steps:
     starts_per_temperature: 2
     cold_soak_s: 14400  # the case reaches the air (30 min lag) to 0.03 %
     record_s: 600
+    restart_off_s: [10, 600]  # two off times besides the soak: the unpowered time constant
+    restart_record_s: 300
   - kind: series
     name: cold
     start: cold
