@@ -100,10 +100,13 @@ std::vector<alignment::WarmupRecord> warmup_records(
     const std::vector<CalibrationPoint>& points,
     const std::map<std::size_t, CalibrationRecordInfo>& info,
     std::optional<std::size_t> leave_out, std::vector<std::size_t>* record_indices) {
-  const alignment::CalibrationBinning binning;
+  // A record's fullest bin: one with under half as many samples is a partial bin at its end.
+  std::map<std::size_t, std::uint64_t> fullest;
+  for (const CalibrationPoint& p : points)
+    fullest[p.record] = std::max(fullest[p.record], p.samples);
   std::map<std::size_t, alignment::WarmupRecord> by_record;
   for (const CalibrationPoint& p : points) {
-    if (p.record == leave_out || p.samples < binning.min_samples) continue;
+    if (p.record == leave_out || 2 * p.samples < fullest[p.record] || p.samples == 0) continue;
     const auto i = info.find(p.record);
     if (i == info.end()) continue;
     alignment::WarmupRecord& r = by_record[p.record];

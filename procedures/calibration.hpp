@@ -46,8 +46,9 @@ inline constexpr double max_cold_start_uncertainty = 0.05;
 alignment::BiasBins::Bin to_bin(const CalibrationPoint& point);
 
 /// The records of an eq. 16 fit from stored points (bins of the time since power-on) and their
-/// records' info, in record order; bins with fewer than `min_samples` are left out (a record's
-/// last, partial bin). `leave_out`: a record not included (a leave-one-out fit).
+/// records' info, in record order; a bin with under half the samples of its record's fullest is
+/// left out (the partial bin at a record's end). `leave_out`: a record not included (a
+/// leave-one-out fit).
 std::vector<alignment::WarmupRecord> warmup_records(
     const std::vector<CalibrationPoint>& points,
     const std::map<std::size_t, CalibrationRecordInfo>& info,

@@ -87,6 +87,12 @@ bench_test(warmup_robustness_tests
   LIBS bench::alignment bench::devices
   LABELS slow)
 
+# The leave-one-out check over many simulated calibrations: its false-fail rate.
+bench_test(cross_validation_tests
+  SOURCES reports/cross_validation_test.cpp
+  LIBS bench::reports bench::devices
+  LABELS slow)
+
 # A 4-hour static record of the simulated IMU through the characterisation figures.
 bench_test(characterisation_statistics_tests
   SOURCES alignment/characterisation_statistics_test.cpp

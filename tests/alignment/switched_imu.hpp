@@ -59,8 +59,8 @@ class SwitchedImu {
   static alignment::WarmupRecord bins(const std::vector<alignment::ImuSample>& samples,
                                       const Eigen::Vector3d& f_b,
                                       const alignment::ImuCompensation& known,
-                                      const SwitchedImu& from) {
-    alignment::BiasBins b(alignment::CalibrationArgument::time_since_power_on, {2.0, 50});
+                                      const SwitchedImu& from, double bin_s) {
+    alignment::BiasBins b(alignment::CalibrationArgument::time_since_power_on, {bin_s, 50});
     const double interval =
         (samples.back().t_s - samples.front().t_s) / static_cast<double>(samples.size() - 1);
     b.add(samples, interval, f_b, known);
@@ -128,6 +128,7 @@ struct SlopeCalibrationPlan {
   double record_s = 1800.0;
   double restart_s = 600.0;
   double rate_hz = 50.0;  ///< the information is in the bias against time: 50 Hz is enough
+  double bin_s = 2.0;     ///< calibrate-slope's
 };
 
 inline std::vector<alignment::WarmupRecord> slope_calibration_records(
@@ -142,12 +143,12 @@ inline std::vector<alignment::WarmupRecord> slope_calibration_records(
     for (int i = 0; i < plan.cold_starts; ++i) {
       imu.off(plan.soak_s, ambient);
       records.push_back(
-          SwitchedImu::bins(imu.record(plan.record_s, level, ambient), f_b, known, imu));
+          SwitchedImu::bins(imu.record(plan.record_s, level, ambient), f_b, known, imu, plan.bin_s));
     }
     for (const double off : plan.off_s) {
       imu.off(off, ambient);
       records.push_back(
-          SwitchedImu::bins(imu.record(plan.restart_s, level, ambient), f_b, known, imu));
+          SwitchedImu::bins(imu.record(plan.restart_s, level, ambient), f_b, known, imu, plan.bin_s));
     }
   }
   return records;

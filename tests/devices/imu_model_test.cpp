@@ -176,7 +176,9 @@ TEST(ImuModel, ColdStartWarmsUpAndAWarmStartDoesNot) {
 TEST(ImuModel, TheWarmUpFollowsTheInnerStateNotTheTimeSincePowerOn) {
   const ImuErrorModel model = nominal_warmup();
   // The 5-minute change after `off_s` unpowered, from a warm IMU: the inner state relaxes as
-  // exp(-off / warmup_off_tau_s), so that fraction of the cold start's change is left to come.
+  // exp(-off / warmup_off_tau_s), so u0 = 1 - that of it is left, and the bias follows the
+  // shape g(u) = u (1 + curvature (u - 1)) of the deficit: the 5 minutes take it from g(u0) to
+  // g(u0 e), e = exp(-300 / warmup_tau_s), against 1 - g(e) for a cold start.
   const auto change_after_off = [&](double off_s) {
     ImuModel imu(model, site, rate_hz, 3, 20.0);
     preheat(imu, 20.0);
@@ -190,8 +192,11 @@ TEST(ImuModel, TheWarmUpFollowsTheInnerStateNotTheTimeSincePowerOn) {
   // What an hour's preheat leaves of the transient, exp(-3600 / 500) = 7e-4, stays in the
   // inner state and is the tolerance of each case (relative to the full change).
   const double left = std::exp(-3600.0 / model.warmup_tau_s);
+  const auto g = [&](double u) { return u * (1.0 + model.warmup_curvature * (u - 1.0)); };
+  const double e = std::exp(-300.0 / model.warmup_tau_s);
   for (const double off_s : {10.0, 300.0, 14400.0}) {
-    const double expected = 1.0 - std::exp(-off_s / model.warmup_off_tau_s);
+    const double u0 = 1.0 - std::exp(-off_s / model.warmup_off_tau_s);
+    const double expected = (g(u0) - g(u0 * e)) / (1.0 - g(e));
     const Vector3d change = change_after_off(off_s);
     for (Eigen::Index k = 0; k < 3; ++k) {
       EXPECT_NEAR(change(k) / model.warmup_change(k), expected, left)
@@ -212,8 +217,11 @@ TEST(ImuModel, TheWarmUpVariesFromTurnOnToTurnOnAndWithTheAmbient) {
     std::vector<double> a;
     for (int i = 0; i < 3000; ++i) {
       imu.set_power(true);
-      a.push_back(imu.warmup_bias()(1) /
-                  -(model.warmup_change(1) / -std::expm1(-300.0 / model.warmup_tau_s)));
+      // At power-on from a soak the bias is the whole amplitude: the nominal one is the
+      // 5-minute change over 1 - g(exp(-300 / tau)).
+      const double e = std::exp(-300.0 / model.warmup_tau_s);
+      const double g_e = e * (1.0 + model.warmup_curvature * (e - 1.0));
+      a.push_back(imu.warmup_bias()(1) / -(model.warmup_change(1) / (1.0 - g_e)));
       imu.set_power(false);
       imu.advance(100.0 * model.warmup_off_tau_s, ambient_c);  // soaked again
     }
@@ -228,7 +236,9 @@ TEST(ImuModel, TheWarmUpVariesFromTurnOnToTurnOnAndWithTheAmbient) {
     double sq = 0.0;
     for (const double x : a)
       sq += (x - mean) * (x - mean);
-    const double factor = 1.0 + model.warmup_ambient_coefficient * (20.0 - ambient);
+    const double below = 20.0 - ambient;
+    const double factor = 1.0 + model.warmup_ambient_coefficient * below +
+                          model.warmup_ambient_curvature * below * below;
     const double spread = std::sqrt(sq / static_cast<double>(a.size() - 1)) / factor;
     EXPECT_NEAR(mean, factor, 4.0 * 0.0013 * factor) << ambient;
     EXPECT_NEAR(spread, model.warmup_amplitude_spread, 4.0 * 0.013 * spread) << ambient;

@@ -101,10 +101,12 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   // ramps, stable waits and 10 min dwells takes it over some degrees around 23 C, all of which
   // the fit covers where it dwelt long enough for full bins (200 samples per 0.01 C); the slope
   // cubic covers the rise from power-on (self-heating approaches 1 C with a 10 min time
-  // constant: 0.63 C in 10 min).
+  // constant: 0.63 C in 10 min); the slope cubic covers the warm-up left from a cold start's
+  // (all of it) down to none, and the set has the unit's time constants.
   EXPECT_GT(temperature->axes[0].cubic.x_max - temperature->axes[0].cubic.x_min, 3.0);
-  EXPECT_LT(slope->axes[0].cubic.x_min, 0.05);
-  EXPECT_GT(slope->axes[0].cubic.x_max, 0.5);
+  EXPECT_EQ(slope->axes[0].cubic.x_min, 0.0);
+  EXPECT_GT(slope->axes[0].cubic.x_max, 0.95);
+  EXPECT_TRUE(procedures::has_warmup_argument(*slope));
 
   // Series: each trial at its position, aligned once per compensation set from one recording.
   ASSERT_EQ(trials["cold"].size(), 2U);
@@ -130,17 +132,18 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
     for (const procedures::AlignmentRecord& r : t.alignments)
       EXPECT_EQ(r.outcome, Outcome::pass) << r.message;
   }
-  // A restart: warm, off for 10 s, aligned from power-on. Its sensor starts about 1 deg C above
-  // the air, beyond the slope calibration's 10-minute range (0.63 deg C): eq. 16 corrects
-  // nothing, the note says so, and the heading is eq. 15's alone.
+  // A restart: preheated 10 minutes, off for 10 s, aligned from power-on. The bench switched it
+  // each time, so its history tells what is left of its warm-up (a quarter or so: 10 minutes of
+  // preheat leave some of it, and 10 s off hardly add), which eq. 16 corrects.
   ASSERT_EQ(trials["restart"].size(), 1U);
   const TrialRecord& restart = trials["restart"][0];
   EXPECT_EQ(restart.start, procedures::Start::restart);
-  EXPECT_GT(restart.start_temp_c - restart.chamber_temp_c, slope->axes[0].cubic.x_max);
+  ASSERT_FALSE(restart.power_history.intervals_s.empty());
+  EXPECT_NEAR(restart.power_history.intervals_s.back(), -10.0, 1.0);
   const procedures::AlignmentRecord& both = with_set(restart, CompensationSet::temperature_slope);
   EXPECT_EQ(both.outcome, Outcome::pass) << both.message;
-  EXPECT_THAT(both.note, testing::HasSubstr("eq. 16 not applied"));
-  EXPECT_EQ(both.heading_deg, with_set(restart, CompensationSet::temperature).heading_deg);
+  EXPECT_EQ(both.slope_use, alignment::SlopeUse::applied);
+  EXPECT_EQ(both.note, "");
 
   // Every trial's raw recording is kept: one CAN FD frame per sample, from the window's start
   // to the end of the bench's last wait (at most a monitor interval and a simulation slice, 100
@@ -227,8 +230,12 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   const fs::path exported = dir.path() / "coefficients.yaml";
   procedures::export_coefficients({*temperature, *slope}, exported);
   const fs::path campaign = dir.path() / "imported.yaml";
+  // A bench that has only seen the IMU off for minutes does not know its warm-up left: the
+  // campaign powers it for an hour first, as a lab warms an IMU up.
   std::ofstream(campaign) << "name: imported\ncoefficients: coefficients.yaml\n"
                              "steps:\n"
+                             "  - kind: soak\n    name: warm-up\n    imu_power: true\n"
+                             "    duration_s: 3600\n"
                              "  - kind: series\n    name: warm\n    start: warm\n"
                              "    position: {outer_deg: 0}\n    preheat_s: 600\n    align: "
                              "{duration_s: 120, coarse_s: 30}\n"
@@ -236,7 +243,7 @@ TEST(CampaignRun, EveryStepKindRunsAgainstTheSimulators) {
   const fs::path other = dir.path() / "other";
   const std::int64_t imported = run_in_process(campaign, other, 0.0, every_step_rate_hz);
   procedures::Store other_store(other / "bench.sqlite");
-  ASSERT_EQ(other_store.steps(imported).size(), 1U);  // no calibration put first
+  ASSERT_EQ(other_store.steps(imported).size(), 2U);  // no calibration put first
   const std::vector<TrialRecord> warm = other_store.trials(imported);
   ASSERT_EQ(warm.size(), 1U);
   EXPECT_EQ(warm[0].alignments.at(0).outcome, Outcome::pass) << warm[0].alignments[0].message;
@@ -467,7 +474,7 @@ TEST(CampaignRun, DryRunPrintsThePlanAndTouchesNothing) {
   ASSERT_EQ(text.exit_code, 0) << text.err;
   EXPECT_NE(text.out.find("step 1 of 8: temperature"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("step 8 of 8: table3-warm"), std::string::npos) << text.out;
-  EXPECT_NE(text.out.find("total: 45 trials and records"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("total: 57 trials and records"), std::string::npos) << text.out;
   EXPECT_FALSE(fs::exists(out));
 
   const test_process::RunResult json =
@@ -475,11 +482,12 @@ TEST(CampaignRun, DryRunPrintsThePlanAndTouchesNothing) {
                          bench_config, "--out", out});
   ASSERT_EQ(json.exit_code, 0) << json.err;
   const nlohmann::json plan = nlohmann::json::parse(json.out);
-  EXPECT_EQ(plan["units"], 45);
+  EXPECT_EQ(plan["units"], 57);
   ASSERT_EQ(plan["steps"].size(), 8U);
   EXPECT_EQ(plan["steps"][2]["details"].size(), 6U);  // six cold starts of Table 1
   // On real hardware: 18 cold soaks of 4 h, 18 warm preheats of 30 min, 6 calibration cold
-  // starts of 4 h, the chamber profile: more than four days, as the plan must say.
+  // starts of 4 h and 12 restarts, the chamber profile: more than four days, as the plan must
+  // say.
   EXPECT_GT(plan["estimated_s"].get<double>(), 4.0 * 86400.0);
   EXPECT_FALSE(fs::exists(out));
 }

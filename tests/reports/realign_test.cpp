@@ -149,8 +149,8 @@ TEST_F(BenchRealign, WithTheCampaignsOwnCoefficientsEveryAlignmentComesBackBitFo
     EXPECT_EQ(row.at("stored_outcome"), "PASS");
   }
   const std::string md = test_text::read_text(out / "report.md");
-  EXPECT_THAT(md, HasSubstr("| cold | golden | cold | temperature+slope | 0.044 ± 0.052 FAIL (n 2) "
-                            "| 0.044 ± 0.052 FAIL (n 2) | 0.000 |"));
+  EXPECT_THAT(md, HasSubstr("| cold | golden | cold | temperature+slope | 0.045 ± 0.003 PASS (n 2) "
+                            "| 0.045 ± 0.003 PASS (n 2) | 0.000 |"));
 }
 
 TEST_F(BenchRealign, AnAccelerometerBiasMovesTheCompensatedHeadingsByEq14) {
