@@ -181,17 +181,24 @@ struct GridBest {
   bool at_edge = false;
 };
 
+// The box the constants are searched in [ln s].
+struct Box {
+  double on_lo = std::log(min_thermal_tau_s);
+  double on_hi = std::log(max_thermal_tau_s);
+  double off_lo = std::log(min_thermal_tau_s);
+  double off_hi = std::log(max_thermal_tau_s);
+};
+
 template <class Cost>
-GridBest search(const Cost& cost, double ln_on, double ln_off, double step, int half) {
+GridBest search(const Cost& cost, double ln_on, double ln_off, double step, int half,
+                const Box& box = {}) {
   GridBest best;
-  const double lo = std::log(min_thermal_tau_s);
-  const double hi = std::log(max_thermal_tau_s);
   int best_i = 0;
   int best_j = 0;
   for (int i = -half; i <= half; ++i) {
     for (int j = -half; j <= half; ++j) {
-      const double on = std::clamp(ln_on + i * step, lo, hi);
-      const double off = std::clamp(ln_off + j * step, lo, hi);
+      const double on = std::clamp(ln_on + i * step, box.on_lo, box.on_hi);
+      const double off = std::clamp(ln_off + j * step, box.off_lo, box.off_hi);
       const double c = cost(std::exp(on), std::exp(off));
       if (c < best.cost) {
         best = {on, off, c, false};
@@ -281,11 +288,27 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
       return fit;
     }
   }
-  for (int moves = 0; step > 3e-4 && moves < 200; ++moves) {
-    const GridBest next = search(cost, best.ln_on, best.ln_off, step, 2);
-    if (next.cost <= best.cost) best = next;
-    if (!next.at_edge) step /= 2.0;
-  }
+  // Moved while the best is on the grid's edge, halved while it is inside.
+  const auto refine = [](const auto& f, GridBest from, double from_step, const Box& box) {
+    for (int moves = 0; from_step > 3e-4 && moves < 200; ++moves) {
+      const GridBest next = search(f, from.ln_on, from.ln_off, from_step, 2, box);
+      if (next.cost <= from.cost) from = next;
+      if (!next.at_edge) from_step /= 2.0;
+    }
+    return from;
+  };
+  best = refine(cost, best, step, Box{});
+  // Then the cubic's own score, within a third either way of those constants: the shape may
+  // move them that far, no further (beyond, a bent cubic trades with a longer constant).
+  const double third = std::log(1.35);
+  const Box near_box{best.ln_on - third, best.ln_on + third, best.ln_off - third,
+                     best.ln_off + third};
+  const auto full_cost = [&](double on, double off) {
+    return solve(records, {on, off}, ref, model).cost;
+  };
+  GridBest start = best;
+  start.cost = full_cost(std::exp(best.ln_on), std::exp(best.ln_off));
+  best = refine(full_cost, start, third / 4.0, near_box);
   WarmupCompensation& set = fit.set;
   set.thermal = {std::exp(best.ln_on), std::exp(best.ln_off)};
   const Solution s = solve(records, set.thermal, ref, model);

@@ -63,18 +63,28 @@ constexpr std::array<double, 4> restart_off_s{10.0, 300.0, 1200.0, 3600.0};
 // turn-on (the n-th turn-on of a seed draws the same errors and white noise, whatever came
 // before: docs/imu-model.md): a cold start against the same turn-on preheated an hour, and a
 // restart after each off time against the same turn-on preheated an hour after 10 s off.
-UnitFigures evaluate(const ImuErrorModel& unit, int seeds, double ambient_c) {
-  UnitFigures f;
+// A lab lengthens the soak for a unit that keeps its warmth longer (the calibration says so).
+double soak_of(const ImuErrorModel& unit) {
+  return std::max(14400.0, 8.0 * unit.warmup_off_tau_s);
+}
+
+// Eq. 15 and the shipped slope calibration of the unit (bench_test::SlopeCalibrationPlan).
+alignment::ImuCompensation calibrated(const ImuErrorModel& unit) {
   alignment::ImuCompensation c = bench_test::eq15_of(unit, site);
   bench_test::SlopeCalibrationPlan plan;
-  // A lab lengthens the soak for a unit that keeps its warmth longer (the calibration says so).
-  const double soak_s = std::max(14400.0, 8.0 * unit.warmup_off_tau_s);
-  plan.soak_s = soak_s;
-  const auto records = bench_test::slope_calibration_records(unit, site, 900, plan, c);
-  const alignment::WarmupFit fit = alignment::fit_warmup(records);
+  plan.soak_s = soak_of(unit);
+  const alignment::WarmupFit fit =
+      alignment::fit_warmup(bench_test::slope_calibration_records(unit, site, 900, plan, c));
   EXPECT_EQ(fit.status, alignment::Status::ok);
   c.slope = fit.set;
-  f.identified = fit.set.thermal;
+  return c;
+}
+
+UnitFigures evaluate(const ImuErrorModel& unit, const alignment::ImuCompensation& c, int seeds,
+                     double ambient_c) {
+  UnitFigures f;
+  f.identified = c.slope->thermal;
+  const double soak_s = soak_of(unit);
   const auto aligned = [&](SwitchedImu& imu, const Euler& truth, bool compensated) {
     return [&, compensated](std::vector<ImuSample> samples) {
       const alignment::WarmupArgument a = imu.argument(*c.slope);
@@ -118,8 +128,52 @@ UnitFigures evaluate(const ImuErrorModel& unit, int seeds, double ambient_c) {
   return f;
 }
 
-TEST(WarmupRobustness, Experiment) {
-  std::vector<std::pair<std::string, ImuErrorModel>> units{{"shipped", ImuErrorModel{}}};
+// What a compensated start keeps against the same turn-on preheated an hour, 1 sigma [deg]:
+// the slow drifts decorrelate over the hour (the gyros' Gauss-Markov, 0.0025 deg/h per axis,
+// 0.011 deg of heading by eq. 14 at 29.5 deg, twice over: 0.0155 deg; the accelerometers',
+// 2 micro-g with 900 s, 0.006 deg), and the turn-on's own warm-up departs from the mean one by
+// its spread, 4.6 % of the raw cold-start shift.
+double floor_deg(double raw_rms_deg) {
+  return std::hypot(std::hypot(0.0155, 0.006), 0.046 * raw_rms_deg);
+}
+
+void print(const std::string& name, const ImuErrorModel& unit, const UnitFigures& f) {
+  std::printf("[          ] %-26s inner %4.0f/%4.0f s (identified %4.0f/%4.0f), rise %.2f C: cold-warm "
+              "raw %.3f, compensated mean %+.4f rms %.4f; restarts",
+              name.c_str(), unit.warmup_tau_s, unit.warmup_off_tau_s, f.identified.on_tau_s,
+              f.identified.off_tau_s, unit.self_heating_c, rms(f.raw_cold_minus_warm),
+              mean(f.cold_minus_warm), rms(f.cold_minus_warm));
+  for (const auto& [off, v] : f.restart_minus_warm)
+    std::printf(" %.0f s %+.4f/%.4f", off, mean(v), rms(v));
+  std::printf("\n");
+}
+
+// The checks of one unit's figures over `seeds` pairs. A sample rms of 12 is known to 20 %: 1.6
+// times the floor is 3 of those. The mean may be off by 3 sigma / sqrt(12) of the floor, plus what
+// the fit leaves of the mean warm-up: six cold starts fix it to 4.6 % / sqrt(6) = 1.9 % of the
+// raw shift.
+void check(const std::string& name, const UnitFigures& f, int seeds) {
+  const double raw = rms(f.raw_cold_minus_warm);
+  const double floor = floor_deg(raw);
+  EXPECT_GT(raw, 0.2) << name;  // the warm-up is there to be compensated
+  EXPECT_LT(rms(f.cold_minus_warm), 1.6 * floor) << name;
+  EXPECT_LT(std::abs(mean(f.cold_minus_warm)), 3.0 * floor / std::sqrt(seeds) + 0.019 * raw)
+      << name;
+  for (const auto& [off, v] : f.restart_minus_warm) {
+    EXPECT_LT(rms(v), 1.6 * floor) << name << ", restart after " << off << " s";
+    EXPECT_LT(std::abs(mean(v)), 3.0 * floor / std::sqrt(seeds) + 0.019 * raw)
+        << name << ", restart after " << off << " s";
+  }
+}
+
+constexpr int seeds = 12;
+
+TEST(WarmupRobustness, UnitsWhoseThermalConstantsDifferAreCompensatedToTheirFloor) {
+  // The grid of the issue: the inner state's time constants, powered and unpowered, at 0.5x and
+  // 4x the self-heating's (600 s), each way, and a steady rise of 0.7 and 2 deg C; then units
+  // drawn over the ranges of docs/imu-model.md. Each is calibrated and compensated as the bench
+  // does it: nothing of the unit's constants is given to the fit.
+  std::vector<std::pair<std::string, ImuErrorModel>> units;
   for (const double on : {0.5, 4.0}) {
     for (const double off : {0.5, 4.0}) {
       for (const double rise : {0.7, 2.0}) {
@@ -134,17 +188,36 @@ TEST(WarmupRobustness, Experiment) {
     }
   }
   for (int u = 1; u <= 4; ++u)
-    units.emplace_back("drawn " + std::to_string(u), ImuErrorModel{}.drawn_unit(u));
+    units.emplace_back("drawn unit " + std::to_string(u), ImuErrorModel{}.drawn_unit(u));
   for (const auto& [name, unit] : units) {
-    const UnitFigures f = evaluate(unit, 12, 20.0);
-    std::printf("%s: inner %.0f/%.0f s (identified %.0f/%.0f), heat %.2f C %.0f s\n",
-                name.c_str(), unit.warmup_tau_s, unit.warmup_off_tau_s, f.identified.on_tau_s,
-                f.identified.off_tau_s, unit.self_heating_c, unit.self_heating_tau_s);
-    std::printf("  cold-warm: raw mean %+.4f rms %.4f; compensated mean %+.4f rms %.4f\n",
-                mean(f.raw_cold_minus_warm), rms(f.raw_cold_minus_warm), mean(f.cold_minus_warm),
-                rms(f.cold_minus_warm));
-    for (const auto& [off, v] : f.restart_minus_warm)
-      std::printf("  restart after %.0f s: mean %+.4f rms %.4f\n", off, mean(v), rms(v));
+    const UnitFigures f = evaluate(unit, calibrated(unit), seeds, 20.0);
+    print(name, unit, f);
+    check(name, f, seeds);
+  }
+}
+
+TEST(WarmupRobustness, TheShippedUnitAcrossAmbientsAndChamberOffsets) {
+  // Calibrated at 0, 20 and 40 deg C, compensated at those and between them; and at 20 deg C
+  // with the chamber's air 0.1 deg C off (a controller regulating on a reading that far off):
+  // eq. 16 reads no chamber, so only the unit's own ambient moves, by 0.1 deg C, and with it the
+  // ambient terms' 0.3 %/deg C of the warm-up: 1e-4 deg.
+  const ImuErrorModel unit;
+  const alignment::ImuCompensation c = calibrated(unit);
+  std::map<double, UnitFigures> at;
+  for (const double ambient : {0.0, 10.0, 19.9, 20.0, 20.1, 30.0, 40.0}) {
+    at[ambient] = evaluate(unit, c, seeds, ambient);
+    char name[64];
+    std::snprintf(name, sizeof name, "shipped unit at %.1f C", ambient);
+    print(name, unit, at[ambient]);
+    check(name, at[ambient], seeds);
+  }
+  for (const double off : {19.9, 20.1}) {
+    const double shift = mean(at[off].cold_minus_warm) - mean(at[20.0].cold_minus_warm);
+    std::printf("[          ] air 0.1 deg C off (%.1f C): compensated cold - warm moves by %+.5f deg\n",
+                off, shift);
+    // The same seeds: the data differ by the 0.1 deg C alone (its thermal bias through eq. 15's
+    // residual slope, and the ambient terms): under 0.002 deg.
+    EXPECT_LT(std::abs(shift), 0.002) << off;
   }
 }
 

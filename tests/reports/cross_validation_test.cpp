@@ -1,6 +1,8 @@
 // The slope calibration's leave-one-out check over many simulated calibrations of a healthy unit:
 // how often it fails one by chance (docs/alignment.md, "Cross-validation"). Labelled "slow".
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 #include <map>
 #include <vector>
 
@@ -40,29 +42,37 @@ StoredCalibration stored(const std::vector<alignment::WarmupRecord>& records) {
   return s;
 }
 
-TEST(CrossValidationStatistics, AHealthyUnitFailsByChanceRarely) {
-  // The shipped calibration (0, 20 and 40 C; two cold starts and four restarts at each) of the
-  // shipped unit, 24 IMU seeds. 4 s bins at 50 Hz hold the 200 samples the store's bins need.
-  constexpr int seeds = 24;
-  const devices::sim::ImuErrorModel unit;
-  const alignment::ImuCompensation eq15 = bench_test::eq15_of(unit, site);
+// The cross-validation of one simulated calibration of `unit`. 4 s bins at 50 Hz hold the 200
+// samples the store's bins need.
+std::optional<reports::CrossValidation> calibrated(const devices::sim::ImuErrorModel& unit,
+                                                   int seed) {
   bench_test::SlopeCalibrationPlan plan;
   plan.bin_s = 4.0;
+  const auto records = bench_test::slope_calibration_records(
+      unit, site, 3000 + static_cast<std::uint64_t>(seed), plan, bench_test::eq15_of(unit, site));
+  const StoredCalibration s = stored(records);
+  const alignment::WarmupFit fit =
+      alignment::fit_warmup(procedures::warmup_records(s.points, s.info));
+  EXPECT_EQ(fit.status, alignment::Status::ok) << seed;
+  if (fit.status != alignment::Status::ok) return std::nullopt;
+  const procedures::CoefficientSet set =
+      procedures::slope_coefficient_set(fit.set, "SIM-0001", "step slope");
+  return reports::cross_validate(s.points, s.info, set, alignment::Euler{}, site, 0.05);
+}
+
+TEST(CrossValidationStatistics, AHealthyUnitFailsByChanceRarely) {
+  // The shipped calibration (0, 20 and 40 C; two cold starts and four restarts at each) of the
+  // shipped unit, 24 IMU seeds (BENCH_CROSS_VALIDATION_SEEDS sets another count, for a longer
+  // measurement).
+  const char* given = std::getenv("BENCH_CROSS_VALIDATION_SEEDS");
+  const int seeds = given != nullptr ? std::atoi(given) : 24;
+  const devices::sim::ImuErrorModel unit;
   int failed = 0;
   int cold_rows = 0;
   int failed_rows = 0;
   double rms_sum = 0.0;
   for (int seed = 1; seed <= seeds; ++seed) {
-    const auto records = bench_test::slope_calibration_records(
-        unit, site, 3000 + static_cast<std::uint64_t>(seed), plan, eq15);
-    const StoredCalibration s = stored(records);
-    const alignment::WarmupFit fit =
-        alignment::fit_warmup(procedures::warmup_records(s.points, s.info));
-    ASSERT_EQ(fit.status, alignment::Status::ok) << seed;
-    const procedures::CoefficientSet set =
-        procedures::slope_coefficient_set(fit.set, "SIM-0001", "step slope");
-    const auto cv =
-        reports::cross_validate(s.points, s.info, set, alignment::Euler{}, site, 0.05);
+    const auto cv = calibrated(unit, seed);
     ASSERT_TRUE(cv) << seed;
     failed += cv->verdict == procedures::Outcome::fail ? 1 : 0;
     rms_sum += cv->rms_worst_heading_deg;
@@ -80,6 +90,20 @@ TEST(CrossValidationStatistics, AHealthyUnitFailsByChanceRarely) {
   // worst heading, about 0.02 deg here, is far inside the 0.05 deg accuracy: of 24, none is
   // expected and 2 would happen with under 3 % probability at the stated rate.
   EXPECT_LE(failed, 2);
+}
+
+TEST(CrossValidationStatistics, AUnitWhoseWarmupTheModelCannotFollowFails) {
+  // A warm-up 40 % larger at 0 and 40 C than the linear ambient terms through 0, 20 and 40 C
+  // allow (an ambient curvature of 1e-3 /deg C^2): the held-out starts keep 0.1 deg and more,
+  // beyond the heading accuracy and, at some, beyond what their peers' scatter allows.
+  devices::sim::ImuErrorModel unit;
+  unit.warmup_ambient_curvature = 1e-3;
+  for (int seed = 1; seed <= 4; ++seed) {
+    const auto cv = calibrated(unit, seed);
+    ASSERT_TRUE(cv) << seed;
+    EXPECT_EQ(cv->verdict, procedures::Outcome::fail) << seed;
+    EXPECT_GT(cv->rms_worst_heading_deg, 0.05) << seed;
+  }
 }
 
 }  // namespace
