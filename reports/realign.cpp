@@ -212,7 +212,7 @@ std::string csv(const RealignReport& report) {
   std::string text =
       "campaign_id,series,table,start,compensation,trial,position_deg,truth_heading_deg,"
       "stored_heading_deg,stored_error_deg,stored_outcome,heading_deg,error_deg,"
-      "slope_indicator_deg,outcome\n";
+      "slope_indicator_deg,outcome,slope_use\n";
   const std::string id = std::to_string(report.campaign.id);
   for (std::size_t i = 0; i < report.stored.size(); ++i) {
     const SeriesReport& s = report.stored[i];
@@ -226,7 +226,8 @@ std::string csv(const RealignReport& report) {
               exact(a.truth_heading_deg) + "," + csv_number(a, a.heading_deg) + "," +
               csv_number(a, a.error_deg) + "," + procedures::to_string(a.outcome) + "," +
               csv_number(b, b.heading_deg) + "," + csv_number(b, b.error_deg) + "," +
-              csv_number(b, b.slope_indicator_deg) + "," + procedures::to_string(b.outcome) + "\n";
+              csv_number(b, b.slope_indicator_deg) + "," + procedures::to_string(b.outcome) + "," +
+              procedures::to_string(b.slope_use) + "\n";
     }
   }
   return text;

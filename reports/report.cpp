@@ -90,6 +90,7 @@ TrialRow make_row(const procedures::TrialRecord& trial, CompensationSet set) {
   row.ramp_left = set != CompensationSet::none && row.slope_indicator_sigma_deg > 0.0 &&
                   std::abs(row.slope_indicator_deg) > 3.0 * row.slope_indicator_sigma_deg;
   row.note = alignment->note;
+  row.slope_use = alignment->slope_use;
   return row;
 }
 

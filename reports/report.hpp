@@ -44,6 +44,8 @@ struct TrialRow {
   /// Flagged: a compensated start whose indicator is still beyond 3 sigma (a ramp left).
   bool ramp_left = false;
   std::string note;  ///< what the compensation did not apply (AlignmentRecord::note)
+  /// Eq. 16's verdict for the window (AlignmentRecord::slope_use).
+  alignment::SlopeUse slope_use = alignment::SlopeUse::no_set;
   /// The alignment's outcome; the trial's when the trial is ERROR or ABORTED (a data fault
   /// voids every alignment of its window); ERROR for a PASS or FAIL trial with no alignment
   /// with this set (it was not made).

@@ -7,7 +7,7 @@ namespace reports {
 std::string report_csv(const CampaignReport& report) {
   std::string text =
       "campaign_id,series,table,start,compensation,trial,position_deg,middle_deg,inner_deg,"
-      "truth_heading_deg,heading_deg,error_deg,slope_indicator_deg,outcome\n";
+      "truth_heading_deg,heading_deg,error_deg,slope_indicator_deg,outcome,slope_use\n";
   const std::string id = std::to_string(report.campaign.id);
   for (const auto& series : report.series) {
     const std::string lead = id + "," + csv_field(series.name) + "," + csv_field(series.table) +
@@ -20,7 +20,8 @@ std::string report_csv(const CampaignReport& report) {
             row.error_deg, row.slope_indicator_deg}) {
         text += "," + exact(value);
       }
-      text += std::string(",") + procedures::to_string(row.outcome) + "\n";
+      text += std::string(",") + procedures::to_string(row.outcome) + "," +
+              procedures::to_string(row.slope_use) + "\n";
     }
   }
   return text;

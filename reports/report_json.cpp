@@ -47,6 +47,7 @@ Json json(const CampaignReport& report) {
                         {"slope_indicator_sigma_deg", number(row.slope_indicator_sigma_deg)},
                         {"ramp_left", row.ramp_left},
                         {"note", row.note},
+                        {"slope_use", procedures::to_string(row.slope_use)},
                         {"outcome", procedures::to_string(row.outcome)}});
     }
     series_list.push_back(

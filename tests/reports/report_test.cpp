@@ -591,7 +591,8 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
   const Keys series_keys{"name", "table",          "start",         "compensation",      "trials",
                          "n",    "mean_error_deg", "precision_deg", "max_abs_error_deg", "verdict"};
   // Keys are only ever added (readers of older reports keep working): the indicator's sigma,
-  // its ramp flag and the compensation's note came with the slope-bias work.
+  // its ramp flag and the compensation's note came with the slope-bias work, eq. 16's verdict
+  // with its warm-up argument.
   const Keys trial_keys{"trial",
                         "position_deg",
                         "middle_deg",
@@ -603,6 +604,7 @@ TEST_F(StoreReport, JsonHasTheRequiredShapeAndExactValues) {
                         "slope_indicator_sigma_deg",
                         "ramp_left",
                         "note",
+                        "slope_use",
                         "outcome"};
   for (auto& series : json["series"]) {
     ASSERT_EQ(keys(series), series_keys);
@@ -681,7 +683,7 @@ TEST_F(StoreReport, CsvHasOneRowPerTrialAlignment) {
   ASSERT_TRUE(std::getline(csv, line));
   EXPECT_EQ(line,
             "campaign_id,series,table,start,compensation,trial,position_deg,middle_deg,inner_deg,"
-            "truth_heading_deg,heading_deg,error_deg,slope_indicator_deg,outcome");
+            "truth_heading_deg,heading_deg,error_deg,slope_indicator_deg,outcome,slope_use");
   std::vector<std::string> rows;
   while (std::getline(csv, line))
     rows.push_back(line);
@@ -689,10 +691,11 @@ TEST_F(StoreReport, CsvHasOneRowPerTrialAlignment) {
   ASSERT_EQ(rows.size(), 35U);
   const std::string id = std::to_string(id_);
   EXPECT_EQ(rows[6], id + ",cold-90,Table 2,cold,temperature+slope,0,90,0.5,-0.25,90,90.04," +
-                         "0.04000000000000625,0.001,PASS");
+                         "0.04000000000000625,0.001,PASS,no-set");
   EXPECT_EQ(rows[0].substr(0, rows[0].find(",0,90,")), id + ",cold-90,Table 2,cold,none");
   // The ERROR trial: empty alignment fields.
-  EXPECT_EQ(rows[33], id + ",warm-faults,Faults,warm,temperature+slope,2,20,0.5,-0.25,20,,,,ERROR");
+  EXPECT_EQ(rows[33],
+            id + ",warm-faults,Faults,warm,temperature+slope,2,20,0.5,-0.25,20,,,,ERROR,no-set");
   // Shortest round-trip text: it reads back as the stored double.
   const std::string spot = rows[34];
   EXPECT_THAT(spot, HasSubstr(",45.300000000000004,"));
@@ -930,6 +933,7 @@ TEST_F(SlopeCalibrationReport, WritesTheCrossValidationAndTheVerdicts) {
   EXPECT_EQ(row["ramp_left"], true);
   EXPECT_EQ(row["slope_indicator_sigma_deg"], 0.009);
   EXPECT_THAT(row["note"].get<std::string>(), HasSubstr("eq. 16 not applied"));
+  EXPECT_EQ(row["slope_use"], "ambient-outside");
 }
 
 TEST_F(SlopeCalibrationReport, WithoutTheSiteThereIsNoCrossValidation) {
