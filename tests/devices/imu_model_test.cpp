@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "alignment/attitude.hpp"
+#include "devices/sim/simulated_bench.hpp"
 
 namespace {
 
@@ -335,6 +336,40 @@ TEST(ImuModel, CaseAndSensorFollowTheAirWithTheirLags) {
   imu.set_power(true);
   imu.advance(20.0 * model.self_heating_tau_s, -40.0);
   EXPECT_NEAR(imu.sensor_temp_c(), -40.0 + model.self_heating_c, 1e-6);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(ImuModel, AUnitIsDrawnWithinItsRangesAndTheConfigSetsItsConstants) {
+  // docs/imu-model.md, "Units": every drawn constant within its range, the same seed the same
+  // unit, and no two of the time constants equal.
+  const ImuErrorModel shipped;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    const ImuErrorModel m = shipped.drawn_unit(seed);
+    EXPECT_GE(m.self_heating_tau_s, 400.0);
+    EXPECT_LE(m.self_heating_tau_s, 700.0);
+    EXPECT_GE(m.self_heating_c, 0.7);
+    EXPECT_LE(m.self_heating_c, 2.0);
+    for (const double tau : {m.warmup_tau_s, m.warmup_off_tau_s}) {
+      EXPECT_GE(tau / m.self_heating_tau_s, 0.5 - 1e-12);
+      EXPECT_LE(tau / m.self_heating_tau_s, 4.0 + 1e-12);
+      EXPECT_NE(tau, m.self_heating_tau_s);
+    }
+    EXPECT_GE(m.case_tau_s, 1200.0);
+    EXPECT_LE(m.case_tau_s, 2400.0);
+    EXPECT_LE(std::abs(m.warmup_curvature), 0.3);
+  }
+  EXPECT_EQ(shipped.drawn_unit(3).warmup_tau_s, shipped.drawn_unit(3).warmup_tau_s);
+  EXPECT_NE(shipped.drawn_unit(3).warmup_tau_s, shipped.drawn_unit(4).warmup_tau_s);
+  devices::config::SimulationConfig config;
+  config.unit_seed = 3;
+  config.inner_off_tau_s = 2500.0;
+  const ImuErrorModel set = devices::sim::simulated_imu_model(config);
+  EXPECT_EQ(set.warmup_off_tau_s, 2500.0);
+  EXPECT_EQ(set.warmup_tau_s, shipped.drawn_unit(3).warmup_tau_s);
+  EXPECT_EQ(devices::sim::simulated_imu_model({}).warmup_off_tau_s, shipped.warmup_off_tau_s);
 }
 
 }  // namespace

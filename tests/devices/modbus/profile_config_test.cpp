@@ -12,6 +12,7 @@
 #include "devices/modbus/endpoint.hpp"
 #include "devices/modbus/profile_loader.hpp"
 #include "tests/devices/modbus/sim_fixture.hpp"
+#include "tests/text.hpp"
 
 namespace {
 
@@ -221,6 +222,33 @@ TEST_F(ConfigFiles, ShippedBenchConfigLoads) {
   EXPECT_TRUE(b.turntable_limits.axes[0].continuous);
   EXPECT_NEAR(b.turntable_limits.axes[1].max_rad, 90.0 * modbus_test::deg, 1e-15);
   EXPECT_EQ(b.chamber->options.poll_interval, std::chrono::seconds(1));
+}
+
+TEST_F(ConfigFiles, SimulationTakesAUnitItsThermalConstantsAndAChamberOffset) {
+  // The shipped simulated bench's config (its profiles are beside it here too) with the keys.
+  const std::string shipped =
+      test_text::read_text(fs::path(BENCH_SOURCE_DIR) / "configs" / "bench.sim.yaml");
+  const std::string with = replaced(
+      shipped, "  seed: 1\n",
+      "  seed: 1\n  unit_seed: 7\n  imu_thermal: {inner_on_tau_s: 1200, self_heating_c: 1.8}\n"
+      "  air_reading_offset_c: -0.1\n");
+  const auto b = devices::config::load_bench_config(write("bench.yaml", with));
+  ASSERT_TRUE(b.simulation);
+  EXPECT_EQ(b.simulation->unit_seed, 7U);
+  EXPECT_EQ(b.simulation->inner_on_tau_s, 1200.0);
+  EXPECT_EQ(b.simulation->self_heating_c, 1.8);
+  EXPECT_FALSE(b.simulation->inner_off_tau_s);
+  EXPECT_EQ(b.simulation->air_reading_offset_c, -0.1);
+  EXPECT_THAT(error_of([&] {
+                devices::config::load_bench_config(
+                    write("bad.yaml", replaced(with, "inner_on_tau_s: 1200", "inner_tau_s: 1200")));
+              }),
+              HasSubstr("simulation.imu_thermal"));
+  EXPECT_THAT(error_of([&] {
+                devices::config::load_bench_config(
+                    write("bad.yaml", replaced(with, "offset_c: -0.1", "offset_c: 9")));
+              }),
+              HasSubstr("simulation.air_reading_offset_c"));
 }
 
 TEST_F(ConfigFiles, ValidBenchConfigLoads) {

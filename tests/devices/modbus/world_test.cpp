@@ -166,6 +166,16 @@ TEST(World, ChamberAirFollowsTheRampWithALagThenOvershootsALittle) {
   EXPECT_NEAR(w.air_temp_c(), 40.0, 0.01);  // two hours later: settled
 }
 
+TEST(World, AChamberRegulatesOnItsReadingSoItsOffsetMovesTheTrueAir) {
+  devices::sim::WorldConfig config;
+  config.air_reading_offset_c = 0.1;  // the controller's sensor reads 0.1 deg C high
+  World w(config);
+  w.set_chamber_control(30.0, 0.0);
+  w.advance(7200.0);
+  EXPECT_NEAR(w.air_reading_c(), 30.0, 0.01);
+  EXPECT_NEAR(w.air_temp_c(), 29.9, 0.01);
+}
+
 TEST(World, ChamberNeverChangesFasterThanItsHeatingAndCoolingCan) {
   World w;
   w.set_chamber_control(-40.0, 0.0);  // a step without a ramp
