@@ -243,6 +243,13 @@ bench_test(characterisation_tests
   PROPERTIES COST 1500  # the second longest of the release-only tests: it starts second
   DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# A short calibration and cold series twice, the chamber's air reading 0.1 deg C high and low.
+bench_test(chamber_offset_tests
+  SOURCES procedures/chamber_offset_test.cpp
+  LIBS bench::cli
+  LABELS slow
+  DEFINES BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 bench_test(paper_all_tests
   SOURCES procedures/paper_all_test.cpp
   LIBS bench::cli

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include <unistd.h>
@@ -59,11 +60,14 @@ using test_text::read_text;
 /// Runs (or resumes) a campaign on the simulated bench in this process, as `bench run` does
 /// (bench::CampaignSession), with its store and recordings in `dir`; returns the campaign id.
 /// `imu_rate_hz` replaces the shipped config's 200 Hz where a test needs every step but not the
-/// paper's data rate.
-inline std::int64_t run_in_process(const fs::path& campaign, const fs::path& dir,
-                                   double time_scale = 0.0, double imu_rate_hz = 200.0) {
+/// paper's data rate; `simulation` replaces its simulation section.
+inline std::int64_t run_in_process(
+    const fs::path& campaign, const fs::path& dir, double time_scale = 0.0,
+    double imu_rate_hz = 200.0,
+    const std::optional<devices::config::SimulationConfig>& simulation = std::nullopt) {
   devices::config::BenchConfig config = sim_bench();
   config.imu.rate_hz = imu_rate_hz;
+  if (simulation) config.simulation = simulation;
   const bench::SessionBench bench = bench::session_bench(std::move(config));
   procedures::Campaign c = procedures::load_campaign(campaign, bench.setup);
   fs::create_directories(dir);
