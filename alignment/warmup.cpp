@@ -108,10 +108,16 @@ struct Model {
   Eigen::Index size() const { return ambient ? 2 * degree : degree; }
 };
 
+// At most six regressors: fixed-size storage, no allocation per bin.
+constexpr int max_regressors = 6;
+using Regressors = Eigen::Matrix<double, max_regressors, 1>;
+using Normal = Eigen::Matrix<double, max_regressors, max_regressors>;
+using Moments = Eigen::Matrix<double, max_regressors, 3>;
+
 // The regressors of one bin: u .. u^degree and, with the ambient terms, the same times the
-// scaled ambient.
-Eigen::VectorXd regressors(double u, double delta, const Model& m) {
-  Eigen::VectorXd x(m.size());
+// scaled ambient; the rest zero.
+Regressors regressors(double u, double delta, const Model& m) {
+  Regressors x = Regressors::Zero();
   double power = 1.0;
   for (Eigen::Index j = 0; j < m.degree; ++j) {
     power *= u;
@@ -126,12 +132,12 @@ Eigen::VectorXd regressors(double u, double delta, const Model& m) {
 Solution solve(std::span<const WarmupRecord> records, const ThermalConstants& c, double ref,
                const Model& model) {
   const Eigen::Index p = model.size();
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(p, p);
-  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(p, 3);
+  Normal a = Normal::Zero();
+  Moments b = Moments::Zero();
   Eigen::Vector3d yy = Eigen::Vector3d::Zero();
   struct Sums {
     double w = 0.0;
-    Eigen::VectorXd x;
+    Regressors x = Regressors::Zero();
     Eigen::Vector3d y = Eigen::Vector3d::Zero();
   };
   std::vector<Sums> sums(records.size());
@@ -140,35 +146,65 @@ Solution solve(std::span<const WarmupRecord> records, const ThermalConstants& c,
     const double u0 = warmup_left(record.history, c).mid();
     const double delta = (record.ambient_c - ref) / ambient_scale_c;
     Sums& s = sums[r];
-    s.x = Eigen::VectorXd::Zero(p);
-    Eigen::MatrixXd xx = Eigen::MatrixXd::Zero(p, p);
-    Eigen::MatrixXd xy = Eigen::MatrixXd::Zero(p, 3);
+    Normal xx = Normal::Zero();
+    Moments xy = Moments::Zero();
     Eigen::Vector3d y2 = Eigen::Vector3d::Zero();
     for (const WarmupBin& bin : record.bins) {
-      const Eigen::VectorXd x = regressors(u0 * std::exp(-bin.t_s / c.on_tau_s), delta, model);
+      const Regressors x = regressors(u0 * std::exp(-bin.t_s / c.on_tau_s), delta, model);
       s.w += bin.weight;
       s.x += bin.weight * x;
       s.y += bin.weight * bin.error;
-      xx.noalias() += bin.weight * x * x.transpose();
+      xx.selfadjointView<Eigen::Lower>().rankUpdate(x, bin.weight);
       xy.noalias() += bin.weight * x * bin.error.transpose();
       y2 += bin.weight * bin.error.cwiseProduct(bin.error);
     }
     if (!(s.w > 0.0)) continue;
-    a += xx - s.x * s.x.transpose() / s.w;
+    a += Normal(xx.selfadjointView<Eigen::Lower>()) - s.x * s.x.transpose() / s.w;
     b += xy - s.x * s.y.transpose() / s.w;
     yy += y2 - s.y.cwiseProduct(s.y) / s.w;
   }
   Solution out;
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
+  const Eigen::MatrixXd normal = a.topLeftCorner(p, p);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
   const Eigen::VectorXd d = ldlt.vectorD().cwiseAbs();
   if (ldlt.info() != Eigen::Success || !(d.minCoeff() > 1e-12 * d.maxCoeff())) return out;
-  out.beta = ldlt.solve(b);
+  const Eigen::MatrixXd moments = b.topRows(p);
+  out.beta = ldlt.solve(moments);
   out.cost = 0.0;
   for (Eigen::Index k = 0; k < 3; ++k)
-    out.cost += yy(k) - b.col(k).dot(out.beta.col(k));
+    out.cost += yy(k) - moments.col(k).dot(out.beta.col(k));
   for (const Sums& s : sums) {
-    out.levels.push_back(s.w > 0.0 ? Eigen::Vector3d((s.y - out.beta.transpose() * s.x) / s.w)
+    out.levels.push_back(s.w > 0.0 ? Eigen::Vector3d((s.y - out.beta.transpose() * s.x.head(p)) /
+                                                     s.w)
                                    : Eigen::Vector3d::Zero());
+  }
+  return out;
+}
+
+// The records with their bins merged into spans of at least `span_s`: what the search of the
+// constants scores, ten times fewer bins. Within 20 s the warm-up's exponential is a straight
+// line to 1e-4 of itself for any time constant over 300 s, so the merged means lose nothing the
+// search can see.
+std::vector<WarmupRecord> merged(std::span<const WarmupRecord> records, double span_s) {
+  std::vector<WarmupRecord> out;
+  for (const WarmupRecord& r : records) {
+    WarmupRecord m;
+    m.history = r.history;
+    m.ambient_c = r.ambient_c;
+    WarmupBin sum;
+    double first_t = 0.0;
+    for (const WarmupBin& b : r.bins) {
+      if (sum.weight == 0.0) first_t = b.t_s;
+      sum.t_s += b.weight * b.t_s;
+      sum.error += b.weight * b.error;
+      sum.weight += b.weight;
+      if (b.t_s - first_t >= span_s) {
+        m.bins.push_back({sum.t_s / sum.weight, sum.error / sum.weight, sum.weight});
+        sum = WarmupBin{};
+      }
+    }
+    if (sum.weight > 0.0) m.bins.push_back({sum.t_s / sum.weight, sum.error / sum.weight, sum.weight});
+    out.push_back(std::move(m));
   }
   return out;
 }
@@ -264,14 +300,15 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   const bool ambient = soaked_hi - soaked_lo > 1.0;
   const Model search_model{1, ambient};
   const Model model{3, ambient};
+  const std::vector<WarmupRecord> coarse = merged(records, 20.0);
   const auto cost = [&](double on, double off) {
-    return solve(records, {on, off}, ref, search_model).cost;
+    return solve(coarse, {on, off}, ref, search_model).cost;
   };
 
   // A coarse grid over the whole range (or about the constants of a refit of nearly the same
   // records), then 5 x 5 grids about the best point: moved while the best is on their edge,
-  // halved while it is inside, down to 0.03 % of either constant.
-  constexpr int coarse_half = 12;
+  // halved while it is inside, down to 0.1 % of either constant.
+  constexpr int coarse_half = 8;
   const double lo = std::log(min_thermal_tau_s);
   const double hi = std::log(max_thermal_tau_s);
   double step = (hi - lo) / (2 * coarse_half);
@@ -290,7 +327,7 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   }
   // Moved while the best is on the grid's edge, halved while it is inside.
   const auto refine = [](const auto& f, GridBest from, double from_step, const Box& box) {
-    for (int moves = 0; from_step > 3e-4 && moves < 200; ++moves) {
+    for (int moves = 0; from_step > 1e-3 && moves < 200; ++moves) {
       const GridBest next = search(f, from.ln_on, from.ln_off, from_step, 2, box);
       if (next.cost <= from.cost) from = next;
       if (!next.at_edge) from_step /= 2.0;
@@ -304,7 +341,7 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   const Box near_box{best.ln_on - third, best.ln_on + third, best.ln_off - third,
                      best.ln_off + third};
   const auto full_cost = [&](double on, double off) {
-    return solve(records, {on, off}, ref, model).cost;
+    return solve(coarse, {on, off}, ref, model).cost;
   };
   GridBest start = best;
   start.cost = full_cost(std::exp(best.ln_on), std::exp(best.ln_off));

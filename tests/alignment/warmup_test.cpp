@@ -64,10 +64,11 @@ TEST(WarmupFit, FindsTheTimeConstantsTheCubicsAndTheAmbientTerms) {
     const auto records = exact_records(truth);
     const alignment::WarmupFit fit = alignment::fit_warmup(records);
     ASSERT_EQ(fit.status, Status::ok);
-    // A warm-up proportional to what is left, the search's own model: the constants to its last
-    // grid step (0.03 %), and the cubics and ambient terms give the truth back.
-    EXPECT_NEAR(fit.set.thermal.on_tau_s, truth.on_tau_s, 1e-3 * truth.on_tau_s);
-    EXPECT_NEAR(fit.set.thermal.off_tau_s, truth.off_tau_s, 1e-3 * truth.off_tau_s);
+    // A warm-up proportional to what is left, the search's own model: the constants to a few of
+    // its last grid steps (0.1 %; it scores 20 s means of the bins), and the cubics and ambient
+    // terms give the truth back.
+    EXPECT_NEAR(fit.set.thermal.on_tau_s, truth.on_tau_s, 3e-3 * truth.on_tau_s);
+    EXPECT_NEAR(fit.set.thermal.off_tau_s, truth.off_tau_s, 3e-3 * truth.off_tau_s);
     for (const double ambient : {0.0, 10.0, 40.0}) {
       for (const double u : {0.05, 0.5, 1.0}) {
         const double gain = 1.0 + 0.003 * (20.0 - ambient);
@@ -83,7 +84,7 @@ TEST(WarmupFit, FindsTheTimeConstantsTheCubicsAndTheAmbientTerms) {
     // A refit near the constants finds them again.
     const alignment::WarmupFit again = alignment::fit_warmup(records, fit.set.thermal);
     ASSERT_EQ(again.status, Status::ok);
-    EXPECT_NEAR(again.set.thermal.on_tau_s, fit.set.thermal.on_tau_s, 1e-3 * truth.on_tau_s);
+    EXPECT_NEAR(again.set.thermal.on_tau_s, fit.set.thermal.on_tau_s, 3e-3 * truth.on_tau_s);
   }
 }
 

@@ -334,10 +334,10 @@ TEST_F(WriteReport, RealignShowsErrorRowsAsTheirOutcomeWithoutADifference) {
   EXPECT_THAT(md, Not(HasSubstr("0.000 (ERROR)")));
 
   const std::string csv = read_text(dir_ / "report.csv");
-  EXPECT_THAT(csv, HasSubstr(",1,90,90,,,ERROR,,,,ERROR\n"));
-  EXPECT_THAT(csv, HasSubstr(",2,90,90,,,ABORTED,,,,ABORTED\n"));
-  EXPECT_THAT(csv, HasSubstr(",3,90,90,90.04,0.04,FAIL,,,,ERROR\n"));
-  EXPECT_THAT(csv, HasSubstr(",0,90,90,90.01,0.01,PASS,90.02,0.02,0,PASS\n"));
+  EXPECT_THAT(csv, HasSubstr(",1,90,90,,,ERROR,,,,ERROR,no-set\n"));
+  EXPECT_THAT(csv, HasSubstr(",2,90,90,,,ABORTED,,,,ABORTED,no-set\n"));
+  EXPECT_THAT(csv, HasSubstr(",3,90,90,90.04,0.04,FAIL,,,,ERROR,no-set\n"));
+  EXPECT_THAT(csv, HasSubstr(",0,90,90,90.01,0.01,PASS,90.02,0.02,0,PASS,no-set\n"));
 }
 
 TEST_F(WriteReport, CreatesItsDirectory) {
