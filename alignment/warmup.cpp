@@ -306,16 +306,23 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   };
 
   // A coarse grid over the whole range (or about the constants of a refit of nearly the same
-  // records), then 5 x 5 grids about the best point: moved while the best is on their edge,
+  // records), then 3 x 3 grids about the best point: moved while the best is on their edge,
   // halved while it is inside, down to 0.1 % of either constant.
   constexpr int coarse_half = 8;
   const double lo = std::log(min_thermal_tau_s);
   const double hi = std::log(max_thermal_tau_s);
   double step = (hi - lo) / (2 * coarse_half);
   GridBest best;
+  // A refit of nearly the same records stays within a factor of two of their constants.
+  Box box;
   if (near) {
     step /= 4.0;
-    best = search(cost, std::log(near->on_tau_s), std::log(near->off_tau_s), step, 2);
+    const double two = std::log(2.0);
+    box = {std::max(box.on_lo, std::log(near->on_tau_s) - two),
+           std::min(box.on_hi, std::log(near->on_tau_s) + two),
+           std::max(box.off_lo, std::log(near->off_tau_s) - two),
+           std::min(box.off_hi, std::log(near->off_tau_s) + two)};
+    best = search(cost, std::log(near->on_tau_s), std::log(near->off_tau_s), step, 2, box);
   } else {
     best = search(cost, 0.5 * (lo + hi), 0.5 * (lo + hi), step, coarse_half);
     const double edge = 0.5 * step;
@@ -326,15 +333,15 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
     }
   }
   // Moved while the best is on the grid's edge, halved while it is inside.
-  const auto refine = [](const auto& f, GridBest from, double from_step, const Box& box) {
-    for (int moves = 0; from_step > 1e-3 && moves < 200; ++moves) {
-      const GridBest next = search(f, from.ln_on, from.ln_off, from_step, 2, box);
+  const auto refine = [](const auto& f, GridBest from, double from_step, const Box& within) {
+    for (int moves = 0; from_step > 1e-3 && moves < 60; ++moves) {
+      const GridBest next = search(f, from.ln_on, from.ln_off, from_step, 1, within);
       if (next.cost <= from.cost) from = next;
       if (!next.at_edge) from_step /= 2.0;
     }
     return from;
   };
-  best = refine(cost, best, step, Box{});
+  best = refine(cost, best, step, box);
   // Then the cubic's own score, within a third either way of those constants: the shape may
   // move them that far, no further (beyond, a bent cubic trades with a longer constant).
   const double third = std::log(1.35);
