@@ -69,8 +69,8 @@ struct SharedShapeFit {
 
 /// The binned accelerometer error of an IMU at rest, accumulated sample by sample: the output
 /// (corrected by the `known` accelerometer triad) less the specific force it must sense and less
-/// the `known` eq. 15 compensation, summed in bins of the argument. A calibration that runs for hours feeds it as the samples come, and can save
-/// and restore its bins (a resumed calibration).
+/// the `known` eq. 15 compensation, summed in bins of the argument. A calibration that runs for
+/// hours feeds it as the samples come, and can save and restore its bins (a resumed calibration).
 class BiasBins {
  public:
   /// Sums of one bin.
@@ -82,8 +82,8 @@ class BiasBins {
 
   explicit BiasBins(CalibrationArgument argument, const CalibrationBinning& binning = {});
 
-  /// Adds samples of a record at rest, taken `interval_s` apart. Status::non_finite for a NaN or infinite value (nothing of that sample is added),
-  /// invalid_config for a bad interval.
+  /// Adds samples of a record at rest, taken `interval_s` apart. Status::non_finite for a NaN or
+  /// infinite value (nothing of that sample is added), invalid_config for a bad interval.
   Status add(std::span<const ImuSample> samples, double interval_s,
              const Eigen::Vector3d& specific_force_b, const ImuCompensation& known);
   /// Adds a bin's sums (restoring saved bins); its key is the bin of its mean argument.

@@ -174,9 +174,9 @@ Solution solve(std::span<const WarmupRecord> records, const ThermalConstants& c,
   for (Eigen::Index k = 0; k < 3; ++k)
     out.cost += yy(k) - moments.col(k).dot(out.beta.col(k));
   for (const Sums& s : sums) {
-    out.levels.push_back(s.w > 0.0 ? Eigen::Vector3d((s.y - out.beta.transpose() * s.x.head(p)) /
-                                                     s.w)
-                                   : Eigen::Vector3d::Zero());
+    out.levels.push_back(s.w > 0.0
+                             ? Eigen::Vector3d((s.y - out.beta.transpose() * s.x.head(p)) / s.w)
+                             : Eigen::Vector3d::Zero());
   }
   return out;
 }
@@ -203,7 +203,8 @@ std::vector<WarmupRecord> merged(std::span<const WarmupRecord> records, double s
         sum = WarmupBin{};
       }
     }
-    if (sum.weight > 0.0) m.bins.push_back({sum.t_s / sum.weight, sum.error / sum.weight, sum.weight});
+    if (sum.weight > 0.0)
+      m.bins.push_back({sum.t_s / sum.weight, sum.error / sum.weight, sum.weight});
     out.push_back(std::move(m));
   }
   return out;
@@ -403,8 +404,7 @@ std::vector<Eigen::Vector3d> warmup_residuals(const WarmupCompensation& set,
   std::vector<Eigen::Vector3d> out;
   out.reserve(record.bins.size());
   for (const WarmupBin& bin : record.bins) {
-    out.push_back(bin.error - level -
-                  set.bias(set.left_after(u0, bin.t_s), record.ambient_c));
+    out.push_back(bin.error - level - set.bias(set.left_after(u0, bin.t_s), record.ambient_c));
   }
   return out;
 }

@@ -14,10 +14,10 @@
 
 #include "alignment/earth.hpp"
 #include "alignment/imu_sample.hpp"
+#include "alignment/warmup.hpp"
 #include "devices/chamber.hpp"
 #include "devices/clock.hpp"
 #include "devices/imu_source.hpp"
-#include "alignment/warmup.hpp"
 #include "devices/power_switch.hpp"
 #include "devices/turntable.hpp"
 #include "procedures/bench_setup.hpp"

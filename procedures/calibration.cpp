@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <vector>
 #include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "alignment/attitude.hpp"
 #include "alignment/earth.hpp"
@@ -98,8 +98,8 @@ alignment::BiasBins::Bin to_bin(const CalibrationPoint& point) {
 
 std::vector<alignment::WarmupRecord> warmup_records(
     const std::vector<CalibrationPoint>& points,
-    const std::map<std::size_t, CalibrationRecordInfo>& info,
-    std::optional<std::size_t> leave_out, std::vector<std::size_t>* record_indices) {
+    const std::map<std::size_t, CalibrationRecordInfo>& info, std::optional<std::size_t> leave_out,
+    std::vector<std::size_t>* record_indices) {
   // A record's fullest bin: one with under half as many samples is a partial bin at its end.
   std::map<std::size_t, std::uint64_t> fullest;
   for (const CalibrationPoint& p : points)
@@ -295,11 +295,11 @@ CoefficientSet calibrate_slope(Bench& bench, const SlopeCalibrationStep& step,
   const std::vector<alignment::WarmupRecord> data = warmup_records(records.done, records.info);
   const alignment::WarmupFit fit = alignment::fit_warmup(data);
   if (fit.status != alignment::Status::ok) {
-    throw std::runtime_error(step.name + ": eq. 16 fit failed: " +
-                             std::string(alignment::describe(fit.status)) +
-                             (fit.status == alignment::Status::ill_conditioned
-                                  ? " (the records do not pin the inner state's time constants)"
-                                  : ""));
+    throw std::runtime_error(
+        step.name + ": eq. 16 fit failed: " + std::string(alignment::describe(fit.status)) +
+        (fit.status == alignment::Status::ill_conditioned
+             ? " (the records do not pin the inner state's time constants)"
+             : ""));
   }
   // A cold start is worth its place in the fit only if its soak left its state known.
   for (const auto& [index, info] : records.info) {

@@ -62,10 +62,10 @@ inline constexpr double cold_start_left = 0.95;
 /// others (the time constants searched again near the set's): what is left of its warm-up.
 struct HeldOutRecord {
   std::size_t record = 0;
-  double ambient_c = 0.0;       ///< its temperature at power-on [deg C]
-  double warmup_left = 0.0;     ///< at its power-on, by the set's constants
-  double off_s = 0.0;           ///< the unpowered time before its power-on [s]
-  bool cold = false;            ///< at least cold_start_left of its warm-up left
+  double ambient_c = 0.0;    ///< its temperature at power-on [deg C]
+  double warmup_left = 0.0;  ///< at its power-on, by the set's constants
+  double off_s = 0.0;        ///< the unpowered time before its power-on [s]
+  bool cold = false;         ///< at least cold_start_left of its warm-up left
   /// Change over the first window_s after power-on, per body axis [m/s^2]: the weighted
   /// straight-line slope of its bins times window_s, of the residual and of the raw error.
   Eigen::Vector3d residual_ramp = Eigen::Vector3d::Zero();
@@ -77,8 +77,7 @@ struct HeldOutRecord {
 /// record order.
 std::vector<HeldOutRecord> leave_one_out(const std::vector<CalibrationPoint>& points,
                                          const std::map<std::size_t, CalibrationRecordInfo>& info,
-                                         const alignment::WarmupCompensation& set,
-                                         double window_s);
+                                         const alignment::WarmupCompensation& set, double window_s);
 
 /// Records in a calibration step: one per profile set point, or one per cold start.
 std::size_t record_count(const TemperatureCalibrationStep& step) noexcept;

@@ -387,8 +387,9 @@ Step slope_calibration_of(const YamlNode& n, const BenchSetup& bench) {
     // The cold starts' soak is one off time; the fit needs another to find how the inner state
     // relaxes unpowered.
     if (s.restart_off_s.empty()) {
-      list->fail("needs at least one off time: eq. 16's unpowered time constant is found from "
-                 "restarts");
+      list->fail(
+          "needs at least one off time: eq. 16's unpowered time constant is found from "
+          "restarts");
     }
   }
   s.restart_record_s = seconds_or(n, "restart_record_s", s.restart_record_s);

@@ -147,8 +147,7 @@ PlannedStep plan_step(const SlopeCalibrationStep& s, Estimator& e) {
       const double off = s.restart_off_s[at - s.starts_per_temperature];
       p.estimated_s += off + s.restart_record_s;
       p.details.push_back(record + "restart at " + one_decimal(t_c) + " C: off " +
-                          format_duration(off) + ", record " +
-                          format_duration(s.restart_record_s));
+                          format_duration(off) + ", record " + format_duration(s.restart_record_s));
     }
   }
   return p;

@@ -93,10 +93,17 @@ void check_coefficients(const CoefficientSet& set) {
         triad ? std::vector<double>{t.bias,         t.k[0],        t.k[1],       t.k[2],
                                     t.bias_sigma,   t.k_sigma[0],  t.k_sigma[1], t.k_sigma[2],
                                     t.rms_residual, t.max_residual}
-              : std::vector<double>{c.k[0],         c.k[1],         c.k[2],
-                                    c.k[3],         c.x_min,        c.x_max,
-                                    c.rms_residual, c.max_residual, axis.ambient_k[0],
-                                    axis.ambient_k[1], axis.ambient_k[2]};
+              : std::vector<double>{c.k[0],
+                                    c.k[1],
+                                    c.k[2],
+                                    c.k[3],
+                                    c.x_min,
+                                    c.x_max,
+                                    c.rms_residual,
+                                    c.max_residual,
+                                    axis.ambient_k[0],
+                                    axis.ambient_k[1],
+                                    axis.ambient_k[2]};
     for (const double value : values) {
       if (!std::isfinite(value)) throw std::invalid_argument(at + "a value is not finite");
     }

@@ -65,7 +65,7 @@ struct TrialRecord {
   double power_on_temp_c = 0.0;  ///< IMU sensor temperature at its power-on
   /// How the bench switched the IMU before that power-on (schema version 9; empty: not known).
   alignment::PowerHistory power_history;
-  double start_temp_c = 0.0;     ///< IMU sensor temperature at the window's start and end
+  double start_temp_c = 0.0;  ///< IMU sensor temperature at the window's start and end
   double end_temp_c = 0.0;
   double chamber_temp_c = 0.0;  ///< chamber air at the window's start
   /// Data quality of the window (docs/can-protocol.md).
@@ -109,7 +109,7 @@ struct TriadRow {
 /// One fitted axis of a calibration: its cubic (the eq. 15 and eq. 16 kinds) or its row of the
 /// triad model (the triad kinds); the other part stays zero.
 struct AxisCoefficients {
-  std::size_t axis = 0;    ///< 0 = x, 1 = y, 2 = z (body)
+  std::size_t axis = 0;  ///< 0 = x, 1 = y, 2 = z (body)
   /// Bias [m/s^2] against the temperature [deg C] (eq. 15) or the warm-up left [1] (eq. 16;
   /// the rise above the chamber air [deg C] in sets stored before schema version 9).
   alignment::Cubic cubic;

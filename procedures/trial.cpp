@@ -38,8 +38,8 @@ std::string slope_refusal(const alignment::WarmupCompensation& set, const TrialR
                   a.ambient_c, set.ambient_min_c, set.ambient_max_c,
                   alignment::ambient_tolerance_c);
   } else {
-    std::snprintf(text, sizeof text, " (warm-up left at power-on %.3f to %.3f)",
-                  a.at_power_on.lo, a.at_power_on.hi);
+    std::snprintf(text, sizeof text, " (warm-up left at power-on %.3f to %.3f)", a.at_power_on.lo,
+                  a.at_power_on.hi);
   }
   return alignment::describe(use) + std::string(text);
 }
@@ -108,8 +108,8 @@ std::vector<AlignmentRecord> align_window(std::span<const alignment::ImuSample> 
     std::optional<alignment::WarmupArgument> argument;
     if (c.slope && !data.empty()) {
       argument = warmup_argument(trial, *c.slope);
-      r.slope_use = alignment::slope_use(*c.slope, *argument, data.front().t_s,
-                                         settings.duration_s, was_inside);
+      r.slope_use = alignment::slope_use(*c.slope, *argument, data.front().t_s, settings.duration_s,
+                                         was_inside);
       r.note = alignment::describe(r.slope_use);
       if (r.slope_use != alignment::SlopeUse::applied) argument.reset();
     }
@@ -199,8 +199,7 @@ TrialRecord record_and_align(Bench& bench, const AlignSettings& settings,
                 std::to_string(bench.config().imu.max_loss_fraction) + ")";
     return t;
   }
-  t.alignments =
-      align_window(window, bench.site(), settings, sets, coefficients, t, was_inside);
+  t.alignments = align_window(window, bench.site(), settings, sets, coefficients, t, was_inside);
   return t;
 }
 

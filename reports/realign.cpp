@@ -74,9 +74,10 @@ GivenSets given_sets(const std::vector<procedures::CoefficientSet>& sets,
 
 // The trial aligned again from its recording with `coefficients`, or nothing for a trial that
 // was not aligned (a data fault voids its window; it failed before it could align).
-std::optional<procedures::TrialRecord> realign_trial(
-    const procedures::TrialRecord& trial, const ReportSources& sources,
-    const alignment::ImuCompensation& coefficients, bool was_inside) {
+std::optional<procedures::TrialRecord> realign_trial(const procedures::TrialRecord& trial,
+                                                     const ReportSources& sources,
+                                                     const alignment::ImuCompensation& coefficients,
+                                                     bool was_inside) {
   if (trial.outcome == Outcome::error || trial.outcome == Outcome::aborted ||
       trial.alignments.empty() || trial.recording.empty()) {
     return std::nullopt;
@@ -269,8 +270,8 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
     std::size_t first = i;
     while (first > 0 && trials[first - 1].step_index == trials[i].step_index)
       --first;
-    was_inside[i] = procedures::slope_was_inside(
-        std::span(trials).subspan(first, i - first), coefficients);
+    was_inside[i] =
+        procedures::slope_was_inside(std::span(trials).subspan(first, i - first), coefficients);
   }
   // Trials are independent (decode a file, align copies of it), and half the time is decoding
   // the recordings' text: one worker per core, each taking the next trial. Results and errors

@@ -161,9 +161,10 @@ struct SlopeRecords {
   alignment::WarmupFit fit;
 };
 
-std::optional<SlopeRecords> slope_records(const std::vector<procedures::CalibrationPoint>& points,
-                                          const std::map<std::size_t, procedures::CalibrationRecordInfo>& info,
-                                          const procedures::CoefficientSet& set) {
+std::optional<SlopeRecords> slope_records(
+    const std::vector<procedures::CalibrationPoint>& points,
+    const std::map<std::size_t, procedures::CalibrationRecordInfo>& info,
+    const procedures::CoefficientSet& set) {
   if (!procedures::has_warmup_argument(set)) return std::nullopt;
   SlopeRecords s;
   s.records = procedures::warmup_records(points, info);
@@ -228,7 +229,8 @@ std::vector<std::vector<std::size_t>> ambient_groups(const std::vector<double>& 
             [&](std::size_t a, std::size_t b) { return ambient_c[a] < ambient_c[b]; });
   std::vector<std::vector<std::size_t>> groups;
   for (const std::size_t i : order) {
-    if (groups.empty() || ambient_c[i] - ambient_c[groups.back().back()] > 1.0) groups.emplace_back();
+    if (groups.empty() || ambient_c[i] - ambient_c[groups.back().back()] > 1.0)
+      groups.emplace_back();
     groups.back().push_back(i);
   }
   return groups;
@@ -236,8 +238,8 @@ std::vector<std::vector<std::size_t>> ambient_groups(const std::vector<double>& 
 
 // The pooled within-group scatter of vectors about their group's mean: the sum of squares and
 // its degrees of freedom (n - groups).
-std::pair<Eigen::Vector3d, std::size_t> within_group_scatter(
-    const std::vector<Eigen::Vector3d>& v, const std::vector<double>& ambient_c) {
+std::pair<Eigen::Vector3d, std::size_t> within_group_scatter(const std::vector<Eigen::Vector3d>& v,
+                                                             const std::vector<double>& ambient_c) {
   Eigen::Vector3d sq = Eigen::Vector3d::Zero();
   std::size_t dof = 0;
   for (const auto& group : ambient_groups(ambient_c)) {
@@ -258,7 +260,8 @@ std::pair<Eigen::Vector3d, std::size_t> within_group_scatter(
 // starts (Bonferroni).
 double max_z(std::size_t dof, std::size_t starts) {
   const double nu = static_cast<double>(dof);
-  const double p = cross_validation_false_fail / static_cast<double>(std::max<std::size_t>(starts, 1));
+  const double p =
+      cross_validation_false_fail / static_cast<double>(std::max<std::size_t>(starts, 1));
   return std::sqrt(2.0 * 0.5 * nu * (std::pow(p, -2.0 / nu) - 1.0));
 }
 

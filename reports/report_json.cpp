@@ -101,26 +101,25 @@ Json json(const CampaignReport& report) {
     if (!std::isnan(set.air_min_c)) entry["air_c"] = {set.air_min_c, set.air_max_c};
     if (procedures::has_warmup_argument(set)) {
       entry["thermal_tau_s"] = {{"on", set.thermal.on_tau_s}, {"off", set.thermal.off_tau_s}};
-      entry["ambient_c"] = {{"min", set.ambient_min_c},
-                            {"max", set.ambient_max_c},
-                            {"reference", set.ambient_ref_c}};
+      entry["ambient_c"] = {
+          {"min", set.ambient_min_c}, {"max", set.ambient_max_c}, {"reference", set.ambient_ref_c}};
     }
     if (i < report.cross_validations.size() && report.cross_validations[i]) {
       const auto& cv = *report.cross_validations[i];
       Json rows = Json::array();
       for (const auto& row : cv.rows) {
-        rows.push_back({{"record", row.record + 1},
-                        {"start", row.cold ? "cold" : "restart"},
-                        {"ambient_c", number(row.ambient_c)},
-                        {"off_s", number(row.off_s)},
-                        {"warmup_left", number(row.warmup_left)},
-                        {"ramp_ug", row.ramp_ug},
-                        {"heading_deg", number(row.heading_deg)},
-                        {"worst_heading_deg", number(row.worst_heading_deg)},
-                        {"z", number(row.z)},
-                        {"max_z", number(row.max_z)},
-                        {"verdict", row.cold ? Json(procedures::to_string(row.outcome))
-                                             : Json(nullptr)}});
+        rows.push_back(
+            {{"record", row.record + 1},
+             {"start", row.cold ? "cold" : "restart"},
+             {"ambient_c", number(row.ambient_c)},
+             {"off_s", number(row.off_s)},
+             {"warmup_left", number(row.warmup_left)},
+             {"ramp_ug", row.ramp_ug},
+             {"heading_deg", number(row.heading_deg)},
+             {"worst_heading_deg", number(row.worst_heading_deg)},
+             {"z", number(row.z)},
+             {"max_z", number(row.max_z)},
+             {"verdict", row.cold ? Json(procedures::to_string(row.outcome)) : Json(nullptr)}});
       }
       entry["cross_validation"] = {
           {"window_s", cv.window_s},
@@ -128,8 +127,9 @@ Json json(const CampaignReport& report) {
           {"predicted_sigma_deg", number(cv.predicted_sigma_deg)},
           {"scatter_dof", cv.scatter_dof},
           {"rms_worst_heading_deg", number(cv.rms_worst_heading_deg)},
-          {"turn_on_sigma_ug", {number(cv.turn_on_sigma_ug[0]), number(cv.turn_on_sigma_ug[1]),
-                                number(cv.turn_on_sigma_ug[2])}},
+          {"turn_on_sigma_ug",
+           {number(cv.turn_on_sigma_ug[0]), number(cv.turn_on_sigma_ug[1]),
+            number(cv.turn_on_sigma_ug[2])}},
           {"verdict", procedures::to_string(cv.verdict)},
           {"per_axis_rms_ug", cv.per_axis_rms_ug},
           {"shared_shape_rms_ug", cv.shared_fitted ? Json(cv.shared_rms_ug) : Json(nullptr)}};

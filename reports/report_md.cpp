@@ -326,8 +326,7 @@ void write_cross_validation(std::string& md, const CrossValidation& cv, double a
       "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n";
   for (const auto& row : cv.rows) {
     md += "| " + std::to_string(row.record + 1) + " | " + (row.cold ? "cold" : "restart") + " | " +
-          fixed3(row.ambient_c) + " | " + significant4(row.off_s) + " | " +
-          fixed3(row.warmup_left);
+          fixed3(row.ambient_c) + " | " + significant4(row.off_s) + " | " + fixed3(row.warmup_left);
     for (const double r : row.ramp_ug)
       md += " | " + significant4(r);
     md += " | " + fixed3(row.heading_deg) + " | " + fixed3(row.worst_heading_deg) + " | " +
@@ -401,8 +400,8 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
         "\n\n";
   const bool warmup = procedures::has_warmup_argument(set);
   md += "Source: " + md_cell(set.source) + ". " +
-        (!slope    ? std::string("Bias against the sensor temperature T (eq. 15): B = k0 + k1 T + "
-                                 "k2 T^2 + k3 T^3.")
+        (!slope   ? std::string("Bias against the sensor temperature T (eq. 15): B = k0 + k1 T + "
+                                  "k2 T^2 + k3 T^3.")
          : warmup ? std::string("Warm-up bias against the warm-up left u (eq. 16): B = k1 u + "
                                 "k2 u^2 + k3 u^3 at the reference ambient, each k moving with the "
                                 "ambient by its ambient term.")
@@ -416,11 +415,12 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
                   "Inner thermal state: time constant %.0f s powered, %.0f s unpowered. Ambient "
                   "(the IMU's temperature at power-on): fitted over %.2f to %.2f °C about %.2f "
                   "°C; a window more than %.1f °C outside is not corrected and is an ERROR.\n\n",
-                  set.thermal.on_tau_s, set.thermal.off_tau_s, set.ambient_min_c,
-                  set.ambient_max_c, set.ambient_ref_c, alignment::ambient_tolerance_c);
+                  set.thermal.on_tau_s, set.thermal.off_tau_s, set.ambient_min_c, set.ambient_max_c,
+                  set.ambient_ref_c, alignment::ambient_tolerance_c);
     md += text;
-    md += "| Axis | Ambient term of k1 (µg/°C) | of k2 (µg/°C) | of k3 (µg/°C) |\n"
-          "|---|---:|---:|---:|\n";
+    md +=
+        "| Axis | Ambient term of k1 (µg/°C) | of k2 (µg/°C) | of k3 (µg/°C) |\n"
+        "|---|---:|---:|---:|\n";
     for (const auto& axis : set.axes) {
       md += "| " + axis_name(axis.axis) + " |";
       for (const double k : axis.ambient_k)
@@ -432,8 +432,8 @@ void write_calibration(std::string& md, const procedures::CoefficientSet& set,
   // The cubic's argument: a temperature, or the warm-up left (no unit).
   const std::string per = warmup ? "" : "/°C";
   md += "| Axis | k0 (m/s^2) | k1 (m/s^2" + per + ") | k2 (m/s^2" + per + (warmup ? "" : "^2") +
-        ") | k3 (m/s^2" + per + (warmup ? "" : "^3") + ") | k0 (µg) | k1 (µg" + per +
-        ") | k2 (µg" + per + (warmup ? "" : "^2") + ") | k3 (µg" + per + (warmup ? "" : "^3") +
+        ") | k3 (m/s^2" + per + (warmup ? "" : "^3") + ") | k0 (µg) | k1 (µg" + per + ") | k2 (µg" +
+        per + (warmup ? "" : "^2") + ") | k3 (µg" + per + (warmup ? "" : "^3") +
         ") | Fitted range" + (warmup ? "" : " (°C)") +
         " | RMS residual (µg) | Max residual (µg) | Points |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";

@@ -189,8 +189,8 @@ SimulationConfig load_simulation(const YamlNode& n) {
     s.unit_seed = static_cast<std::uint64_t>(unit->as_int(0, max_seed));
   }
   if (const auto thermal = n.optional("imu_thermal")) {
-    thermal->allow_only(
-        {"inner_on_tau_s", "inner_off_tau_s", "self_heating_c", "self_heating_tau_s", "case_tau_s"});
+    thermal->allow_only({"inner_on_tau_s", "inner_off_tau_s", "self_heating_c",
+                         "self_heating_tau_s", "case_tau_s"});
     // A day bounds every time constant: a longer one is no warm-up a campaign could see end.
     const auto tau = [&thermal](const char* key, std::optional<double>& into) {
       if (const auto v = thermal->optional(key)) into = v->as_double(1.0, 86400.0);
@@ -199,7 +199,8 @@ SimulationConfig load_simulation(const YamlNode& n) {
     tau("inner_off_tau_s", s.inner_off_tau_s);
     tau("self_heating_tau_s", s.self_heating_tau_s);
     tau("case_tau_s", s.case_tau_s);
-    if (const auto v = thermal->optional("self_heating_c")) s.self_heating_c = v->as_double(0.0, 20.0);
+    if (const auto v = thermal->optional("self_heating_c"))
+      s.self_heating_c = v->as_double(0.0, 20.0);
   }
   if (const auto offset = n.optional("air_reading_offset_c")) {
     s.air_reading_offset_c = offset->as_double(-5.0, 5.0);

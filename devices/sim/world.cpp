@@ -361,7 +361,8 @@ void World::step_air(double dt) {
   working_sp_c_ = ramp_c_per_s_ > 0.0 ? approach(working_sp_c_, set_point_c_, ramp_c_per_s_ * dt)
                                       : set_point_c_;
   const double w = 1.0 / config_.air_time_constant_s;
-  const double acc = w * w * (working_sp_c_ - config_.air_reading_offset_c - air_c_) - 2.0 * config_.air_damping * w * air_rate_;
+  const double acc = w * w * (working_sp_c_ - config_.air_reading_offset_c - air_c_) -
+                     2.0 * config_.air_damping * w * air_rate_;
   air_rate_ =
       std::clamp(air_rate_ + acc * dt, -config_.air_max_rate_c_per_s, config_.air_max_rate_c_per_s);
   air_c_ += air_rate_ * dt;

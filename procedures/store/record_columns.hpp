@@ -83,10 +83,12 @@ inline constexpr std::array trial_columns{
     column<&TrialRecord::crc_errors>("crc_errors", "INTEGER NOT NULL"),
     column<&TrialRecord::malformed_frames>("malformed_frames", "INTEGER NOT NULL"),
     column<&TrialRecord::recording>("recording", "TEXT NOT NULL"),
-    column<&TrialRecord::bench_start_s>("bench_start_s", "ANY"),
-    field < TrialRecord,
-    [](auto& t) -> auto& { return t.power_history.intervals_s; } > ("power_history", "TEXT", 9),
-};
+    column<&TrialRecord::bench_start_s>("bench_start_s", "ANY"), field < TrialRecord,
+    [](auto& t) -> auto& {return t.power_history.intervals_s;
+}  // namespace procedures::store
+> ("power_history", "TEXT", 9),
+}
+;
 inline constexpr Table<TrialRecord> trials_table{"trials", trial_keys, trial_columns};
 
 inline constexpr std::array alignment_keys{"trial_id", "alignment_index"};
@@ -134,10 +136,12 @@ inline constexpr Table<CalibrationPoint> calibration_points_table{
 
 inline constexpr std::array calibration_record_keys{"campaign_id", "step_index", "record"};
 inline constexpr std::array calibration_record_columns{
-    field < CalibrationRecordInfo,
-    [](auto& r) -> auto& { return r.power_history.intervals_s; } > ("power_history", "TEXT", 9),
+    field < CalibrationRecordInfo, [](auto& r) -> auto& {return r.power_history.intervals_s;
+}
+> ("power_history", "TEXT", 9),
     column<&CalibrationRecordInfo::power_on_temp_c>("power_on_temp_c", "ANY", 9),
-};
+}
+;
 inline constexpr Table<CalibrationRecordInfo> calibration_records_table{
     "calibration_records", calibration_record_keys, calibration_record_columns};
 
@@ -149,15 +153,17 @@ inline constexpr std::array coefficient_set_columns{
     column<&CoefficientSet::source>("source", "TEXT NOT NULL"),
     column<&CoefficientSet::created_utc>("created_utc", "TEXT NOT NULL"),
     column<&CoefficientSet::air_min_c>("air_min_c", "ANY", 4),
-    column<&CoefficientSet::air_max_c>("air_max_c", "ANY", 4),
-    field < CoefficientSet,
-    [](auto& s) -> auto& { return s.thermal.on_tau_s; } > ("on_tau_s", "ANY", 9),
-    field < CoefficientSet,
-    [](auto& s) -> auto& { return s.thermal.off_tau_s; } > ("off_tau_s", "ANY", 9),
-    column<&CoefficientSet::ambient_ref_c>("ambient_ref_c", "ANY", 9),
+    column<&CoefficientSet::air_max_c>("air_max_c", "ANY", 4), field < CoefficientSet,
+    [](auto& s) -> auto& {return s.thermal.on_tau_s;
+}
+> ("on_tau_s", "ANY", 9), field < CoefficientSet, [](auto& s) -> auto& {
+  return s.thermal.off_tau_s;
+}
+> ("off_tau_s", "ANY", 9), column<&CoefficientSet::ambient_ref_c>("ambient_ref_c", "ANY", 9),
     column<&CoefficientSet::ambient_min_c>("ambient_min_c", "ANY", 9),
     column<&CoefficientSet::ambient_max_c>("ambient_max_c", "ANY", 9),
-};
+}
+;
 inline constexpr Table<CoefficientSet> coefficient_sets_table{
     "coefficient_sets", coefficient_set_keys, coefficient_set_columns};
 

@@ -273,8 +273,7 @@ std::vector<TrialRecord> Store::trials(std::int64_t campaign_id,
 }
 
 void Store::add_calibration_points(std::int64_t campaign_id, std::size_t step_index,
-                                   std::size_t record,
-                                   const std::vector<CalibrationPoint>& points,
+                                   std::size_t record, const std::vector<CalibrationPoint>& points,
                                    const CalibrationRecordInfo& info) {
   Transaction transaction(db_, Transaction::Kind::write);
   Statement existing(db_,

@@ -17,8 +17,8 @@ namespace bench_test {
 class SwitchedImu {
  public:
   /// An unpowered IMU soaked at `ambient_c`.
-  SwitchedImu(const devices::sim::ImuErrorModel& model, const alignment::Site& site,
-              double rate_hz, std::uint64_t seed, double ambient_c)
+  SwitchedImu(const devices::sim::ImuErrorModel& model, const alignment::Site& site, double rate_hz,
+              std::uint64_t seed, double ambient_c)
       : imu_(model, site, rate_hz, seed, ambient_c) {}
 
   /// Unpowered (switched off if on) for `duration_s` with the air at `ambient_c`.
@@ -142,13 +142,13 @@ inline std::vector<alignment::WarmupRecord> slope_calibration_records(
   for (const double ambient : plan.ambients_c) {
     for (int i = 0; i < plan.cold_starts; ++i) {
       imu.off(plan.soak_s, ambient);
-      records.push_back(
-          SwitchedImu::bins(imu.record(plan.record_s, level, ambient), f_b, known, imu, plan.bin_s));
+      records.push_back(SwitchedImu::bins(imu.record(plan.record_s, level, ambient), f_b, known,
+                                          imu, plan.bin_s));
     }
     for (const double off : plan.off_s) {
       imu.off(off, ambient);
-      records.push_back(
-          SwitchedImu::bins(imu.record(plan.restart_s, level, ambient), f_b, known, imu, plan.bin_s));
+      records.push_back(SwitchedImu::bins(imu.record(plan.restart_s, level, ambient), f_b, known,
+                                          imu, plan.bin_s));
     }
   }
   return records;

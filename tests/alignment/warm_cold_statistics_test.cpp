@@ -192,7 +192,8 @@ TEST(WarmColdStatistics, ThePapersImuMeetsTheErrorTheoryOverManySeeds) {
     // turn-on) compensated by the fitted eq. 16: what is left is the turn-on's departure from
     // the mean warm-up, relative to the ramp response.
     auto cold = start(ImuErrorModel{}, id, truth, Kind::cold);
-    const alignment::WarmupArgument cold_argument = argument_of(compensation, history_of(Kind::cold));
+    const alignment::WarmupArgument cold_argument =
+        argument_of(compensation, history_of(Kind::cold));
     EXPECT_EQ(alignment::slope_use(*compensation.slope, cold_argument, cold.front().t_s, 300.0),
               alignment::SlopeUse::applied);
     alignment::compensate(cold, compensation, cold_argument);
@@ -265,15 +266,15 @@ TEST(WarmColdStatistics, Eq16BarelyMovesWarmStartsAndShortRestarts) {
         auto compensated = raw;
         alignment::compensate(raw, eq15);
         const alignment::WarmupArgument argument = argument_of(compensation, history_of(kind));
-        ASSERT_EQ(alignment::slope_use(*compensation.slope, argument, compensated.front().t_s,
-                                       300.0),
-                  alignment::SlopeUse::applied);
+        ASSERT_EQ(
+            alignment::slope_use(*compensation.slope, argument, compensated.front().t_s, 300.0),
+            alignment::SlopeUse::applied);
         alignment::compensate(compensated, compensation, argument);
         const auto a = aligned(raw);
         const auto b = aligned(compensated);
         double& worst = kind == Kind::warm ? worst_warm : worst_restart;
-        worst = std::max(worst,
-                         std::abs(alignment::wrap_pi(b.attitude.heading - a.attitude.heading)));
+        worst =
+            std::max(worst, std::abs(alignment::wrap_pi(b.attitude.heading - a.attitude.heading)));
         worst_tilt = std::max({worst_tilt, std::abs(b.attitude.pitch - a.attitude.pitch),
                                std::abs(b.attitude.roll - a.attitude.roll)});
       }

@@ -1,8 +1,8 @@
 // Eq. 16 over simulated units whose thermal constants differ from the shipped one's and from
 // each other (docs/imu-model.md, "Units"), calibrated and compensated the way the bench does it.
 // Labelled "slow" (a release build only).
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <optional>
@@ -138,11 +138,12 @@ double floor_deg(double raw_rms_deg) {
 }
 
 void print(const std::string& name, const ImuErrorModel& unit, const UnitFigures& f) {
-  std::printf("[          ] %-26s inner %4.0f/%4.0f s (identified %4.0f/%4.0f), rise %.2f C: cold-warm "
-              "raw %.3f, compensated mean %+.4f rms %.4f; restarts",
-              name.c_str(), unit.warmup_tau_s, unit.warmup_off_tau_s, f.identified.on_tau_s,
-              f.identified.off_tau_s, unit.self_heating_c, rms(f.raw_cold_minus_warm),
-              mean(f.cold_minus_warm), rms(f.cold_minus_warm));
+  std::printf(
+      "[          ] %-26s inner %4.0f/%4.0f s (identified %4.0f/%4.0f), rise %.2f C: cold-warm "
+      "raw %.3f, compensated mean %+.4f rms %.4f; restarts",
+      name.c_str(), unit.warmup_tau_s, unit.warmup_off_tau_s, f.identified.on_tau_s,
+      f.identified.off_tau_s, unit.self_heating_c, rms(f.raw_cold_minus_warm),
+      mean(f.cold_minus_warm), rms(f.cold_minus_warm));
   for (const auto& [off, v] : f.restart_minus_warm)
     std::printf(" %.0f s %+.4f/%.4f", off, mean(v), rms(v));
   std::printf("\n");
@@ -213,8 +214,9 @@ TEST(WarmupRobustness, TheShippedUnitAcrossAmbientsAndChamberOffsets) {
   }
   for (const double off : {19.9, 20.1}) {
     const double shift = mean(at[off].cold_minus_warm) - mean(at[20.0].cold_minus_warm);
-    std::printf("[          ] air 0.1 deg C off (%.1f C): compensated cold - warm moves by %+.5f deg\n",
-                off, shift);
+    std::printf(
+        "[          ] air 0.1 deg C off (%.1f C): compensated cold - warm moves by %+.5f deg\n",
+        off, shift);
     // The same seeds: the data differ by the 0.1 deg C alone (its thermal bias through eq. 15's
     // residual slope, and the ambient terms): under 0.002 deg.
     EXPECT_LT(std::abs(shift), 0.002) << off;

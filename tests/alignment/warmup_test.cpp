@@ -172,9 +172,9 @@ TEST(SlopeUse, RefusesAWindowWhoseWarmupLeftIsNotKnown) {
   // An hour after that power-on, what is left either way is within the tolerance.
   EXPECT_EQ(alignment::slope_use(w, {left, 20.0}, 3600.0, 300.0), SlopeUse::applied);
   // A 4 h soak leaves it known.
-  EXPECT_EQ(alignment::slope_use(w, {alignment::warmup_left({{-14400.0}}, unit), 20.0}, 0.01,
-                                 300.0),
-            SlopeUse::applied);
+  EXPECT_EQ(
+      alignment::slope_use(w, {alignment::warmup_left({{-14400.0}}, unit), 20.0}, 0.01, 300.0),
+      SlopeUse::applied);
 }
 
 }  // namespace

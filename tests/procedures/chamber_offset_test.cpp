@@ -54,8 +54,7 @@ OffsetRun run_with_offset(double offset_c) {
   test_text::write_text(campaign, campaign_text);
   devices::config::SimulationConfig simulation;
   simulation.air_reading_offset_c = offset_c;
-  const std::int64_t id =
-      run_in_process(campaign, dir.path() / "run", 0.0, 50.0, simulation);
+  const std::int64_t id = run_in_process(campaign, dir.path() / "run", 0.0, 50.0, simulation);
   procedures::Store store(dir.path() / "run" / "bench.sqlite");
   OffsetRun r;
   const auto slope = store.latest_coefficients("SIM-0001", procedures::CoefficientKind::slope);
@@ -82,9 +81,10 @@ TEST(ChamberOffset, EqSixteenIsAppliedAndAgreesWhateverTheChambersReadingOffset)
   ASSERT_EQ(low.compensated_error_deg.size(), 3U);
   for (const auto& [trial, e] : high.compensated_error_deg) {
     const double other = low.compensated_error_deg.at(trial);
-    std::printf("[          ] cold start %zu: raw %+.4f / %+.4f deg, compensated %+.4f / %+.4f deg "
-                "(air read 0.1 C high / low)\n",
-                trial + 1, high.raw_error_deg.at(trial), low.raw_error_deg.at(trial), e, other);
+    std::printf(
+        "[          ] cold start %zu: raw %+.4f / %+.4f deg, compensated %+.4f / %+.4f deg "
+        "(air read 0.1 C high / low)\n",
+        trial + 1, high.raw_error_deg.at(trial), low.raw_error_deg.at(trial), e, other);
     // The same seed: the two runs differ by the true air's 0.2 deg C alone (the controller
     // holds its reading), which moves the IMU's thermal bias through eq. 15's residual slope and
     // the warm-up's ambient dependence by a few 1e-4 deg, and the calibration's fit with it.

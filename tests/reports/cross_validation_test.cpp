@@ -2,8 +2,8 @@
 // how often it fails one by chance (docs/alignment.md, "Cross-validation"). Labelled "slow".
 #include <cstdio>
 #include <cstdlib>
-#include <optional>
 #include <map>
+#include <optional>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -82,9 +82,10 @@ TEST(CrossValidationStatistics, AHealthyUnitFailsByChanceRarely) {
       failed_rows += row.outcome == procedures::Outcome::fail ? 1 : 0;
     }
   }
-  std::printf("[          ] leave-one-out: %d of %d healthy calibrations failed, %d of %d cold "
-              "starts; mean RMS worst heading %.4f deg\n",
-              failed, seeds, failed_rows, cold_rows, rms_sum / seeds);
+  std::printf(
+      "[          ] leave-one-out: %d of %d healthy calibrations failed, %d of %d cold "
+      "starts; mean RMS worst heading %.4f deg\n",
+      failed, seeds, failed_rows, cold_rows, rms_sum / seeds);
   RecordProperty("false_fails", failed);
   // Each start's limit leaves 1 % over a calibration's cold starts (F(2, dof)), and the RMS
   // worst heading, about 0.02 deg here, is far inside the 0.05 deg accuracy: of 24, none is

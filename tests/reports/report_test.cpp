@@ -810,8 +810,8 @@ class SlopeCalibrationReport : public ScratchDir {
                                                     store_->calibration_records(id_, 0));
     const alignment::WarmupFit fit = alignment::fit_warmup(records);
     ASSERT_EQ(fit.status, alignment::Status::ok);
-    procedures::CoefficientSet set = procedures::slope_coefficient_set(
-        fit.set, "IMU-7", procedures::step_source("slope-cal"));
+    procedures::CoefficientSet set =
+        procedures::slope_coefficient_set(fit.set, "IMU-7", procedures::step_source("slope-cal"));
     set.campaign_id = id_;
     store_->add_coefficients(set);
   }
@@ -880,9 +880,10 @@ TEST_F(SlopeCalibrationReport, LeavesEachRecordOutAndJudgesColdStartsByTheirPeer
   // fitted constants (the odd start bends those a little).
   EXPECT_FALSE(cv.rows[3].cold);
   const alignment::ThermalConstants fitted = report.calibrations.at(0).thermal;
-  EXPECT_NEAR(cv.rows[3].warmup_left,
-              1.0 - (1.0 - std::exp(-1800.0 / fitted.on_tau_s)) * std::exp(-10.0 / fitted.off_tau_s),
-              1e-5);  // and half what the 4 h soak may have left of an unknown start
+  EXPECT_NEAR(
+      cv.rows[3].warmup_left,
+      1.0 - (1.0 - std::exp(-1800.0 / fitted.on_tau_s)) * std::exp(-10.0 / fitted.off_tau_s),
+      1e-5);  // and half what the 4 h soak may have left of an unknown start
   EXPECT_EQ(cv.rows[3].off_s, 10.0);
   EXPECT_TRUE(cv.shared_fitted);
   // The levels' spread about their ambient: 5e-6 m/s^2 per record on x.
