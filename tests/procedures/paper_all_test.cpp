@@ -63,7 +63,7 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> warm_up_drift(
   const BiasHistory h = cold_start_bias(ambient_c, 300.0, site);
   const Eigen::Vector3d raw = h.bias.back() - h.bias.front();
   const alignment::WarmupCompensation& w = *compensation.slope;
-  const auto left = [&](std::size_t i) {
+  const auto left = [&](std::size_t i) -> Eigen::Vector3d {
     return h.bias[i] - alignment::temperature_bias(compensation, h.temp_c[i]) -
            w.bias(w.left_after(1.0, h.t_s[i]), h.temp_c.front());
   };
