@@ -259,6 +259,21 @@ class BenchdFixture : public testing::Test {
     return s;
   }
 
+  // The text of `file` once its writer has ended a line in it: benchd runs its notification
+  // command after it has closed the queue entry, so the entry finished does not mean the
+  // command has written yet.
+  std::string wait_text(const fs::path& file, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::string text;
+    while (std::chrono::steady_clock::now() < deadline) {
+      text = test_text::read_text(file);
+      if (!text.empty() && text.back() == '\n') return text;
+      std::this_thread::sleep_for(50ms);
+    }
+    ADD_FAILURE() << file << " was never written: '" << text << "'";
+    return text;
+  }
+
   // The queue entry once it has finished.
   json wait_finished(std::int64_t queue_id, std::chrono::seconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;

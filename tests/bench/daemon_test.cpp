@@ -89,7 +89,7 @@ TEST_F(Benchd, SubmittedCampaignGivesTheResultsOfBenchRun) {
         << "trial " << i;
   }
 
-  const std::string notified = test_text::read_text(dir_ / "notified");
+  const std::string notified = wait_text(dir_ / "notified", 60s);
   EXPECT_THAT(notified, HasSubstr("BENCH_OUTCOME=complete"));
   EXPECT_THAT(notified, HasSubstr("BENCH_CAMPAIGN_ID=" + entry["campaign_id"].dump()));
   EXPECT_THAT(notified, HasSubstr("BENCH_REPORT=" + daemon["report"].get<std::string>()));
@@ -152,7 +152,7 @@ TEST_F(Benchd, ARestartWritesTheReportOfACampaignKilledWhileReportingAndRunsItNo
   ASSERT_GE(started, 0);
   EXPECT_EQ(find_event(results, "campaign", "started on", started + 1), -1);
   EXPECT_FALSE(call({{"call", "results"}, {"campaign_id", id + 1}})["ok"]) << "run again";
-  EXPECT_EQ(test_text::read_text(dir_ / "notified"), "BENCH_OUTCOME=complete\n");
+  EXPECT_EQ(wait_text(dir_ / "notified", 60s), "BENCH_OUTCOME=complete\n");
   EXPECT_EQ(call({{"call", "status"}})["state"], "idle");
 }
 
