@@ -343,11 +343,13 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
     return from;
   };
   best = refine(cost, best, step, box);
-  // Then the cubic's own score, within a third either way of those constants: the shape may
-  // move them that far, no further (beyond, a bent cubic trades with a longer constant).
+  // Then the cubic's own score, within a factor of 1.35 either way of those constants: the
+  // shape may move them that far, no further (beyond, a bent cubic trades with a longer
+  // constant).
   const double third = std::log(1.35);
-  const Box near_box{best.ln_on - third, best.ln_on + third, best.ln_off - third,
-                     best.ln_off + third};
+  const Box near_box{
+      std::max(box.on_lo, best.ln_on - third), std::min(box.on_hi, best.ln_on + third),
+      std::max(box.off_lo, best.ln_off - third), std::min(box.off_hi, best.ln_off + third)};
   const auto full_cost = [&](double on, double off) {
     return solve(coarse, {on, off}, ref, model).cost;
   };
@@ -357,6 +359,10 @@ WarmupFit fit_warmup(std::span<const WarmupRecord> records,
   WarmupCompensation& set = fit.set;
   set.thermal = {std::exp(best.ln_on), std::exp(best.ln_off)};
   const Solution s = solve(records, set.thermal, ref, model);
+  if (!std::isfinite(s.cost)) {
+    fit.status = Status::ill_conditioned;
+    return fit;
+  }
   fit.levels = s.levels;
   fit.cost = s.cost;
   set.ambient_ref_c = ref;
