@@ -65,15 +65,20 @@ alignment::WarmupArgument warmup_argument(const TrialRecord& trial,
   return a;
 }
 
+bool slope_inside_after(const TrialRecord& trial, const alignment::ImuCompensation& coefficients,
+                        bool was_inside) {
+  if (!coefficients.slope || trial.outcome == Outcome::error || trial.outcome == Outcome::aborted) {
+    return was_inside;
+  }
+  return alignment::ambient_inside(
+      *coefficients.slope, warmup_argument(trial, *coefficients.slope).ambient_c, was_inside);
+}
+
 bool slope_was_inside(std::span<const TrialRecord> earlier,
                       const alignment::ImuCompensation& coefficients) {
-  if (!coefficients.slope) return true;
   bool inside = true;
-  for (const TrialRecord& t : earlier) {
-    if (t.outcome == Outcome::error || t.outcome == Outcome::aborted) continue;
-    inside = alignment::ambient_inside(*coefficients.slope,
-                                       warmup_argument(t, *coefficients.slope).ambient_c, inside);
-  }
+  for (const TrialRecord& t : earlier)
+    inside = slope_inside_after(t, coefficients, inside);
   return inside;
 }
 

@@ -28,8 +28,13 @@ alignment::ImuCompensation coefficients_of(CompensationSet set,
 alignment::WarmupArgument warmup_argument(const TrialRecord& trial,
                                           const alignment::WarmupCompensation& set);
 
-/// Eq. 16's hysteresis along a series: whether the ambient of the last of `earlier` (trials of
-/// the series before this one, in order) was inside the set's ambients; true before the first.
+/// Eq. 16's hysteresis along a series, one trial on: whether `trial`'s ambient is inside the
+/// set's ambients given the state before it (a trial that did not align leaves it as it was).
+bool slope_inside_after(const TrialRecord& trial, const alignment::ImuCompensation& coefficients,
+                        bool was_inside);
+
+/// The same over `earlier` (trials of the series before this one, in order); true before the
+/// first.
 bool slope_was_inside(std::span<const TrialRecord> earlier,
                       const alignment::ImuCompensation& coefficients);
 

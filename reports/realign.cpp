@@ -267,11 +267,9 @@ RealignReport realign_campaign(const procedures::Store& store, std::int64_t camp
   // Eq. 16's hysteresis runs along each step's trials, in order, from what is stored of them.
   std::vector<char> was_inside(trials.size(), 1);
   for (std::size_t i = 1; i < trials.size(); ++i) {
-    std::size_t first = i;
-    while (first > 0 && trials[first - 1].step_index == trials[i].step_index)
-      --first;
+    if (trials[i].step_index != trials[i - 1].step_index) continue;  // a step starts inside
     was_inside[i] =
-        procedures::slope_was_inside(std::span(trials).subspan(first, i - first), coefficients);
+        procedures::slope_inside_after(trials[i - 1], coefficients, was_inside[i - 1] != 0);
   }
   // Trials are independent (decode a file, align copies of it), and half the time is decoding
   // the recordings' text: one worker per core, each taking the next trial. Results and errors

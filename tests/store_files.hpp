@@ -1,6 +1,7 @@
 // Bad store files made for real: a read-only one and one with a corrupted page, for the tests of
 // the store's own checks and of benchd refusing to start on them; and one statement run on a
-// store behind its back, to read what it holds or to change it as another build would have.
+// store behind its back, to read what it holds or to change it as another build would have, and
+// the columns of a fresh store taken back to an older version's.
 #pragma once
 
 #include <cerrno>
@@ -16,6 +17,8 @@
 #include <sqlite3.h>
 #include <sys/ioctl.h>
 #include <unistd.h>
+
+#include "procedures/store/record_columns.hpp"
 
 namespace test_store {
 
@@ -112,6 +115,32 @@ inline void corrupt_table_page(const std::filesystem::path& file, const std::str
   const std::vector<char> garbage(static_cast<std::size_t>(size), '\xA5');
   out.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
   if (!out) throw std::runtime_error("cannot write " + file.string());
+}
+
+/// The SQL that takes the columns of a fresh store back to what schema version `version` had:
+/// an ALTER TABLE ... DROP COLUMN for every column of the record tables that a later version
+/// added (procedures/store/record_columns.hpp). The tables and CHECKs of later scripts are the
+/// caller's to take back.
+inline std::string drop_columns_after(int version) {
+  namespace store = procedures::store;
+  std::string sql;
+  const auto drop = [&](const auto& table) {
+    for (const auto& c : table.columns) {
+      if (c.since > version)
+        sql += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
+    }
+  };
+  drop(store::campaigns_table);
+  drop(store::steps_table);
+  drop(store::trials_table);
+  drop(store::alignments_table);
+  drop(store::calibration_records_table);
+  drop(store::calibration_points_table);
+  drop(store::coefficient_sets_table);
+  drop(store::coefficients_table);
+  drop(store::events_table);
+  drop(store::monitor_table);
+  return sql;
 }
 
 }  // namespace test_store

@@ -20,7 +20,6 @@
 
 #include "bench/daemon/queue.hpp"
 #include "procedures/store.hpp"
-#include "procedures/store/record_columns.hpp"
 #include "tests/bench/daemon_fixture.hpp"
 #include "tests/store_files.hpp"
 
@@ -123,19 +122,7 @@ TEST(DaemonQueue, MigratesAVersion7QueueDroppingTheTextsOfFinishedEntries) {
   {
     procedures::Store store(file);
     // Nor any column of the versions after it.
-    std::string later;
-    const auto drop_later = [&](const auto& table) {
-      for (const auto& c : table.columns) {
-        if (c.since > 7)
-          later += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
-      }
-    };
-    drop_later(procedures::store::trials_table);
-    drop_later(procedures::store::alignments_table);
-    drop_later(procedures::store::coefficient_sets_table);
-    drop_later(procedures::store::coefficients_table);
-    drop_later(procedures::store::calibration_records_table);
-    store.database().exec(later);
+    store.database().exec(test_store::drop_columns_after(7));
     store.database().exec(R"sql(
 DROP TABLE queue;
 CREATE TABLE queue (

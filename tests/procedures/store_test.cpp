@@ -366,21 +366,7 @@ TEST_F(StoreTest, MigratesAVersion1StoreKeepingItsCampaigns) {
   }
   // A store as version 1 left it: no monitor log and no queue yet, (migration 4) no indicator
   // sigma, notes or slope domains, and none of the columns of the versions after the scripts.
-  std::string later;
-  const auto drop_later = [&](const auto& table) {
-    for (const auto& c : table.columns) {
-      if (c.since > 4)
-        later += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
-    }
-  };
-  drop_later(procedures::store::campaigns_table);
-  drop_later(procedures::store::steps_table);
-  drop_later(procedures::store::alignments_table);
-  drop_later(procedures::store::coefficients_table);
-  drop_later(procedures::store::trials_table);
-  drop_later(procedures::store::coefficient_sets_table);
-  drop_later(procedures::store::calibration_records_table);
-  Sqlite(file_).exec(later);
+  Sqlite(file_).exec(test_store::drop_columns_after(4));
   Sqlite(file_).exec(
       "DROP TABLE monitor; DROP TABLE queue; "
       "ALTER TABLE alignments DROP COLUMN slope_indicator_sigma_deg; "
@@ -999,18 +985,7 @@ TEST_F(StoreTest, TriadSetsRoundTripAndAVersion6StoreTakesThem) {
   }
   // A store as version 6 left it: no triad columns (nor any of the versions after), and a CHECK
   // that knows two kinds.
-  std::string sql;
-  const auto drop_7 = [&](const auto& table) {
-    for (const auto& c : table.columns) {
-      if (c.since >= 7)
-        sql += std::string("ALTER TABLE ") + table.name + " DROP COLUMN " + c.name + ";";
-    }
-  };
-  drop_7(procedures::store::coefficients_table);
-  drop_7(procedures::store::alignments_table);
-  drop_7(procedures::store::coefficient_sets_table);
-  drop_7(procedures::store::trials_table);
-  drop_7(procedures::store::calibration_records_table);
+  std::string sql = test_store::drop_columns_after(6);
   sql += R"sql(
 CREATE TABLE coefficient_sets_v6 (
   id INTEGER PRIMARY KEY,
